@@ -49,8 +49,12 @@ struct TrackResult {
   int iterations = 0;       ///< mean-shift iterations used this frame
 };
 
-enum class PixelFormat : uint8_t { kGrey8, kRgb8, kBgr8, kRgba8 };
+/// Pixel layouts the tracker reads. kBgra8 is OpenCV's 4-channel order (CV_8UC4).
+enum class PixelFormat : uint8_t { kGrey8, kRgb8, kBgr8, kRgba8, kBgra8 };
 int bytesPerPixel(PixelFormat f);
+const char* toString(PixelFormat f);
+/// True for the formats with three colour channels (all but kGrey8).
+inline bool isColour(PixelFormat f) { return f != PixelFormat::kGrey8; }
 
 /// A non-owning view of a frame: the tracker reads only the pixels around the target through
 /// it, so nothing copies whole frames. `stride_bytes` is the distance between row starts.

@@ -1,0 +1,36 @@
+# Scale-adaptive mean-shift tip tracker (libs/tracking). Every key is required; an unknown key
+# is an error (typo detection). Override on a command line with --set tracker.KEY=VALUE.
+tracker:
+  # ---- the paper's parameters (Jin, Song, Wang, section III.C) ----
+  epsilon: 0.1            # px^2: iterations stop when the squared shift is at most this
+  max_iter: 15            # mean-shift iterations per frame at most (bounds the time per frame)
+  theta_s: 0.05           # |log h| above this means the scale changed: run the backward check
+  theta_c: 0.1            # |log(h * h_back)| above this: forward and backward scales disagree
+  c1: 0.1                 # pull to the initial scale when they disagree: alpha = c1 s_default / s
+  beta: 0.1               # weight of the new scale when the check failed
+  gamma: 0.3              # weight of the new scale when it passed or the scale did not change
+  bins_per_channel: 16    # histogram bins per channel (grey: 16 bins, colour: 16^3)
+  kernel: epanechnikov    # kernel profile: epanechnikov (the paper's), uniform or biweight
+  scale_update: moment    # paper (Eq. 21 with Eq. 19's distance term) or moment (see README)
+  force_grey: false       # track colour frames on their luminance (computed in the region only)
+
+  # ---- status thresholds on the Bhattacharyya similarity of the target ellipse ----
+  low_confidence_similarity: 0.6  # below: low confidence, the servo must not act on it
+  lost_similarity: 0.4            # below: lost (the search region holds no target-like pixels)
+  min_visible_fraction: 0.5       # less of the box inside the image: the target left, lost
+
+  # ---- robustness additions (not in the paper; set to the neutral value to get the paper) ----
+  background_weighting: true      # Vojir's background-ratio weights (target like background)
+  background_margin: 0.5          # background ring = box grown by this share of its size per side
+  background_update_rate: 0.05    # background histogram update per confident frame (0 = fixed)
+  kernel_scale: 1.0               # kernel semi-axes relative to the target's (1 = the paper)
+  min_kernel_semi_axis_px: 3.0    # px: a 4 px wire still gets a kernel wider than its motion
+  min_scale: 0.1                  # scale relative to the initial box, lower bound
+  max_scale: 10.0                 # upper bound (a target 10x its first size is a new target)
+  min_box_side_px: 2.0            # px: boxes never get thinner than this
+  motion_prediction: true         # also start at the constant-velocity prediction
+  multi_start: true               # restart around the position when the similarity is low
+  multi_start_radius: 1.0         # restart points at this many box sizes from the position
+  reacquire: true                 # after a loss, search around the last position each frame
+  reacquire_radius: 4.0           # box sizes: the search radius grows up to this
+  reacquire_similarity: 0.7       # similarity needed to report tracking again after a loss

@@ -1,0 +1,142 @@
+#pragma once
+// Scale-adaptive mean-shift (ASMS) tip tracker: section III of Jin, Song and Wang, "Guidewire
+// Tracking based on Visual Algorithm for Endovascular Interventional Robotic System", which is
+// the method of Vojir, Noskova and Matas, "Robust scale-adaptive mean-shift for tracking"
+// (Pattern Recognition Letters 2014).
+//
+// Per frame: a kernel-weighted histogram of the candidate ellipse (Eq. 10-11), weights per pixel
+// (Eq. 14, optionally with Vojir's background ratio), a joint position and scale step (Eq. 16-21)
+// iterated until the shift is under epsilon or max_iter, then the forward-backward scale check
+// and scale blending of section III.C. Robustness additions (all in TrackerParams, each can be
+// switched off to get the paper's plain method): background-ratio weights, a kernel larger than
+// the target, multi-start search when the similarity drops, constant-velocity prediction, and
+// re-acquisition after a loss. Only pixels around the target are read: the work per frame is
+// proportional to the search region, never to the image.
+//
+// Usage:
+//   AsmsTracker tracker(TrackerParams::fromConfig(doc.section("tracker")));
+//   tracker.init(viewOf(first_frame), Box::fromCorner(x, y, w, h));
+//   for (...) { TrackResult r = tracker.update(viewOf(frame)); ... }
+#include <memory>
+#include <string>
+
+#include "endoservo/core/config.hpp"
+#include "endoservo/tracking/types.hpp"
+
+namespace endoservo::tracking {
+
+/// Profile k(r) of the radially symmetric kernel, r = normalised squared distance (<1 inside).
+enum class KernelProfile : uint8_t {
+  kEpanechnikov,  ///< k = 1 - r, g = -k' = 1: the paper's (and Vojir's) choice
+  kUniform,       ///< k = 1; the step uses a flat g = 1 (Comaniciu's flat kernel)
+  kBiweight,      ///< k = (1 - r)^2, g = 2 (1 - r): smoother, centre-weighted
+};
+const char* toString(KernelProfile k);
+/// "epanechnikov", "uniform", "biweight"; throws InvalidInput otherwise.
+KernelProfile kernelProfileFromString(const std::string& name);
+
+/// How the scale of the candidate is updated in each mean-shift iteration.
+enum class ScaleUpdate : uint8_t {
+  /// The paper's Eq. 21 with the distance term of its gradient Eq. 19 (as in Vojir's paper):
+  /// h1 = h0 (1 - sum w k / G + sum w g r / G). Valid with kernel_scale = 1.
+  kPaper,
+  /// Second-moment form h1 = kernel_scale h0 sqrt(2 sum w r / sum w): exact in one step for a
+  /// uniformly weighted elliptic target inside the kernel, and it sees a target larger than
+  /// the target ellipse when kernel_scale > 1 (the paper's form cannot grow past the kernel).
+  kMoment,
+};
+const char* toString(ScaleUpdate s);
+ScaleUpdate scaleUpdateFromString(const std::string& name);
+
+struct TrackerParams {
+  // ---- the paper's parameters (section III.C, values from its text) ----
+  double epsilon = 0.1;    ///< stop when the squared shift ||y_t - y_{t-1}||^2 <= epsilon (px^2)
+  int max_iter = 15;       ///< mean-shift iterations per frame at most
+  double theta_s = 0.05;   ///< |log h| above this: the scale changed, run the backward check
+  double theta_c = 0.1;    ///< |log(h h_back)| above this: forward and backward disagree
+  double c1 = 0.1;         ///< pull towards the initial scale: alpha = c1 s_default / s_{t-1}
+  double beta = 0.1;       ///< weight of the new scale when the check failed
+  double gamma = 0.3;      ///< weight of the new scale when it passed (or did not change)
+  int bins_per_channel = 16;  ///< histogram: m = bins (grey) or bins^3 (colour)
+  KernelProfile kernel = KernelProfile::kEpanechnikov;
+  ScaleUpdate scale_update = ScaleUpdate::kMoment;
+
+  /// Track colour frames on their luminance (computed only inside the search region).
+  bool force_grey = false;
+
+  // ---- status thresholds on the Bhattacharyya similarity of the target ellipse ----
+  /// Below this the result is kLowConfidence (do not servo on it). Also returned when the
+  /// forward-backward scale check failed.
+  double low_confidence_similarity = 0.6;
+  /// Below this (or when the background explains the candidate better than the target model,
+  /// or less than min_visible_fraction of the box is inside the image) the target is kLost.
+  double lost_similarity = 0.4;
+  /// Share of the box area that must lie inside the image; less means the target left.
+  double min_visible_fraction = 0.5;
+
+  // ---- robustness settings (not in the paper; each one documented in config/tracker.yaml) ----
+  /// Vojir's background-ratio weights: w = max(0, sqrt(q/p)/rho_q - sqrt(b/p)/rho_b), where b
+  /// is a histogram of a ring around the target, so background-like grey levels get no weight.
+  bool background_weighting = true;
+  /// Ring of the background histogram: the box grown by this share of its size on each side.
+  double background_margin = 0.5;
+  /// Exponential update rate of the background histogram while tracking confidently
+  /// (0 = keep the one from init, as the paper).
+  double background_update_rate = 0.05;
+  /// Kernel ellipse semi-axes = kernel_scale * h * (target semi-axes); > 1 lets the step see
+  /// beyond the target (fast motion, growth). 1 = the paper.
+  double kernel_scale = 1.0;
+  /// Kernel semi-axes never shorter than this (px), so a 4 px wide wire still gets a search
+  /// window wider than its own motion per frame.
+  double min_kernel_semi_axis_px = 3.0;
+  /// Scale relative to the initial box is kept within [min_scale, max_scale].
+  double min_scale = 0.1;
+  double max_scale = 10.0;
+  /// Box sides never shorter than this (px).
+  double min_box_side_px = 2.0;
+  /// Also start the search at the constant-velocity prediction and keep the better one.
+  bool motion_prediction = true;
+  /// When the similarity is below low_confidence_similarity, restart from points around the
+  /// position at this many box sizes, and keep the best.
+  bool multi_start = true;
+  double multi_start_radius = 1.0;
+  /// After a loss, search around the last position (radius growing by one box size per frame up
+  /// to reacquire_radius box sizes) and report kTracking again when the similarity is at least
+  /// reacquire_similarity.
+  bool reacquire = true;
+  double reacquire_radius = 4.0;
+  double reacquire_similarity = 0.7;
+
+  /// Reads every key of the `tracker:` section (unknown keys are errors, every key required,
+  /// each value range-checked); throws core::ConfigError naming file, key and line.
+  static TrackerParams fromConfig(const endoservo::core::ConfigNode& tracker_section);
+  /// Throws InvalidInput naming the first parameter out of its range.
+  void validate() const;
+};
+
+class AsmsTracker {
+ public:
+  explicit AsmsTracker(TrackerParams params = {});
+  ~AsmsTracker();
+  AsmsTracker(AsmsTracker&&) noexcept;
+  AsmsTracker& operator=(AsmsTracker&&) noexcept;
+  AsmsTracker(const AsmsTracker&) = delete;
+  AsmsTracker& operator=(const AsmsTracker&) = delete;
+
+  /// Builds the target model from `box` on `frame`. Throws InvalidInput for a zero-size or NaN
+  /// box, a box not entirely inside the image, or a frame without data.
+  void init(const ImageView& frame, const Box& box);
+  /// Tracks into `frame` (same size and format as at init, else InvalidInput). The box is
+  /// always finite and inside the image; a target that left the image is kLost.
+  TrackResult update(const ImageView& frame);
+  bool initialised() const;
+  const TrackerParams& params() const;
+  /// The result of the last update (or the init box with similarity 1).
+  const TrackResult& lastResult() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace endoservo::tracking
