@@ -1,0 +1,558 @@
+// The safety supervisor, state by state and cause by cause: each stop condition must zero the
+// velocity in the step that sees it and land in the expected state with the expected reason.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "endoservo/core/config.hpp"
+#include "endoservo/supervisor/supervisor.hpp"
+
+using namespace endoservo::supervisor;
+using endoservo::core::ConfigDocument;
+using endoservo::core::ConfigError;
+
+namespace {
+
+constexpr int64_t kPeriodUs = 5'000;
+
+class SupervisorTest : public ::testing::Test {
+ protected:
+  SupervisorTest() : sup(Limits{}) {
+    in.has_master = true;
+    in.has_force = true;
+    in.force_n = 0.1;
+    in.has_frame = true;
+    in.has_track = true;
+    in.track = TrackQuality::kTracking;
+    in.servo_has_target = true;
+    in.servo_push_mm_s = 3.0;
+    in.servo_rotation_deg_s = 10.0;
+    in.master_push_mm_s = 4.0;
+    in.master_rotation_deg_s = 20.0;
+    in.push_drive.enabled = true;
+    in.rotation_drive.enabled = true;
+    in.push_position_mm = 100.0;
+  }
+  Command step() {
+    in.now_utime += kPeriodUs;
+    return sup.step(in);
+  }
+  Command request(ModeRequest m) {
+    in.mode_request = m;
+    Command c = step();
+    return c;
+  }
+  void toArmed() {
+    Command c = request(ModeRequest::kArm);
+    ASSERT_EQ(c.state, State::kArmed);
+    ASSERT_EQ(c.action, AxesAction::kEnable);
+  }
+  void toMode(ModeRequest m) {
+    toArmed();
+    in.dead_man = true;
+    Command c = request(m);
+    ASSERT_EQ(c.state, m == ModeRequest::kAuto ? State::kAuto : State::kTeleop)
+        << "refused: " << toString(c.refused) << " " << c.refused_text;
+  }
+  void expectStopped(const Command& c, State state, Reason reason) {
+    EXPECT_EQ(c.state, state);
+    EXPECT_EQ(c.push_mm_s, 0.0);
+    EXPECT_EQ(c.rotation_deg_s, 0.0);
+    ASSERT_TRUE(c.transition.has_value());
+    EXPECT_EQ(c.transition->reason, reason) << toString(c.transition->reason);
+    EXPECT_EQ(c.transition->to, state);
+    EXPECT_FALSE(c.transition->text.empty());
+    EXPECT_EQ(sup.lastReason(), reason);
+  }
+  Supervisor sup;
+  Inputs in;
+};
+
+TEST_F(SupervisorTest, StartsIdleAndNothingMoves) {
+  in.dead_man = true;
+  Command c = request(ModeRequest::kTeleop);
+  EXPECT_EQ(c.state, State::kIdle);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  EXPECT_EQ(c.rotation_deg_s, 0.0);
+  c = request(ModeRequest::kAuto);
+  EXPECT_EQ(c.state, State::kIdle);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+}
+
+TEST_F(SupervisorTest, ArmEnablesDrivesAtZeroVelocity) {
+  Command c = request(ModeRequest::kArm);
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_EQ(c.action, AxesAction::kEnable);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  ASSERT_TRUE(c.transition);
+  EXPECT_EQ(c.transition->from, State::kIdle);
+  EXPECT_EQ(c.transition->reason, Reason::kArmRequested);
+}
+
+TEST_F(SupervisorTest, ArmRefusedWithFaultyDriveOrBadForce) {
+  in.push_drive.fault = true;
+  Command c = request(ModeRequest::kArm);
+  EXPECT_EQ(c.state, State::kIdle);
+  EXPECT_EQ(c.refused, Reason::kDrivesNotReady);
+  in.push_drive.fault = false;
+  in.has_force = false;
+  c = request(ModeRequest::kIdle);
+  c = request(ModeRequest::kArm);
+  EXPECT_EQ(c.state, State::kIdle);
+  EXPECT_EQ(c.refused, Reason::kForceStale);
+}
+
+TEST_F(SupervisorTest, TeleopNeedsDeadMan) {
+  toArmed();
+  in.dead_man = false;
+  Command c = request(ModeRequest::kTeleop);
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  // The press itself is the operator's ask.
+  in.dead_man = true;
+  c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_EQ(c.transition->reason, Reason::kTeleopRequested);
+}
+
+TEST_F(SupervisorTest, TeleopScalesMasterVelocity) {
+  toMode(ModeRequest::kTeleop);
+  Command c = step();
+  const Limits l;
+  EXPECT_DOUBLE_EQ(c.push_mm_s, 4.0 * l.teleop_push_scale);
+  EXPECT_DOUBLE_EQ(c.rotation_deg_s, 20.0 * l.teleop_rotation_scale);
+  EXPECT_FALSE(c.limited);
+}
+
+TEST_F(SupervisorTest, TeleopLimitsSpeedAndSaysSo) {
+  toMode(ModeRequest::kTeleop);
+  in.master_push_mm_s = 1000.0;
+  in.master_rotation_deg_s = -5000.0;
+  Command c = step();
+  const Limits l;
+  EXPECT_DOUBLE_EQ(c.push_mm_s, l.max_push_mm_s);
+  EXPECT_DOUBLE_EQ(c.rotation_deg_s, -l.max_rotation_deg_s);
+  EXPECT_TRUE(c.limited);
+  EXPECT_NE(c.limit_text.find("push"), std::string::npos);
+}
+
+TEST_F(SupervisorTest, AutoPassesServoVelocity) {
+  toMode(ModeRequest::kAuto);
+  Command c = step();
+  EXPECT_DOUBLE_EQ(c.push_mm_s, 3.0);
+  EXPECT_DOUBLE_EQ(c.rotation_deg_s, 10.0);
+}
+
+TEST_F(SupervisorTest, DeadManReleaseStopsTeleopInSameStep) {
+  toMode(ModeRequest::kTeleop);
+  in.dead_man = false;
+  Command c = step();
+  expectStopped(c, State::kHold, Reason::kDeadManReleased);
+  EXPECT_EQ(c.action, AxesAction::kStop);
+}
+
+TEST_F(SupervisorTest, DeadManReleaseStopsAutoInSameStep) {
+  toMode(ModeRequest::kAuto);
+  in.dead_man = false;
+  Command c = step();
+  expectStopped(c, State::kHold, Reason::kDeadManReleased);
+  EXPECT_EQ(c.action, AxesAction::kStop);
+}
+
+TEST_F(SupervisorTest, FreshPressResumesAfterDeadManRelease) {
+  toMode(ModeRequest::kAuto);
+  in.dead_man = false;
+  step();
+  Command c = step();
+  EXPECT_EQ(c.state, State::kHold);
+  in.dead_man = true;
+  c = step();
+  EXPECT_EQ(c.state, State::kAuto);
+  EXPECT_DOUBLE_EQ(c.push_mm_s, 3.0);
+}
+
+TEST_F(SupervisorTest, HeldDeadManDoesNotResumeAfterTrackerRecovers) {
+  toMode(ModeRequest::kAuto);
+  in.track = TrackQuality::kLost;
+  expectStopped(step(), State::kHold, Reason::kTrackLost);
+  in.track = TrackQuality::kTracking;
+  // The operator never let go: the tracker coming back must not restart motion by itself.
+  for (int i = 0; i < 10; ++i) {
+    Command c = step();
+    EXPECT_EQ(c.state, State::kHold);
+    EXPECT_EQ(c.push_mm_s, 0.0);
+  }
+  in.dead_man = false;
+  step();
+  in.dead_man = true;
+  EXPECT_EQ(step().state, State::kAuto);
+}
+
+TEST_F(SupervisorTest, StaleMasterStops) {
+  toMode(ModeRequest::kTeleop);
+  in.master_age_us = Limits{}.master_timeout_us + 1;
+  expectStopped(step(), State::kHold, Reason::kMasterStale);
+}
+
+TEST_F(SupervisorTest, MasterAtTimeoutIsStillFresh) {
+  toMode(ModeRequest::kTeleop);
+  in.master_age_us = Limits{}.master_timeout_us;
+  EXPECT_EQ(step().state, State::kTeleop);
+}
+
+TEST_F(SupervisorTest, StaleFramesStopAuto) {
+  toMode(ModeRequest::kAuto);
+  in.frame_age_us = Limits{}.frame_timeout_us + 1;
+  expectStopped(step(), State::kHold, Reason::kFrameStale);
+}
+
+TEST_F(SupervisorTest, StaleFramesDoNotStopTeleop) {
+  toMode(ModeRequest::kTeleop);
+  in.frame_age_us = 10 * Limits{}.frame_timeout_us;
+  in.has_track = false;
+  Command c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_GT(c.push_mm_s, 0.0);
+}
+
+TEST_F(SupervisorTest, StaleTracksStopAuto) {
+  toMode(ModeRequest::kAuto);
+  in.track_age_us = Limits{}.track_timeout_us + 1;
+  expectStopped(step(), State::kHold, Reason::kTrackStale);
+}
+
+TEST_F(SupervisorTest, LowConfidenceStopsAuto) {
+  toMode(ModeRequest::kAuto);
+  in.track = TrackQuality::kLowConfidence;
+  expectStopped(step(), State::kHold, Reason::kTrackLowConfidence);
+}
+
+TEST_F(SupervisorTest, AutoRefusedWithoutGoodTrackOrTarget) {
+  toArmed();
+  in.dead_man = true;
+  in.track = TrackQuality::kLost;
+  Command c = request(ModeRequest::kAuto);
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_EQ(c.refused, Reason::kTrackLost);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  in.track = TrackQuality::kTracking;
+  in.servo_has_target = false;
+  request(ModeRequest::kNone);
+  c = request(ModeRequest::kAuto);
+  EXPECT_EQ(c.refused, Reason::kNoTarget);
+  EXPECT_EQ(c.state, State::kArmed);
+}
+
+TEST_F(SupervisorTest, ArrivalHolds) {
+  toMode(ModeRequest::kAuto);
+  in.servo_arrived = true;
+  expectStopped(step(), State::kHold, Reason::kArrived);
+  // Pressing again at the same target does not move.
+  in.dead_man = false;
+  step();
+  in.dead_man = true;
+  Command c = step();
+  EXPECT_EQ(c.state, State::kHold);
+  EXPECT_EQ(c.refused, Reason::kArrived);
+}
+
+TEST_F(SupervisorTest, ForceWarningScalesAdvanceNotRetraction) {
+  toMode(ModeRequest::kTeleop);
+  const Limits l;
+  in.force_n = 0.5 * (l.force_warning_n + l.force_hard_limit_n);
+  Command c = step();
+  const double expected_scale = 1.0 - (1.0 - l.force_min_speed_scale) * 0.5;
+  EXPECT_NEAR(c.speed_scale, expected_scale, 1e-12);
+  EXPECT_NEAR(c.push_mm_s, 4.0 * l.teleop_push_scale * expected_scale, 1e-12);
+  EXPECT_TRUE(c.limited);
+  in.master_push_mm_s = -4.0;
+  c = step();
+  EXPECT_DOUBLE_EQ(c.push_mm_s, -4.0 * l.teleop_push_scale);
+}
+
+TEST_F(SupervisorTest, ForceBelowWarningIsNotScaled) {
+  toMode(ModeRequest::kTeleop);
+  in.force_n = Limits{}.force_warning_n;
+  Command c = step();
+  EXPECT_DOUBLE_EQ(c.speed_scale, 1.0);
+}
+
+TEST_F(SupervisorTest, ForceHardLimitLatchesFaultThenRetracts) {
+  toMode(ModeRequest::kAuto);
+  const Limits l;
+  in.force_n = l.force_hard_limit_n;
+  Command c = step();
+  expectStopped(c, State::kFault, Reason::kForceHardLimit);
+  EXPECT_EQ(c.action, AxesAction::kStop);
+  // Retract for the configured time, then zero.
+  in.force_n = 0.3;
+  int retract_steps = 0;
+  for (int i = 0; i < 200; ++i) {
+    c = step();
+    EXPECT_EQ(c.state, State::kFault);
+    EXPECT_EQ(c.rotation_deg_s, 0.0);
+    if (c.retracting) {
+      ++retract_steps;
+      EXPECT_DOUBLE_EQ(c.push_mm_s, -l.retract_speed_mm_s);
+    } else {
+      EXPECT_EQ(c.push_mm_s, 0.0);
+    }
+  }
+  EXPECT_EQ(retract_steps, l.retract_duration_us / kPeriodUs - 1);
+}
+
+TEST_F(SupervisorTest, NegativeOverForceAlsoTrips) {
+  toMode(ModeRequest::kTeleop);
+  in.force_n = -Limits{}.force_hard_limit_n - 0.1;
+  expectStopped(step(), State::kFault, Reason::kForceHardLimit);
+}
+
+TEST_F(SupervisorTest, RetractDisabledMeansZero) {
+  Limits l;
+  l.retract_enabled = false;
+  sup = Supervisor(l);
+  toMode(ModeRequest::kTeleop);
+  in.force_n = 5.0;
+  step();
+  in.force_n = 0.1;
+  for (int i = 0; i < 20; ++i) {
+    Command c = step();
+    EXPECT_EQ(c.push_mm_s, 0.0);
+    EXPECT_FALSE(c.retracting);
+  }
+}
+
+TEST_F(SupervisorTest, RetractStopsAtTravelMinimum) {
+  toMode(ModeRequest::kTeleop);
+  in.force_n = 5.0;
+  step();
+  in.force_n = 0.1;
+  in.push_position_mm = Limits{}.travel_push_min_mm;
+  Command c = step();
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  EXPECT_FALSE(c.retracting);
+}
+
+TEST_F(SupervisorTest, StaleForceStops) {
+  toMode(ModeRequest::kTeleop);
+  in.force_age_us = Limits{}.force_timeout_us + 1;
+  expectStopped(step(), State::kHold, Reason::kForceStale);
+}
+
+TEST_F(SupervisorTest, ForceSensorFaultStops) {
+  toMode(ModeRequest::kTeleop);
+  in.force_sensor_ok = false;
+  expectStopped(step(), State::kHold, Reason::kForceSensorFault);
+}
+
+TEST_F(SupervisorTest, NanInputsStop) {
+  toMode(ModeRequest::kTeleop);
+  in.master_push_mm_s = std::numeric_limits<double>::quiet_NaN();
+  expectStopped(step(), State::kHold, Reason::kBadInput);
+}
+
+TEST_F(SupervisorTest, NanServoVelocityStopsAuto) {
+  toMode(ModeRequest::kAuto);
+  in.servo_rotation_deg_s = std::numeric_limits<double>::infinity();
+  expectStopped(step(), State::kHold, Reason::kBadInput);
+}
+
+TEST_F(SupervisorTest, NanForceStops) {
+  toMode(ModeRequest::kAuto);
+  in.force_n = std::numeric_limits<double>::quiet_NaN();
+  expectStopped(step(), State::kHold, Reason::kBadInput);
+}
+
+TEST_F(SupervisorTest, TravelLimitInAutoHolds) {
+  toMode(ModeRequest::kAuto);
+  in.push_position_mm = Limits{}.travel_push_max_mm;
+  expectStopped(step(), State::kHold, Reason::kTravelLimit);
+}
+
+TEST_F(SupervisorTest, TravelLimitInTeleopCutsOnlyOutwardMotion) {
+  toMode(ModeRequest::kTeleop);
+  in.push_position_mm = Limits{}.travel_push_max_mm + 0.5;
+  Command c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  EXPECT_NE(c.rotation_deg_s, 0.0);
+  EXPECT_TRUE(c.limited);
+  in.master_push_mm_s = -2.0;
+  c = step();
+  EXPECT_LT(c.push_mm_s, 0.0);
+  in.rotation_position_deg = Limits{}.travel_rotation_min_deg;
+  in.master_rotation_deg_s = -10.0;
+  c = step();
+  EXPECT_EQ(c.rotation_deg_s, 0.0);
+}
+
+TEST_F(SupervisorTest, DriveFaultQuickStopsAndLatches) {
+  toMode(ModeRequest::kAuto);
+  in.rotation_drive.fault = true;
+  in.rotation_drive.text = "EMCY 0x2310 overcurrent";
+  Command c = step();
+  expectStopped(c, State::kFault, Reason::kDriveFault);
+  EXPECT_EQ(c.action, AxesAction::kQuickStop);
+  EXPECT_NE(c.transition->text.find("0x2310"), std::string::npos);
+  // Latched: the fault going away does not leave the fault state.
+  in.rotation_drive.fault = false;
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(step().state, State::kFault);
+  in.dead_man = true;
+  EXPECT_EQ(request(ModeRequest::kAuto).state, State::kFault);
+}
+
+TEST_F(SupervisorTest, DriveLostQuickStops) {
+  toMode(ModeRequest::kTeleop);
+  in.push_drive.lost = true;
+  Command c = step();
+  expectStopped(c, State::kFault, Reason::kDriveLost);
+  EXPECT_EQ(c.action, AxesAction::kQuickStop);
+}
+
+TEST_F(SupervisorTest, BusErrorQuickStops) {
+  toMode(ModeRequest::kTeleop);
+  in.bus_ok = false;
+  in.bus_error = "bus-off";
+  Command c = step();
+  expectStopped(c, State::kFault, Reason::kBusError);
+  EXPECT_EQ(c.action, AxesAction::kQuickStop);
+}
+
+TEST_F(SupervisorTest, DriveFaultWhileArmedOrHoldAlsoFaults) {
+  toArmed();
+  in.push_drive.fault = true;
+  EXPECT_EQ(step().state, State::kFault);
+}
+
+TEST_F(SupervisorTest, DriveLeavingOperationEnabledHolds) {
+  toMode(ModeRequest::kTeleop);
+  in.push_drive.enabled = false;
+  expectStopped(step(), State::kHold, Reason::kDrivesNotReady);
+}
+
+TEST_F(SupervisorTest, ResetNeedsDeadManReleasedAndGoesIdle) {
+  toMode(ModeRequest::kTeleop);
+  in.bus_ok = false;
+  step();
+  in.bus_ok = true;
+  Command c = request(ModeRequest::kReset);  // dead-man still held
+  EXPECT_EQ(c.state, State::kFault);
+  EXPECT_EQ(c.refused, Reason::kDeadManHeld);
+  request(ModeRequest::kNone);
+  in.dead_man = false;
+  c = request(ModeRequest::kReset);
+  EXPECT_EQ(c.state, State::kIdle);
+  EXPECT_EQ(c.action, AxesAction::kResetFaults);
+  EXPECT_EQ(c.transition->reason, Reason::kResetRequested);
+}
+
+TEST_F(SupervisorTest, ResetRefusedWhileOverForce) {
+  toMode(ModeRequest::kTeleop);
+  in.force_n = 3.0;
+  step();
+  in.dead_man = false;
+  Command c = request(ModeRequest::kReset);
+  EXPECT_EQ(c.state, State::kFault);
+  EXPECT_EQ(c.refused, Reason::kForceHardLimit);
+}
+
+TEST_F(SupervisorTest, EStopFromEveryStateLatches) {
+  for (ModeRequest m : {ModeRequest::kNone, ModeRequest::kArm, ModeRequest::kTeleop,
+                        ModeRequest::kAuto}) {
+    sup = Supervisor(Limits{});
+    in.estop = false;
+    in.dead_man = false;
+    in.mode_request = ModeRequest::kNone;
+    step();
+    if (m == ModeRequest::kArm) toArmed();
+    if (m == ModeRequest::kTeleop || m == ModeRequest::kAuto) toMode(m);
+    in.estop = true;
+    Command c = step();
+    expectStopped(c, State::kEStop, Reason::kEStopPressed);
+    EXPECT_EQ(c.action, AxesAction::kQuickStop);
+    in.dead_man = true;
+    EXPECT_EQ(request(ModeRequest::kTeleop).state, State::kEStop);
+    // Reset refused while the button is still pressed, accepted once released.
+    in.dead_man = false;
+    EXPECT_EQ(request(ModeRequest::kReset).refused, Reason::kEStopPressed);
+    in.estop = false;
+    request(ModeRequest::kNone);
+    EXPECT_EQ(request(ModeRequest::kReset).state, State::kIdle);
+  }
+}
+
+TEST_F(SupervisorTest, OperatorHoldAndDisarm) {
+  toMode(ModeRequest::kTeleop);
+  expectStopped(request(ModeRequest::kHold), State::kHold, Reason::kHoldRequested);
+  Command c = request(ModeRequest::kIdle);
+  EXPECT_EQ(c.state, State::kIdle);
+  EXPECT_EQ(c.action, AxesAction::kDisable);
+  EXPECT_EQ(c.transition->reason, Reason::kDisarmRequested);
+}
+
+TEST_F(SupervisorTest, RepeatedRequestIsNotANewAsk) {
+  toMode(ModeRequest::kAuto);  // mode_request stays kAuto in every later command
+  in.dead_man = false;
+  step();
+  // The console keeps sending "auto" and the dead-man stays released: nothing moves.
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(step().push_mm_s, 0.0);
+}
+
+TEST_F(SupervisorTest, ModeSwitchWhileHeld) {
+  toMode(ModeRequest::kTeleop);
+  Command c = request(ModeRequest::kAuto);
+  EXPECT_EQ(c.state, State::kAuto);
+  EXPECT_EQ(c.transition->reason, Reason::kModeSwitch);
+  EXPECT_DOUBLE_EQ(c.push_mm_s, 3.0);
+  in.track = TrackQuality::kLost;
+  // Back to teleop is fine without a track; auto would have stopped.
+  c = request(ModeRequest::kTeleop);
+  EXPECT_EQ(c.state, State::kTeleop);
+}
+
+TEST_F(SupervisorTest, EveryTransitionHasAReasonText) {
+  for (int r = 0; r <= static_cast<int>(Reason::kBadInput); ++r)
+    EXPECT_STRNE(toString(static_cast<Reason>(r)), "?");
+  for (int s = 0; s <= static_cast<int>(State::kEStop); ++s)
+    EXPECT_STRNE(toString(static_cast<State>(s)), "?");
+}
+
+TEST(SupervisorLimits, InconsistentLimitsThrow) {
+  Limits l;
+  l.force_warning_n = 2.0;
+  l.force_hard_limit_n = 1.0;
+  EXPECT_THROW(Supervisor{l}, SupervisorError);
+  l = Limits{};
+  l.travel_push_min_mm = 300;
+  EXPECT_THROW(l.validate(), SupervisorError);
+}
+
+TEST(SupervisorLimits, ShippedConfigLoads) {
+  auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("supervisor.yaml"));
+  const Limits l = Limits::fromConfig(doc.section("supervisor"));
+  EXPECT_GT(l.force_hard_limit_n, l.force_warning_n);
+  EXPECT_EQ(l.master_timeout_us, 100'000);
+}
+
+TEST(SupervisorLimits, ConfigTypoNamesKey) {
+  auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("supervisor.yaml"));
+  YAML::Node n = doc.section("supervisor").yaml();
+  std::string text = "supervisor:\n";
+  for (const auto& kv : n) text += "  " + kv.first.as<std::string>() + ": " + kv.second.as<std::string>() + "\n";
+  text += "  force_hard_limt_n: 3\n";
+  try {
+    Limits::fromConfig(ConfigDocument::parse(text, "s.yaml").section("supervisor"));
+    FAIL() << "no throw";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "supervisor.force_hard_limt_n");
+  }
+}
+
+TEST(SupervisorLimits, ConfigInconsistencyNamesFile) {
+  auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("supervisor.yaml"));
+  doc.applyOverride("supervisor.force_warning_n=5");
+  EXPECT_THROW(Limits::fromConfig(doc.section("supervisor")), ConfigError);
+}
+
+}  // namespace
