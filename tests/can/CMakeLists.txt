@@ -1,0 +1,7 @@
+# Tests of the CAN layer. test_can: pure functions and the in-process bus, on the host (plus the
+# check that SocketCanBus reports a kernel without CAN clearly). test_can_vcan: the real
+# SocketCAN socket against candump/cansend/cangen on vcan, inside the qemu guest.
+add_executable(test_can
+  test_frame.cpp)
+target_link_libraries(test_can PRIVATE endoservo::can GTest::gtest_main endoservo::warnings)
+gtest_discover_tests(test_can)
