@@ -4,6 +4,7 @@ add_library(endoservo_tracking
   src/types.cpp
   src/image_view.cpp
   src/params.cpp
+  src/asms_core.cpp
   src/asms_tracker.cpp)
 add_library(endoservo::tracking ALIAS endoservo_tracking)
 target_include_directories(endoservo_tracking PUBLIC include)
