@@ -1,0 +1,15 @@
+# evaluation: what judges the tracker offline: sequence folders and videos, ground-truth box
+# files, the OTB metrics (precision, success, AUC), precision and success plots (PNG, CSV), and
+# a synthetic sequence generator with exact ground truth.
+add_library(endoservo_evaluation
+  src/errors.cpp
+  src/box_io.cpp
+  src/metrics.cpp
+  src/sequence.cpp
+  src/plots.cpp
+  src/synthetic.cpp)
+add_library(endoservo::evaluation ALIAS endoservo_evaluation)
+target_include_directories(endoservo_evaluation PUBLIC include)
+target_link_libraries(endoservo_evaluation
+  PUBLIC endoservo::tracking endoservo::opencv
+  PRIVATE endoservo::warnings)
