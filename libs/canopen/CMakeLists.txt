@@ -1,10 +1,5 @@
 # canopen: the CANopen (CiA 301) master and CiA 402 drive profile for the slave's drives. The
 # protocol (frame build/parse, state machines) is pure code; the master drives a can::Bus.
-if(NOT TARGET endoservo::can)
-  # libs/can is written at the same time; until its target exists, canopen is not built.
-  message(WARNING "canopen: endoservo::can does not exist yet; endoservo_canopen not built")
-  return()
-endif()
 add_library(endoservo_canopen
   src/error.cpp
   src/frame_check.cpp
@@ -13,7 +8,8 @@ add_library(endoservo_canopen
   src/sdo.cpp
   src/pdo.cpp
   src/emcy.cpp
-  src/cia402.cpp)
+  src/cia402.cpp
+  src/master.cpp)
 add_library(endoservo::canopen ALIAS endoservo_canopen)
 target_include_directories(endoservo_canopen PUBLIC include)
 target_link_libraries(endoservo_canopen
