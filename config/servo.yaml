@@ -1,0 +1,54 @@
+# Visual servo (libs/servo) and the servo app (apps/endoservo-servo). Every key is required; an
+# unknown key is an error. Image quantities in pixels of the tracked frames, axes in mm and deg.
+servo:
+  # Adaptive gain lambda(|e|) (vpAdaptiveGain, |e| = largest error component in px): strong
+  # near the goal so the last pixels close quickly, weaker far away where the Jacobian
+  # estimate is least trusted.
+  gain_at_zero: 1.5
+  gain_at_infinity: 0.6
+  gain_slope_at_zero: 0.5
+  # Damping rows of the damped pseudo-inverse: an axis whose image effect is smaller than this
+  # (px per mm / px per deg) is not driven hard (rotation on a straight piece barely moves the tip).
+  damping_push_px_mm: 0.5
+  damping_rotation_px_deg: 0.02
+  # The servo's own speed caps (below the supervisor's): 4 mm/s is a careful advance, a
+  # quarter turn per second lets the J-tip settle in the lumen as it turns.
+  max_push_mm_s: 4.0
+  max_rotation_deg_s: 90.0
+  # Acceleration caps so the commands stay smooth for the tracker (blur) and the wire (buckling).
+  max_push_accel_mm_s2: 20.0
+  max_rotation_accel_deg_s2: 600.0
+  # Desired feature = the route point this far ahead of the tip's projection: about a lumen
+  # width, so the tip is led along bends instead of cutting them.
+  lookahead_px: 25.0
+  # Arrival: within the target tolerance this long (a few frames), so a pass-through is not arrival.
+  arrival_dwell_ms: 300
+  # Probing moves at the start estimate the image Jacobian: 1 mm/s and 45 deg/s for 0.4 s move
+  # the tip a few pixels, far less than a bend.
+  probe_push_mm_s: 1.0
+  probe_rotation_deg_s: 45.0
+  probe_duration_ms: 400
+  # Less push-probe motion than this means the tip is stuck or the tracker is not on it.
+  probe_min_motion_px: 0.5
+  probe_max_attempts: 3
+  # Broyden update of the Jacobian from every measured (axis motion, tip motion) pair: the rate
+  # trades tracking the change along the vessel against noise of the tracked position.
+  broyden_rate: 0.3
+  # Axis motions smaller than these between two frames are below the noise of the tip position.
+  broyden_min_push_mm: 0.05
+  broyden_min_rotation_deg: 3.0
+  # Physical bounds of the Jacobian columns: a J-tip with a few px of lateral play cannot move
+  # more than ~2 px per degree; at <= 20 px/mm image scale the push column stays under 50.
+  broyden_max_rotation_column_px_deg: 2.0
+  broyden_max_push_column_px_mm: 50.0
+  # Bifurcation: turn the J-tip towards the chosen branch (the desired point is moved this far
+  # sideways), starting this far before the bifurcation and until this far past it.
+  branch_lateral_px: 4.0
+  branch_approach_px: 60.0
+  branch_pass_px: 30.0
+  # Do not advance past the last px before the bifurcation until the tip sits at least
+  # branch_gate_offset_px on the chosen side: otherwise it would take the other branch.
+  branch_gate_px: 12.0
+  branch_gate_offset_px: 1.5
+  # A tip farther than this from the route has entered the wrong branch: pull it back.
+  off_route_px: 25.0

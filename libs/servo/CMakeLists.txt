@@ -1,0 +1,8 @@
+# servo: the visual servo (ViSP vpServo) from the tracked tip's image position to the slave's
+# push-pull and rotation velocities, with an online (probing + Broyden) image Jacobian.
+add_library(endoservo_servo src/route.cpp src/tip_servo.cpp)
+add_library(endoservo::servo ALIAS endoservo_servo)
+target_include_directories(endoservo_servo PUBLIC include)
+target_link_libraries(endoservo_servo
+  PUBLIC endoservo::core Eigen3::Eigen
+  PRIVATE endoservo::visp endoservo::warnings)

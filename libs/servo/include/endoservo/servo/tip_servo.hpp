@@ -1,0 +1,179 @@
+#pragma once
+// The visual servo: leads the tracked wire tip along a Route to the target by commanding the
+// slave's push-pull (mm/s) and rotation (deg/s) axes.
+//
+// The feature is the tip's image position (a 2D point), the desired feature the next point of
+// the route (a lookahead point along it, shifted sideways towards the chosen branch near a
+// bifurcation). The image Jacobian J (2x2, px/mm and px/deg: how the tip moves in the image for
+// a push and a rotation) is unknown and changes along the vessel, so it is estimated online:
+// probing moves at the start (a short push, a short rotation), then a Broyden rank-one update
+// from every measured pair of (axis motion, tip motion). ViSP's vpServo computes the control
+// law v = -lambda(|e|) J+ e with an adaptive gain (vpAdaptiveGain); damping enters as extra
+// rows (the stacked [J; D] least squares is the damped pseudo-inverse), so that an axis that
+// barely moves the tip (rotation on a straight piece) is not driven hard. Per-axis velocity
+// and acceleration limits follow. Arrival: within the route's tolerance for a dwell time.
+//
+// Pure code: the caller passes the time, the tip measurements and the axis positions.
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "endoservo/core/config.hpp"
+#include "endoservo/servo/route.hpp"
+
+class vpServo;
+class vpGenericFeature;
+
+namespace endoservo::servo {
+
+struct ServoParams {
+  // control law
+  double gain_at_zero = 1.5;        ///< 1/s, lambda for small errors (final approach)
+  double gain_at_infinity = 0.6;    ///< 1/s, lambda for large errors
+  double gain_slope_at_zero = 0.5;  ///< d lambda / d|e| at 0, 1/(s px)
+  double damping_push_px_mm = 0.5;      ///< damping row for push (px/mm)
+  double damping_rotation_px_deg = 0.02;  ///< damping row for rotation (px/deg)
+  // limits
+  double max_push_mm_s = 4.0;
+  double max_rotation_deg_s = 90.0;
+  double max_push_accel_mm_s2 = 20.0;
+  double max_rotation_accel_deg_s2 = 600.0;
+  // route
+  double lookahead_px = 25.0;
+  double arrival_dwell_us = 300'000;
+  // probing
+  double probe_push_mm_s = 1.0;
+  double probe_rotation_deg_s = 45.0;
+  int64_t probe_duration_us = 400'000;
+  double probe_min_motion_px = 0.5;  ///< less tip motion than this: the probe is repeated
+  int probe_max_attempts = 3;
+  // Broyden
+  double broyden_rate = 0.3;            ///< 0..1, fraction of the rank-one correction applied
+  double broyden_min_push_mm = 0.05;    ///< smaller axis motion is noise: no update
+  double broyden_min_rotation_deg = 3.0;
+  double broyden_max_rotation_column_px_deg = 2.0;  ///< a sane bound on |J rotation column|
+  double broyden_max_push_column_px_mm = 50.0;
+  // bifurcation
+  double branch_lateral_px = 4.0;      ///< wanted sideways offset towards the chosen branch
+  double branch_approach_px = 60.0;    ///< start biasing this far before the bifurcation
+  double branch_pass_px = 30.0;        ///< keep biasing this far after it
+  double branch_gate_px = 12.0;        ///< no advance within this distance until on the right side
+  double branch_gate_offset_px = 1.5;  ///< how far on the chosen side counts as "on the side"
+  double off_route_px = 25.0;          ///< farther from the route: pull back to it
+
+  void validate() const;
+  /// Reads the `servo` section of config/servo.yaml (every key required, unknown rejected).
+  static ServoParams fromConfig(const core::ConfigNode& section);
+};
+
+enum class Phase : uint8_t {
+  kNoTarget = 0,  ///< no route: zero velocity
+  kPaused = 1,    ///< not allowed to move (supervisor not in auto): zero, memory cleared
+  kProbing = 2,   ///< estimating J with short moves
+  kServoing = 3,  ///< following the route
+  kArrived = 4,   ///< within tolerance for the dwell time: zero until a new route
+  kFailed = 5,    ///< probing saw no tip motion: zero until a new route (note says why)
+};
+const char* toString(Phase p);
+
+struct ServoInputs {
+  int64_t now_utime = 0;          ///< time of this control period
+  bool active = false;            ///< the supervisor lets the servo move (in auto)
+  bool tip_valid = false;         ///< a usable tip measurement (tracking, not stale)
+  PointPx tip_px = PointPx::Zero();
+  int64_t tip_utime = 0;          ///< time of the frame the tip was measured in (same clock)
+  double push_position_mm = 0.0;  ///< measured axis positions now
+  double rotation_position_deg = 0.0;
+};
+
+struct ServoOutput {
+  Phase phase = Phase::kNoTarget;
+  double push_mm_s = 0.0;
+  double rotation_deg_s = 0.0;
+  double target_error_px = 0.0;  ///< distance from tip to target
+  PointPx next_point_px = PointPx::Zero();  ///< the desired feature this period
+  PointPx feature_error_px = PointPx::Zero();  ///< tip - next point
+  double progress_px = 0.0;      ///< arc length of the tip's projection on the route
+  double gain = 0.0;             ///< adaptive gain this period
+  bool limited = false;          ///< a velocity or acceleration limit cut the command
+  bool arrived = false;
+  bool gated = false;            ///< advance held until the tip is on the chosen branch's side
+  Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
+  std::string note;              ///< why failed, or what probing is doing
+};
+
+class TipServo {
+ public:
+  explicit TipServo(const ServoParams& params);
+  ~TipServo();
+  TipServo(const TipServo&) = delete;
+  TipServo& operator=(const TipServo&) = delete;
+
+  /// A new route (restarts arrival; probing is done once per servo, or again after reset()).
+  void setRoute(const Route& route);
+  void clearRoute();
+  /// Forgets the Jacobian estimate: the next activation probes again.
+  void resetEstimate();
+  const Route& route() const { return route_; }
+  bool hasRoute() const { return !route_.empty(); }
+  bool jacobianKnown() const { return jacobian_known_; }
+  /// Starts from a known Jacobian (tests, or a previous session) and skips probing.
+  void setJacobian(const Eigen::Matrix2d& j);
+
+  ServoOutput update(const ServoInputs& in);
+
+  const ServoParams& params() const { return params_; }
+
+ private:
+  struct AxisSample {
+    int64_t utime;
+    double push_mm;
+    double rotation_deg;
+  };
+  bool axesAt(int64_t utime, Eigen::Vector2d* q) const;
+  void probe(const ServoInputs& in, bool new_tip, ServoOutput& out);
+  void broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& dp);
+  Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, double* gain);
+  void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
+  void desiredPoint(const PointPx& tip, ServoOutput& out);
+
+  ServoParams params_;
+  Route route_;
+  std::unique_ptr<vpServo> task_;
+  std::unique_ptr<vpGenericFeature> s_;
+  std::unique_ptr<vpGenericFeature> s_star_;
+
+  Eigen::Matrix2d jacobian_ = Eigen::Matrix2d::Zero();
+  bool jacobian_known_ = false;
+
+  std::deque<AxisSample> history_;
+  int64_t last_tip_utime_ = INT64_MIN;
+  PointPx last_tip_px_ = PointPx::Zero();
+  Eigen::Vector2d last_tip_q_ = Eigen::Vector2d::Zero();
+  bool have_last_tip_ = false;
+
+  Eigen::Vector2d wanted_ = Eigen::Vector2d::Zero();  ///< from the latest control-law run
+  Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
+  int64_t last_update_utime_ = INT64_MIN;
+  double progress_px_ = 0.0;
+  int64_t within_since_utime_ = INT64_MIN;
+  bool arrived_ = false;
+  bool failed_ = false;
+  std::string failed_note_;
+
+  // probing state
+  int probe_axis_ = 0;          ///< 0 push, 1 rotation
+  int probe_attempt_ = 0;
+  int64_t probe_start_utime_ = INT64_MIN;
+  bool probe_have_start_ = false;
+  PointPx probe_start_tip_ = PointPx::Zero();
+  Eigen::Vector2d probe_start_q_ = Eigen::Vector2d::Zero();
+  PointPx probe_end_tip_ = PointPx::Zero();
+  Eigen::Vector2d probe_end_q_ = Eigen::Vector2d::Zero();
+  bool probe_have_end_ = false;
+};
+
+}  // namespace endoservo::servo

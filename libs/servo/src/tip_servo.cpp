@@ -1,0 +1,426 @@
+#include "endoservo/servo/tip_servo.hpp"
+
+#include <visp3/core/vpColVector.h>
+#include <visp3/core/vpException.h>
+#include <visp3/core/vpMatrix.h>
+#include <visp3/core/vpVelocityTwistMatrix.h>
+#include <visp3/visual_features/vpGenericFeature.h>
+#include <visp3/vs/vpAdaptiveGain.h>
+#include <visp3/vs/vpServo.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace endoservo::servo {
+
+const char* toString(Phase p) {
+  switch (p) {
+    case Phase::kNoTarget: return "no target";
+    case Phase::kPaused: return "paused";
+    case Phase::kProbing: return "probing";
+    case Phase::kServoing: return "servoing";
+    case Phase::kArrived: return "arrived";
+    case Phase::kFailed: return "failed";
+  }
+  return "?";
+}
+
+void ServoParams::validate() const {
+  auto need = [](bool ok, const char* what) {
+    if (!ok) throw ServoError(std::string("servo params: ") + what);
+  };
+  need(gain_at_zero > 0 && gain_at_infinity > 0 && gain_at_infinity <= gain_at_zero,
+       "need 0 < gain_at_infinity <= gain_at_zero");
+  need(gain_slope_at_zero > 0, "gain_slope_at_zero must be > 0");
+  need(damping_push_px_mm >= 0 && damping_rotation_px_deg >= 0, "damping must be >= 0");
+  need(max_push_mm_s > 0 && max_rotation_deg_s > 0, "max speeds must be > 0");
+  need(max_push_accel_mm_s2 > 0 && max_rotation_accel_deg_s2 > 0, "max accelerations must be > 0");
+  need(lookahead_px > 0, "lookahead_px must be > 0");
+  need(arrival_dwell_us >= 0, "arrival_dwell_ms must be >= 0");
+  need(probe_push_mm_s > 0 && probe_push_mm_s <= max_push_mm_s,
+       "need 0 < probe_push_mm_s <= max_push_mm_s");
+  need(probe_rotation_deg_s > 0 && probe_rotation_deg_s <= max_rotation_deg_s,
+       "need 0 < probe_rotation_deg_s <= max_rotation_deg_s");
+  need(probe_duration_us > 0 && probe_max_attempts >= 1, "probe duration/attempts must be > 0");
+  need(broyden_rate > 0 && broyden_rate <= 1, "broyden_rate must be in (0, 1]");
+  need(broyden_min_push_mm > 0 && broyden_min_rotation_deg > 0, "broyden minimum steps must be > 0");
+  need(branch_approach_px >= branch_gate_px, "need branch_approach_px >= branch_gate_px");
+  need(off_route_px > 0, "off_route_px must be > 0");
+}
+
+ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
+  s.checkOnlyKeys({"gain_at_zero", "gain_at_infinity", "gain_slope_at_zero",
+                   "damping_push_px_mm", "damping_rotation_px_deg", "max_push_mm_s",
+                   "max_rotation_deg_s", "max_push_accel_mm_s2", "max_rotation_accel_deg_s2",
+                   "lookahead_px", "arrival_dwell_ms", "probe_push_mm_s", "probe_rotation_deg_s",
+                   "probe_duration_ms", "probe_min_motion_px", "probe_max_attempts",
+                   "broyden_rate", "broyden_min_push_mm", "broyden_min_rotation_deg",
+                   "broyden_max_rotation_column_px_deg", "broyden_max_push_column_px_mm",
+                   "branch_lateral_px", "branch_approach_px", "branch_pass_px", "branch_gate_px",
+                   "branch_gate_offset_px", "off_route_px"});
+  ServoParams p;
+  p.gain_at_zero = s.getInRange("gain_at_zero", 0.001, 100);
+  p.gain_at_infinity = s.getInRange("gain_at_infinity", 0.001, 100);
+  p.gain_slope_at_zero = s.getInRange("gain_slope_at_zero", 0.0001, 1000);
+  p.damping_push_px_mm = s.getInRange("damping_push_px_mm", 0, 100);
+  p.damping_rotation_px_deg = s.getInRange("damping_rotation_px_deg", 0, 100);
+  p.max_push_mm_s = s.getInRange("max_push_mm_s", 0.01, 100);
+  p.max_rotation_deg_s = s.getInRange("max_rotation_deg_s", 0.01, 1000);
+  p.max_push_accel_mm_s2 = s.getInRange("max_push_accel_mm_s2", 0.01, 1000);
+  p.max_rotation_accel_deg_s2 = s.getInRange("max_rotation_accel_deg_s2", 0.01, 100000);
+  p.lookahead_px = s.getInRange("lookahead_px", 0.1, 1000);
+  p.arrival_dwell_us = s.getInRange("arrival_dwell_ms", 0, 10000) * 1000.0;
+  p.probe_push_mm_s = s.getInRange("probe_push_mm_s", 0.01, 100);
+  p.probe_rotation_deg_s = s.getInRange("probe_rotation_deg_s", 0.01, 1000);
+  p.probe_duration_us =
+      static_cast<int64_t>(std::llround(s.getInRange("probe_duration_ms", 1, 10000) * 1000.0));
+  p.probe_min_motion_px = s.getInRange("probe_min_motion_px", 0.01, 100);
+  p.probe_max_attempts = s.getIntInRange("probe_max_attempts", 1, 100);
+  p.broyden_rate = s.getInRange("broyden_rate", 0.001, 1);
+  p.broyden_min_push_mm = s.getInRange("broyden_min_push_mm", 0.0001, 100);
+  p.broyden_min_rotation_deg = s.getInRange("broyden_min_rotation_deg", 0.0001, 360);
+  p.broyden_max_rotation_column_px_deg = s.getInRange("broyden_max_rotation_column_px_deg", 0.001, 100);
+  p.broyden_max_push_column_px_mm = s.getInRange("broyden_max_push_column_px_mm", 0.001, 1000);
+  p.branch_lateral_px = s.getInRange("branch_lateral_px", 0, 100);
+  p.branch_approach_px = s.getInRange("branch_approach_px", 0, 1000);
+  p.branch_pass_px = s.getInRange("branch_pass_px", 0, 1000);
+  p.branch_gate_px = s.getInRange("branch_gate_px", 0, 1000);
+  p.branch_gate_offset_px = s.getInRange("branch_gate_offset_px", 0, 100);
+  p.off_route_px = s.getInRange("off_route_px", 0.1, 1000);
+  try {
+    p.validate();
+  } catch (const ServoError& e) {
+    s.fail("", e.what());
+  }
+  return p;
+}
+
+TipServo::TipServo(const ServoParams& params) : params_(params) {
+  params_.validate();
+  // Four feature rows: the tip's (x, y), then the two damping rows whose desired value is 0.
+  s_ = std::make_unique<vpGenericFeature>(4);
+  s_star_ = std::make_unique<vpGenericFeature>(4);
+  task_ = std::make_unique<vpServo>();
+  // vpServo's joint-space law: J1 = L cVe eJe with cVe = identity and eJe selecting the first
+  // two of the six velocity components, so L's first two columns are the 2-axis Jacobian.
+  task_->setServo(vpServo::EYEINHAND_L_cVe_eJe);
+  task_->setInteractionMatrixType(vpServo::CURRENT, vpServo::PSEUDO_INVERSE);
+  task_->set_cVe(vpVelocityTwistMatrix());
+  vpMatrix eJe(6, 2, 0.0);
+  eJe[0][0] = 1.0;
+  eJe[1][1] = 1.0;
+  task_->set_eJe(eJe);
+  task_->setLambda(vpAdaptiveGain(params_.gain_at_zero, params_.gain_at_infinity,
+                                  params_.gain_slope_at_zero));
+  task_->addFeature(*s_, *s_star_);
+}
+
+TipServo::~TipServo() = default;
+
+void TipServo::setRoute(const Route& route) {
+  if (route.empty()) throw ServoError("setRoute: empty route (use clearRoute)");
+  route_ = route;
+  progress_px_ = 0.0;
+  arrived_ = false;
+  failed_ = false;
+  failed_note_.clear();
+  within_since_utime_ = INT64_MIN;
+  wanted_.setZero();
+}
+
+void TipServo::clearRoute() {
+  route_ = Route();
+  arrived_ = false;
+  wanted_.setZero();
+}
+
+void TipServo::resetEstimate() {
+  jacobian_known_ = false;
+  jacobian_.setZero();
+  probe_axis_ = 0;
+  probe_attempt_ = 0;
+  probe_start_utime_ = INT64_MIN;
+  probe_have_start_ = probe_have_end_ = false;
+  failed_ = false;
+}
+
+void TipServo::setJacobian(const Eigen::Matrix2d& j) {
+  if (!j.allFinite()) throw ServoError("setJacobian: not finite");
+  jacobian_ = j;
+  jacobian_known_ = true;
+}
+
+bool TipServo::axesAt(int64_t utime, Eigen::Vector2d* q) const {
+  if (history_.empty()) return false;
+  if (utime <= history_.front().utime) {
+    *q = {history_.front().push_mm, history_.front().rotation_deg};
+    return utime == history_.front().utime || history_.size() == 1;
+  }
+  for (size_t i = 1; i < history_.size(); ++i) {
+    if (history_[i].utime >= utime) {
+      const AxisSample& a = history_[i - 1];
+      const AxisSample& b = history_[i];
+      const double f = b.utime == a.utime ? 1.0
+                                          : static_cast<double>(utime - a.utime) /
+                                                static_cast<double>(b.utime - a.utime);
+      *q = {a.push_mm + f * (b.push_mm - a.push_mm),
+            a.rotation_deg + f * (b.rotation_deg - a.rotation_deg)};
+      return true;
+    }
+  }
+  *q = {history_.back().push_mm, history_.back().rotation_deg};
+  return true;
+}
+
+void TipServo::broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& dp) {
+  // Scale the axes so that a "unit" of push and of rotation weigh alike in the rank-one
+  // correction (mm and deg differ by ~2 orders of magnitude).
+  const Eigen::Vector2d w(1.0 / (params_.broyden_min_push_mm * params_.broyden_min_push_mm),
+                          1.0 / (params_.broyden_min_rotation_deg * params_.broyden_min_rotation_deg));
+  const Eigen::Vector2d dqw = dq.cwiseProduct(w);
+  const Eigen::Vector2d residual = dp - jacobian_ * dq;
+  Eigen::Matrix2d correction = residual * dqw.transpose() / dqw.dot(dq);
+  Eigen::Matrix2d j = jacobian_ + params_.broyden_rate * correction;
+  // A column that grows past a physical bound came from a disturbance (breathing, a jump of
+  // the tracker), not from the axes: clamp its length.
+  const double bounds[2] = {params_.broyden_max_push_column_px_mm,
+                            params_.broyden_max_rotation_column_px_deg};
+  for (int c = 0; c < 2; ++c) {
+    const double n = j.col(c).norm();
+    if (n > bounds[c]) j.col(c) *= bounds[c] / n;
+  }
+  if (j.allFinite()) jacobian_ = j;
+}
+
+Eigen::Vector2d TipServo::controlLaw(const PointPx& tip, const PointPx& desired, double* gain) {
+  vpColVector s(4, 0.0), sd(4, 0.0);
+  s[0] = tip.x();
+  s[1] = tip.y();
+  sd[0] = desired.x();
+  sd[1] = desired.y();
+  vpMatrix L(4, 6, 0.0);
+  L[0][0] = jacobian_(0, 0);
+  L[0][1] = jacobian_(0, 1);
+  L[1][0] = jacobian_(1, 0);
+  L[1][1] = jacobian_(1, 1);
+  L[2][0] = params_.damping_push_px_mm;
+  L[3][1] = params_.damping_rotation_px_deg;
+  s_->set_s(s);
+  s_->setInteractionMatrix(L);
+  s_star_->set_s(sd);
+  try {
+    const vpColVector v = task_->computeControlLaw();
+    const double e_inf = std::max(std::fabs(tip.x() - desired.x()), std::fabs(tip.y() - desired.y()));
+    *gain = vpAdaptiveGain(params_.gain_at_zero, params_.gain_at_infinity,
+                           params_.gain_slope_at_zero)(e_inf);
+    Eigen::Vector2d out(v[0], v[1]);
+    if (!out.allFinite()) return Eigen::Vector2d::Zero();
+    return out;
+  } catch (const vpException& e) {
+    throw ServoError(std::string("vpServo control law failed: ") + e.what());
+  }
+}
+
+void TipServo::limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out) {
+  const double vmax[2] = {params_.max_push_mm_s, params_.max_rotation_deg_s};
+  const double amax[2] = {params_.max_push_accel_mm_s2, params_.max_rotation_accel_deg_s2};
+  for (int a = 0; a < 2; ++a) {
+    if (std::fabs(wanted[a]) > vmax[a]) {
+      wanted[a] = std::copysign(vmax[a], wanted[a]);
+      out.limited = true;
+    }
+    const double dv = amax[a] * dt_s;
+    const double lo = command_[a] - dv, hi = command_[a] + dv;
+    if (wanted[a] < lo || wanted[a] > hi) out.limited = true;
+    command_[a] = std::clamp(wanted[a], lo, hi);
+  }
+  out.push_mm_s = command_[0];
+  out.rotation_deg_s = command_[1];
+}
+
+void TipServo::desiredPoint(const PointPx& tip, ServoOutput& out) {
+  out.target_error_px = (tip - route_.target()).norm();
+  if (route_.points().size() == 1) {
+    out.next_point_px = route_.target();
+    out.feature_error_px = tip - out.next_point_px;
+    return;
+  }
+  // Search near the previous progress so that a route that folds back near itself does not
+  // make the projection jump ahead.
+  double dist = 0.0;
+  const double s = route_.project(tip, progress_px_ - 3.0 * params_.lookahead_px,
+                                  progress_px_ + 3.0 * params_.lookahead_px, &dist);
+  progress_px_ = s;
+  out.progress_px = s;
+  double s_next = std::min(s + params_.lookahead_px, route_.length());
+  if (dist > params_.off_route_px) {
+    // Off the route (wrong branch): lead the tip back behind where it left the route.
+    s_next = std::max(0.0, s - params_.lookahead_px);
+    out.note = "off route by " + std::to_string(dist) + " px: pulling back";
+  }
+  PointPx next = route_.pointAt(s_next);
+  for (const auto& b : route_.bifurcations()) {
+    if (s_next >= b.at_px - params_.branch_approach_px && s_next <= b.at_px + params_.branch_pass_px &&
+        s_next < route_.length()) {
+      const PointPx t = route_.tangentAt(s_next);
+      next += b.side * params_.branch_lateral_px * PointPx(-t.y(), t.x());
+    }
+    if (s >= b.at_px - params_.branch_gate_px && s <= b.at_px &&
+        b.side * route_.lateralOffset(tip, s) < params_.branch_gate_offset_px) {
+      out.gated = true;
+    }
+  }
+  out.next_point_px = next;
+  out.feature_error_px = tip - next;
+}
+
+void TipServo::probe(const ServoInputs& in, bool new_tip, ServoOutput& out) {
+  out.phase = Phase::kProbing;
+  if (probe_start_utime_ == INT64_MIN) {
+    probe_start_utime_ = in.now_utime;
+    probe_have_start_ = probe_have_end_ = false;
+  }
+  const int64_t elapsed = in.now_utime - probe_start_utime_;
+  // The axes take time to reach the probe speed and to stop again; the settle time after the
+  // move lets the last frames of the move arrive.
+  const int64_t settle_us = 150'000;
+  Eigen::Vector2d q;
+  if (new_tip && axesAt(in.tip_utime, &q)) {
+    if (!probe_have_start_ && in.tip_utime >= probe_start_utime_) {
+      probe_have_start_ = true;
+      probe_start_tip_ = in.tip_px;
+      probe_start_q_ = q;
+    } else if (probe_have_start_) {
+      probe_have_end_ = true;
+      probe_end_tip_ = in.tip_px;
+      probe_end_q_ = q;
+    }
+  }
+  Eigen::Vector2d wanted = Eigen::Vector2d::Zero();
+  if (elapsed < params_.probe_duration_us && probe_have_start_) {
+    wanted[probe_axis_] = probe_axis_ == 0 ? params_.probe_push_mm_s : params_.probe_rotation_deg_s;
+  }
+  std::ostringstream note;
+  note << "probing " << (probe_axis_ == 0 ? "push-pull" : "rotation") << " (attempt "
+       << probe_attempt_ + 1 << ")";
+  out.note = note.str();
+  if (elapsed >= params_.probe_duration_us + settle_us && probe_have_end_) {
+    const double dq = probe_end_q_[probe_axis_] - probe_start_q_[probe_axis_];
+    const PointPx dp = probe_end_tip_ - probe_start_tip_;
+    const double min_dq = probe_axis_ == 0 ? params_.broyden_min_push_mm : params_.broyden_min_rotation_deg;
+    const bool axis_moved = std::fabs(dq) >= min_dq;
+    const bool tip_moved = dp.norm() >= params_.probe_min_motion_px;
+    // Push must move the tip (or the servo is blind); a rotation that barely moves the tip is
+    // normal on a straight piece, and Broyden refines that column later.
+    if (axis_moved && (tip_moved || probe_axis_ == 1)) {
+      jacobian_.col(probe_axis_) = dp / dq;
+      probe_attempt_ = 0;
+      if (probe_axis_ == 0) {
+        probe_axis_ = 1;
+      } else {
+        jacobian_known_ = true;
+        have_last_tip_ = true;
+        last_tip_px_ = probe_end_tip_;
+        last_tip_q_ = probe_end_q_;
+        probe_axis_ = 0;
+      }
+    } else if (++probe_attempt_ >= params_.probe_max_attempts) {
+      failed_ = true;
+      std::ostringstream os;
+      os << "probing " << (probe_axis_ == 0 ? "push-pull" : "rotation") << " failed after "
+         << probe_attempt_ << " attempts: axis moved " << dq << (probe_axis_ == 0 ? " mm" : " deg")
+         << ", tip moved " << dp.norm() << " px";
+      failed_note_ = os.str();
+    }
+    probe_start_utime_ = INT64_MIN;
+  }
+  const double dt_s = last_update_utime_ == INT64_MIN
+                          ? 0.0
+                          : std::clamp((in.now_utime - last_update_utime_) * 1e-6, 0.0, 0.1);
+  limit(dt_s, wanted, out);
+}
+
+ServoOutput TipServo::update(const ServoInputs& in) {
+  ServoOutput out;
+  history_.push_back({in.now_utime, in.push_position_mm, in.rotation_position_deg});
+  while (history_.size() > 2 && history_.front().utime < in.now_utime - 2'000'000) history_.pop_front();
+  const double dt_s = last_update_utime_ == INT64_MIN
+                          ? 0.0
+                          : std::clamp((in.now_utime - last_update_utime_) * 1e-6, 0.0, 0.1);
+  const bool new_tip = in.tip_valid && in.tip_utime != last_tip_utime_;
+  auto finish = [&](ServoOutput& o) {
+    o.jacobian = jacobian_;
+    last_update_utime_ = in.now_utime;
+    if (new_tip) last_tip_utime_ = in.tip_utime;
+    return o;
+  };
+  auto halt = [&](Phase phase) {
+    out.phase = phase;
+    command_.setZero();
+    wanted_.setZero();
+    out.push_mm_s = out.rotation_deg_s = 0.0;
+    return finish(out);
+  };
+  if (route_.empty()) return halt(Phase::kNoTarget);
+  if (in.tip_valid) desiredPoint(in.tip_px, out);
+  if (failed_) {
+    out.note = failed_note_;
+    return halt(Phase::kFailed);
+  }
+  if (arrived_) {
+    out.arrived = true;
+    return halt(Phase::kArrived);
+  }
+  if (!in.active || !in.tip_valid) {
+    // Not allowed to move, or blind: zero now, and start any probe again from its beginning.
+    probe_start_utime_ = INT64_MIN;
+    within_since_utime_ = INT64_MIN;
+    have_last_tip_ = false;
+    return halt(Phase::kPaused);
+  }
+  if (!jacobian_known_) {
+    probe(in, new_tip, out);
+    return finish(out);
+  }
+  out.phase = Phase::kServoing;
+  if (new_tip) {
+    Eigen::Vector2d q;
+    if (axesAt(in.tip_utime, &q)) {
+      if (!have_last_tip_) {
+        have_last_tip_ = true;
+        last_tip_px_ = in.tip_px;
+        last_tip_q_ = q;
+      } else {
+        const Eigen::Vector2d dq = q - last_tip_q_;
+        if (std::fabs(dq[0]) >= params_.broyden_min_push_mm ||
+            std::fabs(dq[1]) >= params_.broyden_min_rotation_deg) {
+          broydenUpdate(dq, in.tip_px - last_tip_px_);
+          last_tip_px_ = in.tip_px;
+          last_tip_q_ = q;
+        }
+      }
+    }
+  }
+  if (out.target_error_px <= route_.tolerancePx()) {
+    if (within_since_utime_ == INT64_MIN) within_since_utime_ = in.now_utime;
+    if (in.now_utime - within_since_utime_ >= static_cast<int64_t>(params_.arrival_dwell_us)) {
+      arrived_ = true;
+      out.arrived = true;
+      return halt(Phase::kArrived);
+    }
+  } else {
+    within_since_utime_ = INT64_MIN;
+  }
+  if (new_tip) {
+    double gain = 0.0;
+    wanted_ = controlLaw(in.tip_px, out.next_point_px, &gain);
+    if (out.gated && wanted_[0] > 0) wanted_[0] = 0.0;
+  }
+  out.gain = vpAdaptiveGain(params_.gain_at_zero, params_.gain_at_infinity,
+                            params_.gain_slope_at_zero)(out.feature_error_px.cwiseAbs().maxCoeff());
+  limit(dt_s, wanted_, out);
+  return finish(out);
+}
+
+}  // namespace endoservo::servo

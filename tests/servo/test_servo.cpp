@@ -1,0 +1,292 @@
+// The visual servo against synthetic plants: a linear one (the Jacobian is known exactly, so
+// probing and Broyden can be checked against it), a curved vessel (nonlinear), and a Y-shaped
+// vessel whose branch is chosen by the tip's rotation at the bifurcation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "endoservo/core/config.hpp"
+#include "endoservo/servo/tip_servo.hpp"
+
+using namespace endoservo::servo;
+using endoservo::core::ConfigDocument;
+using endoservo::core::ConfigError;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int64_t kControlPeriodUs = 5'000;  // 200 Hz control loop
+constexpr int64_t kFramePeriodUs = 33'333;   // 30 fps
+
+/// Axes that follow the command exactly, and a tip position as a function of them.
+struct Plant {
+  std::function<PointPx(double push_mm, double rot_deg)> tip;
+  double push_mm = 0.0;
+  double rot_deg = 0.0;
+  double noise_px = 0.0;
+};
+
+struct RunResult {
+  bool arrived = false;
+  bool failed = false;
+  double final_error_px = 1e9;
+  double max_push_mm_s = 0.0;
+  double max_rot_deg_s = 0.0;
+  double max_push_accel = 0.0;
+  double max_rot_accel = 0.0;
+  int64_t time_us = 0;
+  Eigen::Matrix2d jacobian_after_probe = Eigen::Matrix2d::Zero();
+  PointPx final_tip = PointPx::Zero();
+};
+
+RunResult run(TipServo& servo, Plant& plant, double max_s, unsigned seed = 1) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, plant.noise_px > 0 ? plant.noise_px : 1.0);
+  RunResult r;
+  int64_t now = 1'000'000;
+  int64_t next_frame = now;
+  ServoInputs in;
+  double prev_push = 0, prev_rot = 0;
+  bool probed = servo.jacobianKnown();
+  for (; now < 1'000'000 + static_cast<int64_t>(max_s * 1e6); now += kControlPeriodUs) {
+    if (now >= next_frame) {
+      PointPx p = plant.tip(plant.push_mm, plant.rot_deg);
+      if (plant.noise_px > 0) p += PointPx(noise(rng), noise(rng));
+      in.tip_px = p;
+      in.tip_utime = now;
+      in.tip_valid = true;
+      next_frame += kFramePeriodUs;
+    }
+    in.now_utime = now;
+    in.active = true;
+    in.push_position_mm = plant.push_mm;
+    in.rotation_position_deg = plant.rot_deg;
+    const ServoOutput out = servo.update(in);
+    if (!probed && servo.jacobianKnown()) {
+      probed = true;
+      r.jacobian_after_probe = out.jacobian;
+    }
+    const double dt = kControlPeriodUs * 1e-6;
+    r.max_push_mm_s = std::max(r.max_push_mm_s, std::fabs(out.push_mm_s));
+    r.max_rot_deg_s = std::max(r.max_rot_deg_s, std::fabs(out.rotation_deg_s));
+    // Arrival stops at once (a stop is never rate limited); every other change is.
+    if (out.phase != Phase::kArrived) {
+      r.max_push_accel = std::max(r.max_push_accel, std::fabs(out.push_mm_s - prev_push) / dt);
+      r.max_rot_accel = std::max(r.max_rot_accel, std::fabs(out.rotation_deg_s - prev_rot) / dt);
+    }
+    prev_push = out.push_mm_s;
+    prev_rot = out.rotation_deg_s;
+    plant.push_mm += out.push_mm_s * dt;
+    plant.rot_deg += out.rotation_deg_s * dt;
+    if (out.phase == Phase::kArrived) r.arrived = true;
+    if (out.phase == Phase::kFailed) {
+      r.failed = true;
+      break;
+    }
+    if (r.arrived) break;
+  }
+  r.time_us = now - 1'000'000;
+  r.final_tip = plant.tip(plant.push_mm, plant.rot_deg);
+  r.final_error_px = (r.final_tip - servo.route().target()).norm();
+  return r;
+}
+
+ServoParams defaults() {
+  auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
+  return ServoParams::fromConfig(doc.section("servo"));
+}
+
+TEST(Route, PointTangentProjection) {
+  Route r = Route::through({{0, 0}, {10, 0}, {10, 10}}, 2.0);
+  EXPECT_DOUBLE_EQ(r.length(), 20.0);
+  EXPECT_TRUE(r.pointAt(15).isApprox(PointPx(10, 5)));
+  EXPECT_TRUE(r.tangentAt(15).isApprox(PointPx(0, 1)));
+  double d = 0;
+  EXPECT_NEAR(r.project(PointPx(4, 3), 0, 20, &d), 4.0, 1e-12);
+  EXPECT_NEAR(d, 3.0, 1e-12);
+  // Travelling +x in an image with y down, +y is the right-hand side.
+  EXPECT_NEAR(r.lateralOffset(PointPx(4, 3), 4.0), 3.0, 1e-12);
+}
+
+TEST(Route, BadRoutesAreRejected) {
+  EXPECT_THROW(Route::through({}, 2.0), ServoError);
+  EXPECT_THROW(Route::toTarget({1, 2}, 0.0), ServoError);
+  EXPECT_THROW(Route::toTarget({NAN, 2}, 1.0), ServoError);
+  EXPECT_THROW(Route::through({{0, 0}, {10, 0}}, 1.0, {{5.0, 0}}), ServoError);
+  EXPECT_THROW(Route::through({{0, 0}, {10, 0}}, 1.0, {{50.0, 1}}), ServoError);
+}
+
+TEST(Params, ShippedConfigLoadsAndTypoIsNamed) {
+  ServoParams p = defaults();
+  EXPECT_GT(p.max_push_mm_s, 0.0);
+  auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
+  doc.applyOverride("servo.gain_at_infinity=5");  // above gain_at_zero
+  EXPECT_THROW(ServoParams::fromConfig(doc.section("servo")), ConfigError);
+  auto bad = ConfigDocument::parse("servo:\n  gain_at_zro: 1\n", "s.yaml");
+  try {
+    ServoParams::fromConfig(bad.section("servo"));
+    FAIL() << "no throw";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "servo.gain_at_zro");
+  }
+}
+
+TEST(TipServo, NoRouteOrInactiveMeansZero) {
+  TipServo servo(defaults());
+  ServoInputs in;
+  in.now_utime = 1000;
+  in.active = true;
+  in.tip_valid = true;
+  in.tip_utime = 1000;
+  ServoOutput out = servo.update(in);
+  EXPECT_EQ(out.phase, Phase::kNoTarget);
+  EXPECT_EQ(out.push_mm_s, 0.0);
+  servo.setRoute(Route::toTarget({100, 100}, 2.0));
+  in.active = false;
+  in.now_utime += 5000;
+  out = servo.update(in);
+  EXPECT_EQ(out.phase, Phase::kPaused);
+  EXPECT_EQ(out.push_mm_s, 0.0);
+  EXPECT_EQ(out.rotation_deg_s, 0.0);
+}
+
+TEST(TipServo, LinearPlantProbingEstimatesJacobianAndArrives) {
+  const Eigen::Matrix2d A = (Eigen::Matrix2d() << 3.0, 0.06, 1.0, -0.08).finished();
+  const PointPx p0(200, 300);
+  Plant plant;
+  plant.tip = [&](double push, double rot) { return PointPx(p0 + A * Eigen::Vector2d(push, rot)); };
+  TipServo servo(defaults());
+  const PointPx target = p0 + A * Eigen::Vector2d(20.0, 30.0);
+  servo.setRoute(Route::toTarget(target, 2.0));
+  RunResult r = run(servo, plant, 60.0);
+  ASSERT_TRUE(r.arrived) << "final error " << r.final_error_px;
+  EXPECT_LE(r.final_error_px, 2.0 + 0.5);
+  // The probes measured the columns of A (the tip moves exactly with the axes here).
+  EXPECT_NEAR(r.jacobian_after_probe(0, 0), A(0, 0), 0.05 * std::fabs(A(0, 0)));
+  EXPECT_NEAR(r.jacobian_after_probe(1, 0), A(1, 0), 0.05 * std::fabs(A(1, 0)));
+  EXPECT_NEAR(r.jacobian_after_probe(0, 1), A(0, 1), 0.1 * std::fabs(A(0, 1)));
+  EXPECT_NEAR(r.jacobian_after_probe(1, 1), A(1, 1), 0.1 * std::fabs(A(1, 1)));
+  const ServoParams p = defaults();
+  EXPECT_LE(r.max_push_mm_s, p.max_push_mm_s + 1e-9);
+  EXPECT_LE(r.max_rot_deg_s, p.max_rotation_deg_s + 1e-9);
+  EXPECT_LE(r.max_push_accel, p.max_push_accel_mm_s2 + 1e-6);
+  EXPECT_LE(r.max_rot_accel, p.max_rotation_accel_deg_s2 + 1e-6);
+}
+
+TEST(TipServo, BroydenCorrectsAWrongInitialJacobian) {
+  const Eigen::Matrix2d A = (Eigen::Matrix2d() << 2.0, 0.1, -2.0, 0.1).finished();
+  Plant plant;
+  plant.tip = [&](double push, double rot) {
+    return PointPx(PointPx(300, 300) + A * Eigen::Vector2d(push, rot));
+  };
+  TipServo servo(defaults());
+  // 30 degrees off and 50 % too large: the servo must still converge.
+  const double c = std::cos(kPi / 6), s = std::sin(kPi / 6);
+  servo.setJacobian((Eigen::Matrix2d() << c, -s, s, c).finished() * A * 1.5);
+  servo.setRoute(Route::toTarget(PointPx(300, 300) + A * Eigen::Vector2d(15, -20), 2.0));
+  RunResult r = run(servo, plant, 60.0);
+  ASSERT_TRUE(r.arrived) << r.final_error_px;
+  EXPECT_LE(r.final_error_px, 2.5);
+}
+
+TEST(TipServo, NoisyTipStillArrives) {
+  const Eigen::Matrix2d A = (Eigen::Matrix2d() << 0.0, 0.08, 4.0, 0.0).finished();
+  Plant plant;
+  plant.noise_px = 0.3;
+  plant.tip = [&](double push, double rot) {
+    return PointPx(PointPx(500, 100) + A * Eigen::Vector2d(push, rot));
+  };
+  TipServo servo(defaults());
+  servo.setRoute(Route::toTarget(PointPx(500, 100) + A * Eigen::Vector2d(30, 20), 2.0));
+  RunResult r = run(servo, plant, 60.0, 7);
+  ASSERT_TRUE(r.arrived) << r.final_error_px;
+  EXPECT_LE(r.final_error_px, 3.0);
+}
+
+TEST(TipServo, ProbingFailsWhenTheTipDoesNotMove) {
+  Plant plant;
+  plant.tip = [](double, double) { return PointPx(100, 100); };
+  TipServo servo(defaults());
+  servo.setRoute(Route::toTarget({200, 200}, 2.0));
+  RunResult r = run(servo, plant, 10.0);
+  EXPECT_TRUE(r.failed);
+  EXPECT_FALSE(r.arrived);
+}
+
+/// A curved vessel: a quarter circle of radius 300 px, 5 px per mm, the J-tip sits up to
+/// 3 px to the side depending on its rotation.
+PointPx arcTip(double push, double rot) {
+  const double R = 300.0, px_per_mm = 5.0, play = 3.0;
+  const double a = std::clamp(push * px_per_mm / R, 0.0, kPi / 2);
+  const PointPx centre(100, 100);
+  const PointPx on(centre.x() + R * std::sin(a), centre.y() + R * (1 - std::cos(a)));
+  const PointPx tangent(std::cos(a), std::sin(a));
+  const PointPx right(-tangent.y(), tangent.x());
+  return on + play * std::sin(rot * kPi / 180.0) * right;
+}
+
+TEST(TipServo, NonlinearCurvedVesselAlongCentreline) {
+  std::vector<PointPx> centreline;
+  for (int i = 0; i <= 60; ++i) centreline.push_back(arcTip(i * 1.0, 0.0));
+  Plant plant;
+  plant.push_mm = 2.0;
+  plant.tip = arcTip;
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(centreline, 2.0));
+  RunResult r = run(servo, plant, 90.0);
+  ASSERT_TRUE(r.arrived) << r.final_error_px;
+  EXPECT_LE(r.final_error_px, 3.0);
+  EXPECT_NEAR(plant.push_mm, 60.0, 1.0);
+}
+
+/// A Y: a straight trunk going +x, and at 200 px two branches at +-35 degrees. The branch the
+/// tip enters is decided by the side its J-tip points to when it passes the bifurcation.
+struct YPlant {
+  static constexpr double kPxPerMm = 4.0;
+  static constexpr double kPlayPx = 5.0;
+  static constexpr double kBifPx = 200.0;
+  PointPx start{100, 400};
+  int branch = 0;  // 0 undecided, +1 right (down in the image), -1 left (up)
+  PointPx branchDir(int side) const {
+    const double a = side * 35.0 * kPi / 180.0;
+    return PointPx(std::cos(a), std::sin(a));
+  }
+  PointPx centre(double s, int side) const {
+    if (s <= kBifPx || side == 0) return start + PointPx(std::min(s, kBifPx), 0);
+    return start + PointPx(kBifPx, 0) + (s - kBifPx) * branchDir(side);
+  }
+  PointPx tip(double push, double rot) {
+    const double s = std::max(0.0, push * kPxPerMm);
+    const double lateral = kPlayPx * std::sin(rot * kPi / 180.0);
+    if (s <= kBifPx) {
+      branch = 0;
+      return centre(s, 0) + lateral * PointPx(0, 1);
+    }
+    if (branch == 0) branch = lateral > 0.5 ? 1 : lateral < -0.5 ? -1 : 2;  // 2: apex wall
+    if (branch == 2) return centre(kBifPx, 0) + lateral * PointPx(0, 1);
+    const PointPx t = branchDir(branch);
+    return centre(s, branch) + lateral * PointPx(-t.y(), t.x());
+  }
+};
+
+void branchScenario(int side) {
+  YPlant y;
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 400; s += 10) route.push_back(y.centre(s, side));
+  Plant plant;
+  plant.push_mm = 5.0;
+  plant.tip = [&](double push, double rot) { return y.tip(push, rot); };
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(route, 2.0, {{YPlant::kBifPx, side}}));
+  RunResult r = run(servo, plant, 120.0);
+  EXPECT_EQ(y.branch, side);
+  ASSERT_TRUE(r.arrived) << "final error " << r.final_error_px << " branch " << y.branch;
+  EXPECT_LE(r.final_error_px, 3.0);
+}
+
+TEST(TipServo, BifurcationRightBranchByRotation) { branchScenario(+1); }
+TEST(TipServo, BifurcationLeftBranchByRotation) { branchScenario(-1); }
+
+}  // namespace
