@@ -71,13 +71,40 @@ class SupervisorTest : public ::testing::Test {
 
 TEST_F(SupervisorTest, StartsIdleAndNothingMoves) {
   in.dead_man = true;
-  Command c = request(ModeRequest::kTeleop);
-  EXPECT_EQ(c.state, State::kIdle);
+  for (int i = 0; i < 5; ++i) {
+    Command c = step();
+    EXPECT_EQ(c.state, State::kIdle);
+    EXPECT_EQ(c.push_mm_s, 0.0);
+    EXPECT_EQ(c.rotation_deg_s, 0.0);
+    EXPECT_EQ(c.action, AxesAction::kNone);
+  }
+}
+
+TEST_F(SupervisorTest, ModeRequestInIdleArmsThenEntersWhenDrivesEnabled) {
+  in.push_drive.enabled = false;
+  in.rotation_drive.enabled = false;
+  in.dead_man = true;
+  Command c = request(ModeRequest::kAuto);
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_EQ(c.action, AxesAction::kEnable);
   EXPECT_EQ(c.push_mm_s, 0.0);
-  EXPECT_EQ(c.rotation_deg_s, 0.0);
-  c = request(ModeRequest::kAuto);
-  EXPECT_EQ(c.state, State::kIdle);
-  EXPECT_EQ(c.push_mm_s, 0.0);
+  // Drives still switching on: refused, nothing moves.
+  c = step();
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_EQ(c.refused, Reason::kDrivesNotReady);
+  in.push_drive.enabled = true;
+  in.rotation_drive.enabled = true;
+  c = step();
+  EXPECT_EQ(c.state, State::kAuto);
+  EXPECT_EQ(c.transition->reason, Reason::kAutoRequested);
+}
+
+TEST_F(SupervisorTest, ArmedWithoutDeadManWaits) {
+  in.dead_man = false;
+  request(ModeRequest::kTeleop);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(step().state, State::kArmed);
+  in.dead_man = true;
+  EXPECT_EQ(step().state, State::kTeleop);
 }
 
 TEST_F(SupervisorTest, ArmEnablesDrivesAtZeroVelocity) {

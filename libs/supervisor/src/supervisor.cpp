@@ -369,10 +369,14 @@ void Supervisor::stepActive(const Inputs& in, bool press_edge, ModeRequest reque
     moving(in, out);
     return;
   }
-  // armed or hold: nothing moves until a mode is asked for with the dead-man held.
+  // armed or hold: nothing moves until a mode is asked for with the dead-man held. In armed,
+  // the mode asked for in idle (which armed the drives) counts as soon as the dead-man is held;
+  // in hold, only a new request or a fresh press counts, so that a stop is never undone by
+  // the cause merely going away.
   if (requested != State::kIdle) pending_mode_ = requested;
   const bool asked = (requested != State::kIdle && in.dead_man) ||
-                     (press_edge && pending_mode_ != State::kIdle);
+                     (press_edge && pending_mode_ != State::kIdle) ||
+                     (state_ == State::kArmed && in.dead_man && pending_mode_ != State::kIdle);
   if (!asked) return;
   const State target = requested != State::kIdle ? requested : pending_mode_;
   if (Cause c = entryBlocker(in, target)) {
@@ -414,7 +418,10 @@ Command Supervisor::step(const Inputs& in) {
       stepLatched(in, request, out);
       break;
     case State::kIdle:
-      if (request == ModeRequest::kArm) {
+      // Asking for teleop or auto in idle arms first; the mode follows once the drives are
+      // enabled and the dead-man is held.
+      if (request == ModeRequest::kArm || request == ModeRequest::kTeleop ||
+          request == ModeRequest::kAuto) {
         Cause c = latchingCause(in);
         if (!c && stale(in.has_force, in.force_age_us, limits_.force_timeout_us))
           c = std::make_pair(Reason::kForceStale, ageText("force reading", in.has_force,
@@ -429,7 +436,9 @@ Command Supervisor::step(const Inputs& in) {
           out.refused_text = c->second;
         } else {
           out.action = AxesAction::kEnable;
-          pending_mode_ = State::kIdle;
+          pending_mode_ = request == ModeRequest::kTeleop ? State::kTeleop
+                          : request == ModeRequest::kAuto ? State::kAuto
+                                                          : State::kIdle;
           transitionTo(State::kArmed, Reason::kArmRequested, "operator arm", in.now_utime, out);
         }
       }
