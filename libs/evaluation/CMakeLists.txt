@@ -7,7 +7,8 @@ add_library(endoservo_evaluation
   src/metrics.cpp
   src/sequence.cpp
   src/plots.cpp
-  src/synthetic.cpp)
+  src/synthetic.cpp
+  src/run.cpp)
 add_library(endoservo::evaluation ALIAS endoservo_evaluation)
 target_include_directories(endoservo_evaluation PUBLIC include)
 target_link_libraries(endoservo_evaluation

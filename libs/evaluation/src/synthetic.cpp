@@ -128,6 +128,16 @@ void SyntheticSequence::render(int i, cv::Mat& frame) const {
   }
 }
 
+bool SyntheticFrames::next(cv::Mat& frame) {
+  if (next_index_ >= sequence_.frameCount()) return false;
+  sequence_.render(next_index_++, frame);
+  return true;
+}
+
+std::string SyntheticFrames::currentName() const {
+  return "synthetic frame " + std::to_string(std::max(next_index_, 1));
+}
+
 void writeSequenceFolder(const SyntheticSequence& sequence, const fs::path& folder) {
   std::error_code ec;
   fs::create_directories(folder / "img", ec);

@@ -8,9 +8,11 @@
 // the noise: a benchmark can loop over a few pre-rendered frames without a jump.
 #include <cstdint>
 #include <filesystem>
+#include <string>
 
 #include <opencv2/core.hpp>
 
+#include "endoservo/evaluation/sequence.hpp"
 #include "endoservo/tracking/types.hpp"
 
 namespace endoservo::evaluation {
@@ -50,6 +52,20 @@ class SyntheticSequence {
   cv::Mat texture_;     ///< the target's texture at a fixed resolution
   double path_half_width_px_ = 0.0;
   double path_half_height_px_ = 0.0;
+};
+
+/// The frames of a synthetic sequence as a FrameSource (rendered on demand). The sequence must
+/// outlive it.
+class SyntheticFrames : public FrameSource {
+ public:
+  explicit SyntheticFrames(const SyntheticSequence& sequence) : sequence_(sequence) {}
+  bool next(cv::Mat& frame) override;
+  int frameCount() const override { return sequence_.frameCount(); }
+  std::string currentName() const override;
+
+ private:
+  const SyntheticSequence& sequence_;
+  int next_index_ = 0;
 };
 
 /// Writes the sequence as a sequence folder: `folder/img/0001.png ...` and
