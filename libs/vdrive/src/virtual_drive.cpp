@@ -1,0 +1,989 @@
+#include "endoservo/vdrive/virtual_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "endoservo/can/error.hpp"
+#include "endoservo/canopen/cia402.hpp"
+#include "endoservo/canopen/emcy.hpp"
+#include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/objects.hpp"
+#include "endoservo/canopen/sdo.hpp"
+#include "endoservo/vdrive/error.hpp"
+
+namespace endoservo::vdrive {
+
+namespace od = canopen::od;
+namespace cob = canopen::cob;
+namespace abort_code = canopen::sdo_abort;
+namespace emcy_code = canopen::emcy_code;
+namespace sw = canopen::cia402::statusword;
+using canopen::NmtState;
+
+namespace {
+
+// CiA 301 objects not named in canopen/objects.hpp (the master never touches them).
+constexpr uint16_t kCobIdSync = 0x1005;
+constexpr uint16_t kCobIdEmcy = 0x1014;
+// CiA 402 objects of the drive that the master does not use.
+constexpr uint16_t kAbortConnectionOptionCode = 0x6007;
+constexpr uint16_t kMaxProfileVelocity = 0x607F;
+constexpr uint16_t kDigitalInputs = 0x60FD;
+constexpr uint16_t kSupportedDriveModes = 0x6502;
+constexpr uint32_t kSupportedModeProfileVelocity = 1u << 2;  // 0x6502 bit 2: pv
+constexpr int8_t kNoModeAssigned = 0;
+
+// Error register (0x1001) bits, CiA 301.
+constexpr uint8_t kErrorRegisterGeneric = 0x01;
+constexpr uint8_t kErrorRegisterCurrent = 0x02;
+constexpr uint8_t kErrorRegisterCommunication = 0x10;
+constexpr uint8_t kErrorRegisterDeviceProfile = 0x20;
+
+// PDO COB-ID bits (CiA 301): 31 invalid, 30 no RTR, 29 29-bit id; 11-bit ids use bits 0-10.
+constexpr uint32_t kCobId29BitFrame = 1u << 29;
+constexpr uint32_t kCobIdReservedBits = 0x1FFFF800u;
+constexpr uint32_t kCobIdMask11 = 0x7FFu;
+constexpr uint8_t kMaxMappedObjects = 8;  // CiA 301: at most 8 entries (64 bits) per PDO
+constexpr uint8_t kTransmissionSyncMax = 240;  // 1..240: every n-th SYNC
+constexpr uint8_t kTransmissionAsyncManufacturer = 0xFE;
+
+/// |actual velocity| at or below this is "speed 0" (statusword bit 12) and "target reached"
+/// tolerance (bit 10), inc/s: one microstep per second, below anything the master commands.
+constexpr double kVelocityWindow_inc_s = 1.0;
+
+std::string hex(uint32_t v, int digits) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%0*X", digits, v);
+  return buf;
+}
+
+std::string objectName(uint16_t index, uint8_t subindex) {
+  return hex(index, 4) + ":" + std::to_string(subindex);
+}
+
+}  // namespace
+
+const char* toString(InjectedFault f) {
+  switch (f) {
+    case InjectedFault::kOvercurrent: return "overcurrent";
+    case InjectedFault::kMissedHeartbeat: return "missed-heartbeat";
+    case InjectedFault::kStall: return "stall";
+    case InjectedFault::kSilent: return "silent";
+  }
+  return "?";
+}
+
+InjectedFault injectedFaultFromString(const std::string& name) {
+  for (InjectedFault f : {InjectedFault::kOvercurrent, InjectedFault::kMissedHeartbeat,
+                          InjectedFault::kStall, InjectedFault::kSilent})
+    if (name == toString(f)) return f;
+  throw VdriveError("unknown fault '" + name +
+                    "' (use overcurrent, missed-heartbeat, stall or silent)");
+}
+
+VirtualDrive::VirtualDrive(can::Bus& bus, DriveConfig config)
+    : bus_(bus), config_(std::move(config)) {
+  if (!canopen::isValidNodeId(config_.node_id))
+    throw VdriveError("vdrive: node id " + std::to_string(config_.node_id) +
+                      " is outside 1..127");
+  if (config_.profile_acceleration_inc_s2 == 0 || config_.quick_stop_deceleration_inc_s2 == 0)
+    throw VdriveError("vdrive node " + std::to_string(config_.node_id) +
+                      ": accelerations must be > 0 inc/s^2");
+  if (!isSupportedQuickStopOption(static_cast<int16_t>(config_.quick_stop_option)))
+    throw VdriveError("vdrive node " + std::to_string(config_.node_id) +
+                      ": unsupported quick stop option code");
+  motion_.position_inc = config_.initial_position_inc;
+  pdos_ = {
+      PdoSlot{od::kRpdo1Communication, od::kRpdo1Mapping, true, {}, false, 0, 0, {}},
+      PdoSlot{od::kTpdo1Communication, od::kTpdo1Mapping, false, {}, false, 0, 0, {}},
+      PdoSlot{od::kTpdo2Communication, od::kTpdo2Mapping, false, {}, false, 0, 0, {}},
+  };
+  buildObjectDictionary();
+  installValidators();
+}
+
+// ---------------------------------------------------------------- object dictionary
+
+void VirtualDrive::buildObjectDictionary() {
+  using T = DataType;
+  using A = Access;
+  const uint8_t n = config_.node_id;
+  auto add = [this](uint16_t index, uint8_t sub, const char* name, T type, A access,
+                    bool mappable, uint32_t default_raw, int64_t lo = INT64_MIN,
+                    int64_t hi = INT64_MAX) {
+    ObjectEntry e;
+    e.index = index;
+    e.subindex = sub;
+    e.name = name;
+    e.type = type;
+    e.access = access;
+    e.pdo_mappable = mappable;
+    e.default_raw = default_raw;
+    e.min_value = lo;
+    e.max_value = hi;
+    od_.add(std::move(e));
+  };
+  // ---- CiA 301 communication profile
+  add(od::kDeviceType, 0, "device type", T::kUnsigned32, A::kConst, false, config_.device_type);
+  add(od::kErrorRegister, 0, "error register", T::kUnsigned8, A::kReadOnly, true, 0);
+  add(kCobIdSync, 0, "COB-ID SYNC", T::kUnsigned32, A::kReadWrite, false, cob::kSync);
+  add(kCobIdEmcy, 0, "COB-ID EMCY", T::kUnsigned32, A::kReadOnly, false, cob::emcy(n));
+  add(od::kConsumerHeartbeatTime, 0, "consumer heartbeat entries", T::kUnsigned8, A::kConst,
+      false, 1);
+  add(od::kConsumerHeartbeatTime, 1, "consumer heartbeat time", T::kUnsigned32, A::kReadWrite,
+      false, 0);
+  add(od::kProducerHeartbeatTime, 0, "producer heartbeat time", T::kUnsigned16, A::kReadWrite,
+      false, config_.producer_heartbeat_ms);
+  add(od::kIdentity, 0, "identity entries", T::kUnsigned8, A::kConst, false, 4);
+  add(od::kIdentity, 1, "vendor id", T::kUnsigned32, A::kConst, false, config_.vendor_id);
+  add(od::kIdentity, 2, "product code", T::kUnsigned32, A::kConst, false, config_.product_code);
+  add(od::kIdentity, 3, "revision", T::kUnsigned32, A::kConst, false, config_.revision);
+  add(od::kIdentity, 4, "serial number", T::kUnsigned32, A::kConst, false,
+      config_.serial_number ? config_.serial_number : n);
+
+  // PDOs, with the mapping the master in libs/canopen sets up (so a master that relies on the
+  // defaults sees the same data).
+  const uint8_t async = od::kTransmissionAsyncProfile;
+  add(od::kRpdo1Communication, 0, "RPDO1 highest sub", T::kUnsigned8, A::kConst, false, 2);
+  add(od::kRpdo1Communication, 1, "RPDO1 COB-ID", T::kUnsigned32, A::kReadWrite, false, cob::rpdo1(n));
+  add(od::kRpdo1Communication, 2, "RPDO1 transmission type", T::kUnsigned8, A::kReadWrite, false, async);
+  add(od::kRpdo1Mapping, 0, "RPDO1 mapped objects", T::kUnsigned8, A::kReadWrite, false, 2, 0,
+      kMaxMappedObjects);
+  const uint32_t rpdo1_defaults[] = {od::mappingEntry(od::kControlword, 0, 16),
+                                     od::mappingEntry(od::kTargetVelocity, 0, 32)};
+  const uint32_t tpdo1_defaults[] = {od::mappingEntry(od::kStatusword, 0, 16)};
+  const uint32_t tpdo2_defaults[] = {od::mappingEntry(od::kPositionActual, 0, 32),
+                                     od::mappingEntry(od::kVelocityActual, 0, 32)};
+  auto addMapping = [&](uint16_t index, const char* name, const uint32_t* defaults, size_t count) {
+    for (uint8_t sub = 1; sub <= kMaxMappedObjects; ++sub)
+      add(index, sub, name, T::kUnsigned32, A::kReadWrite, false,
+          sub <= count ? defaults[sub - 1] : 0);
+  };
+  addMapping(od::kRpdo1Mapping, "RPDO1 mapping", rpdo1_defaults, 2);
+
+  auto addTpdo = [&](uint16_t comm, uint16_t map, const char* label, uint32_t cob_id,
+                     uint16_t inhibit_100us, const uint32_t* defaults, uint8_t count) {
+    add(comm, 0, label, T::kUnsigned8, A::kConst, false, 5);
+    add(comm, 1, label, T::kUnsigned32, A::kReadWrite, false, cob_id);
+    add(comm, 2, label, T::kUnsigned8, A::kReadWrite, false, async);
+    add(comm, 3, label, T::kUnsigned16, A::kReadWrite, false, inhibit_100us);
+    add(comm, 5, label, T::kUnsigned16, A::kReadWrite, false, 0);
+    add(map, 0, label, T::kUnsigned8, A::kReadWrite, false, count, 0, kMaxMappedObjects);
+    addMapping(map, label, defaults, count);
+  };
+  addTpdo(od::kTpdo1Communication, od::kTpdo1Mapping, "TPDO1", cob::tpdo1(n), 0, tpdo1_defaults, 1);
+  addTpdo(od::kTpdo2Communication, od::kTpdo2Mapping, "TPDO2", cob::tpdo2(n),
+          config_.tpdo2_inhibit_100us, tpdo2_defaults, 2);
+
+  // ---- manufacturer-specific
+  add(od_sim::kSendFailures, 0, "frames not sent", T::kUnsigned32, A::kReadOnly, true, 0);
+
+  // ---- CiA 402 drive profile
+  add(kAbortConnectionOptionCode, 0, "abort connection option code", T::kInteger16,
+      A::kReadWrite, false, static_cast<uint16_t>(config_.abort_connection_option), 0, 3);
+  add(od::kErrorCode, 0, "error code", T::kUnsigned16, A::kReadOnly, true, 0);
+  add(od::kControlword, 0, "controlword", T::kUnsigned16, A::kReadWrite, true, 0);
+  add(od::kStatusword, 0, "statusword", T::kUnsigned16, A::kReadOnly, true, 0);
+  add(od::kQuickStopOptionCode, 0, "quick stop option code", T::kInteger16, A::kReadWrite,
+      false, static_cast<uint16_t>(config_.quick_stop_option));
+  add(od::kModesOfOperation, 0, "modes of operation", T::kInteger8, A::kReadWrite, true,
+      static_cast<uint8_t>(kNoModeAssigned));
+  add(od::kModesOfOperationDisplay, 0, "modes of operation display", T::kInteger8,
+      A::kReadOnly, true, static_cast<uint8_t>(kNoModeAssigned));
+  add(od::kPositionActual, 0, "position actual value", T::kInteger32, A::kReadOnly, true, 0);
+  add(od::kVelocityActual, 0, "velocity actual value", T::kInteger32, A::kReadOnly, true, 0);
+  add(kMaxProfileVelocity, 0, "max profile velocity", T::kUnsigned32, A::kReadWrite, true,
+      config_.max_profile_velocity_inc_s);
+  add(od::kProfileAcceleration, 0, "profile acceleration", T::kUnsigned32, A::kReadWrite, true,
+      config_.profile_acceleration_inc_s2, 1);
+  add(od::kProfileDeceleration, 0, "profile deceleration", T::kUnsigned32, A::kReadWrite, true,
+      config_.profile_acceleration_inc_s2, 1);
+  add(od::kQuickStopDeceleration, 0, "quick stop deceleration", T::kUnsigned32, A::kReadWrite,
+      true, config_.quick_stop_deceleration_inc_s2, 1);
+  add(kDigitalInputs, 0, "digital inputs", T::kUnsigned32, A::kReadOnly, true, 0);
+  add(od::kDigitalOutputs, 0, "digital outputs entries", T::kUnsigned8, A::kConst, false, 2);
+  add(od::kDigitalOutputs, od::kDigitalOutputsPhysicalSub, "physical outputs", T::kUnsigned32,
+      A::kReadWrite, true, 0);
+  // Every output enabled by default, so a master that only writes the outputs switches them.
+  add(od::kDigitalOutputs, od::kDigitalOutputsMaskSub, "digital outputs bit mask",
+      T::kUnsigned32, A::kReadWrite, true, 0xFFFFFFFFu);
+  add(od::kTargetVelocity, 0, "target velocity", T::kInteger32, A::kReadWrite, true, 0);
+  add(kSupportedDriveModes, 0, "supported drive modes", T::kUnsigned32, A::kConst, false,
+      kSupportedModeProfileVelocity);
+}
+
+void VirtualDrive::installValidators() {
+  od_.setValidator(od::kModesOfOperation, 0, [](uint32_t raw) -> uint32_t {
+    const auto mode = static_cast<int8_t>(raw & 0xFF);
+    return (mode == od::kProfileVelocityMode || mode == kNoModeAssigned) ? 0
+                                                                         : abort_code::kInvalidValue;
+  });
+  od_.setValidator(od::kQuickStopOptionCode, 0, [](uint32_t raw) -> uint32_t {
+    return isSupportedQuickStopOption(static_cast<int16_t>(raw & 0xFFFF)) ? 0
+                                                                          : abort_code::kInvalidValue;
+  });
+  od_.setValidator(od::kConsumerHeartbeatTime, 1, [](uint32_t raw) -> uint32_t {
+    const uint32_t node = (raw >> 16) & 0xFF;
+    if ((raw >> 24) != 0 || node > canopen::kMaxNodeId) return abort_code::kInvalidValue;
+    return 0;
+  });
+  od_.setValidator(kCobIdSync, 0, [](uint32_t raw) -> uint32_t {
+    return (raw & (kCobId29BitFrame | kCobIdReservedBits)) ? abort_code::kInvalidValue : 0;
+  });
+  for (std::size_t i = 0; i < pdos_.size(); ++i) {
+    od_.setValidator(pdos_[i].communication_index, 1, [this, i](uint32_t raw) {
+      return validatePdoCobId(pdos_[i], raw);
+    });
+    const bool receive = pdos_[i].receive;
+    od_.setValidator(pdos_[i].communication_index, 2, [receive](uint32_t raw) -> uint32_t {
+      const auto type = static_cast<uint8_t>(raw);
+      if (type <= kTransmissionSyncMax || type == kTransmissionAsyncManufacturer ||
+          type == od::kTransmissionAsyncProfile)
+        return 0;
+      (void)receive;  // 241..253 are reserved or RTR-only: not supported in either direction
+      return abort_code::kInvalidValue;
+    });
+    for (uint8_t sub = 0; sub <= kMaxMappedObjects; ++sub)
+      od_.setValidator(pdos_[i].mapping_index, sub, [this, i, sub](uint32_t raw) {
+        return validateMapping(pdos_[i], sub, raw);
+      });
+  }
+}
+
+uint32_t VirtualDrive::validatePdoCobId(const PdoSlot& pdo, uint32_t raw) const {
+  if (raw & (kCobId29BitFrame | kCobIdReservedBits)) return abort_code::kInvalidValue;
+  const uint32_t present = od_.raw(pdo.communication_index, 1);
+  const bool present_valid = !(present & od::kPdoCobIdInvalidBit);
+  const bool new_valid = !(raw & od::kPdoCobIdInvalidBit);
+  // CiA 301: the identifier of a valid PDO cannot change; switch it off first.
+  if (present_valid && new_valid && (present & kCobIdMask11) != (raw & kCobIdMask11))
+    return abort_code::kInvalidValue;
+  return 0;
+}
+
+uint32_t VirtualDrive::validateMapping(const PdoSlot& pdo, uint8_t subindex, uint32_t raw) const {
+  const bool pdo_valid = !(od_.raw(pdo.communication_index, 1) & od::kPdoCobIdInvalidBit);
+  const auto count = static_cast<uint8_t>(od_.raw(pdo.mapping_index, 0));
+  auto entryOk = [&](uint32_t entry) -> bool {
+    const auto index = static_cast<uint16_t>(entry >> 16);
+    const auto sub = static_cast<uint8_t>((entry >> 8) & 0xFF);
+    const auto bits = static_cast<uint8_t>(entry & 0xFF);
+    const ObjectEntry* e = od_.find(index, sub);
+    if (!e || !e->pdo_mappable || bits != 8 * sizeOf(e->type)) return false;
+    if (pdo.receive) return e->access == Access::kReadWrite || e->access == Access::kWriteOnly;
+    return e->access != Access::kWriteOnly;
+  };
+  if (subindex == 0) {
+    // CiA 301 mapping procedure: the PDO is switched off while its mapping changes.
+    if (pdo_valid) return abort_code::kDeviceState;
+    unsigned bits = 0;
+    for (uint8_t s = 1; s <= raw; ++s) {
+      const uint32_t entry = od_.raw(pdo.mapping_index, s);
+      if (!entryOk(entry)) return abort_code::kCannotMap;
+      bits += entry & 0xFF;
+    }
+    return bits > 64 ? abort_code::kPdoLengthExceeded : 0;
+  }
+  // Entries change only while the mapping is disabled (sub 0 = 0).
+  if (count != 0) return abort_code::kDeviceState;
+  if (raw != 0 && !entryOk(raw)) return abort_code::kCannotMap;
+  return 0;
+}
+
+uint8_t VirtualDrive::mappedBytes(const PdoSlot& pdo, uint8_t count) const {
+  unsigned bits = 0;
+  for (uint8_t s = 1; s <= count && s <= kMaxMappedObjects; ++s)
+    bits += od_.raw(pdo.mapping_index, s) & 0xFF;
+  return static_cast<uint8_t>(bits / 8);
+}
+
+std::optional<std::vector<uint8_t>> VirtualDrive::buildPayload(const PdoSlot& pdo) const {
+  std::vector<uint8_t> bytes;
+  const auto count = static_cast<uint8_t>(od_.raw(pdo.mapping_index, 0));
+  for (uint8_t s = 1; s <= count && s <= kMaxMappedObjects; ++s) {
+    const uint32_t entry = od_.raw(pdo.mapping_index, s);
+    const ObjectEntry* e = od_.find(static_cast<uint16_t>(entry >> 16),
+                                    static_cast<uint8_t>((entry >> 8) & 0xFF));
+    if (!e) return std::nullopt;  // cannot happen: mappings are validated when written
+    for (uint8_t b = 0; b < sizeOf(e->type); ++b) bytes.push_back(static_cast<uint8_t>(e->raw >> (8 * b)));
+  }
+  if (bytes.size() > 8) return std::nullopt;
+  return bytes;
+}
+
+// ---------------------------------------------------------------- public entry points
+
+void VirtualDrive::powerOn(int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!powered_) powerOnLocked(now);
+}
+
+void VirtualDrive::poll(int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!powered_) powerOnLocked(now);
+  for (;;) {
+    std::optional<can::Frame> frame;
+    try {
+      frame = bus_.receive(std::chrono::microseconds(0));
+    } catch (const can::Error& e) {
+      if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+        spdlog::warn("vdrive node {}: receive failed ({}x): {}", config_.node_id, n, e.what());
+      break;
+    }
+    if (!frame) break;
+    handleFrameLocked(*frame, now);
+  }
+  advanceLocked(now);
+}
+
+void VirtualDrive::handleFrame(const can::Frame& frame, int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!powered_) powerOnLocked(now);
+  handleFrameLocked(frame, now);
+}
+
+void VirtualDrive::advance(int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!powered_) powerOnLocked(now);
+  advanceLocked(now);
+}
+
+void VirtualDrive::inject(InjectedFault fault, int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!powered_) powerOnLocked(now);
+  advanceLocked(now);
+  emit(now, std::string("fault injected: ") + toString(fault));
+  switch (fault) {
+    case InjectedFault::kOvercurrent:
+      raiseFault(emcy_code::kOvercurrent, kErrorRegisterCurrent, "overcurrent (injected)", now);
+      break;
+    case InjectedFault::kMissedHeartbeat:
+      heartbeat_suppressed_ = true;
+      break;
+    case InjectedFault::kStall:
+      stalled_ = true;
+      break;
+    case InjectedFault::kSilent:
+      silent_ = true;
+      break;
+  }
+  updateProcessValues();
+}
+
+void VirtualDrive::clear(InjectedFault fault, int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!powered_) powerOnLocked(now);
+  advanceLocked(now);
+  emit(now, std::string("fault cleared: ") + toString(fault));
+  switch (fault) {
+    case InjectedFault::kOvercurrent: break;  // one-shot: a fault reset is what clears it
+    case InjectedFault::kMissedHeartbeat:
+      heartbeat_suppressed_ = false;
+      break;
+    case InjectedFault::kStall:
+      stalled_ = false;
+      break;
+    case InjectedFault::kSilent:
+      silent_ = false;
+      break;
+  }
+}
+
+DriveStatus VirtualDrive::status() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  DriveStatus s;
+  s.node_id = config_.node_id;
+  s.powered = powered_;
+  s.nmt_state = nmt_state_;
+  s.power_state = power_.state();
+  s.statusword = static_cast<uint16_t>(od_.raw(od::kStatusword));
+  s.controlword = static_cast<uint16_t>(od_.raw(od::kControlword));
+  s.mode_of_operation = static_cast<int8_t>(od_.integer(od::kModesOfOperationDisplay));
+  s.position_inc = motion_.position_inc;
+  s.velocity_inc_s = motion_.velocity_inc_s;
+  s.target_velocity_inc_s = static_cast<int32_t>(od_.integer(od::kTargetVelocity));
+  s.digital_outputs = od_.raw(od::kDigitalOutputs, od::kDigitalOutputsPhysicalSub) &
+                      od_.raw(od::kDigitalOutputs, od::kDigitalOutputsMaskSub);
+  s.error_code = static_cast<uint16_t>(od_.raw(od::kErrorCode));
+  s.error_register = static_cast<uint8_t>(od_.raw(od::kErrorRegister));
+  s.terminal_heartbeat_lost = consumer_timed_out_;
+  s.stalled = stalled_;
+  s.silent = silent_;
+  s.heartbeat_suppressed = heartbeat_suppressed_;
+  s.frames_received = frames_received_;
+  s.frames_sent = frames_sent_;
+  s.send_failures = send_failures_;
+  s.emcy_sent = emcy_sent_;
+  return s;
+}
+
+std::optional<uint32_t> VirtualDrive::readObject(uint16_t index, uint8_t subindex) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const ObjectEntry* e = od_.find(index, subindex);
+  if (!e) return std::nullopt;
+  return e->raw;
+}
+
+void VirtualDrive::setEventListener(std::function<void(const DriveEvent&)> listener) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  listener_ = std::move(listener);
+}
+
+// ---------------------------------------------------------------- life cycle, NMT
+
+void VirtualDrive::powerOnLocked(int64_t now) {
+  powered_ = true;
+  now_utime_ = now;
+  last_motion_utime_ = now;
+  emit(now, "power on");
+  boot(now, true);
+}
+
+void VirtualDrive::boot(int64_t now, bool reset_application) {
+  if (reset_application) {
+    od_.resetToDefaults(0x1000, 0xFFFF);
+    const DriveState before = power_.state();
+    power_.initialise();  // 0 and 1: not ready to switch on -> switch on disabled
+    if (before != power_.state()) setPowerStateChanged(before, "initialisation", now);
+    motion_.velocity_inc_s = 0.0;  // the drive restarted: the motor is not driven
+    fault_register_bits_ = 0;
+  } else {
+    od_.resetToDefaults(0x1000, 0x1FFF);
+  }
+  consumer_armed_ = false;
+  consumer_timed_out_ = false;
+  for (PdoSlot& p : pdos_) {
+    p.last_payload.clear();
+    p.sent_once = false;
+    p.sync_count = 0;
+    p.pending.reset();
+  }
+  updateErrorRegister(now, false);
+  updateProcessValues();
+  nmt_state_ = NmtState::kBootUp;
+  send(canopen::encodeHeartbeat(config_.node_id, NmtState::kBootUp), now);
+  emit(now, "boot-up sent");
+  setNmtState(NmtState::kPreOperational, now);
+  const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
+  next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
+}
+
+void VirtualDrive::setNmtState(NmtState s, int64_t now) {
+  if (s == nmt_state_) return;
+  emit(now, std::string("NMT ") + canopen::toString(nmt_state_) + " -> " + canopen::toString(s));
+  const bool leaving_operational = nmt_state_ == NmtState::kOperational;
+  nmt_state_ = s;
+  if (s == NmtState::kOperational) {
+    for (PdoSlot& p : pdos_) {
+      p.sent_once = false;  // event-driven TPDOs go out at once
+      p.sync_count = 0;
+    }
+  }
+  if (leaving_operational) {
+    for (PdoSlot& p : pdos_) p.pending.reset();
+    reactToLostConnection(emcy_code::kCommunication, "NMT left operational", now);
+  }
+}
+
+void VirtualDrive::handleNmt(const can::Frame& frame, int64_t now) {
+  canopen::NmtFrame nmt;
+  try {
+    nmt = canopen::decodeNmt(frame);
+  } catch (const canopen::Error& e) {
+    if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+      spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", config_.node_id, n,
+                   e.what());
+    return;
+  }
+  if (nmt.node != canopen::kNmtAllNodes && nmt.node != config_.node_id) return;
+  emit(now, std::string("NMT command: ") + canopen::toString(nmt.command));
+  switch (nmt.command) {
+    case canopen::NmtCommand::kStart:
+      setNmtState(NmtState::kOperational, now);
+      break;
+    case canopen::NmtCommand::kStop:
+      setNmtState(NmtState::kStopped, now);
+      break;
+    case canopen::NmtCommand::kEnterPreOperational:
+      setNmtState(NmtState::kPreOperational, now);
+      break;
+    case canopen::NmtCommand::kResetNode:
+      if (inOperational()) reactToLostConnection(emcy_code::kCommunication, "NMT reset node", now);
+      boot(now, true);
+      break;
+    case canopen::NmtCommand::kResetCommunication:
+      if (inOperational())
+        reactToLostConnection(emcy_code::kCommunication, "NMT reset communication", now);
+      boot(now, false);
+      break;
+  }
+}
+
+// ---------------------------------------------------------------- frame dispatch
+
+void VirtualDrive::handleFrameLocked(const can::Frame& frame, int64_t now) {
+  advanceLocked(now);
+  now = now_utime_;
+  ++frames_received_;
+  if (silent_) return;  // the transceiver is dead: the controller hears nothing
+  if (frame.error || frame.remote || frame.extended) return;  // not for a CANopen slave
+  const uint32_t sync_cob = od_.raw(kCobIdSync) & kCobIdMask11;
+  if (frame.id == cob::kNmt) {
+    handleNmt(frame, now);
+  } else if (frame.id == sync_cob) {
+    handleSync(frame, now);
+  } else if (frame.id == cob::sdoRequest(config_.node_id)) {
+    if (nmt_state_ != NmtState::kStopped) handleSdo(frame, now);
+  } else if (frame.id > cob::kHeartbeatBase && frame.id <= cob::kHeartbeatBase + canopen::kMaxNodeId) {
+    handleHeartbeat(frame, now);
+  } else {
+    handleRpdo(frame, now);
+  }
+}
+
+void VirtualDrive::handleHeartbeat(const can::Frame& frame, int64_t now) {
+  const uint32_t entry = od_.raw(od::kConsumerHeartbeatTime, 1);
+  const uint32_t watched = (entry >> 16) & 0xFF;
+  if (watched == 0 || frame.id != cob::heartbeat(static_cast<canopen::NodeId>(watched))) return;
+  try {
+    canopen::decodeHeartbeat(frame);
+  } catch (const canopen::Error& e) {
+    if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+      spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", config_.node_id, n,
+                   e.what());
+    return;
+  }
+  last_terminal_heartbeat_utime_ = now;
+  if (!consumer_armed_) {
+    consumer_armed_ = true;
+    emit(now, "heartbeat consumer started (node " + std::to_string(watched) + ")");
+  }
+  if (consumer_timed_out_) {
+    consumer_timed_out_ = false;
+    emit(now, "heartbeat of node " + std::to_string(watched) + " is back");
+    updateErrorRegister(now, true);
+  }
+}
+
+void VirtualDrive::handleSync(const can::Frame& frame, int64_t now) {
+  if (frame.dlc > 1 || !inOperational()) return;  // SYNC carries nothing or a 1-byte counter
+  for (PdoSlot& p : pdos_) {
+    if (p.receive && p.pending) {
+      const can::Frame data = *p.pending;
+      p.pending.reset();
+      applyRpdoData(data, now);
+    }
+  }
+  updateProcessValues();
+  produceTpdos(now, true);
+}
+
+void VirtualDrive::handleRpdo(const can::Frame& frame, int64_t now) {
+  if (!inOperational()) return;
+  for (PdoSlot& p : pdos_) {
+    if (!p.receive) continue;
+    const uint32_t cob_id = od_.raw(p.communication_index, 1);
+    if ((cob_id & od::kPdoCobIdInvalidBit) || (cob_id & kCobIdMask11) != frame.id) continue;
+    const auto count = static_cast<uint8_t>(od_.raw(p.mapping_index, 0));
+    const uint8_t expected = mappedBytes(p, count);
+    if (frame.dlc != expected) {
+      // CiA 301: a PDO of the wrong length is not processed and reported by EMCY 0x8210. The
+      // report is rate-limited so that a flood of bad frames does not flood the bus in turn.
+      if (const uint64_t n = pdo_length_emcy_.countAndCheck(now)) {
+        emit(now, "RPDO " + hex(frame.id, 3) + " with " + std::to_string(frame.dlc) +
+                      " bytes ignored (mapping has " + std::to_string(expected) + "), " +
+                      std::to_string(n) + " since last report");
+        sendEmcy(emcy_code::kPdoLength, now);
+      }
+      return;
+    }
+    const auto type = static_cast<uint8_t>(od_.raw(p.communication_index, 2));
+    if (type <= kTransmissionSyncMax)
+      p.pending = frame;  // synchronous: takes effect at the next SYNC
+    else
+      applyRpdoData(frame, now);
+    return;
+  }
+}
+
+void VirtualDrive::applyRpdoData(const can::Frame& frame, int64_t now) {
+  for (const PdoSlot& p : pdos_) {
+    if (!p.receive || (od_.raw(p.communication_index, 1) & kCobIdMask11) != frame.id) continue;
+    const auto count = static_cast<uint8_t>(od_.raw(p.mapping_index, 0));
+    unsigned offset = 0;
+    std::vector<std::pair<uint16_t, uint8_t>> written;
+    for (uint8_t s = 1; s <= count && s <= kMaxMappedObjects; ++s) {
+      const uint32_t entry = od_.raw(p.mapping_index, s);
+      const auto index = static_cast<uint16_t>(entry >> 16);
+      const auto sub = static_cast<uint8_t>((entry >> 8) & 0xFF);
+      const unsigned bytes = (entry & 0xFF) / 8;
+      uint32_t raw = 0;
+      for (unsigned b = 0; b < bytes && offset + b < 8; ++b)
+        raw |= uint32_t{frame.data[offset + b]} << (8 * b);
+      offset += bytes;
+      od_.setRaw(index, sub, raw);
+      written.emplace_back(index, sub);
+    }
+    for (const auto& [index, sub] : written) afterWrite(index, sub, now);
+    return;
+  }
+}
+
+// ---------------------------------------------------------------- SDO server
+
+void VirtualDrive::handleSdo(const can::Frame& frame, int64_t now) {
+  const canopen::NodeId n = config_.node_id;
+  canopen::SdoRequest req;
+  try {
+    req = canopen::decodeSdoRequest(frame);
+  } catch (const canopen::Error& e) {
+    // Not an expedited request we serve (segmented, unknown specifier): answer as a real
+    // server does, with "command specifier not valid", unless the frame is too short to name
+    // an object or is itself an abort.
+    if (frame.dlc == 8 && (frame.data[0] >> 5) != canopen::sdo::kCsAbort) {
+      const auto index = static_cast<uint16_t>(frame.data[1] | (frame.data[2] << 8));
+      send(canopen::encodeSdoAbort(n, index, frame.data[3], abort_code::kBadCommandSpecifier, true),
+           now);
+      emit(now, "SDO " + objectName(index, frame.data[3]) + " aborted: " +
+                    canopen::sdoAbortName(abort_code::kBadCommandSpecifier));
+    } else if (const uint64_t count = bad_frame_reports_.countAndCheck(now)) {
+      spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", n, count, e.what());
+    }
+    return;
+  }
+  switch (req.kind) {
+    case canopen::SdoRequest::Kind::kUpload: {
+      uint32_t raw = 0;
+      uint8_t size = 0;
+      if (const uint32_t code = od_.sdoRead(req.index, req.subindex, raw, size)) {
+        send(canopen::encodeSdoAbort(n, req.index, req.subindex, code, true), now);
+        emit(now, "SDO read " + objectName(req.index, req.subindex) + " aborted: " +
+                      canopen::sdoAbortName(code));
+        return;
+      }
+      send(canopen::encodeSdoUploadResponse(n, req.index, req.subindex, raw, size), now);
+      return;
+    }
+    case canopen::SdoRequest::Kind::kDownload: {
+      if (const uint32_t code = od_.sdoWrite(req.index, req.subindex, req.value, req.size)) {
+        send(canopen::encodeSdoAbort(n, req.index, req.subindex, code, true), now);
+        emit(now, "SDO write " + objectName(req.index, req.subindex) + " = " + hex(req.value, 8) +
+                      " aborted: " + canopen::sdoAbortName(code));
+        return;
+      }
+      send(canopen::encodeSdoDownloadResponse(n, req.index, req.subindex), now);
+      afterWrite(req.index, req.subindex, now);
+      return;
+    }
+    case canopen::SdoRequest::Kind::kAbort:
+      return;  // expedited transfers have no state to abandon
+  }
+}
+
+void VirtualDrive::afterWrite(uint16_t index, uint8_t subindex, int64_t now) {
+  if (index == od::kControlword) {
+    applyControlword(static_cast<uint16_t>(od_.raw(od::kControlword)), now);
+  } else if (index == od::kModesOfOperation) {
+    const auto mode = od_.raw(od::kModesOfOperation);
+    if (mode != od_.raw(od::kModesOfOperationDisplay)) {
+      od_.setRaw(od::kModesOfOperationDisplay, 0, mode);
+      emit(now, "mode of operation " + std::to_string(static_cast<int8_t>(mode)));
+    }
+  } else if (index == od::kConsumerHeartbeatTime) {
+    const uint32_t entry = od_.raw(od::kConsumerHeartbeatTime, 1);
+    consumer_armed_ = false;  // restarts with the next heartbeat of the (new) node
+    consumer_timed_out_ = false;
+    updateErrorRegister(now, true);
+    emit(now, "heartbeat consumer: node " + std::to_string((entry >> 16) & 0xFF) + ", " +
+                  std::to_string(entry & 0xFFFF) + " ms");
+  } else if (index == od::kProducerHeartbeatTime) {
+    const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
+    next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
+    emit(now, "heartbeat producer: " + std::to_string(period_ms) + " ms");
+  } else if (index == od::kDigitalOutputs) {
+    const uint32_t outputs = od_.raw(od::kDigitalOutputs, od::kDigitalOutputsPhysicalSub) &
+                             od_.raw(od::kDigitalOutputs, od::kDigitalOutputsMaskSub);
+    if (outputs != last_outputs_) {
+      emit(now, "digital outputs " + hex(last_outputs_, 8) + " -> " + hex(outputs, 8));
+      last_outputs_ = outputs;
+    }
+  } else {
+    for (PdoSlot& p : pdos_) {
+      if (index == p.communication_index || index == p.mapping_index) {
+        p.last_payload.clear();
+        p.sent_once = false;
+        p.pending.reset();
+      }
+    }
+  }
+  (void)subindex;
+}
+
+// ---------------------------------------------------------------- CiA 402
+
+QuickStopOption VirtualDrive::quickStopOption() const {
+  return static_cast<QuickStopOption>(static_cast<int16_t>(od_.integer(od::kQuickStopOptionCode)));
+}
+
+void VirtualDrive::applyControlword(uint16_t cw, int64_t now) {
+  const DriveState before = power_.state();
+  const bool changed = power_.applyControlword(cw, quickStopOption(), stalled_);
+  if (changed) {
+    setPowerStateChanged(before, "controlword " + hex(cw, 4), now);
+    if (before == DriveState::kFault) {
+      // Fault reset: the fault is gone (error code, register; EMCY "error reset").
+      od_.setRaw(od::kErrorCode, 0, 0);
+      fault_register_bits_ = 0;
+      updateErrorRegister(now, true);
+    }
+  } else if (before == DriveState::kFault && (cw & canopen::cia402::controlword::kFaultResetBit) &&
+             stalled_) {
+    if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+      emit(now, "fault reset refused: the motor is still stalled (" + std::to_string(n) + "x)");
+  }
+  updateProcessValues();
+}
+
+void VirtualDrive::setPowerStateChanged(DriveState before, const std::string& cause, int64_t now) {
+  emit(now, std::string("CiA 402 ") + canopen::cia402::toString(before) + " -> " +
+                canopen::cia402::toString(power_.state()) + " (" + cause + ")");
+}
+
+void VirtualDrive::reactToLostConnection(uint16_t code, const std::string& why, int64_t now) {
+  const DriveState before = power_.state();
+  const auto option = static_cast<AbortConnectionOption>(
+      static_cast<int16_t>(od_.integer(kAbortConnectionOptionCode)));
+  const bool driving = before == DriveState::kOperationEnabled ||
+                       before == DriveState::kQuickStopActive ||
+                       before == DriveState::kSwitchedOn || before == DriveState::kReadyToSwitchOn;
+  if (!driving) return;  // power stage off already: nothing to stop
+  switch (option) {
+    case AbortConnectionOption::kNoAction:
+      emit(now, why + ": 0x6007 = 0, no action");
+      return;
+    case AbortConnectionOption::kFault:
+      raiseFault(code, kErrorRegisterCommunication, why, now);
+      return;
+    case AbortConnectionOption::kDisableVoltage:
+      if (power_.forceDisableVoltage()) setPowerStateChanged(before, why + ", 0x6007 = 2", now);
+      return;
+    case AbortConnectionOption::kQuickStop:
+      if (power_.forceQuickStop(quickStopOption()))
+        setPowerStateChanged(before, why + ", 0x6007 = 3", now);
+      return;
+  }
+}
+
+void VirtualDrive::raiseFault(uint16_t code, uint8_t register_bits, const std::string& why,
+                              int64_t now) {
+  od_.setRaw(od::kErrorCode, 0, code);
+  fault_register_bits_ |= static_cast<uint8_t>(kErrorRegisterGeneric | register_bits);
+  updateErrorRegister(now, false);
+  emit(now, "fault " + hex(code, 4) + " (" + canopen::emcyCodeName(code) + "): " + why);
+  sendEmcy(code, now);
+  const DriveState before = power_.state();
+  if (power_.raiseFault()) setPowerStateChanged(before, "fault " + hex(code, 4), now);
+}
+
+void VirtualDrive::updateErrorRegister(int64_t now, bool report_reset) {
+  uint8_t reg = fault_register_bits_;
+  if (consumer_timed_out_) reg |= kErrorRegisterGeneric | kErrorRegisterCommunication;
+  const auto before = static_cast<uint8_t>(od_.raw(od::kErrorRegister));
+  od_.setRaw(od::kErrorRegister, 0, reg);
+  // CiA 301: when the last error has gone, an EMCY with code 0x0000 says so.
+  if (report_reset && before != 0 && reg == 0) sendEmcy(emcy_code::kNoError, now);
+}
+
+void VirtualDrive::sendEmcy(uint16_t code, int64_t now) {
+  if (nmt_state_ == NmtState::kStopped || nmt_state_ == NmtState::kBootUp) return;
+  canopen::Emergency e;
+  e.node = config_.node_id;
+  e.error_code = code;
+  e.error_register = static_cast<uint8_t>(od_.raw(od::kErrorRegister));
+  if (send(canopen::encodeEmcy(e), now)) ++emcy_sent_;
+}
+
+// ---------------------------------------------------------------- time-driven work
+
+void VirtualDrive::advanceLocked(int64_t now) {
+  if (now < now_utime_) now = now_utime_;  // a clock that went back: keep the last time
+  now_utime_ = now;
+  updateMotion(now);
+
+  const DriveState state = power_.state();
+  const bool halt = od_.raw(od::kControlword) & canopen::cia402::controlword::kHaltBit;
+  const bool pv = static_cast<int8_t>(od_.integer(od::kModesOfOperationDisplay)) ==
+                  od::kProfileVelocityMode;
+  if (stalled_ && state == DriveState::kOperationEnabled && pv && !halt &&
+      od_.integer(od::kTargetVelocity) != 0)
+    raiseFault(emcy_code::kMotorBlocked, kErrorRegisterDeviceProfile,
+               "motor stalled: commanded " + std::to_string(od_.integer(od::kTargetVelocity)) +
+                   " inc/s, position does not change",
+               now);
+  if (motion_.velocity_inc_s == 0.0) {
+    const DriveState before = power_.state();
+    if (power_.motorAtRest(quickStopOption())) setPowerStateChanged(before, "motor at rest", now);
+  }
+  checkHeartbeatConsumer(now);
+  updateProcessValues();
+  produceHeartbeat(now);
+  produceTpdos(now, false);
+}
+
+void VirtualDrive::updateMotion(int64_t now) {
+  const double dt_s = static_cast<double>(now - last_motion_utime_) * 1e-6;
+  last_motion_utime_ = now;
+  if (!(dt_s > 0.0)) return;
+  const QuickStopOption option = quickStopOption();
+  const auto accel = static_cast<double>(od_.raw(od::kProfileAcceleration));
+  const auto decel = static_cast<double>(od_.raw(od::kProfileDeceleration));
+  const auto quick = static_cast<double>(od_.raw(od::kQuickStopDeceleration));
+  double target = 0.0;
+  double rate = quick;
+  internal_limit_active_ = false;
+  switch (power_.ramp(option)) {
+    case Ramp::kFollowTarget: {
+      const bool halt = od_.raw(od::kControlword) & canopen::cia402::controlword::kHaltBit;
+      const bool pv = static_cast<int8_t>(od_.integer(od::kModesOfOperationDisplay)) ==
+                      od::kProfileVelocityMode;
+      if (pv && !halt) {
+        const auto limit = static_cast<double>(od_.raw(kMaxProfileVelocity));
+        const auto requested = static_cast<double>(od_.integer(od::kTargetVelocity));
+        target = std::clamp(requested, -limit, limit);
+        internal_limit_active_ = target != requested;
+      }
+      const double v = motion_.velocity_inc_s;
+      const bool speeding_up = std::abs(target) > std::abs(v) && (v == 0.0 || (v > 0) == (target > 0));
+      rate = speeding_up ? accel : decel;
+      break;
+    }
+    case Ramp::kProfileDeceleration:
+      rate = decel;
+      break;
+    case Ramp::kQuickStopDeceleration:
+      rate = quick;
+      break;
+  }
+  if (stalled_) {
+    motion_.velocity_inc_s = 0.0;  // the rotor does not turn: nothing to integrate
+    return;
+  }
+  motion_ = advanceMotion(motion_, target, rate, dt_s);
+}
+
+void VirtualDrive::updateProcessValues() {
+  uint16_t word = power_.stateBits() | sw::kRemote;
+  const double v = motion_.velocity_inc_s;
+  if (static_cast<int8_t>(od_.integer(od::kModesOfOperationDisplay)) == od::kProfileVelocityMode) {
+    const bool halt = od_.raw(od::kControlword) & canopen::cia402::controlword::kHaltBit;
+    double target = 0.0;
+    if (power_.state() == DriveState::kOperationEnabled && !halt) {
+      const auto limit = static_cast<double>(od_.raw(kMaxProfileVelocity));
+      target = std::clamp(static_cast<double>(od_.integer(od::kTargetVelocity)), -limit, limit);
+    }
+    if (std::abs(v - target) <= kVelocityWindow_inc_s) word |= sw::kTargetReached;
+    if (std::abs(v) <= kVelocityWindow_inc_s) word |= sw::kSpeedZero;
+    if (internal_limit_active_) word |= sw::kInternalLimitActive;
+  }
+  od_.setRaw(od::kStatusword, 0, word);
+  od_.setRaw(od::kPositionActual, 0, static_cast<uint32_t>(reportedPosition(motion_.position_inc)));
+  od_.setRaw(od::kVelocityActual, 0, static_cast<uint32_t>(reportedVelocity(v)));
+  od_.setRaw(od_sim::kSendFailures, 0, static_cast<uint32_t>(send_failures_));
+}
+
+void VirtualDrive::checkHeartbeatConsumer(int64_t now) {
+  const uint32_t entry = od_.raw(od::kConsumerHeartbeatTime, 1);
+  const uint32_t node = (entry >> 16) & 0xFF;
+  const int64_t time_ms = entry & 0xFFFF;
+  if (node == 0 || time_ms == 0 || !consumer_armed_ || consumer_timed_out_) return;
+  const int64_t silence_us = now - last_terminal_heartbeat_utime_;
+  if (silence_us <= time_ms * 1000) return;
+  consumer_timed_out_ = true;
+  const std::string why = "heartbeat of node " + std::to_string(node) + " lost (none for " +
+                          std::to_string(silence_us / 1000) + " ms, 0x1016 allows " +
+                          std::to_string(time_ms) + " ms)";
+  emit(now, why);
+  updateErrorRegister(now, false);
+  const auto option = static_cast<AbortConnectionOption>(
+      static_cast<int16_t>(od_.integer(kAbortConnectionOptionCode)));
+  // The fault reaction sends its own EMCY with this code; every other reaction reports here.
+  if (option != AbortConnectionOption::kFault || power_.state() == DriveState::kFault ||
+      power_.state() == DriveState::kSwitchOnDisabled)
+    sendEmcy(emcy_code::kHeartbeatError, now);
+  reactToLostConnection(emcy_code::kHeartbeatError, why, now);
+}
+
+void VirtualDrive::produceHeartbeat(int64_t now) {
+  const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
+  if (period_ms == 0 || now < next_heartbeat_utime_) return;
+  if (!heartbeat_suppressed_) send(canopen::encodeHeartbeat(config_.node_id, nmt_state_), now);
+  next_heartbeat_utime_ += int64_t{period_ms} * 1000;
+  if (next_heartbeat_utime_ <= now) next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
+}
+
+void VirtualDrive::produceTpdos(int64_t now, bool on_sync) {
+  if (!inOperational()) return;
+  for (PdoSlot& p : pdos_) {
+    if (p.receive) continue;
+    const uint32_t cob_id = od_.raw(p.communication_index, 1);
+    if (cob_id & od::kPdoCobIdInvalidBit) continue;
+    const auto type = static_cast<uint8_t>(od_.raw(p.communication_index, 2));
+    const auto payload = buildPayload(p);
+    if (!payload) continue;
+    const bool changed = !p.sent_once || *payload != p.last_payload;
+    bool due = false;
+    if (on_sync) {
+      if (type == 0) {
+        due = changed;  // acyclic synchronous: on the SYNC after a change
+      } else if (type <= kTransmissionSyncMax) {
+        due = ++p.sync_count >= type;
+        if (due) p.sync_count = 0;
+      }
+    } else if (type > kTransmissionSyncMax) {
+      const int64_t inhibit_us = int64_t{od_.raw(p.communication_index, 3)} * 100;
+      const int64_t event_us = int64_t{od_.raw(p.communication_index, 5)} * 1000;
+      const int64_t since_us = now - p.last_sent_utime;
+      if (changed && (!p.sent_once || since_us >= inhibit_us)) due = true;
+      if (event_us > 0 && p.sent_once && since_us >= event_us) due = true;
+    }
+    if (!due) continue;
+    can::Frame f;
+    f.id = cob_id & kCobIdMask11;
+    f.dlc = static_cast<uint8_t>(payload->size());
+    std::copy(payload->begin(), payload->end(), f.data.begin());
+    send(f, now);
+    p.last_payload = *payload;
+    p.sent_once = true;
+    p.last_sent_utime = now;
+  }
+}
+
+bool VirtualDrive::send(const can::Frame& frame, int64_t now) {
+  if (silent_) return false;
+  try {
+    bus_.send(frame, config_.send_timeout);
+    ++frames_sent_;
+    return true;
+  } catch (const can::BusOffError& e) {
+    ++send_failures_;
+    // The controller went bus-off: the connection to the master is lost. A real controller
+    // restarts by itself after its restart time; here the latch is cleared at once.
+    emit(now, std::string("bus-off: ") + e.what());
+    bus_.resetBusOff();
+    reactToLostConnection(emcy_code::kRecoveredFromBusOff, "bus-off", now);
+  } catch (const can::Error& e) {
+    ++send_failures_;
+    if (const uint64_t n = send_failure_reports_.countAndCheck(now))
+      spdlog::warn("vdrive node {}: {} frame(s) not sent, last {}: {}", config_.node_id, n,
+                   can::toString(frame), e.what());
+  }
+  return false;
+}
+
+void VirtualDrive::emit(int64_t now, const std::string& text) {
+  spdlog::info("vdrive node {}: {}", config_.node_id, text);
+  if (listener_) listener_(DriveEvent{now, config_.node_id, text});
+}
+
+}  // namespace endoservo::vdrive

@@ -1,0 +1,12 @@
+# Unit tests of the virtual drive (stepped clock, scripted frames on the in-process bus) and
+# of the CANopen master against it.
+if(NOT TARGET endoservo::vdrive)
+  message(WARNING "tests/vdrive: endoservo::vdrive not built; test_vdrive skipped at configure time")
+  return()
+endif()
+add_executable(test_vdrive
+  test_motion.cpp
+  test_state_machine.cpp
+  test_virtual_drive.cpp)
+target_link_libraries(test_vdrive PRIVATE endoservo::vdrive GTest::gtest_main endoservo::warnings)
+gtest_discover_tests(test_vdrive)
