@@ -52,3 +52,6 @@ servo:
   branch_gate_offset_px: 1.5
   # A tip farther than this from the route has entered the wrong branch: pull it back.
   off_route_px: 25.0
+  # Turning speed while looking for the chosen side at a bifurcation (the J tip's sideways
+  # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side).
+  branch_search_deg_s: 45.0

@@ -259,7 +259,8 @@ struct YPlant {
   }
   PointPx tip(double push, double rot) {
     const double s = std::max(0.0, push * kPxPerMm);
-    const double lateral = kPlayPx * std::sin(rot * kPi / 180.0);
+    // As in the simulator: the J tip's sideways image offset follows cos(rotation).
+    const double lateral = kPlayPx * std::cos(rot * kPi / 180.0);
     if (s <= kBifPx) {
       branch = 0;
       return centre(s, 0) + lateral * PointPx(0, 1);

@@ -47,6 +47,8 @@ void ServoParams::validate() const {
   need(broyden_min_push_mm > 0 && broyden_min_rotation_deg > 0, "broyden minimum steps must be > 0");
   need(branch_approach_px >= branch_gate_px, "need branch_approach_px >= branch_gate_px");
   need(off_route_px > 0, "off_route_px must be > 0");
+  need(branch_search_deg_s > 0 && branch_search_deg_s <= max_rotation_deg_s,
+       "need 0 < branch_search_deg_s <= max_rotation_deg_s");
 }
 
 ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
@@ -58,7 +60,7 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
                    "broyden_rate", "broyden_min_push_mm", "broyden_min_rotation_deg",
                    "broyden_max_rotation_column_px_deg", "broyden_max_push_column_px_mm",
                    "branch_lateral_px", "branch_approach_px", "branch_pass_px", "branch_gate_px",
-                   "branch_gate_offset_px", "off_route_px"});
+                   "branch_gate_offset_px", "off_route_px", "branch_search_deg_s"});
   ServoParams p;
   p.gain_at_zero = s.getInRange("gain_at_zero", 0.001, 100);
   p.gain_at_infinity = s.getInRange("gain_at_infinity", 0.001, 100);
@@ -88,6 +90,7 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
   p.branch_gate_px = s.getInRange("branch_gate_px", 0, 1000);
   p.branch_gate_offset_px = s.getInRange("branch_gate_offset_px", 0, 100);
   p.off_route_px = s.getInRange("off_route_px", 0.1, 1000);
+  p.branch_search_deg_s = s.getInRange("branch_search_deg_s", 0.1, 1000);
   try {
     p.validate();
   } catch (const ServoError& e) {
@@ -261,14 +264,17 @@ void TipServo::desiredPoint(const PointPx& tip, ServoOutput& out) {
   }
   PointPx next = route_.pointAt(s_next);
   for (const auto& b : route_.bifurcations()) {
-    if (s_next >= b.at_px - params_.branch_approach_px && s_next <= b.at_px + params_.branch_pass_px &&
-        s_next < route_.length()) {
-      const PointPx t = route_.tangentAt(s_next);
-      next += b.side * params_.branch_lateral_px * PointPx(-t.y(), t.x());
-    }
-    if (s >= b.at_px - params_.branch_gate_px && s <= b.at_px &&
-        b.side * route_.lateralOffset(tip, s) < params_.branch_gate_offset_px) {
-      out.gated = true;
+    if (s >= b.at_px - params_.branch_approach_px && s <= b.at_px + params_.branch_pass_px) {
+      out.in_branch_zone = true;
+      out.branch_offset_px = b.side * route_.lateralOffset(tip, s);
+      if (s_next < route_.length()) {
+        const PointPx t = route_.tangentAt(s_next);
+        next += b.side * params_.branch_lateral_px * PointPx(-t.y(), t.x());
+      }
+      if (s >= b.at_px - params_.branch_gate_px && s <= b.at_px &&
+          out.branch_offset_px < params_.branch_gate_offset_px)
+        out.gated = true;
+      branch_side_ = b.side;
     }
   }
   out.next_point_px = next;
@@ -415,7 +421,16 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   if (new_tip) {
     double gain = 0.0;
     wanted_ = controlLaw(in.tip_px, out.next_point_px, &gain);
-    if (out.gated && wanted_[0] > 0) wanted_[0] = 0.0;
+    if (out.in_branch_zone) {
+      // Near a bifurcation the rotation only picks the branch: turn at a constant speed until
+      // the tip sits on the chosen side, then keep the J tip where it is.
+      if (out.branch_offset_px < params_.branch_gate_offset_px) {
+        wanted_[1] = search_direction_ * params_.branch_search_deg_s;
+      } else {
+        wanted_[1] = 0.0;
+      }
+      if (out.gated && wanted_[0] > 0) wanted_[0] = 0.0;
+    }
   }
   out.gain = vpAdaptiveGain(params_.gain_at_zero, params_.gain_at_infinity,
                             params_.gain_slope_at_zero)(out.feature_error_px.cwiseAbs().maxCoeff());

@@ -63,6 +63,10 @@ struct ServoParams {
   double branch_gate_px = 12.0;        ///< no advance within this distance until on the right side
   double branch_gate_offset_px = 1.5;  ///< how far on the chosen side counts as "on the side"
   double off_route_px = 25.0;          ///< farther from the route: pull back to it
+  /// Rotation speed while turning the J tip towards the chosen branch. The tip's sideways
+  /// offset goes with cos(rotation), so its gradient vanishes where the tip points squarely to
+  /// one side: a gradient step cannot leave that side, a constant-speed turn can.
+  double branch_search_deg_s = 45.0;
 
   void validate() const;
   /// Reads the `servo` section of config/servo.yaml (every key required, unknown rejected).
@@ -101,6 +105,8 @@ struct ServoOutput {
   bool limited = false;          ///< a velocity or acceleration limit cut the command
   bool arrived = false;
   bool gated = false;            ///< advance held until the tip is on the chosen branch's side
+  bool in_branch_zone = false;   ///< near a bifurcation: rotation picks the branch
+  double branch_offset_px = 0.0; ///< tip's sideways offset towards the chosen side (zone only)
   Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
   std::string note;              ///< why failed, or what probing is doing
 };
@@ -159,6 +165,8 @@ class TipServo {
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
   int64_t last_update_utime_ = INT64_MIN;
   double progress_px_ = 0.0;
+  int branch_side_ = 0;
+  double search_direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
   int64_t within_since_utime_ = INT64_MIN;
   bool arrived_ = false;
   bool failed_ = false;
