@@ -39,7 +39,7 @@ target_link_libraries(endoservo_can
 set(ENDOSERVO_VCAN_GUEST_SCRIPT "${CMAKE_SOURCE_DIR}/scripts/vcan-guest.sh"
     CACHE INTERNAL "Runs a command inside the qemu guest with vcan")
 
-if(ENDOSERVO_BUILD_TESTS AND EXISTS "${ENDOSERVO_VCAN_GUEST_SCRIPT}")
+if(ENDOSERVO_BUILD_TESTS)
   # Builds (or finds in its cache) the guest kernel and initramfs once per ctest run, before any
   # vcan test boots a guest; a failure here is reported once, with the reason, instead of in
   # every real-bus test.
