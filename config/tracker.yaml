@@ -23,10 +23,11 @@ tracker:
   background_weighting: true      # Vojir's background-ratio weights (target like background)
   background_margin: 0.5          # background ring = box grown by this share of its size per side
   background_update_rate: 0.05    # background histogram update per confident frame (0 = fixed)
-  kernel_scale: 1.0               # kernel semi-axes relative to the target's (1 = the paper)
+  kernel_scale: 1.3               # kernel semi-axes relative to the target's (1 = the paper)
   min_kernel_semi_axis_px: 3.0    # px: a 4 px wire still gets a kernel wider than its motion
   min_scale: 0.1                  # scale relative to the initial box, lower bound
   max_scale: 10.0                 # upper bound (a target 10x its first size is a new target)
+  max_scale_step: 1.1             # one frame's scale change h within [1/this, this] (no runaway)
   min_box_side_px: 2.0            # px: boxes never get thinner than this
   motion_prediction: true         # also start at the constant-velocity prediction
   multi_start: true               # restart around the position when the similarity is low

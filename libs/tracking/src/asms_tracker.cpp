@@ -16,10 +16,8 @@ namespace {
 
 // One mean-shift iteration may change the scale by at most this factor (either way): the
 // moment estimate of a half-occluded or half-matched target would otherwise halve the box in
-// one step, and the paper's blending (gamma) assumes small per-frame changes.
-constexpr double kMaxScaleStepPerIteration = 1.25;
-// Over a whole frame's iterations the scale changes by at most this factor (either way).
-constexpr double kMaxScaleChangePerFrame = 2.0;
+// one step. The per-frame bound is TrackerParams::max_scale_step.
+constexpr double kMaxScaleStepPerIteration = 1.05;
 // A restart must beat the plain result's similarity by this much to replace it, so that noise
 // in the similarity does not make the box jump between equally good places.
 constexpr double kRestartGain = 0.02;
@@ -123,7 +121,7 @@ struct AsmsTracker::Impl {
       double nx = 0, ny = 0, nh = 0;
       if (!asms::stepFromSums(sums, params.scale_update, c.h, nx, ny, nh)) break;  // Eq. 16-21
       nh = std::clamp(nh, c.h / kMaxScaleStepPerIteration, c.h * kMaxScaleStepPerIteration);
-      nh = std::clamp(nh, 1.0 / kMaxScaleChangePerFrame, kMaxScaleChangePerFrame);
+      nh = std::clamp(nh, 1.0 / params.max_scale_step, params.max_scale_step);
       nh = std::clamp(nh, params.min_scale / s_start, params.max_scale / s_start);
       const double shift2 = (nx - c.cx) * (nx - c.cx) + (ny - c.cy) * (ny - c.cy);
       c.cx = nx;

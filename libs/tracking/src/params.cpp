@@ -70,6 +70,8 @@ void TrackerParams::validate() const {
           "min_kernel_semi_axis_px", min_kernel_semi_axis_px, "[0.5, 50]");
   require(min_scale > 0 && min_scale <= 1, "min_scale", min_scale, "(0, 1]");
   require(max_scale >= 1 && max_scale <= 100, "max_scale", max_scale, "[1, 100]");
+  require(max_scale_step >= 1 && max_scale_step <= 2, "max_scale_step", max_scale_step,
+          "[1, 2]");
   require(min_box_side_px >= 1 && min_box_side_px <= 100, "min_box_side_px", min_box_side_px,
           "[1, 100]");
   require(multi_start_radius > 0 && multi_start_radius <= 5, "multi_start_radius",
@@ -86,7 +88,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
                    "low_confidence_similarity", "lost_similarity", "min_visible_fraction",
                    "background_weighting", "background_margin", "background_update_rate",
                    "kernel_scale", "min_kernel_semi_axis_px", "min_scale", "max_scale",
-                   "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
+                   "max_scale_step", "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
                    "reacquire", "reacquire_radius", "reacquire_similarity"});
   TrackerParams p;
   p.epsilon = t.getInRange("epsilon", 1e-6, 100.0);
@@ -124,6 +126,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.min_kernel_semi_axis_px = t.getInRange("min_kernel_semi_axis_px", 0.5, 50.0);
   p.min_scale = t.getInRange("min_scale", 0.01, 1.0);
   p.max_scale = t.getInRange("max_scale", 1.0, 100.0);
+  p.max_scale_step = t.getInRange("max_scale_step", 1.0, 2.0);
   p.min_box_side_px = t.getInRange("min_box_side_px", 1.0, 100.0);
   p.motion_prediction = t.get<bool>("motion_prediction");
   p.multi_start = t.get<bool>("multi_start");

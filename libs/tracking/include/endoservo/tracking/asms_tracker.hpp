@@ -40,9 +40,10 @@ enum class ScaleUpdate : uint8_t {
   /// The paper's Eq. 21 with the distance term of its gradient Eq. 19 (as in Vojir's paper):
   /// h1 = h0 (1 - sum w k / G + sum w g r / G). Valid with kernel_scale = 1.
   kPaper,
-  /// Second-moment form h1 = kernel_scale h0 sqrt(2 sum w r / sum w): exact in one step for a
-  /// uniformly weighted elliptic target inside the kernel, and it sees a target larger than
-  /// the target ellipse when kernel_scale > 1 (the paper's form cannot grow past the kernel).
+  /// Second-moment form h1 = h0 sqrt(2 sum w r_t / sum w), r_t the normalised squared distance
+  /// to the target ellipse at h0, summed over the kernel: exact in one step for a uniformly
+  /// weighted elliptic target inside the kernel, and it sees a target larger than the target
+  /// ellipse when kernel_scale > 1 (the paper's form cannot grow past its kernel).
   kMoment,
 };
 const char* toString(ScaleUpdate s);
@@ -85,13 +86,18 @@ struct TrackerParams {
   double background_update_rate = 0.05;
   /// Kernel ellipse semi-axes = kernel_scale * h * (target semi-axes); > 1 lets the step see
   /// beyond the target (fast motion, growth). 1 = the paper.
-  double kernel_scale = 1.0;
+  double kernel_scale = 1.3;
   /// Kernel semi-axes never shorter than this (px), so a 4 px wide wire still gets a search
   /// window wider than its own motion per frame.
   double min_kernel_semi_axis_px = 3.0;
   /// Scale relative to the initial box is kept within [min_scale, max_scale].
   double min_scale = 0.1;
   double max_scale = 10.0;
+  /// The scale change h of one frame (before the blending of III.C) is kept within
+  /// [1/max_scale_step, max_scale_step]: with a biased scale estimate (background pixels that
+  /// look like the target) forward and backward runs agree on a wrong growth, and this bound
+  /// with the paper's blending keeps the box from running away.
+  double max_scale_step = 1.1;
   /// Box sides never shorter than this (px).
   double min_box_side_px = 2.0;
   /// Also start the search at the constant-velocity prediction and keep the better one.
