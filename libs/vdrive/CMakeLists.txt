@@ -11,7 +11,8 @@ add_library(endoservo_vdrive
   src/drive_state_machine.cpp
   src/object_dictionary.cpp
   src/virtual_drive.cpp
-  src/drive_runner.cpp)
+  src/drive_runner.cpp
+  src/fault_schedule.cpp)
 add_library(endoservo::vdrive ALIAS endoservo_vdrive)
 target_include_directories(endoservo_vdrive PUBLIC include)
 target_link_libraries(endoservo_vdrive
