@@ -2,6 +2,10 @@
 # check that SocketCanBus reports a kernel without CAN clearly). test_can_vcan: the real
 # SocketCAN socket against candump/cansend/cangen on vcan, inside the qemu guest.
 add_executable(test_can
-  test_frame.cpp)
+  test_frame.cpp
+  test_filter.cpp
+  test_error_frame.cpp
+  test_in_process_bus.cpp
+  test_socketcan_host.cpp)
 target_link_libraries(test_can PRIVATE endoservo::can GTest::gtest_main endoservo::warnings)
 gtest_discover_tests(test_can)
