@@ -11,3 +11,11 @@ add_executable(test_vdrive
   test_fault_schedule.cpp)
 target_link_libraries(test_vdrive PRIVATE endoservo::vdrive GTest::gtest_main endoservo::warnings)
 gtest_discover_tests(test_vdrive)
+
+# The master (libs/axes CanopenSlaveAxes) against two virtual drives on the in-process bus.
+if(TARGET endoservo::axes)
+  add_executable(test_vdrive_master test_master_vs_drive.cpp)
+  target_link_libraries(test_vdrive_master PRIVATE
+    endoservo::vdrive endoservo::axes GTest::gtest_main endoservo::warnings)
+  gtest_discover_tests(test_vdrive_master)
+endif()

@@ -1,0 +1,123 @@
+#pragma once
+// The slave as the terminal sees it, all in one process: CanopenSlaveAxes (the master, with the
+// project's config/axes.yaml) and two virtual drives, each with its own real-time thread, on
+// an in-process bus. The test is the control loop: it calls poll()/setVelocity() itself.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <thread>
+
+#include "endoservo/axes/axes_config.hpp"
+#include "endoservo/axes/canopen_slave_axes.hpp"
+#include "endoservo/can/in_process_bus.hpp"
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/vdrive/drive_runner.hpp"
+#include "endoservo/vdrive/virtual_drive.hpp"
+
+namespace endoservo::vdrive::testing {
+
+/// The test's control period: the servo app's 100 Hz.
+constexpr std::chrono::milliseconds kControlPeriod{10};
+/// Waits on conditions are generous (a loaded CI machine); they bound a hang, not a speed.
+constexpr std::chrono::milliseconds kWaitLimit{5000};
+
+inline axes::AxesConfig loadAxesConfig() {
+  const auto doc = core::ConfigDocument::load(core::defaultConfigPath("axes.yaml"));
+  return axes::AxesConfig::fromConfig(doc);
+}
+
+class AxesRig {
+ public:
+  AxesRig() : config_(loadAxesConfig()) {
+    spdlog::set_level(spdlog::level::warn);
+    can::FilterSet drive_filters;
+    drive_filters.error_mask = 0;  // error frames are the terminal's business
+    for (canopen::NodeId node : {config_.push_pull.node_id, config_.rotation.node_id}) {
+      endpoints_.push_back(bus_.connect("drive-" + std::to_string(node), drive_filters));
+      DriveConfig c;
+      c.node_id = node;
+      drives_.push_back(std::make_unique<VirtualDrive>(*endpoints_.back(), c));
+    }
+    master_end_ = bus_.connect("terminal");
+    axes_ = std::make_unique<axes::CanopenSlaveAxes>(*master_end_, config_);
+    for (auto& d : drives_) runners_.push_back(std::make_unique<DriveRunner>(*d));
+  }
+  ~AxesRig() {
+    for (auto& r : runners_) r->stop();
+  }
+
+  axes::CanopenSlaveAxes& axes() { return *axes_; }
+  can::InProcessBus& bus() { return bus_; }
+  const axes::AxesConfig& config() const { return config_; }
+  VirtualDrive& pushPullDrive() { return *drives_[0]; }
+  VirtualDrive& rotationDrive() { return *drives_[1]; }
+  bool drivesRunning() const { return runners_[0]->running() && runners_[1]->running(); }
+
+  /// Drive positions in the axes' units (mm, deg), from the drives themselves.
+  double drivePushPull_mm() {
+    return pushPullDrive().status().position_inc / config_.push_pull.scale.counts_per_unit;
+  }
+  double driveRotation_deg() {
+    return rotationDrive().status().position_inc / config_.rotation.scale.counts_per_unit;
+  }
+
+  /// Runs the control loop for `duration` commanding the given velocities; returns the
+  /// integral of the velocities the axes reported sending (mm, deg).
+  std::pair<double, double> command(double pp_mm_s, double rot_deg_s,
+                                    std::chrono::milliseconds duration) {
+    double pp_mm = 0.0, rot_deg = 0.0;
+    const int64_t end = core::monotonicUtime() + duration.count() * 1000;
+    int64_t last = core::monotonicUtime();
+    double last_pp = sent_pp_, last_rot = sent_rot_;
+    while (core::monotonicUtime() < end) {
+      axes_->poll();
+      const axes::CommandResult r = axes_->setVelocity(pp_mm_s, rot_deg_s);
+      const int64_t now = core::monotonicUtime();
+      const double dt = (now - last) * 1e-6;
+      pp_mm += last_pp * dt;  // the previous command held until this one
+      rot_deg += last_rot * dt;
+      last = now;
+      last_pp = sent_pp_ = r.push_pull_mm_s;
+      last_rot = sent_rot_ = r.rotation_deg_s;
+      std::this_thread::sleep_for(kControlPeriod);
+    }
+    const double dt = (core::monotonicUtime() - last) * 1e-6;
+    pp_mm += last_pp * dt;
+    rot_deg += last_rot * dt;
+    return {pp_mm, rot_deg};
+  }
+
+  /// Polls the axes until `done` or kWaitLimit; returns whether `done` came true.
+  bool pollUntil(const std::function<bool(const axes::SlaveState&)>& done) {
+    const int64_t end = core::monotonicUtime() + kWaitLimit.count() * 1000;
+    while (core::monotonicUtime() < end) {
+      if (done(axes_->poll())) return true;
+      std::this_thread::sleep_for(kControlPeriod);
+    }
+    return false;
+  }
+  /// Waits (without polling the master) until `done` or kWaitLimit.
+  static bool waitFor(const std::function<bool()>& done) {
+    const int64_t end = core::monotonicUtime() + kWaitLimit.count() * 1000;
+    while (core::monotonicUtime() < end) {
+      if (done()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  }
+
+ private:
+  axes::AxesConfig config_;
+  can::InProcessBus bus_{"inproc"};
+  std::vector<std::unique_ptr<can::InProcessBus::Endpoint>> endpoints_;
+  std::unique_ptr<can::InProcessBus::Endpoint> master_end_;
+  std::vector<std::unique_ptr<VirtualDrive>> drives_;
+  std::unique_ptr<axes::CanopenSlaveAxes> axes_;
+  std::vector<std::unique_ptr<DriveRunner>> runners_;
+  double sent_pp_ = 0.0, sent_rot_ = 0.0;
+};
+
+}  // namespace endoservo::vdrive::testing
