@@ -6,6 +6,9 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 "$here/scripts/install-deps.sh"
 "$here/scripts/build.sh"
+# The real-bus CAN tests run in a qemu guest with vcan (this kernel may have no CAN): fetch and
+# build its kernel and initramfs once, before ctest starts tests in parallel.
+"$here/scripts/vcan-guest.sh" --prepare
 build_dir=${BUILD_DIR:-$here/build}
 cd "$build_dir"
 ctest --output-on-failure -j "$(nproc)" --timeout 600
