@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <linux/can.h>
 #include <linux/can/raw.h>
+#include <linux/sock_diag.h>
 #include <net/if.h>
 #include <poll.h>
 #include <sys/ioctl.h>
@@ -10,6 +11,7 @@
 #include <sys/time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <thread>
@@ -212,6 +214,12 @@ void SocketCanBus::recoverLink(Clock::time_point deadline, const std::string& du
         }
       }
       if (usable) {
+        // The socket may hold an ENETDOWN from the time the interface was down (the kernel sets
+        // one at bind on a down interface, and at every down): it is stale now, clear it so that
+        // the next call does not report a loss that is over.
+        int stale = 0;
+        socklen_t size = sizeof stale;
+        ::getsockopt(fd_, SOL_SOCKET, SO_ERROR, &stale, &size);
         link_ = LinkState::kUp;
         link_errno_ = 0;
         ++recovery_count_;
@@ -356,7 +364,17 @@ void SocketCanBus::resetBusOff() {
 
 uint64_t SocketCanBus::droppedFrameCount() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return dropped_before_reopen_ + dropped_current_socket_;
+  // SO_RXQ_OVFL stamps each received frame with the count at the time it was queued, so drops
+  // after the last queued frame only show with the next one; SO_MEMINFO reads the same
+  // counter (sk_drops) now.
+  uint32_t meminfo[SK_MEMINFO_VARS] = {};
+  socklen_t size = sizeof meminfo;
+  uint64_t current = dropped_current_socket_;
+  if (::getsockopt(fd_, SOL_SOCKET, SO_MEMINFO, meminfo, &size) == 0 &&
+      size > SK_MEMINFO_DROPS * sizeof(uint32_t)) {
+    current = std::max<uint64_t>(current, meminfo[SK_MEMINFO_DROPS]);
+  }
+  return dropped_before_reopen_ + current;
 }
 
 uint64_t SocketCanBus::recoveryCount() const {

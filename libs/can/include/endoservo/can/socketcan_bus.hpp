@@ -6,7 +6,8 @@
 // - Receive filters (FilterSet, also from candump's "id:mask" text), error frames subscribed
 //   with CAN_RAW_ERR_FILTER and returned as Frame{error = true} (decode with decodeErrorFrame).
 // - Each received frame carries the kernel's receive time (SO_TIMESTAMP); the kernel's count of
-//   frames dropped because the reader was slow (SO_RXQ_OVFL) is droppedFrameCount().
+//   frames dropped because the reader was slow (SO_RXQ_OVFL, read up to date with SO_MEMINFO)
+//   is droppedFrameCount().
 // - Interface down (ENETDOWN) or removed (ENODEV): the call that notices throws
 //   InterfaceDownError; later calls wait up to their timeout for the interface to be up again
 //   (and throw InterfaceDownError again if it is not) and then carry on: not fatal, as in
