@@ -371,6 +371,32 @@ TEST_F(Vcan, InterfaceDownAtOpenIsAcceptedAndWaitedFor) {
   EXPECT_NO_THROW(bus.send(can::makeFrame(0x100, {}), 100ms));
 }
 
+TEST_F(Vcan, SendWaitsForRoomAndTimesOutWhenTheQueueStaysFull) {
+  // A token-bucket shaper on vcan1 lets about 60 frames per second out and queues 4 more:
+  // beyond that the kernel answers ENOBUFS, as a real controller with a full transmit queue.
+  run("tc qdisc add dev vcan1 root tbf rate 8kbit burst 16 limit 64");
+  can::SocketCanBus bus("vcan1");
+  const can::Frame frame = can::makeFrame(0x181, {1, 2, 3, 4, 5, 6, 7, 8});
+  int queued = 0;
+  bool timed_out = false;
+  for (int i = 0; i < 1000 && !timed_out; ++i) {
+    try {
+      bus.send(frame, 0us);
+      ++queued;
+    } catch (const can::TimeoutError& e) {
+      timed_out = true;
+      EXPECT_EQ(e.errnoValue(), ENOBUFS);
+      EXPECT_EQ(e.interfaceName(), "vcan1");
+      EXPECT_NE(std::string(e.what()).find("181#0102030405060708"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_TRUE(timed_out) << "the shaped queue never filled after " << queued << " frames";
+  EXPECT_GT(queued, 0);
+  // With time for the shaper to send a frame, the same send waits for room and succeeds.
+  EXPECT_NO_THROW(bus.send(frame, kPeerTimeout));
+  run("tc qdisc del dev vcan1 root");
+}
+
 TEST_F(Vcan, RandomTrafficFromCangenNeverBreaksTheReader) {
   can::SocketCanBus bus("vcan0");
   constexpr int kStandard = 1500;
