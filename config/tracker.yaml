@@ -15,8 +15,8 @@ tracker:
   force_grey: false       # track colour frames on their luminance (computed in the region only)
 
   # ---- status thresholds on the Bhattacharyya similarity of the target ellipse ----
-  low_confidence_similarity: 0.6  # below: low confidence, the servo must not act on it
-  lost_similarity: 0.4            # below: lost (the search region holds no target-like pixels)
+  low_confidence_similarity: 0.5  # below: low confidence, the servo must not act on it
+  lost_similarity: 0.3            # below: lost (the search region holds no target-like pixels)
   min_visible_fraction: 0.5       # less of the box inside the image: the target left, lost
 
   # ---- robustness additions (not in the paper; set to the neutral value to get the paper) ----
@@ -30,8 +30,9 @@ tracker:
   max_scale_step: 1.1             # one frame's scale change h within [1/this, this] (no runaway)
   min_box_side_px: 2.0            # px: boxes never get thinner than this
   motion_prediction: true         # also start at the constant-velocity prediction
-  multi_start: true               # restart around the position when the similarity is low
+  multi_start: true               # restart around the position when the similarity drops
   multi_start_radius: 1.0         # restart points at this many box sizes from the position
+  restart_ratio: 0.85             # restart below this share of the reference similarity
   reacquire: true                 # after a loss, search around the last position each frame
   reacquire_radius: 4.0           # box sizes: the search radius grows up to this
-  reacquire_similarity: 0.7       # similarity needed to report tracking again after a loss
+  reacquire_ratio: 0.9            # share of the reference similarity needed to re-acquire

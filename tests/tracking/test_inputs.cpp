@@ -119,7 +119,8 @@ TEST(Config, DefaultFileHasThePapersValues) {
   EXPECT_DOUBLE_EQ(p.background_update_rate, d.background_update_rate);
   EXPECT_EQ(p.multi_start, d.multi_start);
   EXPECT_EQ(p.motion_prediction, d.motion_prediction);
-  EXPECT_DOUBLE_EQ(p.reacquire_similarity, d.reacquire_similarity);
+  EXPECT_DOUBLE_EQ(p.reacquire_ratio, d.reacquire_ratio);
+  EXPECT_DOUBLE_EQ(p.restart_ratio, d.restart_ratio);
   EXPECT_DOUBLE_EQ(p.max_scale_step, d.max_scale_step);
 }
 

@@ -18,14 +18,18 @@ namespace {
 // moment estimate of a half-occluded or half-matched target would otherwise halve the box in
 // one step. The per-frame bound is TrackerParams::max_scale_step.
 constexpr double kMaxScaleStepPerIteration = 1.05;
-// A restart must beat the plain result's similarity by this much to replace it, so that noise
-// in the similarity does not make the box jump between equally good places.
-constexpr double kRestartGain = 0.02;
+// A restart (or the predicted start) must beat the plain result's similarity by this much to
+// replace it, so that noise in the similarity does not make the box jump between equally good
+// places (histograms of natural or fluoroscopic texture score many places alike).
+constexpr double kRestartGain = 0.05;
 // Search region around the kernel (px), beyond the kernel's own extent: covers the motion of
 // a few px per frame without refilling the bin plane.
 constexpr int kRegionSlackPx = 8;
 // Displacements shorter than this (px) are not worth a second, predicted start.
 constexpr double kMinPredictionPx = 1.0;
+// Update rate of the reference similarity (running mean over confidently tracked frames):
+// slow enough that a few bad frames do not lower the bar, fast enough to follow lighting.
+constexpr double kReferenceRate = 0.05;
 
 std::string boxText(const Box& b) {
   return "(cx=" + std::to_string(b.cx) + ", cy=" + std::to_string(b.cy) +
@@ -59,6 +63,7 @@ struct AsmsTracker::Impl {
   double vx = 0, vy = 0;  // last displacement per frame, px (constant-velocity prediction)
   bool lost = false;
   int frames_lost = 0;
+  double reference_similarity = -1.0;  // < 0: not known yet (set by the first update)
   TrackResult last;
 
   // Scratch, reused every frame (no allocation once grown).
@@ -75,6 +80,10 @@ struct AsmsTracker::Impl {
   struct Score {
     double similarity = 0;  // rho(p_target, q)
     double rho_background = 0;
+    /// What candidates are ranked by: how much better the model explains the target ellipse
+    /// than the background does. A plain similarity ranks a background patch whose grey levels
+    /// resemble the target as high as the target itself.
+    double discrimination() const { return similarity - rho_background; }
   };
 
   asms::Ellipse kernelAt(double x, double y, double scale) const {
@@ -135,8 +144,9 @@ struct AsmsTracker::Impl {
   }
 
   /// Similarity of the target ellipse at (x, y, scale) with the model, and with the background.
-  Score score(const asms::BinPlane& pl, double x, double y, double scale) {
+  Score score(asms::BinPlane& pl, const ImageView& frame, double x, double y, double scale) {
     Score sc;
+    ensureRegion(pl, frame, x, y, scale, 0.0);  // an earlier start may have moved the plane
     const asms::Ellipse e{x, y, scale * a0, scale * b0};
     if (asms::kernelHistogram(pl, e, params.kernel, sim_hist) <= 0.0) return sc;
     sc.similarity = asms::bhattacharyya(sim_hist, q);
@@ -149,17 +159,23 @@ struct AsmsTracker::Impl {
     y = std::clamp(y, 0.5, img_h - 0.5);
   }
 
-  /// Runs iterate() from every start and keeps the mode with the best similarity.
+  /// Runs iterate() from every start and keeps the mode with the best similarity; a mode
+  /// replaces `best` only when its similarity is above `floor` and beats best's by `gain`.
   template <size_t N>
   void bestOf(const ImageView& frame, const std::array<std::array<double, 2>, N>& starts,
-              size_t count, double s_prev, Converged& best, Score& best_score, double gain) {
+              size_t count, double s_prev, Converged& best, Score& best_score, double gain,
+              double floor) {
     for (size_t i = 0; i < count; ++i) {
       double x = starts[i][0], y = starts[i][1];
       clampInside(x, y);
       Converged c = iterate(plane, &frame, x, y, s_prev);
       if (!c.ok) continue;
-      const Score sc = score(plane, c.cx, c.cy, s_prev * c.h);
-      if (sc.similarity > best_score.similarity + gain) {
+      const Score sc = score(plane, frame, c.cx, c.cy, s_prev * c.h);
+      if (visibleFraction(c.cx, c.cy, 2.0 * s_prev * c.h * a0, 2.0 * s_prev * c.h * b0, img_w,
+                          img_h) < params.min_visible_fraction) {
+        continue;  // a mode pushed against the border is not a better place for the target
+      }
+      if (!best.ok || (sc.similarity > best_score.similarity + gain && sc.similarity >= floor)) {
         best = c;
         best_score = sc;
       }
@@ -283,14 +299,18 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   Score best_score{-1.0, 0.0};
   std::array<std::array<double, 2>, 2> first{{{cx, cy}, {cx + vx, cy + vy}}};
   const bool predict = params.motion_prediction && std::hypot(vx, vy) >= kMinPredictionPx;
-  bestOf(frame, first, predict ? 2 : 1, s_prev, best, best_score, 0.0);
+  // One bin plane for both starts, so they do not refill it in turn.
+  ensureRegion(plane, frame, cx, cy, s_prev, predict ? std::max(std::abs(vx), std::abs(vy)) : 0.0);
+  bestOf(frame, first, predict ? 2 : 1, s_prev, best, best_score, kRestartGain, 0.0);
   if (best_score.similarity < 0.0) best = Converged{cx, cy, 1.0, 0, false};
   int iterations = best.iterations;
 
-  if (params.multi_start && best_score.similarity < params.low_confidence_similarity) {
+  const double reference = reference_similarity > 0.0 ? reference_similarity : 1.0;
+  if (params.multi_start && best_score.similarity < params.restart_ratio * reference) {
     // Fast motion or a distractor: restart around the position at one box size.
     const double dx = params.multi_start_radius * s_prev * 2.0 * a0;
     const double dy = params.multi_start_radius * s_prev * 2.0 * b0;
+    plane.invalidate();  // grow it to hold all restarts at once
     ensureRegion(plane, frame, cx, cy, s_prev, std::max(dx, dy));
     std::array<std::array<double, 2>, 8> starts{{{cx + dx, cy},
                                                  {cx - dx, cy},
@@ -300,7 +320,8 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
                                                  {cx - dx, cy - dy},
                                                  {cx + dx, cy - dy},
                                                  {cx - dx, cy + dy}}};
-    bestOf(frame, starts, starts.size(), s_prev, best, best_score, kRestartGain);
+    bestOf(frame, starts, starts.size(), s_prev, best, best_score, kRestartGain,
+           params.restart_ratio * reference);
     iterations = best.iterations;
   }
 
@@ -324,7 +345,7 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   }
   clampInside(cx, cy);
 
-  const Score final_score = score(plane, cx, cy, s);
+  const Score final_score = score(plane, frame, cx, cy, s);
   const double w = s * 2.0 * a0, hh = s * 2.0 * b0;
   const double vis = visibleFraction(cx, cy, w, hh, img_w, img_h);
   const double nvx = cx - x_prev, nvy = cy - y_prev;
@@ -340,13 +361,23 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   }
 
   if (status == TrackStatus::kLost) {
+    // Search from the last trusted place, not from where the failed frame ended.
     lost = true;
     frames_lost = 1;
     vx = vy = 0.0;
+    cx = x_prev;
+    cy = y_prev;
+    s = s_prev;
   } else {
     vx = nvx;
     vy = nvy;
-    if (status == TrackStatus::kTracking) updateBackground(frame);
+    if (status == TrackStatus::kTracking) {
+      reference_similarity = reference_similarity < 0.0
+                                 ? final_score.similarity
+                                 : (1.0 - kReferenceRate) * reference_similarity +
+                                       kReferenceRate * final_score.similarity;
+      updateBackground(frame);
+    }
   }
   return makeResult(final_score.similarity, status, iterations);
 }
@@ -354,11 +385,11 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
 TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
   const double bw = s * 2.0 * a0, bh = s * 2.0 * b0;
   if (!params.reacquire) {
-    return makeResult(score(plane, cx, cy, s).similarity, TrackStatus::kLost, 0);
+    return makeResult(score(plane, frame, cx, cy, s).similarity, TrackStatus::kLost, 0);
   }
   const double radius = std::min(params.reacquire_radius, 1.0 + frames_lost);
   const double rx = radius * bw, ry = radius * bh;
-  ensureRegion(plane, frame, cx, cy, s, std::max(rx, ry));
+  ensureRegion(plane, frame, cx, cy, s, std::max(rx, ry) + std::max(bw, bh));
   // Starts on a grid of one box size, clipped to the image.
   Converged best;
   Score best_score{-1.0, 0.0};
@@ -372,14 +403,16 @@ TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
       Converged c = iterate(plane, &frame, x, y, s);
       iterations += c.iterations;
       if (!c.ok) continue;
-      const Score sc = score(plane, c.cx, c.cy, s);
-      if (sc.similarity > best_score.similarity) {
+      const Score sc = score(plane, frame, c.cx, c.cy, s);
+      if (!best.ok || sc.similarity > best_score.similarity) {
         best = c;
         best_score = sc;
       }
     }
   }
-  const bool found = best.ok && best_score.similarity >= params.reacquire_similarity &&
+  const double reference = reference_similarity > 0.0 ? reference_similarity : 1.0;
+  const bool found = best.ok && best_score.similarity >= params.reacquire_ratio * reference &&
+                     best_score.similarity >= params.low_confidence_similarity &&
                      best_score.similarity > best_score.rho_background &&
                      visibleFraction(best.cx, best.cy, bw, bh, img_w, img_h) >=
                          params.min_visible_fraction;

@@ -78,8 +78,9 @@ void TrackerParams::validate() const {
           multi_start_radius, "(0, 5]");
   require(reacquire_radius > 0 && reacquire_radius <= 20, "reacquire_radius", reacquire_radius,
           "(0, 20]");
-  require(reacquire_similarity >= 0 && reacquire_similarity <= 1, "reacquire_similarity",
-          reacquire_similarity, "[0, 1]");
+  require(reacquire_ratio >= 0 && reacquire_ratio <= 1, "reacquire_ratio", reacquire_ratio,
+          "[0, 1]");
+  require(restart_ratio >= 0 && restart_ratio <= 1, "restart_ratio", restart_ratio, "[0, 1]");
 }
 
 TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
@@ -89,7 +90,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
                    "background_weighting", "background_margin", "background_update_rate",
                    "kernel_scale", "min_kernel_semi_axis_px", "min_scale", "max_scale",
                    "max_scale_step", "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
-                   "reacquire", "reacquire_radius", "reacquire_similarity"});
+                   "restart_ratio", "reacquire", "reacquire_radius", "reacquire_ratio"});
   TrackerParams p;
   p.epsilon = t.getInRange("epsilon", 1e-6, 100.0);
   p.max_iter = t.getIntInRange("max_iter", 1, 100);
@@ -133,7 +134,8 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.multi_start_radius = t.getInRange("multi_start_radius", 0.1, 5.0);
   p.reacquire = t.get<bool>("reacquire");
   p.reacquire_radius = t.getInRange("reacquire_radius", 0.1, 20.0);
-  p.reacquire_similarity = t.getInRange("reacquire_similarity", 0.0, 1.0);
+  p.restart_ratio = t.getInRange("restart_ratio", 0.0, 1.0);
+  p.reacquire_ratio = t.getInRange("reacquire_ratio", 0.0, 1.0);
   p.validate();
   return p;
 }

@@ -68,10 +68,10 @@ struct TrackerParams {
   // ---- status thresholds on the Bhattacharyya similarity of the target ellipse ----
   /// Below this the result is kLowConfidence (do not servo on it). Also returned when the
   /// forward-backward scale check failed.
-  double low_confidence_similarity = 0.6;
+  double low_confidence_similarity = 0.5;
   /// Below this (or when the background explains the candidate better than the target model,
   /// or less than min_visible_fraction of the box is inside the image) the target is kLost.
-  double lost_similarity = 0.4;
+  double lost_similarity = 0.3;
   /// Share of the box area that must lie inside the image; less means the target left.
   double min_visible_fraction = 0.5;
 
@@ -102,16 +102,21 @@ struct TrackerParams {
   double min_box_side_px = 2.0;
   /// Also start the search at the constant-velocity prediction and keep the better one.
   bool motion_prediction = true;
-  /// When the similarity is below low_confidence_similarity, restart from points around the
-  /// position at this many box sizes, and keep the best.
+  /// When the similarity falls below restart_ratio times the reference similarity (a running
+  /// mean of the similarity on confidently tracked frames: colour histograms score lower than
+  /// grey ones, so a fixed level would not fit both), restart from 8 points around the position
+  /// at multi_start_radius box sizes, and keep the most discriminative mode (similarity to the
+  /// model minus similarity to the background).
   bool multi_start = true;
   double multi_start_radius = 1.0;
-  /// After a loss, search around the last position (radius growing by one box size per frame up
-  /// to reacquire_radius box sizes) and report kTracking again when the similarity is at least
-  /// reacquire_similarity.
+  double restart_ratio = 0.85;
+  /// After a loss, search around the last trusted position (radius growing by one box size per
+  /// frame up to reacquire_radius box sizes) and report kTracking again when the best mode's
+  /// similarity is at least reacquire_ratio times the reference similarity (and at least
+  /// low_confidence_similarity), and the model explains it better than the background.
   bool reacquire = true;
   double reacquire_radius = 4.0;
-  double reacquire_similarity = 0.7;
+  double reacquire_ratio = 0.9;
 
   /// Reads every key of the `tracker:` section (unknown keys are errors, every key required,
   /// each value range-checked); throws core::ConfigError naming file, key and line.
