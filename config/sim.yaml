@@ -1,0 +1,99 @@
+# endoservo-sim: the simulated slave side (phantom, wire, load cell, frames, virtual drives).
+# Every key is required (a missing or misspelt key is an error); override any with
+# --set section.key=value.
+sim:
+  phantom: paper_cerebral.yaml   # a file of config/phantoms/, or a path
+  route: task_a                  # route published for the servo: a named route or a branch end
+  seed: 1                        # fixes noise, wire wander and force noise: equal seeds, equal runs
+  width_px: 1024                 # frame size; the phantom's view is fitted into it
+  height_px: 1024
+  frame_rate_hz: 30.0            # frames published per second (a fluoroscope runs 7.5-30)
+  physics_rate_hz: 200.0         # wire and force model steps per second (force sampled at this rate)
+  force_rate_hz: 100.0           # load-cell readings published per second (a typical amplifier rate)
+  duration_s: 0.0                # stop after this long; 0 = run until SIGINT/SIGTERM
+  bus: none                      # CAN interface hosting the virtual drives (vcan0, can0), or none:
+                                 # then the scripted master velocities move the axes directly
+  scenario: none                 # a scenario of `scenarios:` below to publish as master commands
+  publish_master: false          # publish the scenario on the master_command channel
+  master_rate_hz: 100.0          # master commands per second (the paper's master samples ~100 Hz)
+
+wire:
+  tip_length_mm: 4.0             # J hook length of a 0.035" wire (3-6 mm)
+  tip_bend_deg: 60.0
+  diameter_mm: 0.9               # 0.035" = 0.89 mm
+  straight_cos_max: 0.3          # |cos(rotation)| below: the tip points out of plane, goes straight
+  side_entry_cos_min: 0.9        # a side-wall aneurysm catches a tip pointing at it this squarely
+  outer_wall_curvature_rad_mm: 0.05  # bend of 20 mm radius: the wire lies on the outer wall
+  wobble_fraction: 0.3           # lateral wander in straight parts, share of the play
+  wobble_wavelength_mm: 18.0
+  initial_inserted_mm: 5.0       # inserted length at push-pull 0 mm: the tip just inside the entry
+
+force:
+  friction_base_n: 0.02          # introducer sheath and haemostatic valve
+  friction_per_mm_n: 0.0015      # wire on silicone with saline: 0.3 N over 200 mm
+  friction_per_turning_rad: 0.35 # capstan-like growth with the path's total turning
+  sliding_velocity_mm_s: 0.3     # below this the wire sticks rather than slides
+  contact_stiffness_n_mm: 0.25   # buckling wire behind a stopped tip: 0.25 N per mm pushed
+  contact_hardening_mm: 2.0      # doubles the rise after 2 mm: the wall pushes back harder
+  noise_sd_n: 0.005              # load cell noise (a 10 N cell with a 16-bit amplifier)
+  range_n: 5.0                   # measuring range; beyond it the reading is clipped and flagged
+
+render:
+  style: fluoroscopy             # fluoroscopy (grey) or camera (colour, camera on the phantom)
+  contrast: filled               # filled (contrast agent in the lumen) or faint (washed out)
+  background_grey: 170.0
+  background_variation_grey: 16.0
+  vessel_filled_grey: 125.0
+  vessel_faint_grey: 158.0
+  wire_grey: 85.0
+  tip_grey: 40.0                 # the radiopaque tip coil is darker than the wire
+  wire_width_mm: 0.9
+  tip_width_mm: 1.3
+  vessel_edge_mm: 0.5
+  noise_sd_grey: 7.0             # quantum noise at mid grey; halved in the camera style
+  exposure_s: 0.015              # tip motion during a 15 ms exposure is its blur
+  motion_blur_max_px: 25.0
+  breathing:
+    period_s: 4.0                # 15 breaths a minute
+    amplitude_mm: [0.0, 2.0]     # cranio-caudal shift; a head phantom barely moves
+    scale: 0.01
+  distractors:
+    - kind: clip                 # an aneurysm clip near the route: dark metal, not the tip
+      position_mm: [60.0, 100.0]
+      angle_deg: 30.0
+      length_mm: 7.0
+    - kind: lead_wire            # a wire whose end looks like a tip
+      position_mm: [120.0, 110.0]
+      angle_deg: -10.0
+      length_mm: 45.0
+  tip_box_mm: 3.5                # side of the true tip box
+  tip_box_min_px: 8.0
+
+# Scripted master commands (teleoperation scenarios), published when sim.scenario names one
+# and sim.publish_master is true. The paper's mean catheter speed is 0.75 cm/s = 7.5 mm/s.
+scenarios:
+  teleop_task_a:
+    description: "teleoperation into the upper branch (task A) at the paper's 7.5 mm/s"
+    segments:
+      - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      - {duration_s: 26.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
+      - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: hold}
+  teleop_task_b:
+    description: "teleoperation into the lower branch (task B): turn the J tip by 180 deg first"
+    segments:
+      - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      - {duration_s: 2.0, push_mm_s: 0.0, rotate_deg_s: 90.0, deadman: true}
+      - {duration_s: 26.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
+      - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: hold}
+  push_to_dead_end:
+    description: "keeps pushing at the end of the upper branch: the force rises sharply"
+    segments:
+      - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      - {duration_s: 32.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
+  deadman_release:
+    description: "advances, releases the dead-man mid-way, presses it again"
+    segments:
+      - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      - {duration_s: 5.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
+      - {duration_s: 2.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: false}
+      - {duration_s: 5.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}

@@ -1,0 +1,12 @@
+# Tests of the simulator library: phantom loading and its errors, wire kinematics, force model,
+# renderer, scripted master commands, and the ASMS tracker following a rendered tip.
+add_executable(test_sim
+  sim_test_support.cpp
+  test_phantom.cpp
+  test_wire.cpp
+  test_force_model.cpp
+  test_renderer.cpp
+  test_master_script.cpp)
+target_link_libraries(test_sim PRIVATE endoservo::sim GTest::gtest_main
+                      endoservo::warnings)
+gtest_discover_tests(test_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
