@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <signal.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -65,6 +66,8 @@ int main(int argc, char** argv) {
   double duration_s = 0.0;
   int heartbeat_ms = 0;
   double initial_position_inc = 0.0;
+  std::vector<std::string> signal_texts;
+  int tick_us = static_cast<int>(vdrive::kDefaultDriveTick.count());
   std::string status_file;
   std::string log_level = "info";
   app.add_option("--bus", bus_name, "SocketCAN interface (vcan0, can0)")->required();
@@ -74,6 +77,11 @@ int main(int argc, char** argv) {
   app.add_option("--fault", fault_texts,
                  "fault timetable entry [NODE:]FAULT@SECONDS[/clear], FAULT one of overcurrent, "
                  "missed-heartbeat, stall, silent; repeatable");
+  app.add_option("--on-sigusr1", signal_texts,
+                 "[NODE:]FAULT[/clear] applied at each SIGUSR1 (for scripts and tests that pick the "
+                 "moment); repeatable");
+  app.add_option("--tick-us", tick_us, "period of the drives' time-driven work, microseconds")
+      ->check(CLI::Range(100, 100000));
   app.add_option("--duration", duration_s, "seconds to run, 0 = until SIGINT/SIGTERM")
       ->check(CLI::Range(0.0, 86400.0));
   app.add_option("--heartbeat-ms", heartbeat_ms,
@@ -108,6 +116,19 @@ int main(int argc, char** argv) {
     spdlog::error("{}", e.what());
     return 2;
   }
+  std::vector<vdrive::FaultAction> on_signal;
+  try {
+    for (const auto& text : signal_texts) {
+      vdrive::FaultAction a = vdrive::parseUntimedFaultAction(text);
+      if (a.node != 0 && !distinct.count(a.node))
+        throw vdrive::VdriveError("--on-sigusr1 '" + text + "': node " + std::to_string(a.node) +
+                                  " is not one of the --node ids");
+      on_signal.push_back(std::move(a));
+    }
+  } catch (const vdrive::VdriveError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
 
   // Signals are taken synchronously by the main thread (sigtimedwait); block them before any
   // drive thread starts so that the threads inherit the mask.
@@ -115,6 +136,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   std::vector<Drive> drives;
@@ -138,25 +160,27 @@ int main(int argc, char** argv) {
     spdlog::error("cannot start the drives on {}: {}", bus_name, e.what());
     return 1;
   }
-  for (Drive& d : drives) d.runner = std::make_unique<vdrive::DriveRunner>(*d.drive);
+  for (Drive& d : drives)
+    d.runner = std::make_unique<vdrive::DriveRunner>(*d.drive, std::chrono::microseconds(tick_us));
   spdlog::info("{} virtual drive(s) on {}", drives.size(), bus_name);
 
   const int64_t start_us = core::monotonicUtime();
   const int64_t end_us =
       duration_s > 0 ? start_us + static_cast<int64_t>(std::llround(duration_s * 1e6)) : -1;
+  auto apply = [&drives](const vdrive::FaultAction& a, const char* source) {
+    for (Drive& d : drives) {
+      if (a.node != 0 && a.node != d.drive->nodeId()) continue;
+      spdlog::info("{}: {}", source, a.text);
+      if (a.clear)
+        d.drive->clear(a.fault, core::monotonicUtime());
+      else
+        d.drive->inject(a.fault, core::monotonicUtime());
+    }
+  };
   int exit_code = 0;
   for (;;) {
     const int64_t now = core::monotonicUtime();
-    for (const vdrive::FaultAction& a : schedule.takeDue(now - start_us)) {
-      for (Drive& d : drives) {
-        if (a.node != 0 && a.node != d.drive->nodeId()) continue;
-        spdlog::info("timetable: {}", a.text);
-        if (a.clear)
-          d.drive->clear(a.fault, core::monotonicUtime());
-        else
-          d.drive->inject(a.fault, core::monotonicUtime());
-      }
-    }
+    for (const vdrive::FaultAction& a : schedule.takeDue(now - start_us)) apply(a, "timetable");
     bool failed = false;
     for (Drive& d : drives) {
       if (!d.runner->running()) {
@@ -176,6 +200,11 @@ int main(int argc, char** argv) {
     timespec timeout{static_cast<time_t>(wait_us / 1'000'000),
                      static_cast<long>((wait_us % 1'000'000) * 1000)};
     const int sig = sigtimedwait(&signals, nullptr, &timeout);
+    if (sig == SIGUSR1) {
+      if (on_signal.empty()) spdlog::warn("SIGUSR1 without --on-sigusr1: ignored");
+      for (const vdrive::FaultAction& a : on_signal) apply(a, "SIGUSR1");
+      continue;
+    }
     if (sig == SIGINT || sig == SIGTERM) {
       spdlog::info("signal {}: stopping", sig);
       break;

@@ -32,6 +32,15 @@ TEST(FaultSchedule, RejectsBadTextNamingIt) {
   }
 }
 
+TEST(FaultSchedule, UntimedActionsForSignals) {
+  const FaultAction a = parseUntimedFaultAction("1:stall/clear");
+  EXPECT_EQ(a.node, 1);
+  EXPECT_EQ(a.fault, InjectedFault::kStall);
+  EXPECT_TRUE(a.clear);
+  EXPECT_THROW(parseUntimedFaultAction("stall@1"), VdriveError);
+  EXPECT_THROW(parseUntimedFaultAction("1:"), VdriveError);
+}
+
 TEST(FaultSchedule, HandsOutActionsInTimeOrderOnce) {
   FaultSchedule s;
   s.add(parseFaultAction("stall@2"));

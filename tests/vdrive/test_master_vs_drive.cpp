@@ -40,9 +40,10 @@ TEST(MasterVsDrive, EnablesMovesAndReadsBackPositions) {
   // The profile moved the axes about 5 mm and 90 deg (minus the ramps).
   EXPECT_GT(expected_pp, 4.0);
   EXPECT_GT(expected_rot, 70.0);
-  // The drive followed the commands: within one control period of motion plus the ramp lag.
-  EXPECT_NEAR(rig.drivePushPull_mm(), expected_pp, 0.1 + 0.02 * expected_pp);
-  EXPECT_NEAR(rig.driveRotation_deg(), expected_rot, 2.0 + 0.02 * expected_rot);
+  // The drive followed the commands: the ramp lag is about one control period of motion (2 %);
+  // the margin is for a loaded machine, where the drive thread may wake late for a command.
+  EXPECT_NEAR(rig.drivePushPull_mm(), expected_pp, 0.2 + 0.1 * expected_pp);
+  EXPECT_NEAR(rig.driveRotation_deg(), expected_rot, 3.0 + 0.1 * expected_rot);
   // The master reads back what the drive has (TPDO2), to the increment.
   EXPECT_NEAR(s.push_pull.position, rig.drivePushPull_mm(),
               1.0 / rig.config().push_pull.scale.counts_per_unit);

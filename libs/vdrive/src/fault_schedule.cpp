@@ -15,25 +15,15 @@ constexpr double kMaxFaultTime_s = 86400.0;
 
 [[noreturn]] void fail(const std::string& text, const std::string& why) {
   throw VdriveError("fault action '" + text + "': " + why +
-                    " (expected [NODE:]FAULT@SECONDS[/clear], FAULT one of overcurrent, "
+                    " (expected [NODE:]FAULT[@SECONDS][/clear], FAULT one of overcurrent, "
                     "missed-heartbeat, stall, silent)");
 }
 }  // namespace
 
-FaultAction parseFaultAction(const std::string& text) {
-  FaultAction a;
-  a.text = text;
-  std::string rest = text;
-  const std::string clear_suffix = "/clear";
-  if (rest.size() > clear_suffix.size() &&
-      rest.compare(rest.size() - clear_suffix.size(), clear_suffix.size(), clear_suffix) == 0) {
-    a.clear = true;
-    rest.resize(rest.size() - clear_suffix.size());
-  }
-  const auto at = rest.find('@');
-  if (at == std::string::npos) fail(text, "no '@SECONDS'");
-  std::string head = rest.substr(0, at);
-  const std::string when = rest.substr(at + 1);
+namespace {
+/// "[NODE:]FAULT" of `text` (the whole action's text, for messages).
+void parseNodeAndFault(const std::string& head_text, const std::string& text, FaultAction& a) {
+  std::string head = head_text;
   const auto colon = head.find(':');
   if (colon != std::string::npos) {
     const std::string node_text = head.substr(0, colon);
@@ -49,12 +39,43 @@ FaultAction parseFaultAction(const std::string& text) {
   } catch (const VdriveError&) {
     fail(text, "unknown fault '" + head + "'");
   }
+}
+
+/// Strips a trailing "/clear" into a.clear.
+std::string stripClear(const std::string& text, FaultAction& a) {
+  const std::string suffix = "/clear";
+  if (text.size() > suffix.size() &&
+      text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    a.clear = true;
+    return text.substr(0, text.size() - suffix.size());
+  }
+  return text;
+}
+}  // namespace
+
+FaultAction parseFaultAction(const std::string& text) {
+  FaultAction a;
+  a.text = text;
+  const std::string rest = stripClear(text, a);
+  const auto at = rest.find('@');
+  if (at == std::string::npos) fail(text, "no '@SECONDS'");
+  parseNodeAndFault(rest.substr(0, at), text, a);
+  const std::string when = rest.substr(at + 1);
   char* end = nullptr;
   const double seconds = std::strtod(when.c_str(), &end);
   if (when.empty() || *end != '\0' || !std::isfinite(seconds) || seconds < 0.0 ||
       seconds > kMaxFaultTime_s)
     fail(text, "time '" + when + "' is not a number of seconds in 0..86400");
   a.at_us = static_cast<int64_t>(std::llround(seconds * 1e6));
+  return a;
+}
+
+FaultAction parseUntimedFaultAction(const std::string& text) {
+  FaultAction a;
+  a.text = text;
+  const std::string rest = stripClear(text, a);
+  if (rest.find('@') != std::string::npos) fail(text, "no time expected here");
+  parseNodeAndFault(rest, text, a);
   return a;
 }
 

@@ -21,6 +21,8 @@ struct FaultAction {
 
 /// Parses one action; throws VdriveError naming the text and what is wrong with it.
 FaultAction parseFaultAction(const std::string& text);
+/// "[NODE:]FAULT[/clear]" without a time (an action taken on an event, e.g. a signal).
+FaultAction parseUntimedFaultAction(const std::string& text);
 
 /// Actions sorted by time (stable: equal times keep their order).
 class FaultSchedule {
