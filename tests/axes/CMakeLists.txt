@@ -10,3 +10,10 @@ target_link_libraries(test_axes_vdrive PRIVATE endoservo::axes endoservo::vdrive
 # Each case runs drives in real time for up to a few seconds; run them one process each so
 # ctest -j spreads them.
 gtest_discover_tests(test_axes_vdrive PROPERTIES TIMEOUT 60)
+
+# The top level adds tests/<concern>/ folders only; until tests/benchmarks/ has a
+# CMakeLists.txt of its own (the lead's), the axes benchmark is added from here.
+if(NOT EXISTS "${CMAKE_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt")
+  add_subdirectory("${CMAKE_SOURCE_DIR}/tests/benchmarks/axes"
+                   "${CMAKE_BINARY_DIR}/tests/benchmarks/axes")
+endif()
