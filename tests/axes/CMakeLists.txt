@@ -17,3 +17,16 @@ if(NOT EXISTS "${CMAKE_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt")
   add_subdirectory("${CMAKE_SOURCE_DIR}/tests/benchmarks/axes"
                    "${CMAKE_BINARY_DIR}/tests/benchmarks/axes")
 endif()
+
+# The axes on vcan0 inside the qemu guest: the master here, the drives in an endoservo-vdrive
+# process, candump / cansend / cangen as other nodes, endoservo-axes as a terminal to kill.
+if(TARGET endoservo-vdrive AND TARGET endoservo-axes AND COMMAND endoservo_add_vcan_test)
+  add_executable(test_axes_vcan test_axes_vcan.cpp)
+  target_link_libraries(test_axes_vcan PRIVATE endoservo::axes GTest::gtest_main
+                        endoservo::warnings)
+  target_compile_definitions(test_axes_vcan PRIVATE
+    ENDOSERVO_VDRIVE_EXE="$<TARGET_FILE:endoservo-vdrive>"
+    ENDOSERVO_AXES_EXE="$<TARGET_FILE:endoservo-axes>")
+  add_dependencies(test_axes_vcan endoservo-vdrive endoservo-axes)
+  endoservo_add_vcan_test(NAME axes_vcan COMMAND $<TARGET_FILE:test_axes_vcan> TIMEOUT 120)
+endif()
