@@ -30,7 +30,10 @@ set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 support=$here/vcan-guest
-guest_memory=512M  # the test executables plus the tmpfs overlay; TCG touches only what is used
+guest_memory=384M  # test executables, a few peer processes, the tmpfs overlay; less boots faster
+# The guest is a throw-away test machine: quiet, no speculative-execution mitigations (they cost
+# about a fifth of the boot under TCG), reboot at once on a panic (qemu then exits).
+kernel_args="console=ttyS0 panic=-1 quiet mitigations=off"
 default_timeout_s=300
 
 die() {
@@ -235,7 +238,7 @@ timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 \
   -M pc -accel tcg -cpu max -m "$guest_memory" -smp 1 \
   -nodefaults -no-reboot -display none -bios /usr/share/qemu/qboot.rom \
   -kernel "$cache/vmlinux" -initrd "$cache/initramfs.gz" \
-  -append "console=ttyS0 panic=-1 quiet ${ENDOSERVO_GUEST_KERNEL_ARGS:-}" \
+  -append "$kernel_args ${ENDOSERVO_GUEST_KERNEL_ARGS:-}" \
   -serial "file:$state/console.log" \
   "${virtfs[@]}" </dev/null &
 qemu_pid=$!
