@@ -2,14 +2,14 @@
 # virtual CiA 402 drives (libs/vdrive) on the in-process bus.
 add_executable(test_axes test_units_limits.cpp)
 target_link_libraries(test_axes PRIVATE endoservo::axes GTest::gtest_main endoservo::warnings)
-gtest_discover_tests(test_axes)
+gtest_discover_tests(test_axes TEST_PREFIX "axes.")
 
 add_executable(test_axes_vdrive test_axes_vdrive.cpp)
 target_link_libraries(test_axes_vdrive PRIVATE endoservo::axes endoservo::vdrive GTest::gtest_main
                       endoservo::warnings)
 # Each case runs drives in real time for up to a few seconds; run them one process each so
 # ctest -j spreads them.
-gtest_discover_tests(test_axes_vdrive PROPERTIES TIMEOUT 60)
+gtest_discover_tests(test_axes_vdrive TEST_PREFIX "axes_vdrive." PROPERTIES TIMEOUT 60)
 
 # The top level adds tests/<concern>/ folders only; until tests/benchmarks/ has a
 # CMakeLists.txt of its own (the lead's), the axes benchmark is added from here.
