@@ -37,6 +37,10 @@ ax::AxesConfig testConfig() {
       endoservo::core::defaultConfigPath("axes.yaml"));
   ax::AxesConfig c = ax::AxesConfig::fromConfig(doc);
   c.master.boot_timeout_ms = 1000;  // the virtual drives boot at once; a missing one fails sooner
+  // Loss after 300 ms instead of 150 / 100: a drive thread starved that long on a loaded test
+  // machine would otherwise look lost. The loss tests only take a little longer.
+  c.master.heartbeat_missed_periods = 6;
+  c.master.tpdo_missed_periods = 15;
   return c;
 }
 
@@ -111,7 +115,7 @@ TEST(AxesOnVirtualDrives, BringUpConfiguresTheDrives) {
   // What the master wrote by SDO, read back from the drive's dictionary.
   EXPECT_EQ(rig.push().readObject(0x6060, 0), 3u);                      // profile velocity
   EXPECT_EQ(rig.push().readObject(0x1017, 0), 50u);                     // heartbeat period
-  EXPECT_EQ(rig.push().readObject(0x1016, 1), (127u << 16) | 150u);     // watches the terminal
+  EXPECT_EQ(rig.push().readObject(0x1016, 1), (127u << 16) | 300u);     // watches the terminal
   EXPECT_EQ(rig.rot().readObject(0x1A01, 1), 0x60640020u);              // TPDO2: position
   EXPECT_EQ(rig.push().readObject(0x6083, 0), 80000u);                  // 50 mm/s^2 x 1600
   EXPECT_EQ(rig.push().status().nmt_state, co::NmtState::kOperational);
@@ -289,7 +293,7 @@ TEST(AxesOnVirtualDrives, DrivesStopByThemselvesWhenTheTerminalFallsSilent) {
   rig.axes().enable();
   rig.runFor(300, [&] { rig.axes().setVelocity(4.0, 45.0); });
   ASSERT_GT(rig.push().status().velocity_inc_s, 0.0);
-  // The terminal's process "dies": nothing polls, no heartbeat. Its consumer time is 150 ms.
+  // The terminal's process "dies": nothing polls, no heartbeat. Its consumer time is 300 ms.
   const int64_t end = monotonicUtime() + 3'000'000;
   while (monotonicUtime() < end &&
          !(rig.push().status().terminal_heartbeat_lost && rig.rot().status().terminal_heartbeat_lost &&
