@@ -206,6 +206,39 @@ TEST_F(Vcan, BusesOnOneInterfaceHearEachOtherNotThemselves) {
   EXPECT_EQ(at_own[1].id, 0x322u);
 }
 
+TEST_F(Vcan, OneThreadSendsWhileAnotherReceivesOnTheSameBus) {
+  // The CANopen master's pattern: a receive loop in one thread, commands from another.
+  can::SocketCanBus master("vcan0");
+  can::SocketCanBus drive("vcan0");
+  constexpr int kFrames = 200;  // fits the default receive buffer of the idle drive socket
+  std::atomic<bool> drive_done{false};
+  int at_master = 0;
+  std::thread receiver([&] {
+    for (;;) {
+      if (master.receive(300ms)) {
+        ++at_master;
+      } else if (drive_done) {
+        break;
+      }
+    }
+  });
+  std::thread sender([&] {
+    for (int i = 0; i < kFrames; ++i) master.send(can::makeFrame(0x201, {uint8_t(i)}), 100ms);
+  });
+  for (int i = 0; i < kFrames; ++i) drive.send(can::makeFrame(0x181, {uint8_t(i)}), 100ms);
+  drive_done = true;
+  sender.join();
+  receiver.join();
+  int at_drive = 0;
+  while (drive.receive(300ms)) ++at_drive;
+  // Every frame arrived, or the kernel counted it as dropped (a reader slowed down by the
+  // emulated machine): none vanished, none was duplicated.
+  EXPECT_EQ(at_master + master.droppedFrameCount(), static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(at_drive + drive.droppedFrameCount(), static_cast<uint64_t>(kFrames));
+  EXPECT_GT(at_master, 0);
+  EXPECT_GT(at_drive, 0);
+}
+
 TEST_F(Vcan, KernelFiltersAgreeWithThePureMatchingRule) {
   const std::vector<std::string> filter_texts{"180:780", "700~780", "701:7FF,181:7FF",
                                               "00012300:1FFFFF00", "000:000"};
