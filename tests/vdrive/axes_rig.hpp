@@ -16,11 +16,10 @@
 #include "endoservo/core/config.hpp"
 #include "endoservo/vdrive/drive_runner.hpp"
 #include "endoservo/vdrive/virtual_drive.hpp"
+#include "control_loop.hpp"
 
 namespace endoservo::vdrive::testing {
 
-/// The test's control period: the servo app's 100 Hz.
-constexpr std::chrono::milliseconds kControlPeriod{10};
 /// Waits on conditions are generous (a loaded CI machine); they bound a hang, not a speed.
 constexpr std::chrono::milliseconds kWaitLimit{5000};
 
@@ -43,6 +42,7 @@ class AxesRig {
     }
     master_end_ = bus_.connect("terminal");
     axes_ = std::make_unique<axes::CanopenSlaveAxes>(*master_end_, config_);
+    loop_ = std::make_unique<ControlLoop>(*axes_);
     for (auto& d : drives_) runners_.push_back(std::make_unique<DriveRunner>(*d));
   }
   ~AxesRig() {
@@ -68,36 +68,13 @@ class AxesRig {
   /// integral of the velocities the axes reported sending (mm, deg).
   std::pair<double, double> command(double pp_mm_s, double rot_deg_s,
                                     std::chrono::milliseconds duration) {
-    double pp_mm = 0.0, rot_deg = 0.0;
-    const int64_t end = core::monotonicUtime() + duration.count() * 1000;
-    int64_t last = core::monotonicUtime();
-    double last_pp = sent_pp_, last_rot = sent_rot_;
-    while (core::monotonicUtime() < end) {
-      axes_->poll();
-      const axes::CommandResult r = axes_->setVelocity(pp_mm_s, rot_deg_s);
-      const int64_t now = core::monotonicUtime();
-      const double dt = (now - last) * 1e-6;
-      pp_mm += last_pp * dt;  // the previous command held until this one
-      rot_deg += last_rot * dt;
-      last = now;
-      last_pp = sent_pp_ = r.push_pull_mm_s;
-      last_rot = sent_rot_ = r.rotation_deg_s;
-      std::this_thread::sleep_for(kControlPeriod);
-    }
-    const double dt = (core::monotonicUtime() - last) * 1e-6;
-    pp_mm += last_pp * dt;
-    rot_deg += last_rot * dt;
-    return {pp_mm, rot_deg};
+    const ControlLoop::Travel t = loop_->command(pp_mm_s, rot_deg_s, duration);
+    return {t.push_pull_mm, t.rotation_deg};
   }
 
   /// Polls the axes until `done` or kWaitLimit; returns whether `done` came true.
   bool pollUntil(const std::function<bool(const axes::SlaveState&)>& done) {
-    const int64_t end = core::monotonicUtime() + kWaitLimit.count() * 1000;
-    while (core::monotonicUtime() < end) {
-      if (done(axes_->poll())) return true;
-      std::this_thread::sleep_for(kControlPeriod);
-    }
-    return false;
+    return loop_->pollUntil(done, kWaitLimit);
   }
   /// Waits (without polling the master) until `done` or kWaitLimit.
   static bool waitFor(const std::function<bool()>& done) {
@@ -116,8 +93,8 @@ class AxesRig {
   std::unique_ptr<can::InProcessBus::Endpoint> master_end_;
   std::vector<std::unique_ptr<VirtualDrive>> drives_;
   std::unique_ptr<axes::CanopenSlaveAxes> axes_;
+  std::unique_ptr<ControlLoop> loop_;
   std::vector<std::unique_ptr<DriveRunner>> runners_;
-  double sent_pp_ = 0.0, sent_rot_ = 0.0;
 };
 
 }  // namespace endoservo::vdrive::testing
