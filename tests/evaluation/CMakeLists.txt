@@ -8,3 +8,27 @@ add_executable(test_evaluation
 target_link_libraries(test_evaluation PRIVATE endoservo::evaluation GTest::gtest_main
                       endoservo::warnings)
 gtest_discover_tests(test_evaluation DISCOVERY_TIMEOUT 60)
+
+# The offline tool end to end, through its exit status, stdout and stderr.
+add_executable(test_evaluation_app test_track_app.cpp)
+target_link_libraries(test_evaluation_app PRIVATE endoservo::evaluation GTest::gtest_main
+                      endoservo::warnings)
+target_compile_definitions(test_evaluation_app PRIVATE
+  ENDOSERVO_TRACK_APP="$<TARGET_FILE:endoservo-track>")
+add_dependencies(test_evaluation_app endoservo-track)
+gtest_discover_tests(test_evaluation_app DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Accuracy floors on the public sequences (ENDOSERVO_DATA_DIR); fails plainly when absent.
+add_executable(test_evaluation_accuracy test_accuracy.cpp)
+target_link_libraries(test_evaluation_accuracy PRIVATE endoservo::evaluation endoservo::core
+                      GTest::gtest_main endoservo::warnings)
+target_compile_definitions(test_evaluation_accuracy PRIVATE
+  ENDOSERVO_DATA_DIR="${ENDOSERVO_DATA_DIR}")
+gtest_discover_tests(test_evaluation_accuracy DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The top level adds tests/<concern>/ folders only; until tests/benchmarks/ gets its own
+# CMakeLists.txt (which would add its subfolders), the tracking benchmark is added from here.
+if(NOT EXISTS "${CMAKE_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt")
+  add_subdirectory("${CMAKE_SOURCE_DIR}/tests/benchmarks/tracking"
+                   "${CMAKE_BINARY_DIR}/tests/benchmarks/tracking")
+endif()

@@ -105,6 +105,43 @@ std::string csvCell(const std::string& text) {
   return quoted + "\"";
 }
 
+// The legend's rectangle in the requested corner, or for kAuto in the corner where the fewest
+// curve points (sampled along every segment) would be hidden.
+template <typename ToPixel>
+cv::Rect legendRect(const Plot& plot, const cv::Rect& area, cv::Size size, int pad, ToPixel toPixel) {
+  auto at = [&](LegendCorner corner) {
+    const bool right = corner == LegendCorner::kBottomRight || corner == LegendCorner::kTopRight;
+    const bool bottom = corner == LegendCorner::kBottomRight || corner == LegendCorner::kBottomLeft;
+    return cv::Rect(right ? area.x + area.width - size.width - pad : area.x + pad,
+                    bottom ? area.y + area.height - size.height - pad : area.y + pad, size.width,
+                    size.height);
+  };
+  if (plot.legend != LegendCorner::kAuto) return at(plot.legend);
+  constexpr int kSamplesPerSegment = 20;
+  LegendCorner best = LegendCorner::kBottomRight;
+  int best_hidden = -1;
+  for (LegendCorner corner : {LegendCorner::kBottomRight, LegendCorner::kBottomLeft,
+                              LegendCorner::kTopRight, LegendCorner::kTopLeft}) {
+    const cv::Rect r = at(corner);
+    int hidden = 0;
+    for (const auto& curve : plot.curves) {
+      for (size_t i = 0; i + 1 < plot.x.size(); ++i) {
+        const cv::Point2d a = toPixel(plot.x[i], curve.y[i]);
+        const cv::Point2d b = toPixel(plot.x[i + 1], curve.y[i + 1]);
+        for (int k = 0; k < kSamplesPerSegment; ++k) {
+          const cv::Point2d p = a + (b - a) * (static_cast<double>(k) / kSamplesPerSegment);
+          if (r.contains(cv::Point(static_cast<int>(p.x), static_cast<int>(p.y)))) ++hidden;
+        }
+      }
+    }
+    if (best_hidden < 0 || hidden < best_hidden) {
+      best_hidden = hidden;
+      best = corner;
+    }
+  }
+  return at(best);
+}
+
 }  // namespace
 
 cv::Mat renderPlot(const Plot& plot, int width_px, int height_px) {
@@ -164,11 +201,9 @@ cv::Mat renderPlot(const Plot& plot, int width_px, int height_px) {
     }
     const int box_w = kPadPx * 3 + kSamplePx + label_width;
     const int box_h = kPadPx * 2 + kRowPx * static_cast<int>(plot.curves.size());
-    const int box_x = plot.legend == LegendCorner::kBottomRight
-                          ? area.x + area.width - box_w - kPadPx
-                          : area.x + kPadPx;
-    const int box_y = area.y + area.height - box_h - kPadPx;
-    const cv::Rect box(box_x, box_y, box_w, box_h);
+    const cv::Rect box = legendRect(plot, area, {box_w, box_h}, kPadPx, toPixel);
+    const int box_x = box.x;
+    const int box_y = box.y;
     cv::rectangle(img, box, kWhite, cv::FILLED);
     cv::rectangle(img, box, kBlack, 1);
     for (size_t c = 0; c < plot.curves.size(); ++c) {
@@ -233,14 +268,14 @@ void addRuns(Plot& plot, const std::vector<ScoredRun>& runs, Figure figure, Curv
 }  // namespace
 
 Plot precisionPlot(const std::vector<ScoredRun>& runs) {
-  Plot plot{"Precision plot", LegendCorner::kBottomRight, "Location error threshold (px)",
+  Plot plot{"Precision plot", LegendCorner::kAuto, "Location error threshold (px)",
             "Precision", precisionThresholdsPx(), {}};
   addRuns(plot, runs, [](const FrameScores& s) { return precisionAt(s, 20.0); }, precisionCurve);
   return plot;
 }
 
 Plot successPlot(const std::vector<ScoredRun>& runs) {
-  Plot plot{"Success plot", LegendCorner::kBottomLeft, "Overlap threshold", "Success rate",
+  Plot plot{"Success plot", LegendCorner::kAuto, "Overlap threshold", "Success rate",
             successThresholds(), {}};
   addRuns(plot, runs, successAuc, successCurve);
   return plot;

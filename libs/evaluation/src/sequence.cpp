@@ -157,7 +157,7 @@ VideoFileSource::VideoFileSource(const fs::path& file)
     : file_(file), capture_(std::make_unique<Capture>()) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw MissingInput(file.string(), 0, "no such video file");
-  if (!capture_->capture.open(file.string(), cv::CAP_ANY) || !capture_->capture.isOpened()) {
+  if (!capture_->capture.open(file.string(), cv::CAP_FFMPEG) || !capture_->capture.isOpened()) {
     throw UnreadableFrame(file.string(), 0, "cannot open as a video (unknown format or corrupt)");
   }
   const double count = capture_->capture.get(cv::CAP_PROP_FRAME_COUNT);

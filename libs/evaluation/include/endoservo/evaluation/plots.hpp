@@ -17,14 +17,15 @@ struct PlotCurve {
   std::vector<double> y;
 };
 
-/// Where the legend goes: a corner the curves leave free (precision curves rise, so the
-/// bottom right is empty; success curves fall, so the bottom left is).
-enum class LegendCorner { kBottomRight, kBottomLeft };
+/// Where the legend goes. kAuto picks the inner corner of the axes that the curves cross least
+/// (precision curves rise and usually leave the bottom right free, success curves fall and
+/// usually leave the bottom left free, but a poor tracker's curves do not).
+enum class LegendCorner { kAuto, kBottomRight, kBottomLeft, kTopRight, kTopLeft };
 
 /// A whole plot: shared x values, axes labels, curves (y in [0, 1]).
 struct Plot {
   std::string title;
-  LegendCorner legend = LegendCorner::kBottomRight;
+  LegendCorner legend = LegendCorner::kAuto;
   std::string x_label;
   std::string y_label;
   std::vector<double> x;

@@ -74,7 +74,8 @@ class ImageFilesSource : public FrameSource {
   cv::Size first_size_;
 };
 
-/// The frames of a video file (any container OpenCV's FFmpeg backend decodes).
+/// The frames of a video file (any container OpenCV's FFmpeg backend decodes; the FFmpeg backend
+/// only, so that a bad file gets one clear error rather than every backend's complaints).
 class VideoFileSource : public FrameSource {
  public:
   /// Throws MissingInput if the file does not exist, UnreadableFrame if it is not a video.
