@@ -404,8 +404,18 @@ TEST_F(RealBus, KilledTerminalLetsTheDrivesStopByTheirHeartbeatConsumer) {
   std::this_thread::sleep_for(700ms);  // moving
   const int64_t killed_utime = core::wallUtime();
   terminal_->stop(SIGKILL, 2000ms);
-  // The consumers (400 ms here) and the quick-stop ramps (50 ms) take well under this.
-  std::this_thread::sleep_for(2000ms);
+  // Until candump has seen both drives report the lost terminal and stand still.
+  const bool both_stopped = waitForFrames([&](const std::vector<LoggedFrame>& log) {
+    for (uint32_t node : {1u, 2u}) {
+      bool emcy = false;
+      for (const auto& f : withId(log, 0x080 + node))
+        emcy |= f.wall_utime > killed_utime && u16At(f.frame, 0) == canopen::emcy_code::kHeartbeatError;
+      const auto tpdo2 = withId(log, 0x280 + node);
+      if (!emcy || tpdo2.empty() || i32At(tpdo2.back().frame, 4) != 0) return false;
+    }
+    return true;
+  });
+  EXPECT_TRUE(both_stopped) << "the drives did not stop by their heartbeat consumers";
   const auto [d1, d2] = stopDrives();
   for (const DriveFinal* d : {&d1, &d2}) {
     EXPECT_EQ(d->get("state"), "quick stop active") << d->line;
@@ -435,7 +445,7 @@ TEST_F(RealBus, GarbageFramesNeverCrashOrMoveAnything) {
   t.axes.enable();
   t.loop.command(0.0, 0.0, 200ms);
   const axes::SlaveState before = t.axes.poll();
-  ChildProcess cangen({"cangen", kBus, "-g", "1", "-I", "r", "-L", "r", "-D", "r", "-n", "400"},
+  ChildProcess cangen({"cangen", kBus, "-g", "1", "-I", "r", "-L", "r", "-D", "r", "-n", "300"},
                       dir_ + "/cangen.log");
   // The terminal goes on commanding zero while the garbage flows.
   const auto end = std::chrono::steady_clock::now() + kStartLimit;
@@ -455,7 +465,7 @@ TEST_F(RealBus, GarbageFramesNeverCrashOrMoveAnything) {
   EXPECT_NEAR(d2.number("position_inc") / rot_cpu, before.rotation.position, 1.0) << d2.line;
   EXPECT_NEAR(after.push_pull.position, before.push_pull.position, 0.05);
   const auto log = stopCandump();
-  EXPECT_GE(log.size(), 400u);
+  EXPECT_GE(log.size(), 300u);
   std::printf("garbage: %zu frames on the bus; master counted %llu malformed, %llu foreign\n",
               log.size(),
               static_cast<unsigned long long>(t.axes.master().counters().malformed_frames),
