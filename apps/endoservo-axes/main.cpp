@@ -183,6 +183,7 @@ int main(int argc, char** argv) {
       spdlog::info("jog: {} at {} {}/s for {} s", axis_name, velocity, push ? "mm" : "deg", time_s);
       slave.enable();
       bool limit_reported = false;
+      int commands = 0, limited = 0;
       const int64_t start = core::monotonicUtime();
       int64_t next = start;
       while (!g_stop && core::monotonicUtime() - start < static_cast<int64_t>(time_s * 1e6)) {
@@ -195,6 +196,8 @@ int main(int argc, char** argv) {
         (void)s;
         const axes::CommandResult r =
             push ? slave.setVelocity(velocity, 0.0) : slave.setVelocity(0.0, velocity);
+        ++commands;
+        if (r.limited) ++limited;
         if (r.limited && !limit_reported) {
           spdlog::warn("jog: limited: {}", r.limit_reason);
           limit_reported = true;
@@ -203,6 +206,7 @@ int main(int argc, char** argv) {
         core::sleepUntilMonotonic(next);
       }
       if (g_stop) spdlog::warn("jog: interrupted by a signal");
+      spdlog::info("jog: {} commands, {} of them limited", commands, limited);
       // Ramp down within the acceleration limit before the halt.
       const int64_t ramp_end = core::monotonicUtime() + 2'000'000;
       while (core::monotonicUtime() < ramp_end) {

@@ -57,7 +57,8 @@ struct CommandResult {
 class SlaveAxes {
  public:
   virtual ~SlaveAxes() = default;
-  /// Brings both drives to operation enabled (profile velocity mode, zero velocity).
+  /// Brings both drives to operation enabled (profile velocity mode, zero velocity). Throws
+  /// AxesError (naming the drive and why) when they do not get there, or a fault is latched.
   virtual void enable() = 0;
   /// Zero velocity, drives stay enabled.
   virtual void stop() = 0;
@@ -66,8 +67,10 @@ class SlaveAxes {
   /// Disables both drives (shutdown); used at exit.
   virtual void disable() = 0;
   /// Commands both axis velocities; limited by the configured velocity, acceleration and
-  /// travel limits, and the limiting is reported in the result.
+  /// travel limits, and the limiting is reported in the result. Never throws for a bad value
+  /// (NaN stops); an axis that is not enabled gets 0, and the result says why.
   virtual CommandResult setVelocity(double push_pull_mm_s, double rotation_deg_s) = 0;
+  /// Opens or closes the wire clamp; throws AxesError when the drive does not confirm.
   virtual void setClamp(bool closed) = 0;
   /// Processes received frames (PDOs, heartbeats, EMCY) and updates the state; call every
   /// control period.
