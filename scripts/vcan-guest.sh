@@ -191,6 +191,9 @@ if ((do_prepare)); then
   exit 0
 fi
 (($#)) || die "no command given (see --help)"
+# The guest sees the host's files: a command missing here is missing there, so say it now
+# rather than after a boot.
+command -v "$1" >/dev/null || die "no such command: $1 (not built yet?)"
 
 cache=$(cache_dir)
 cwd=$(cd "$cwd" 2>/dev/null && pwd) || die "no such working directory: $cwd"

@@ -47,6 +47,7 @@ class InProcessBus {
   void inject(const Frame& frame);
   /// Frames for which `rule` returns true are lost by the medium (nobody receives them). Used
   /// to simulate a drive whose heartbeat stops reaching the master. Pass nullptr to clear.
+  /// The rule runs with the medium locked: it must not use this bus or its endpoints.
   void setDropRule(std::function<bool(const Frame&)> rule);
 
   /// Frames carried so far (sent or injected and not dropped by the rule).
