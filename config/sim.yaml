@@ -49,6 +49,7 @@ render:
   tip_grey: 40.0                 # the radiopaque tip coil is darker than the wire
   wire_width_mm: 0.9
   tip_width_mm: 1.3
+  tip_marker_mm: 2.5             # radiopaque coil at the wire's end: the "tip" one sees and marks
   vessel_edge_mm: 0.5
   noise_sd_grey: 7.0             # quantum noise at mid grey; halved in the camera style
   exposure_s: 0.015              # tip motion during a 15 ms exposure is its blur
@@ -66,7 +67,7 @@ render:
       position_mm: [120.0, 110.0]
       angle_deg: -10.0
       length_mm: 45.0
-  tip_box_mm: 3.5                # side of the true tip box
+  tip_box_mm: 4.0                # side of the true tip box (never less than the marker needs)
   tip_box_min_px: 8.0
 
 # Scripted master commands (teleoperation scenarios), published when sim.scenario names one

@@ -6,7 +6,8 @@ add_executable(test_sim
   test_wire.cpp
   test_force_model.cpp
   test_renderer.cpp
-  test_master_script.cpp)
-target_link_libraries(test_sim PRIVATE endoservo::sim GTest::gtest_main
+  test_master_script.cpp
+  test_tracking_on_sim.cpp)
+target_link_libraries(test_sim PRIVATE endoservo::sim endoservo::tracking GTest::gtest_main
                       endoservo::warnings)
 gtest_discover_tests(test_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -51,8 +51,8 @@ TEST(Renderer, TheTipIsDarkerThanTheLumenAroundIt) {
     const double tip_grey = meanIn(frame, around(on_tip, 1));
     const double there_without_wire = meanIn(still, around(on_tip, 1));
     EXPECT_LT(tip_grey, there_without_wire - 30.0) << "push " << push;
-    // Ahead of the tip (2 tip-widths on), the lumen is not darkened.
-    const Vec2 ahead = t.tip_px + 6.0 * heading;
+    // Ahead of the wire's end (1.5 tip widths on), the lumen is not darkened.
+    const Vec2 ahead = t.end_px + 1.5 * s.renderer().params().tip_width_mm / s.mapping().mm_per_px * heading;
     EXPECT_GT(meanIn(frame, around(ahead, 1)), tip_grey + 25.0) << "push " << push;
   }
 }
@@ -85,9 +85,14 @@ TEST(Renderer, TheTrueTipBoxIsWhereTheTipIsDrawn) {
     const cv::Rect2d& box = t.tip_box_px;
     EXPECT_TRUE(box.contains(cv::Point2d(drawn_end.x(), drawn_end.y())))
         << "push " << push << ": drawn end " << drawn_end.transpose() << " box " << box;
-    // The drawn end is the true tip within the tip's half-width and a pixel of antialiasing.
-    EXPECT_LT((drawn_end - t.tip_px).norm(), 0.5 * s.renderer().params().tip_width_mm / s.mapping().mm_per_px + 1.5)
+    // The drawn end is the wire's end within the tip's half-width and a pixel of antialiasing,
+    // and the marker's centre (the tip as seen) half a marker length behind it.
+    const double mmpp = s.mapping().mm_per_px;
+    EXPECT_LT((drawn_end - t.end_px).norm(), 0.5 * s.renderer().params().tip_width_mm / mmpp + 1.5)
         << "push " << push;
+    EXPECT_NEAR((t.end_px - t.tip_px).norm(), 0.5 * s.renderer().params().tip_marker_mm / mmpp, 1.0)
+        << "push " << push;
+    EXPECT_TRUE(box.contains(cv::Point2d(t.tip_px.x(), t.tip_px.y())));
   }
 }
 
@@ -146,10 +151,10 @@ TEST(Renderer, BreathingMovesTheScenePeriodically) {
   cv::Mat frame;
   s.step(1.0, 0.0, 0.0);  // t = 1 s: a quarter period, the peak
   const RenderTruth peak = s.render(frame);
-  EXPECT_NEAR(peak.tip_px.y() - plane.y(), 3.0 / s.mapping().mm_per_px, 1e-6);
-  EXPECT_NEAR(peak.tip_px.x(), plane.x(), 1e-6);
+  EXPECT_NEAR(peak.end_px.y() - plane.y(), 3.0 / s.mapping().mm_per_px, 1e-6);
+  EXPECT_NEAR(peak.end_px.x(), plane.x(), 1e-6);
   s.step(1.0, 0.0, 0.0);  // t = 2 s: back through the middle
-  EXPECT_NEAR(s.render(frame).tip_px.y(), plane.y(), 1e-6);
+  EXPECT_NEAR(s.render(frame).end_px.y(), plane.y(), 1e-6);
 }
 
 TEST(Renderer, FastMotionBlursTheTip) {
@@ -164,8 +169,7 @@ TEST(Renderer, FastMotionBlursTheTip) {
   ASSERT_LT((tf.tip_px - ts.tip_px).norm(), 1e-6);
   // Same place, same wire: only the blur differs, and the blurred tip is lighter at its core.
   EXPECT_GT(cv::norm(ff, fs, cv::NORM_L1), 100.0);
-  const Vec2 heading(std::cos(ts.tip_heading_deg * M_PI / 180), std::sin(ts.tip_heading_deg * M_PI / 180));
-  const cv::Rect core = around(ts.tip_px - 2.0 * heading, 1);
+  const cv::Rect core = around(ts.tip_px, 1);
   EXPECT_GT(meanIn(ff, core), meanIn(fs, core) + 5.0);
 }
 

@@ -96,7 +96,7 @@ void warpScaleTranslate(const cv::Mat& src, cv::Mat& dst, double s, double tx, d
 RenderParams RenderParams::fromConfig(const core::ConfigNode& r) {
   r.checkOnlyKeys({"style", "contrast", "background_grey", "background_variation_grey",
                    "vessel_filled_grey", "vessel_faint_grey", "wire_grey", "tip_grey",
-                   "wire_width_mm", "tip_width_mm", "vessel_edge_mm", "noise_sd_grey",
+                   "wire_width_mm", "tip_width_mm", "tip_marker_mm", "vessel_edge_mm", "noise_sd_grey",
                    "exposure_s", "motion_blur_max_px", "breathing", "distractors",
                    "tip_box_mm", "tip_box_min_px"});
   RenderParams p;
@@ -116,6 +116,7 @@ RenderParams RenderParams::fromConfig(const core::ConfigNode& r) {
   p.tip_grey = r.getInRange("tip_grey", 0, 255);
   p.wire_width_mm = r.getInRange("wire_width_mm", 0.05, 5);
   p.tip_width_mm = r.getInRange("tip_width_mm", 0.05, 5);
+  p.tip_marker_mm = r.getInRange("tip_marker_mm", 0.1, 30);
   p.vessel_edge_mm = r.getInRange("vessel_edge_mm", 0, 5);
   p.noise_sd_grey = r.getInRange("noise_sd_grey", 0, 60);
   p.exposure_s = r.getInRange("exposure_s", 0, 0.5);
@@ -315,20 +316,53 @@ RenderTruth Renderer::render(const WireShape& wire, double t, const Vec2& tip_ve
   };
   const bool camera = params_.style == RenderStyle::kCamera;
   const double mmpp = mapping_.mm_per_px / a(0, 0);
-  std::vector<cv::Point> body, tip;
+  // The J tip in frame px, split where the marker coil begins (marker_mm back from the end).
+  std::vector<Vec2> tip_px;
+  for (const Vec2& p : wire.tip_mm) tip_px.push_back(frame_px(p));
+  const double marker_px = params_.tip_marker_mm / mmpp;
+  std::vector<Vec2> marker{tip_px.back()};
+  std::vector<Vec2> hook_rest;
+  double along = 0.0;
+  Vec2 marker_centre = tip_px.back();
+  bool centre_found = false;
+  for (std::size_t i = tip_px.size() - 1; i > 0; --i) {
+    const Vec2 a = tip_px[i], b = tip_px[i - 1];
+    const double len = (b - a).norm();
+    if (!centre_found && along + len >= 0.5 * marker_px) {
+      marker_centre = a + (b - a) * ((0.5 * marker_px - along) / std::max(len, 1e-12));
+      centre_found = true;
+    }
+    if (along + len >= marker_px) {
+      const Vec2 cut = a + (b - a) * ((marker_px - along) / std::max(len, 1e-12));
+      marker.push_back(cut);
+      hook_rest.push_back(cut);
+      for (std::size_t j = i; j-- > 0;) hook_rest.push_back(tip_px[j]);
+      along = marker_px;
+      break;
+    }
+    along += len;
+    marker.push_back(b);
+  }
+  if (!centre_found) marker_centre = marker.back();  // a wire shorter than its marker
+  std::vector<cv::Point> body;
   for (const Vec2& p : wire.body_mm) body.push_back(toCv(frame_px(p)));
-  for (const Vec2& p : wire.tip_mm) tip.push_back(toCv(frame_px(p)));
+  for (auto it = hook_rest.rbegin(); it != hook_rest.rend(); ++it) body.push_back(toCv(*it));
+  std::vector<cv::Point> marker_cv;
+  for (const Vec2& p : marker) marker_cv.push_back(toCv(p));
   cv::polylines(out, body, false, grey(camera ? 0.5 * params_.wire_grey : params_.wire_grey),
                 thicknessPx(params_.wire_width_mm, mmpp), cv::LINE_AA, kDrawShift);
-  cv::polylines(out, tip, false, grey(camera ? 0.5 * params_.tip_grey : params_.tip_grey),
+  cv::polylines(out, marker_cv, false, grey(camera ? 0.5 * params_.tip_grey : params_.tip_grey),
                 thicknessPx(params_.tip_width_mm, mmpp), cv::LINE_AA, kDrawShift);
 
   RenderTruth truth;
-  truth.tip_px = frame_px(wire.tip_mm.back());
-  const Vec2 d = frame_px(wire.tip_mm.back()) - frame_px(wire.tip_mm[wire.tip_mm.size() - 2]);
+  truth.end_px = tip_px.back();
+  truth.tip_px = marker_centre;
+  const Vec2 d = tip_px.back() - tip_px[tip_px.size() - 2];
   truth.tip_heading_deg = std::atan2(d.y(), d.x()) * 180.0 / kPi;
   truth.tip_visible = mapping_.inside(truth.tip_px);
-  const double side = std::max(params_.tip_box_min_px, params_.tip_box_mm / mmpp);
+  // The box holds the whole marker with its rounded ends, whatever tip_box_mm says.
+  const double marker_extent_px = marker_px + params_.tip_width_mm / mmpp + 2.0;
+  const double side = std::max({params_.tip_box_min_px, params_.tip_box_mm / mmpp, marker_extent_px});
   truth.tip_box_px = cv::Rect2d(truth.tip_px.x() - 0.5 * side, truth.tip_px.y() - 0.5 * side, side, side);
 
   // Motion blur of the moving tip (the body slides along itself, so its blur does not show).

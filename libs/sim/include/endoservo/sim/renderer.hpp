@@ -42,6 +42,9 @@ struct RenderParams {
   double tip_grey = 40.0;                   ///< the radiopaque tip coil
   double wire_width_mm = 0.9;
   double tip_width_mm = 1.3;
+  /// Length of the radiopaque marker coil at the distal end of the J tip, mm: the part drawn
+  /// dark and thick (the rest of the tip is drawn like the body).
+  double tip_marker_mm = 2.5;
   double vessel_edge_mm = 0.5;              ///< edge softness (blur sigma) of the lumen
   double noise_sd_grey = 7.0;               ///< quantum noise sd at mid grey (scales with sqrt)
   /// Exposure time of a frame, s: the tip's motion during it is its blur (a pulsed
@@ -52,18 +55,22 @@ struct RenderParams {
   Vec2 breathing_amplitude_mm = Vec2(0.0, 2.0);  ///< peak translation
   double breathing_scale = 0.01;            ///< peak relative scale change
   std::vector<Distractor> distractors;
-  double tip_box_mm = 3.5;                  ///< side of the true tip box, mm
+  double tip_box_mm = 4.0;                  ///< side of the true tip box, mm (at least the marker)
   double tip_box_min_px = 8.0;              ///< the box is never smaller than this
 
   static RenderParams fromConfig(const core::ConfigNode& render);
 };
 
-/// Where the tip is in a rendered frame (after breathing), for evaluation.
+/// Where the tip is in a rendered frame (after breathing), for evaluation. The tip as seen is
+/// the radiopaque marker at the wire's end: what an operator marks and what an appearance
+/// tracker locks on. Its centre is `tip_px`; the wire's very end is `end_px`, half a marker
+/// length further on.
 struct RenderTruth {
-  Vec2 tip_px = Vec2::Zero();
+  Vec2 tip_px = Vec2::Zero();    ///< centre of the tip marker
+  Vec2 end_px = Vec2::Zero();    ///< the wire's distal end
   double tip_heading_deg = 0.0;  ///< image-plane direction of the tip, 0 = +x, + towards +y
-  bool tip_visible = false;      ///< tip inside the image
-  cv::Rect2d tip_box_px;         ///< square centred on the tip
+  bool tip_visible = false;      ///< tip_px inside the image
+  cv::Rect2d tip_box_px;         ///< square centred on tip_px
 };
 
 class Renderer {
