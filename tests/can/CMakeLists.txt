@@ -13,3 +13,10 @@ gtest_discover_tests(test_can)
 add_executable(test_can_vcan test_can_vcan.cpp)
 target_link_libraries(test_can_vcan PRIVATE endoservo::can GTest::gtest_main endoservo::warnings)
 endoservo_add_vcan_test(NAME can_vcan COMMAND $<TARGET_FILE:test_can_vcan> TIMEOUT 120)
+
+# The guest script itself (runs on the host and boots two guests).
+add_test(NAME vcan_guest_script
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/test_vcan_guest.sh" "${ENDOSERVO_VCAN_GUEST_SCRIPT}"
+          "${CMAKE_CURRENT_BINARY_DIR}/vcan_guest_scratch")
+set_tests_properties(vcan_guest_script PROPERTIES
+  LABELS vcan TIMEOUT 120 FIXTURES_REQUIRED endoservo_vcan_guest)
