@@ -23,8 +23,15 @@ namespace endoservo::vdrive::testing {
 /// Waits on conditions are generous (a loaded CI machine); they bound a hang, not a speed.
 constexpr std::chrono::milliseconds kWaitLimit{5000};
 
+/// config/axes.yaml with the master's liveness limits widened: on a loaded CI machine (ctest
+/// -j2 beside builds) a test thread can miss 150 ms of schedule, and a drive would then
+/// rightly stop for a terminal that only looked dead. The scenarios check what is detected
+/// and what stops, not the production margins.
 inline axes::AxesConfig loadAxesConfig() {
-  const auto doc = core::ConfigDocument::load(core::defaultConfigPath("axes.yaml"));
+  auto doc = core::ConfigDocument::load(core::defaultConfigPath("axes.yaml"));
+  doc.applyOverride("canopen.heartbeat_missed_periods=8");  // 400 ms
+  doc.applyOverride("canopen.tpdo_missed_periods=20");      // 400 ms
+  doc.applyOverride("canopen.sdo_timeout_ms=1000");
   return axes::AxesConfig::fromConfig(doc);
 }
 
