@@ -18,11 +18,12 @@ if(NOT EXISTS "${CMAKE_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt")
                    "${CMAKE_BINARY_DIR}/tests/benchmarks/axes")
 endif()
 
-# The axes on vcan0 inside the qemu guest: the master here, the drives in an endoservo-vdrive
-# process, candump / cansend / cangen as other nodes, endoservo-axes as a terminal to kill.
+# The bring-up tool endoservo-axes on vcan0 inside the qemu guest: every subcommand against the
+# drives of an endoservo-vdrive process, candump recording, the tool killed mid-jog. (The
+# master's own real-bus scenarios are tests/realbus.)
 if(TARGET endoservo-vdrive AND TARGET endoservo-axes AND COMMAND endoservo_add_vcan_test)
   add_executable(test_axes_vcan test_axes_vcan.cpp)
-  target_link_libraries(test_axes_vcan PRIVATE endoservo::axes GTest::gtest_main
+  target_link_libraries(test_axes_vcan PRIVATE endoservo::core GTest::gtest_main
                         endoservo::warnings)
   target_compile_definitions(test_axes_vcan PRIVATE
     ENDOSERVO_VDRIVE_EXE="$<TARGET_FILE:endoservo-vdrive>"

@@ -1,8 +1,9 @@
-// The axes on a real SocketCAN bus (vcan0 inside the qemu guest, registered with
-// endoservo_add_vcan_test): the master in this process, the two virtual drives in a separate
-// endoservo-vdrive process, candump as an independent peer recording the bus, cansend / cangen
-// as other nodes. Timing is relaxed through the config (the guest is emulated): the checks are
-// on what happened, bounded waits only bound a failure.
+// The bring-up tool endoservo-axes on a real SocketCAN bus (vcan0 inside the qemu guest,
+// registered with endoservo_add_vcan_test): the drives in a separate endoservo-vdrive process,
+// candump as an independent peer recording the bus. The master's own scenarios on vcan (profile,
+// heartbeat lost, EMCY, error frames, garbage) are in tests/realbus; these are the tool's: every
+// subcommand end to end, and a tool killed mid-jog leaving the drives to stop by themselves.
+// Timing is relaxed through --set (the guest is emulated); bounded waits only bound a failure.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -22,10 +23,7 @@
 #include <thread>
 #include <vector>
 
-#include "endoservo/axes/canopen_slave_axes.hpp"
-#include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/core/clock.hpp"
-#include "endoservo/core/config.hpp"
 
 #ifndef ENDOSERVO_VDRIVE_EXE
 #error "ENDOSERVO_VDRIVE_EXE (path of endoservo-vdrive) must be defined"
@@ -34,8 +32,6 @@
 #error "ENDOSERVO_AXES_EXE (path of endoservo-axes) must be defined"
 #endif
 
-namespace ax = endoservo::axes;
-namespace can = endoservo::can;
 using endoservo::core::monotonicUtime;
 using namespace std::chrono_literals;
 
@@ -52,14 +48,6 @@ const std::vector<std::string> kGuestTiming = {
     "canopen.heartbeat_missed_periods=5",       "canopen.tpdo_event_timer_ms=50",
     "canopen.tpdo_missed_periods=10",           "canopen.sdo_timeout_ms=1000",
     "canopen.state_timeout_ms=5000",            "canopen.boot_timeout_ms=10000"};
-
-ax::AxesConfig guestConfig() {
-  auto doc = endoservo::core::ConfigDocument::load(endoservo::core::defaultConfigPath("axes.yaml"));
-  for (const auto& o : kGuestTiming) doc.applyOverride(o);
-  ax::AxesConfig c = ax::AxesConfig::fromConfig(doc);
-  c.bus_interface = "vcan0";
-  return c;
-}
 
 std::string readFile(const std::string& path) {
   std::ifstream in(path);
@@ -95,6 +83,15 @@ class Child {
     return status;
   }
   void signal(int sig) { ::kill(pid_, sig); }
+  /// Waits for the program to end by itself; returns the exit status.
+  int wait() {
+    int status = 0;
+    if (pid_ > 0) {
+      ::waitpid(pid_, &status, 0);
+      pid_ = -1;
+    }
+    return status;
+  }
   std::string output() const { return readFile(output_); }
 
  private:
@@ -171,142 +168,63 @@ class AxesOnVcan : public ::testing::Test {
   }
   std::string statusFile() const { return dir_ + "/drives.status"; }
 
-  bool runUntil(ax::CanopenSlaveAxes& axes, const std::function<bool()>& done, int bound_ms,
-                const std::function<void()>& each = {}) {
-    const int64_t end = monotonicUtime() + int64_t{bound_ms} * 1000;
-    while (monotonicUtime() < end) {
-      axes.poll();
-      if (each) each();
-      if (done()) return true;
-      std::this_thread::sleep_for(2ms);
-    }
-    return false;
-  }
-
   std::string dir_;
   std::unique_ptr<Child> dump_, drives_;
 };
 
 }  // namespace
 
-TEST_F(AxesOnVcan, ProfileOnTwoDriveProcessesSeenByCandump) {
+TEST_F(AxesOnVcan, ToolListsJogsAndClamps) {
   startDrives();
-  can::SocketCanBus bus("vcan0");
-  ax::CanopenSlaveAxes axes(bus, guestConfig());
-  axes.enable();
-  double sent_mm = 0.0, v_prev = 0.0;
-  int64_t last = monotonicUtime();
-  auto step = [&](double v, double w) {
-    const int64_t now = monotonicUtime();
-    sent_mm += v_prev * (now - last) * 1e-6;
-    last = now;
-    v_prev = axes.setVelocity(v, w).push_pull_mm_s;
+  auto tool = [&](std::vector<std::string> args, const std::string& name) {
+    std::vector<std::string> argv{ENDOSERVO_AXES_EXE, "--bus", "vcan0"};
+    for (const auto& o : kGuestTiming) {
+      argv.push_back("--set");
+      argv.push_back(o);
+    }
+    argv.insert(argv.end(), args.begin(), args.end());
+    Child c(argv, dir_ + "/" + name + ".log");
+    const int status = c.wait();
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << name << ":\n" << c.output();
+    return c.output();
   };
-  const int64_t t_end = monotonicUtime() + 1'500'000;
-  runUntil(axes, [&] { return monotonicUtime() > t_end; }, 5000, [&] { step(3.0, 60.0); });
-  const int64_t t_stop = monotonicUtime() + 800'000;
-  runUntil(axes, [&] { return monotonicUtime() > t_stop; }, 5000, [&] { step(0.0, 0.0); });
-  const ax::SlaveState s = axes.state();
-  EXPECT_EQ(s.push_pull.status, ax::AxisStatus::kEnabled) << s.push_pull.fault_text;
-  EXPECT_GT(s.push_pull.position, 2.0);
-  EXPECT_NEAR(s.push_pull.position, sent_mm, 0.3) << "sent " << sent_mm;
-  EXPECT_GT(s.rotation.position, 40.0);
-  axes.disable();
+  const std::string list = tool({"list", "--listen-ms", "200"}, "list");
+  EXPECT_NE(list.find("node   1 (push_pull): device type 0x00040192 (CiA 402)"), std::string::npos)
+      << list;
+  EXPECT_NE(list.find("node   2 (rotation): device type 0x00040192 (CiA 402)"), std::string::npos)
+      << list;
+  EXPECT_NE(tool({"clamp", "close"}, "clamp-close").find("clamp     closed"), std::string::npos);
+  const std::string jog =
+      tool({"jog", "--axis", "push_pull", "--velocity", "2", "--time", "1"}, "jog");
+  EXPECT_NE(tool({"clamp", "open"}, "clamp-open").find("clamp     open"), std::string::npos);
+  EXPECT_NE(tool({"state"}, "state").find("push_pull disabled"), std::string::npos);
+
+  // The position the tool printed after the jog is the drive's own, and about 2 mm/s x 1 s.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(jog, m, std::regex(R"(push_pull\s+\w+\s+position\s+(-?[0-9.]+) mm)")))
+      << jog;
+  const double printed_mm = std::atof(m[1].str().c_str());
+  EXPECT_GT(printed_mm, 1.5);
+  EXPECT_LT(printed_mm, 2.5);
+  EXPECT_TRUE(std::regex_search(jog, std::regex(R"(jog: [0-9]+ commands, [0-9]+ of them limited)")))
+      << jog;
   stopDrives();
   const auto d1 = driveStatus(statusFile(), 1);
   ASSERT_FALSE(d1.empty()) << readFile(statusFile());
-  EXPECT_NEAR(std::atof(d1.at("position_inc").c_str()) / kCountsPerMm, s.push_pull.position, 0.05);
+  EXPECT_NEAR(std::atof(d1.at("position_inc").c_str()) / kCountsPerMm, printed_mm, 0.05);
 
-  // What the independent peer saw on the bus.
+  // The clamp's SDO writes as candump saw them: the mask 0x60FE:2 = bit 16, then 0x60FE:1.
   const auto frames = dumped();
-  auto seen = [&](const std::string& prefix) {
+  auto seen = [&](const std::string& text) {
     for (const auto& f : frames) {
-      if (f.frame.rfind(prefix, 0) == 0) return true;
+      if (f.frame == text) return true;
     }
     return false;
   };
-  EXPECT_TRUE(seen("000#8201")) << "NMT reset communication of node 1";
-  EXPECT_TRUE(seen("701#00")) << "boot-up of node 1";
-  EXPECT_TRUE(seen("702#00")) << "boot-up of node 2";
-  EXPECT_TRUE(seen("601#2F60600003")) << "0x6060 = 3 (profile velocity) by SDO";
-  EXPECT_TRUE(seen("581#60606000")) << "its acknowledgement";
-  EXPECT_TRUE(seen("602#23161001F4017F00")) << "0x1016:1 = terminal 127, 500 ms";
-  EXPECT_TRUE(seen("000#0102")) << "NMT start of node 2";
-  EXPECT_TRUE(seen("201#0F00")) << "RPDO1 enable operation";
-  EXPECT_TRUE(seen("201#0F00C0120000")) << "RPDO1 3 mm/s = 4800 inc/s";
-  EXPECT_TRUE(seen("181#")) << "TPDO1 statusword";
-  EXPECT_TRUE(seen("282#")) << "TPDO2 of node 2";
-  EXPECT_TRUE(seen("201#0000")) << "disable: disable voltage";
-  // The terminal's heartbeat: state operational, never a gap the drives' consumer (500 ms)
-  // would have taken for a lost terminal, while the master ran.
-  std::vector<double> hb;
-  for (const auto& f : frames) {
-    if (f.frame.rfind("77F#", 0) == 0) {
-      EXPECT_EQ(f.frame, "77F#05");
-      hb.push_back(f.t);
-    }
-  }
-  ASSERT_GT(hb.size(), 10u);
-  double max_gap = 0.0;
-  for (size_t i = 1; i < hb.size(); ++i) max_gap = std::max(max_gap, hb[i] - hb[i - 1]);
-  EXPECT_LT(max_gap, 0.5) << "largest gap between terminal heartbeats";
-  const auto d1_lost = d1.at("terminal_heartbeat_lost");
-  EXPECT_EQ(d1_lost, "0");
-}
-
-TEST_F(AxesOnVcan, DriveHeartbeatLostFaultsAxisAndQuickStopsTheOther) {
-  startDrives({"--on-sigusr1", "2:missed-heartbeat"});
-  can::SocketCanBus bus("vcan0");
-  ax::CanopenSlaveAxes axes(bus, guestConfig());
-  axes.enable();
-  runUntil(axes, [] { return false; }, 300, [&] { axes.setVelocity(2.0, 30.0); });
-  drives_->signal(SIGUSR1);
-  ASSERT_TRUE(runUntil(axes, [&] { return axes.state().rotation.status == ax::AxisStatus::kLost; },
-                       kBoundMs, [&] { axes.setVelocity(2.0, 30.0); }));
-  EXPECT_NE(axes.state().rotation.fault_text.find("no heartbeat"), std::string::npos)
-      << axes.state().rotation.fault_text;
-  // The push-pull drive was quick-stopped, and says so in its statusword.
-  ASSERT_TRUE(runUntil(axes, [&] {
-    return axes.master().node(1).drive_state == endoservo::canopen::cia402::DriveState::kQuickStopActive &&
-           axes.master().node(1).velocity_counts_s == 0;
-  }, kBoundMs));
-  EXPECT_EQ(axes.setVelocity(2.0, 0.0).push_pull_mm_s, 0.0);
-}
-
-TEST_F(AxesOnVcan, EmcyIsAFaultWithItsCode) {
-  startDrives({"--on-sigusr1", "1:overcurrent"});
-  can::SocketCanBus bus("vcan0");
-  ax::CanopenSlaveAxes axes(bus, guestConfig());
-  axes.enable();
-  drives_->signal(SIGUSR1);
-  ASSERT_TRUE(runUntil(axes, [&] { return axes.state().push_pull.status == ax::AxisStatus::kFault; },
-                       kBoundMs, [&] { axes.setVelocity(1.0, 10.0); }));
-  EXPECT_EQ(axes.state().push_pull.fault_code, 0x2310);
-  EXPECT_NE(axes.state().push_pull.fault_text.find("Continuous overcurrent"), std::string::npos);
-  ASSERT_TRUE(runUntil(axes, [&] {
-    return axes.master().node(2).drive_state == endoservo::canopen::cia402::DriveState::kQuickStopActive;
-  }, kBoundMs));
-  // One-shot on the virtual drive: reset and enable again.
-  axes.resetFaults();
-  axes.enable();
-  EXPECT_EQ(axes.poll().push_pull.status, ax::AxisStatus::kEnabled);
-}
-
-TEST_F(AxesOnVcan, BusErrorFramesAreAFault) {
-  startDrives();
-  can::SocketCanBus bus("vcan0");
-  ax::CanopenSlaveAxes axes(bus, guestConfig());
-  axes.enable();
-  // Another node's controller reports error passive (cansend writes an error frame for an id
-  // with CAN_ERR_FLAG).
-  ASSERT_EQ(std::system("cansend vcan0 20000004#0020000000000000"), 0);
-  ASSERT_TRUE(runUntil(axes, [&] { return !axes.state().bus_ok; }, kBoundMs));
-  EXPECT_NE(axes.safetyStopReason().find("bus fault"), std::string::npos);
-  ASSERT_TRUE(runUntil(axes, [&] {
-    using S = endoservo::canopen::cia402::DriveState;
-    return axes.master().node(1).drive_state == S::kQuickStopActive &&
-           axes.master().node(2).drive_state == S::kQuickStopActive;
-  }, kBoundMs));
+  EXPECT_TRUE(seen("601#23FE600200000100")) << "0x60FE:2 mask = 0x00010000";
+  EXPECT_TRUE(seen("601#23FE600100000100")) << "0x60FE:1 = clamp closed";
+  EXPECT_TRUE(seen("601#23FE600100000000")) << "0x60FE:1 = clamp open";
+  EXPECT_TRUE(seen("201#0F00800C0000")) << "RPDO1 at 2 mm/s = 3200 inc/s";
 }
 
 TEST_F(AxesOnVcan, KilledTerminalStopsTheDrivesByTheirHeartbeatConsumer) {
@@ -328,8 +246,17 @@ TEST_F(AxesOnVcan, KilledTerminalStopsTheDrivesByTheirHeartbeatConsumer) {
   }
   ASSERT_TRUE(moving) << terminal.output();
   terminal.stop(SIGKILL);
-  // The drives' consumer time is 500 ms; give them well beyond to stop.
-  std::this_thread::sleep_for(3s);
+  // The drives' consumer (500 ms) fires: each sends EMCY 0x8130 (heartbeat error) and stops.
+  auto emcySeen = [&](const std::string& id) {
+    return readFile(dir_ + "/candump.log").find(id + "#3081") != std::string::npos;
+  };
+  const int64_t emcy_end = monotonicUtime() + int64_t{kBoundMs} * 1000;
+  while (!(emcySeen("081") && emcySeen("082")) && monotonicUtime() < emcy_end) {
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_TRUE(emcySeen("081") && emcySeen("082")) << "EMCY 0x8130 of both drives";
+  // Both stopped: after the quick-stop ramp the position stands still (TPDO2 velocity 0).
+  std::this_thread::sleep_for(300ms);
   stopDrives();
   for (int node : {1, 2}) {
     const auto d = driveStatus(statusFile(), node);
@@ -338,30 +265,4 @@ TEST_F(AxesOnVcan, KilledTerminalStopsTheDrivesByTheirHeartbeatConsumer) {
     EXPECT_EQ(std::atof(d.at("velocity_inc_s").c_str()), 0.0) << "node " << node;
   }
   EXPECT_NE(driveStatus(statusFile(), 1).at("state"), "\"operation enabled\"");
-  bool emcy = false;
-  for (const auto& f : dumped()) emcy = emcy || f.frame.rfind("081#3081", 0) == 0;
-  EXPECT_TRUE(emcy) << "EMCY 0x8130 (heartbeat error) of node 1";
-}
-
-TEST_F(AxesOnVcan, GarbageFromCangenNeverCrashesOrCommandsMotion) {
-  // No drives: the master alone with cangen's random ids, lengths and payloads (which include
-  // its drives' TPDO, EMCY, SDO and heartbeat ids).
-  can::SocketCanBus bus("vcan0");
-  ax::AxesConfig config = guestConfig();
-  config.master.boot_timeout_ms = 1000;  // nobody will answer the bring-up at the end
-  ax::CanopenSlaveAxes axes(bus, config);
-  Child gen({"cangen", "vcan0", "-g", "1", "-n", "3000"}, dir_ + "/cangen.log");
-  int calls = 0;
-  runUntil(axes, [] { return false; }, 2500, [&] {
-    const ax::CommandResult r = axes.setVelocity(2.0, 30.0);
-    EXPECT_EQ(r.push_pull_mm_s, 0.0);
-    EXPECT_EQ(r.rotation_deg_s, 0.0);
-    EXPECT_EQ(axes.master().node(1).target_velocity_counts_s, 0);
-    EXPECT_EQ(axes.master().node(2).target_velocity_counts_s, 0);
-    ++calls;
-  });
-  gen.stop(SIGINT);
-  EXPECT_GT(calls, 100);
-  EXPECT_GT(axes.master().counters().frames_received, 100u);
-  EXPECT_THROW(axes.enable(), ax::AxesError);  // no drives: bring-up fails, clearly
 }
