@@ -4,23 +4,24 @@ servo:
   # Adaptive gain lambda(|e|) (vpAdaptiveGain, |e| = largest error component in px): strong
   # near the goal so the last pixels close quickly, weaker far away where the Jacobian
   # estimate is least trusted.
-  gain_at_zero: 1.5
-  gain_at_infinity: 0.6
+  gain_at_zero: 2.0
+  gain_at_infinity: 0.9
   gain_slope_at_zero: 0.5
   # Damping rows of the damped pseudo-inverse: an axis whose image effect is smaller than this
   # (px per mm / px per deg) is not driven hard (rotation on a straight piece barely moves the tip).
   damping_push_px_mm: 0.5
   damping_rotation_px_deg: 0.02
-  # The servo's own speed caps (below the supervisor's): 4 mm/s is a careful advance, a
-  # quarter turn per second lets the J-tip settle in the lumen as it turns.
-  max_push_mm_s: 4.0
+  # The servo's own speed caps (below the supervisor's): 6 mm/s is a careful advance (the
+  # paper's operators average 7.5 mm/s), a quarter turn per second lets the J tip settle.
+  max_push_mm_s: 6.0
   max_rotation_deg_s: 90.0
   # Acceleration caps so the commands stay smooth for the tracker (blur) and the wire (buckling).
   max_push_accel_mm_s2: 20.0
   max_rotation_accel_deg_s2: 600.0
-  # Desired feature = the route point this far ahead of the tip's projection: about a lumen
-  # width, so the tip is led along bends instead of cutting them.
-  lookahead_px: 25.0
+  # Desired feature = the route point this far ahead of the tip's projection (~7 mm at 6 px/mm,
+  # about two lumen widths): the tip is led along bends instead of cutting them, and the error
+  # along the route times the gain sets the cruising speed.
+  lookahead_px: 40.0
   # Arrival: within the target tolerance this long (a few frames), so a pass-through is not arrival.
   arrival_dwell_ms: 300
   # Probing moves at the start estimate the image Jacobian: 1 mm/s and 45 deg/s for 0.4 s move
@@ -55,3 +56,42 @@ servo:
   # Turning speed while looking for the chosen side at a bifurcation (the J tip's sideways
   # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side).
   branch_search_deg_s: 45.0
+  # Final approach: within 60 px (~10 mm) of the target, past the bifurcations, turn the J tip
+  # (at 30 deg/s, reversing when the offset grows) until the tip sits within 1 px of the
+  # centreline the target lies on; the bent tip otherwise sits beside it.
+  final_approach_px: 60.0
+  final_lateral_tolerance_px: 1.0
+  final_search_deg_s: 30.0
+
+# The servo app's control loop (apps/endoservo-servo).
+servo_app:
+  # 200 Hz: the supervisor's stops take effect within 5 ms, well inside one 33 ms frame, and
+  # the drives' RPDOs stay far below the bus load a 1 Mbit/s CAN carries.
+  control_period_ms: 5.0
+  # Arrival tolerance of a target set without one (px): the task asks for 3 px, keep margin.
+  target_tolerance_px: 2.0
+  # Force feedback to the master's MR brake: its off-state drag, the cap for this session, and
+  # the force rendered at the cap (the supervisor's hard limit, so the hand feels the stop coming).
+  feedback_min_level: 0.05
+  feedback_max_level: 0.8
+  feedback_force_at_max_n: 2.0
+  # servo_status every 10 periods (20 Hz, enough for a display) and on every transition.
+  status_every_periods: 10
+
+# The closed-loop run with the simulator (--sim): the main job and the end-to-end scenarios.
+closed_loop:
+  # Phantom route (task_a = upper branch, task_b = lower) the target is chosen on.
+  route: task_a
+  # The target sits this far before the branch end, so reaching it does not push into the end.
+  target_before_end_mm: 8.0
+  # Give up after this long (s): the route is ~200 mm at a few mm/s.
+  duration_s: 150.0
+  # Keep the renderer's breathing motion: off, because the servo holds a fixed image target.
+  breathing: false
+  # End the run this long after the arrival (s), to show the hold in the plots.
+  settle_after_arrival_s: 0.5
+  # End the run this long after any other stop (hold, fault, e-stop), when the operator does
+  # not resume it (s): the main job's operator only holds the dead-man.
+  end_after_stop_s: 2.0
+  # Frames recorded into the LCM log: every 3rd (JPEG), to keep the log small.
+  log_frames_every: 3

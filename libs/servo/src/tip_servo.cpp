@@ -49,6 +49,8 @@ void ServoParams::validate() const {
   need(off_route_px > 0, "off_route_px must be > 0");
   need(branch_search_deg_s > 0 && branch_search_deg_s <= max_rotation_deg_s,
        "need 0 < branch_search_deg_s <= max_rotation_deg_s");
+  need(final_search_deg_s > 0 && final_search_deg_s <= max_rotation_deg_s,
+       "need 0 < final_search_deg_s <= max_rotation_deg_s");
 }
 
 ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
@@ -60,7 +62,8 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
                    "broyden_rate", "broyden_min_push_mm", "broyden_min_rotation_deg",
                    "broyden_max_rotation_column_px_deg", "broyden_max_push_column_px_mm",
                    "branch_lateral_px", "branch_approach_px", "branch_pass_px", "branch_gate_px",
-                   "branch_gate_offset_px", "off_route_px", "branch_search_deg_s"});
+                   "branch_gate_offset_px", "off_route_px", "branch_search_deg_s",
+                   "final_approach_px", "final_lateral_tolerance_px", "final_search_deg_s"});
   ServoParams p;
   p.gain_at_zero = s.getInRange("gain_at_zero", 0.001, 100);
   p.gain_at_infinity = s.getInRange("gain_at_infinity", 0.001, 100);
@@ -91,6 +94,9 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
   p.branch_gate_offset_px = s.getInRange("branch_gate_offset_px", 0, 100);
   p.off_route_px = s.getInRange("off_route_px", 0.1, 1000);
   p.branch_search_deg_s = s.getInRange("branch_search_deg_s", 0.1, 1000);
+  p.final_approach_px = s.getInRange("final_approach_px", 0, 1000);
+  p.final_lateral_tolerance_px = s.getInRange("final_lateral_tolerance_px", 0.01, 100);
+  p.final_search_deg_s = s.getInRange("final_search_deg_s", 0.1, 1000);
   try {
     p.validate();
   } catch (const ServoError& e) {
@@ -196,17 +202,21 @@ void TipServo::broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& d
   if (j.allFinite()) jacobian_ = j;
 }
 
-Eigen::Vector2d TipServo::controlLaw(const PointPx& tip, const PointPx& desired, double* gain) {
+Eigen::Vector2d TipServo::controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation,
+                                     double* gain) {
   vpColVector s(4, 0.0), sd(4, 0.0);
   s[0] = tip.x();
   s[1] = tip.y();
   sd[0] = desired.x();
   sd[1] = desired.y();
   vpMatrix L(4, 6, 0.0);
+  // Away from a bifurcation the rotation column is left out: the J tip's sideways offset
+  // cannot follow a centreline (the wire lies against the outer wall of a bend whatever its
+  // rotation), and chasing it would wind the wire up.
   L[0][0] = jacobian_(0, 0);
-  L[0][1] = jacobian_(0, 1);
+  L[0][1] = use_rotation ? jacobian_(0, 1) : 0.0;
   L[1][0] = jacobian_(1, 0);
-  L[1][1] = jacobian_(1, 1);
+  L[1][1] = use_rotation ? jacobian_(1, 1) : 0.0;
   L[2][0] = params_.damping_push_px_mm;
   L[3][1] = params_.damping_rotation_px_deg;
   s_->set_s(s);
@@ -274,9 +284,14 @@ void TipServo::desiredPoint(const PointPx& tip, ServoOutput& out) {
       if (s >= b.at_px - params_.branch_gate_px && s <= b.at_px &&
           out.branch_offset_px < params_.branch_gate_offset_px)
         out.gated = true;
-      branch_side_ = b.side;
     }
   }
+  out.lateral_offset_px = route_.lateralOffset(tip, s);
+  bool past_bifurcations = true;
+  for (const auto& b : route_.bifurcations())
+    past_bifurcations = past_bifurcations && s > b.at_px + params_.branch_pass_px;
+  out.in_final_approach = past_bifurcations && route_.length() - s <= params_.final_approach_px &&
+                          dist <= params_.off_route_px;
   out.next_point_px = next;
   out.feature_error_px = tip - next;
 }
@@ -420,7 +435,8 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   }
   if (new_tip) {
     double gain = 0.0;
-    wanted_ = controlLaw(in.tip_px, out.next_point_px, &gain);
+    const bool use_rotation = route_.bifurcations().empty() && route_.points().size() == 1;
+    wanted_ = controlLaw(in.tip_px, out.next_point_px, use_rotation || out.in_branch_zone, &gain);
     if (out.in_branch_zone) {
       // Near a bifurcation the rotation only picks the branch: turn at a constant speed until
       // the tip sits on the chosen side, then keep the J tip where it is.
@@ -430,6 +446,21 @@ ServoOutput TipServo::update(const ServoInputs& in) {
         wanted_[1] = 0.0;
       }
       if (out.gated && wanted_[0] > 0) wanted_[0] = 0.0;
+    } else if (out.in_final_approach) {
+      // Extremum seeking on |offset|: the offset follows cos(rotation), so turn at a constant
+      // speed and reverse when it grows again; stop once it is within tolerance.
+      const double a = std::fabs(out.lateral_offset_px);
+      if (a <= params_.final_lateral_tolerance_px) {
+        wanted_[1] = 0.0;
+        final_best_offset_px_ = a;
+      } else {
+        if (a > final_best_offset_px_ + 2.0 * params_.final_lateral_tolerance_px) {
+          final_direction_ = -final_direction_;
+          final_best_offset_px_ = a;
+        }
+        final_best_offset_px_ = std::min(final_best_offset_px_, a);
+        wanted_[1] = final_direction_ * params_.final_search_deg_s;
+      }
     }
   }
   out.gain = vpAdaptiveGain(params_.gain_at_zero, params_.gain_at_infinity,

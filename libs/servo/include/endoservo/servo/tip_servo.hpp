@@ -67,6 +67,13 @@ struct ServoParams {
   /// offset goes with cos(rotation), so its gradient vanishes where the tip points squarely to
   /// one side: a gradient step cannot leave that side, a constant-speed turn can.
   double branch_search_deg_s = 45.0;
+  // final approach
+  /// Within this distance of the target (along the route, past every bifurcation) the J tip's
+  /// sideways offset is nulled by turning it: the target lies on the centreline, the bent tip
+  /// sits beside it unless it points out of the image plane.
+  double final_approach_px = 60.0;
+  double final_lateral_tolerance_px = 1.0;  ///< sideways offset small enough: stop turning
+  double final_search_deg_s = 30.0;         ///< turning speed while nulling it
 
   void validate() const;
   /// Reads the `servo` section of config/servo.yaml (every key required, unknown rejected).
@@ -106,6 +113,8 @@ struct ServoOutput {
   bool arrived = false;
   bool gated = false;            ///< advance held until the tip is on the chosen branch's side
   bool in_branch_zone = false;   ///< near a bifurcation: rotation picks the branch
+  bool in_final_approach = false; ///< near the target: rotation nulls the sideways offset
+  double lateral_offset_px = 0.0; ///< tip's signed offset from the route (right of travel > 0)
   double branch_offset_px = 0.0; ///< tip's sideways offset towards the chosen side (zone only)
   Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
   std::string note;              ///< why failed, or what probing is doing
@@ -142,7 +151,8 @@ class TipServo {
   bool axesAt(int64_t utime, Eigen::Vector2d* q) const;
   void probe(const ServoInputs& in, bool new_tip, ServoOutput& out);
   void broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& dp);
-  Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, double* gain);
+  Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation,
+                             double* gain);
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
   void desiredPoint(const PointPx& tip, ServoOutput& out);
 
@@ -165,7 +175,8 @@ class TipServo {
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
   int64_t last_update_utime_ = INT64_MIN;
   double progress_px_ = 0.0;
-  int branch_side_ = 0;
+  double final_direction_ = 1.0;     ///< way the J tip is turned while nulling the offset
+  double final_best_offset_px_ = 1e9; ///< smallest |offset| seen in this turning direction
   double search_direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
   int64_t within_since_utime_ = INT64_MIN;
   bool arrived_ = false;

@@ -1,0 +1,345 @@
+#include "closed_loop_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/log.hpp"
+#include "endoservo/messaging/frame_codec.hpp"
+#include "endoservo/sim/error.hpp"
+#include "endoservo/tracking/image_view.hpp"
+#include "kinematic_axes.hpp"
+
+namespace endoservo::servo_app {
+
+using supervisor::Reason;
+using supervisor::State;
+
+ClosedLoopRun::ClosedLoopRun(const core::ConfigDocument& sim_doc,
+                             const core::ConfigDocument& servo_doc,
+                             const core::ConfigDocument& supervisor_doc,
+                             const core::ConfigDocument& tracker_doc, RunSettings settings,
+                             sim::MasterScript script, axes::SlaveAxes& axes,
+                             KinematicSlaveAxes* kinematic, OutputSink& sink)
+    : settings_(std::move(settings)),
+      script_(std::move(script)),
+      axes_(axes),
+      kinematic_(kinematic),
+      sink_(sink) {
+  const auto sim_section = sim_doc.section("sim");
+  sim::SimulatorParams params = sim::SimulatorParams::fromConfig(sim_doc);
+  if (!settings_.breathing) {
+    // The servo holds a fixed image target; following a target that moves with the anatomy
+    // (breathing compensation) is not part of it, so runs that measure arrival switch it off.
+    params.render.breathing_amplitude_mm.setZero();
+    params.render.breathing_scale = 0.0;
+  }
+  auto phantom = sim::VesselPhantom::load(
+      sim::VesselPhantom::resolvePath(sim_section.get<std::string>("phantom")));
+  sim_ = std::make_unique<sim::Simulator>(std::move(phantom), params);
+  const LoopConfig loop_config = LoopConfig::fromConfig(servo_doc.section("servo_app"));
+  loop_ = std::make_unique<ControlLoop>(
+      loop_config, supervisor::Limits::fromConfig(supervisor_doc.section("supervisor")),
+      servo::ServoParams::fromConfig(servo_doc.section("servo")),
+      tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")), axes_, sink_,
+      [this] { return wallUtime(); });
+  buildRoute(loop_config.target_tolerance_px);
+}
+
+ClosedLoopRun::~ClosedLoopRun() = default;
+
+void ClosedLoopRun::buildRoute(double tolerance_px) {
+  const sim::VesselPhantom& ph = sim_->phantom();
+  const sim::Route r = ph.route(settings_.route);
+  const sim::ImageMapping& m = sim_->mapping();
+  const double target_s = r.centreline_mm.length() - settings_.target_before_end_mm;
+  if (!(target_s > 10.0))
+    throw sim::SimError("route '" + settings_.route + "' is too short for a target " +
+                        std::to_string(settings_.target_before_end_mm) + " mm before its end");
+  std::vector<servo::PointPx> pts;
+  for (double s = 0.0; s < target_s; s += 1.0) pts.push_back(m.toPx(r.centreline_mm.pointAt(s)));
+  pts.push_back(m.toPx(r.centreline_mm.pointAt(target_s)));
+  std::vector<servo::RouteBifurcation> bifs;
+  for (size_t i = 1; i < r.segments.size(); ++i) {
+    const sim::VesselSegment& parent = ph.segment(r.segments[i - 1]);
+    const sim::VesselSegment& child = ph.segment(r.segments[i]);
+    if (parent.children.size() != 2) continue;
+    const int other_id = parent.children[0] == child.id ? parent.children[1] : parent.children[0];
+    const sim::VesselSegment& other = ph.segment(other_id);
+    const sim::Vec2 bif = parent.centreline.pointAt(parent.centreline.length());
+    const sim::Vec2 t = parent.centreline.tangentAt(parent.centreline.length());
+    const double probe_mm = 8.0;
+    const double chosen = sim::cross(t, child.centreline.pointAt(probe_mm) - bif);
+    const double rest = sim::cross(t, other.centreline.pointAt(probe_mm) - bif);
+    const double at_mm = r.centreline_mm.project(bif);
+    if (at_mm >= target_s) continue;
+    bifs.push_back({at_mm / m.mm_per_px, chosen > rest ? +1 : -1});
+    spdlog::info("route {}: bifurcation at {:.1f} mm into '{}' on the {} side", settings_.route,
+                 at_mm, child.name, chosen > rest ? "right" : "left");
+  }
+  route_ = servo::Route::through(std::move(pts), tolerance_px, std::move(bifs));
+}
+
+void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
+  truth_ = sim_->render(frame_);
+  if (frame_hook_) frame_hook_(t_s, frame_);
+  const int64_t seq = frame_count_++;
+  if (deliver) loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
+  if (input_logger_) {
+    endoservo_lcm::tip_truth_t tt{};
+    const sim::SimState& st = sim_->state();
+    tt.utime = wallUtime();
+    tt.frame_utime = wallUtime();
+    tt.frame_sequence = seq;
+    tt.tip_x_px = truth_.tip_px.x();
+    tt.tip_y_px = truth_.tip_px.y();
+    tt.visible = truth_.tip_visible;
+    tt.tip_x_mm = st.wire.tip_mm.x();
+    tt.tip_y_mm = st.wire.tip_mm.y();
+    tt.tip_heading_deg = truth_.tip_heading_deg;
+    tt.inserted_length_mm = st.wire.inserted_mm;
+    tt.tip_rotation_deg = st.wire.rotation_deg;
+    tt.segment_id = st.wire.segment;
+    tt.segment_name = sim_->phantom().segment(st.wire.segment).name;
+    tt.proximal_force_n = st.force.true_n;
+    if (deliver && settings_.log_frames_every > 0 && seq % settings_.log_frames_every == 0) {
+      endoservo_lcm::frame_t f;
+      messaging::FrameEncodeOptions opt;
+      opt.encoding = messaging::FrameEncoding::kJpeg;
+      opt.jpeg_quality = 85;
+      messaging::encodeFrame(frame_, wallUtime(), seq, "endoservo-servo --sim", opt, f);
+      input_logger_(&f, nullptr, nullptr, &tt);
+    } else {
+      input_logger_(nullptr, nullptr, nullptr, &tt);
+    }
+  }
+}
+
+RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
+  RunResult result;
+  const int64_t period = loop_->config().control_period_us;
+  start_utime_ = real_time ? core::monotonicUtime() : 1'000'000'000;
+  now_utime_ = start_utime_;
+  wall_start_utime_ = core::wallUtime();
+  const auto us = [](double hz) { return static_cast<int64_t>(std::llround(1e6 / hz)); };
+  const int64_t frame_period = us(settings_.frame_rate_hz);
+  const int64_t physics_period = us(settings_.physics_rate_hz);
+  const int64_t force_period = us(settings_.force_rate_hz);
+  const int64_t master_period = us(settings_.master_rate_hz);
+  int64_t next_frame = start_utime_, next_physics = start_utime_ + physics_period,
+          next_force = start_utime_, next_master = start_utime_;
+  const double end_s = std::min(settings_.duration_s, script_.duration_s() > 0 ? script_.duration_s()
+                                                                               : settings_.duration_s);
+  if (kinematic_) kinematic_->advance(now_utime_);
+  // The operator marks the tip on the first frame (as in the paper, by dragging a box).
+  truth_ = sim_->render(frame_);
+  {
+    const cv::Rect2d b = truth_.tip_box_px;
+    loop_->initTracker(tracking::viewOf(frame_), tracking::Box::fromCorner(b.x, b.y, b.width, b.height));
+  }
+  loop_->setRoute(route_);
+  double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
+  size_t events_seen = 0;
+  for (int64_t k = 0;; ++k) {
+    if (stop_flag && *stop_flag) break;
+    if (real_time) {
+      core::sleepUntilMonotonic(start_utime_ + k * period);
+      now_utime_ = core::monotonicUtime();
+    } else {
+      now_utime_ = start_utime_ + k * period;
+    }
+    const double t_s = (now_utime_ - start_utime_) * 1e-6;
+    if (t_s > end_s) break;
+    if (kinematic_) kinematic_->advance(now_utime_);
+    const axes::SlaveState axes_state = axes_.state();
+    while (next_physics <= now_utime_) {
+      sim_->step(physics_period * 1e-6, axes_state.push_pull.position, axes_state.rotation.position);
+      next_physics += physics_period;
+    }
+    RunContext ctx(t_s, *this);
+    if (hook_) hook_(ctx);
+    if (next_master <= now_utime_) {
+      next_master += master_period;
+      endoservo_lcm::master_command_t mc{};
+      if (ctx.master_override) {
+        mc = *ctx.master_override;
+      } else {
+        const sim::ScriptedCommand sc = script_.at(t_s);
+        mc.push_pull_velocity_mm_s = sc.push_pull_mm_s;
+        mc.rotation_velocity_deg_s = sc.rotation_deg_s;
+        mc.deadman_pressed = sc.deadman_pressed;
+        mc.estop_pressed = sc.estop_pressed;
+        // A segment's mode request goes out once, when the segment starts.
+        mc.mode_request = sc.segment != last_segment_ ? static_cast<int8_t>(sc.mode)
+                                                      : endoservo_lcm::master_command_t::MODE_NO_CHANGE;
+        last_segment_ = sc.segment;
+      }
+      mc.utime = wallUtime();
+      mc.sequence = master_sequence_++;
+      if (ctx.deliver_master) {
+        loop_->onMasterCommand(mc, now_utime_);
+        if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
+      }
+    }
+    if (next_force <= now_utime_) {
+      next_force += force_period;
+      const sim::ForceSample& fs = sim_->state().force;
+      endoservo_lcm::force_reading_t fr{};
+      fr.utime = wallUtime();
+      fr.sequence = force_sequence_++;
+      fr.proximal_force_n = fs.measured_n;
+      fr.status = fs.overrange ? endoservo_lcm::force_reading_t::STATUS_OVERRANGE
+                               : endoservo_lcm::force_reading_t::STATUS_OK;
+      if (ctx.deliver_force) {
+        loop_->onForce(fr, now_utime_);
+        if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);
+        result.max_force_n = std::max(result.max_force_n, fr.proximal_force_n);
+      }
+    }
+    if (next_frame <= now_utime_) {
+      next_frame += frame_period;
+      renderAndDeliver(t_s, ctx.deliver_frames);
+    }
+    loop_->step(now_utime_);
+    const auto& events = loop_->events();
+    for (; events_seen < events.size(); ++events_seen) {
+      const Event& e = events[events_seen];
+      if (e.transition.to == State::kAuto && auto_since_s < 0) auto_since_s = t_s;
+      if (e.transition.reason == Reason::kArrived && arrived_at_s < 0) arrived_at_s = t_s;
+    }
+    if (arrived_at_s >= 0 && settings_.stop_at_arrival && t_s >= arrived_at_s + settings_.settle_after_arrival_s)
+      break;
+    const State st = loop_->state();
+    const bool stopped = st == State::kHold || st == State::kFault || st == State::kEStop;
+    if (!stopped || arrived_at_s >= 0) {
+      stopped_since_s = -1.0;
+    } else if (stopped_since_s < 0) {
+      stopped_since_s = t_s;
+    } else if (settings_.end_after_stop_s >= 0 && t_s >= stopped_since_s + settings_.end_after_stop_s) {
+      break;
+    }
+  }
+  result.duration_s = (now_utime_ - start_utime_) * 1e-6;
+  result.arrived = arrived_at_s >= 0;
+  if (result.arrived && auto_since_s >= 0) result.time_to_target_s = arrived_at_s - auto_since_s;
+  result.final_error_px = (sim_->tipPx() - route_.target()).norm();
+  if (auto tr = loop_->lastTrack()) result.final_tracked_error_px =
+      (servo::PointPx(tr->box.cx, tr->box.cy) - route_.target()).norm();
+  result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
+  result.final_state = loop_->state();
+  result.events = loop_->events();
+  for (const Event& e : result.events) {
+    const State to = e.transition.to;
+    if ((to == State::kHold || to == State::kFault || to == State::kEStop) &&
+        e.transition.reason != Reason::kArrived)
+      result.stops.push_back(e);
+  }
+  return result;
+}
+
+std::string summarize(const RunResult& r) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(2);
+  os << "arrived: " << (r.arrived ? "yes" : "no") << "\n";
+  os << "time_to_target_s: " << r.time_to_target_s << "\n";
+  os << "final_error_px: " << r.final_error_px << " (true tip), " << r.final_tracked_error_px
+     << " (tracked tip)\n";
+  os << "largest_force_n: " << r.max_force_n << "\n";
+  os << "final_branch: " << r.final_branch << "\n";
+  os << "final_state: " << supervisor::toString(r.final_state) << "\n";
+  os << "run_s: " << r.duration_s << "\n";
+  if (r.stops.empty()) os << "stops: none\n";
+  for (const Event& e : r.stops)
+    os << "stop: " << supervisor::toString(e.transition.from) << " -> "
+       << supervisor::toString(e.transition.to) << ": " << supervisor::toString(e.transition.reason)
+       << " (" << e.transition.text << ")\n";
+  return os.str();
+}
+
+namespace {
+
+struct Panel {
+  cv::Rect area;
+  double y_lo, y_hi;
+  std::string title;
+};
+
+void drawPanel(cv::Mat& img, const Panel& p, double t0, double t1,
+               const std::vector<std::pair<std::vector<cv::Point2d>, cv::Scalar>>& series,
+               const std::vector<std::pair<double, cv::Scalar>>& hlines) {
+  cv::rectangle(img, p.area, cv::Scalar(0, 0, 0), 1);
+  auto map = [&](double t, double v) {
+    const double x = p.area.x + (t - t0) / std::max(1e-9, t1 - t0) * p.area.width;
+    const double y = p.area.y + p.area.height - (v - p.y_lo) / std::max(1e-9, p.y_hi - p.y_lo) * p.area.height;
+    return cv::Point(static_cast<int>(std::lround(x)),
+                     static_cast<int>(std::lround(std::clamp(y, double(p.area.y), double(p.area.y + p.area.height)))));
+  };
+  for (const auto& [v, colour] : hlines) cv::line(img, map(t0, v), map(t1, v), colour, 1, cv::LINE_AA);
+  if (p.y_lo < 0 && p.y_hi > 0) cv::line(img, map(t0, 0), map(t1, 0), cv::Scalar(180, 180, 180), 1);
+  for (const auto& [pts, colour] : series) {
+    for (size_t i = 1; i < pts.size(); ++i)
+      cv::line(img, map(pts[i - 1].x, pts[i - 1].y), map(pts[i].x, pts[i].y), colour, 1, cv::LINE_AA);
+  }
+  cv::putText(img, p.title, cv::Point(p.area.x + 6, p.area.y + 18), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  std::ostringstream lo, hi;
+  lo.precision(3);
+  hi.precision(3);
+  lo << p.y_lo;
+  hi << p.y_hi;
+  cv::putText(img, hi.str(), cv::Point(4, p.area.y + 12), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+  cv::putText(img, lo.str(), cv::Point(4, p.area.y + p.area.height), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              cv::Scalar(0, 0, 0), 1);
+}
+
+}  // namespace
+
+void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& limits,
+                const std::string& png_path) {
+  const int w = 1000, panel_h = 200, margin = 50;
+  cv::Mat img(margin + 3 * (panel_h + margin), w, CV_8UC3, cv::Scalar(255, 255, 255));
+  if (samples.empty()) throw std::runtime_error("plots: no samples to draw for " + png_path);
+  const double t0 = 0.0, t1 = (samples.back().utime - samples.front().utime) * 1e-6;
+  std::vector<cv::Point2d> err, force, push, rot;
+  double err_max = 1.0, force_max = limits.force_hard_limit_n * 1.1, v_max = 1.0, r_max = 1.0;
+  for (const Sample& s : samples) {
+    const double t = (s.utime - samples.front().utime) * 1e-6;
+    if (s.target_error_px >= 0) {
+      err.emplace_back(t, s.target_error_px);
+      err_max = std::max(err_max, s.target_error_px);
+    }
+    force.emplace_back(t, s.force_n);
+    force_max = std::max(force_max, s.force_n);
+    push.emplace_back(t, s.push_mm_s);
+    rot.emplace_back(t, s.rotation_deg_s);
+    v_max = std::max(v_max, std::fabs(s.push_mm_s));
+    r_max = std::max(r_max, std::fabs(s.rotation_deg_s));
+  }
+  const int x0 = 60, pw = w - x0 - 20;
+  Panel pe{cv::Rect(x0, margin, pw, panel_h), 0.0, err_max * 1.05, "tip to target error (px)"};
+  Panel pf{cv::Rect(x0, margin + panel_h + margin, pw, panel_h), std::min(0.0, -0.1 * force_max),
+           force_max * 1.05, "proximal force (N); orange: warning, red: hard limit"};
+  Panel pv{cv::Rect(x0, margin + 2 * (panel_h + margin), pw, panel_h), -1.05, 1.05,
+           "axis velocities: push (blue, +-" + std::to_string(v_max).substr(0, 5) +
+               " mm/s), rotation (green, +-" + std::to_string(r_max).substr(0, 5) + " deg/s)"};
+  drawPanel(img, pe, t0, t1, {{err, cv::Scalar(200, 60, 0)}}, {});
+  drawPanel(img, pf, t0, t1, {{force, cv::Scalar(40, 40, 40)}},
+            {{limits.force_warning_n, cv::Scalar(0, 140, 255)}, {limits.force_hard_limit_n, cv::Scalar(0, 0, 220)}});
+  std::vector<cv::Point2d> pushn, rotn;
+  for (const auto& p : push) pushn.emplace_back(p.x, p.y / v_max);
+  for (const auto& p : rot) rotn.emplace_back(p.x, p.y / r_max);
+  drawPanel(img, pv, t0, t1, {{pushn, cv::Scalar(200, 60, 0)}, {rotn, cv::Scalar(0, 150, 0)}}, {});
+  std::ostringstream xlabel;
+  xlabel << "time (s), 0 .. " << t1;
+  cv::putText(img, xlabel.str(), cv::Point(x0, img.rows - 12), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  if (!cv::imwrite(png_path, img)) throw std::runtime_error("plots: cannot write " + png_path);
+}
+
+}  // namespace endoservo::servo_app

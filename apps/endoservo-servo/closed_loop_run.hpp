@@ -1,0 +1,146 @@
+#pragma once
+// The simulator and the servo loop together in one process: the phantom renders frames and
+// force readings from the axis positions, a master script plays the operator (dead-man, mode
+// requests, handle velocities), and the ControlLoop closes the loop. Used by the app's --sim
+// run (the main job) and by the end-to-end tests, with hooks to inject faults.
+//
+// Time: in simulated time (the default) every control period advances a simulated clock, so a
+// 60 s run takes a few seconds of CPU and is exactly repeatable; the axes are then the
+// kinematic model. In real time the axes may be the CANopen stack on virtual drives.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "control_loop.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/sim/master_script.hpp"
+#include "endoservo/sim/simulator.hpp"
+
+namespace endoservo::servo_app {
+
+/// The settings of a closed-loop run (section `servo_app.run` of config/servo.yaml, and the
+/// `sim` section of config/sim.yaml for rates and size).
+struct RunSettings {
+  std::string route = "task_a";       ///< the phantom's route (branch) to the target
+  double target_before_end_mm = 8.0;  ///< the target sits this far before the branch end
+  double duration_s = 120.0;          ///< give up after this long
+  double frame_rate_hz = 30.0;
+  double physics_rate_hz = 200.0;
+  double force_rate_hz = 100.0;
+  double master_rate_hz = 100.0;
+  bool breathing = false;             ///< keep the renderer's breathing motion
+  bool stop_at_arrival = true;        ///< end the run once the supervisor holds at the target
+  double settle_after_arrival_s = 0.5;
+  double end_after_stop_s = -1.0;     ///< end this long after a stop that lasts (< 0: never)
+  int log_frames_every = 3;           ///< frames written to the LCM log: every n-th (0 = none)
+};
+
+/// What a run produced.
+struct RunResult {
+  bool arrived = false;
+  double time_to_target_s = -1.0;     ///< from entering auto to arrival
+  double final_error_px = -1.0;       ///< true tip to target at the end, px
+  double final_tracked_error_px = -1.0;
+  double max_force_n = 0.0;
+  double duration_s = 0.0;
+  std::string final_branch;           ///< segment the true tip ended in
+  supervisor::State final_state = supervisor::State::kIdle;
+  std::vector<Event> events;
+  /// The stops (transitions into hold, fault or e-stop other than arrival), in order.
+  std::vector<Event> stops;
+};
+
+class ClosedLoopRun;
+
+/// What a hook may look at and change, called once per control period before the loop steps.
+struct RunContext {
+  RunContext(double t, ClosedLoopRun& r) : t_s(t), run(r) {}
+  double t_s = 0.0;
+  ClosedLoopRun& run;
+  bool deliver_frames = true;   ///< false: frames stop arriving (camera died)
+  bool deliver_force = true;
+  bool deliver_master = true;
+  std::optional<endoservo_lcm::master_command_t> master_override;  ///< replaces the script now
+};
+
+class ClosedLoopRun {
+ public:
+  using Hook = std::function<void(RunContext&)>;
+  using FrameHook = std::function<void(double t_s, cv::Mat& frame)>;
+
+  /// `sim_doc`: config/sim.yaml; `servo_doc`: config/servo.yaml; `supervisor_doc`,
+  /// `tracker_doc` likewise. `axes` must outlive the run; `kinematic` is non-null when the axes
+  /// are the kinematic model (then it is advanced in simulated time).
+  ClosedLoopRun(const core::ConfigDocument& sim_doc, const core::ConfigDocument& servo_doc,
+                const core::ConfigDocument& supervisor_doc, const core::ConfigDocument& tracker_doc,
+                RunSettings settings, sim::MasterScript script, axes::SlaveAxes& axes,
+                class KinematicSlaveAxes* kinematic, OutputSink& sink);
+  ~ClosedLoopRun();
+
+  void setHook(Hook h) { hook_ = std::move(h); }
+  void setFrameHook(FrameHook h) { frame_hook_ = std::move(h); }
+  /// Extra sink for the inputs (frames, master commands, force readings, tip truth) so that
+  /// the LCM log holds the whole run.
+  void setInputLogger(std::function<void(const endoservo_lcm::frame_t*, const endoservo_lcm::master_command_t*,
+                                         const endoservo_lcm::force_reading_t*, const endoservo_lcm::tip_truth_t*)> f) {
+    input_logger_ = std::move(f);
+  }
+
+  /// Runs to the end (arrival + settle, the script's end, or duration). `real_time`: paces
+  /// periods against the monotonic clock (for the CANopen axes); `stop_flag` ends it early.
+  RunResult run(bool real_time, const volatile bool* stop_flag = nullptr);
+
+  ControlLoop& loop() { return *loop_; }
+  sim::Simulator& simulator() { return *sim_; }
+  const servo::Route& route() const { return route_; }
+  const RunSettings& settings() const { return settings_; }
+  /// Loop time of the run's start (microseconds) and the current loop time.
+  int64_t startUtime() const { return start_utime_; }
+  int64_t nowUtime() const { return now_utime_; }
+  /// Wall-clock utime for message stamps (start wall time + elapsed loop time).
+  int64_t wallUtime() const { return wall_start_utime_ + (now_utime_ - start_utime_); }
+  const cv::Mat& lastFrame() const { return frame_; }
+  const sim::RenderTruth& lastTruth() const { return truth_; }
+  servo::PointPx targetPx() const { return route_.target(); }
+
+ private:
+  void buildRoute(double tolerance_px);
+  void renderAndDeliver(double t_s, bool deliver);
+
+  RunSettings settings_;
+  sim::MasterScript script_;
+  axes::SlaveAxes& axes_;
+  KinematicSlaveAxes* kinematic_;
+  OutputSink& sink_;
+  std::unique_ptr<sim::Simulator> sim_;
+  std::unique_ptr<ControlLoop> loop_;
+  servo::Route route_;
+  Hook hook_;
+  FrameHook frame_hook_;
+  std::function<void(const endoservo_lcm::frame_t*, const endoservo_lcm::master_command_t*,
+                     const endoservo_lcm::force_reading_t*, const endoservo_lcm::tip_truth_t*)>
+      input_logger_;
+  cv::Mat frame_;
+  sim::RenderTruth truth_;
+  int64_t start_utime_ = 0;
+  int64_t now_utime_ = 0;
+  int64_t wall_start_utime_ = 0;
+  int64_t frame_count_ = 0;
+  int64_t master_sequence_ = 0;
+  int64_t force_sequence_ = 0;
+  int last_segment_ = -2;
+};
+
+/// Text summary of a run (one line per item), as the main job prints it.
+std::string summarize(const RunResult& r);
+/// Writes the plots of a run (tip error, force with its limits, axis velocities over time) as
+/// one PNG drawn with OpenCV; throws std::runtime_error naming the file if it cannot be written.
+void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& limits,
+                const std::string& png_path);
+
+}  // namespace endoservo::servo_app

@@ -1,0 +1,427 @@
+#include "control_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "endoservo/core/log.hpp"
+
+namespace endoservo::servo_app {
+
+using supervisor::AxesAction;
+using supervisor::Reason;
+using supervisor::State;
+
+LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
+  s.checkOnlyKeys({"control_period_ms", "target_tolerance_px", "feedback_min_level",
+                   "feedback_max_level", "feedback_force_at_max_n", "status_every_periods"});
+  LoopConfig c;
+  c.control_period_us =
+      static_cast<int64_t>(std::llround(s.getInRange("control_period_ms", 0.5, 100) * 1000.0));
+  c.target_tolerance_px = s.getInRange("target_tolerance_px", 0.1, 100);
+  c.feedback_min_level = s.getInRange("feedback_min_level", 0, 1);
+  c.feedback_max_level = s.getInRange("feedback_max_level", 0, 1);
+  c.feedback_force_at_max_n = s.getInRange("feedback_force_at_max_n", 0.01, 50);
+  c.status_every_periods = s.getIntInRange("status_every_periods", 1, 10000);
+  if (c.feedback_min_level > c.feedback_max_level)
+    s.fail("feedback_min_level", "must not exceed feedback_max_level");
+  return c;
+}
+
+int8_t toLcmState(State s) {
+  using M = endoservo_lcm::servo_status_t;
+  switch (s) {
+    case State::kIdle: return M::STATE_IDLE;
+    case State::kArmed: return M::STATE_ARMED;
+    case State::kTeleop: return M::STATE_TELEOP;
+    case State::kAuto: return M::STATE_AUTO;
+    case State::kHold: return M::STATE_HOLD;
+    case State::kFault: return M::STATE_FAULT;
+    case State::kEStop: return M::STATE_ESTOP;
+  }
+  return M::STATE_FAULT;
+}
+
+int8_t toLcmReason(Reason r) {
+  using M = endoservo_lcm::servo_status_t;
+  switch (r) {
+    case Reason::kNone: return M::REASON_NONE;
+    case Reason::kArmRequested:
+    case Reason::kDisarmRequested:
+    case Reason::kTeleopRequested:
+    case Reason::kAutoRequested:
+    case Reason::kHoldRequested:
+    case Reason::kModeSwitch: return M::REASON_OPERATOR_REQUEST;
+    case Reason::kResetRequested: return M::REASON_RESET;
+    case Reason::kArrived: return M::REASON_ARRIVED;
+    case Reason::kDeadManReleased:
+    case Reason::kDeadManHeld: return M::REASON_DEADMAN_RELEASED;
+    case Reason::kMasterStale: return M::REASON_MASTER_STALE;
+    case Reason::kFrameStale: return M::REASON_FRAMES_STALE;
+    case Reason::kTrackStale: return M::REASON_TRACK_STALE;
+    case Reason::kTrackLowConfidence: return M::REASON_TRACKER_LOW_CONFIDENCE;
+    case Reason::kTrackLost: return M::REASON_TRACKER_LOST;
+    case Reason::kNoTarget: return M::REASON_OPERATOR_REQUEST;
+    case Reason::kForceStale:
+    case Reason::kForceSensorFault: return M::REASON_FORCE_SENSOR;
+    case Reason::kForceHardLimit: return M::REASON_FORCE_LIMIT;
+    case Reason::kTravelLimit: return M::REASON_TRAVEL_LIMIT;
+    case Reason::kDriveFault:
+    case Reason::kDrivesNotReady: return M::REASON_DRIVE_FAULT;
+    case Reason::kDriveLost: return M::REASON_DRIVE_LOST;
+    case Reason::kBusError: return M::REASON_BUS_ERROR;
+    case Reason::kEStopPressed: return M::REASON_ESTOP;
+    case Reason::kBadInput: return M::REASON_MASTER_STALE;
+  }
+  return M::REASON_NONE;
+}
+
+ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& limits,
+                         const servo::ServoParams& servo_params,
+                         const tracking::TrackerParams& tracker_params, axes::SlaveAxes& axes,
+                         OutputSink& sink, std::function<int64_t()> wall_clock)
+    : config_(config),
+      supervisor_(limits),
+      servo_(servo_params),
+      tracker_(tracker_params),
+      axes_(axes),
+      sink_(sink),
+      wall_clock_(std::move(wall_clock)) {}
+
+void ControlLoop::initTracker(const tracking::ImageView& frame, const tracking::Box& box) {
+  tracker_.init(frame, box);
+  pending_init_.reset();
+  track_ = tracker_.lastResult();
+  spdlog::info("tracker initialised on box centre ({:.1f}, {:.1f}) size {:.1f} x {:.1f} px",
+               box.cx, box.cy, box.width, box.height);
+}
+
+void ControlLoop::onTrackerInit(const tracking::Box& box) { pending_init_ = box; }
+
+void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime, int64_t sequence,
+                          int64_t now_utime) {
+  has_frame_ = true;
+  frame_arrival_utime_ = now_utime;
+  if (pending_init_) {
+    try {
+      initTracker(frame, *pending_init_);
+    } catch (const tracking::TrackingError& e) {
+      spdlog::error("tracker init rejected: {}", e.what());
+      pending_init_.reset();
+    }
+  }
+  if (!tracker_.initialised()) return;
+  tracking::TrackResult r;
+  try {
+    r = tracker_.update(frame);
+  } catch (const tracking::TrackingError& e) {
+    // A frame of another size or format: the track is lost, the supervisor stops auto.
+    static core::RateLimitedCounter reports;
+    if (uint64_t n = reports.countAndCheck(now_utime)) spdlog::error("tracker: {} ({}x)", e.what(), n);
+    r = tracker_.lastResult();
+    r.status = tracking::TrackStatus::kLost;
+  }
+  track_ = r;
+  track_arrival_utime_ = now_utime;
+  endoservo_lcm::tip_track_t t{};
+  t.utime = wall_clock_();
+  t.frame_utime = frame_utime;
+  t.frame_sequence = sequence;
+  t.centre_x_px = r.box.cx;
+  t.centre_y_px = r.box.cy;
+  t.box_left_px = r.box.left();
+  t.box_top_px = r.box.top();
+  t.box_width_px = r.box.width;
+  t.box_height_px = r.box.height;
+  t.scale = r.scale;
+  t.similarity = r.similarity;
+  t.iterations = r.iterations;
+  t.status = static_cast<int8_t>(r.status);
+  sink_.tipTrack(t);
+}
+
+void ControlLoop::onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime) {
+  master_ = m;
+  master_arrival_utime_ = now_utime;
+}
+
+void ControlLoop::onForce(const endoservo_lcm::force_reading_t& f, int64_t now_utime) {
+  force_ = f;
+  force_arrival_utime_ = now_utime;
+  // The master's MR brake: resistance grows linearly with the pushing force up to its cap; a
+  // stale or bad reading leaves it at its minimum rather than at a level nobody measured.
+  endoservo_lcm::force_feedback_t fb{};
+  fb.utime = wall_clock_();
+  fb.force_utime = f.utime;
+  fb.proximal_force_n = f.proximal_force_n;
+  fb.min_resistance_level = config_.feedback_min_level;
+  fb.max_resistance_level = config_.feedback_max_level;
+  fb.force_at_max_n = config_.feedback_force_at_max_n;
+  if (f.status != endoservo_lcm::force_reading_t::STATUS_OK) {
+    fb.status = endoservo_lcm::force_feedback_t::STATUS_NO_FORCE;
+    fb.resistance_level = config_.feedback_min_level;
+  } else {
+    const double frac = std::max(0.0, f.proximal_force_n) / config_.feedback_force_at_max_n;
+    fb.status = frac > 1.0 ? endoservo_lcm::force_feedback_t::STATUS_SATURATED
+                           : endoservo_lcm::force_feedback_t::STATUS_OK;
+    fb.resistance_level =
+        config_.feedback_min_level +
+        (config_.feedback_max_level - config_.feedback_min_level) * std::min(frac, 1.0);
+  }
+  sink_.forceFeedback(fb);
+}
+
+void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
+  if (t.action == endoservo_lcm::target_t::ACTION_CLEAR) {
+    servo_.clearRoute();
+    spdlog::info("target cleared");
+    return;
+  }
+  try {
+    std::vector<servo::PointPx> points;
+    for (int i = 0; i < t.num_waypoints; ++i)
+      points.emplace_back(t.waypoint_x_px[static_cast<size_t>(i)], t.waypoint_y_px[static_cast<size_t>(i)]);
+    points.emplace_back(t.x_px, t.y_px);
+    const double tol = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
+    servo_.setRoute(servo::Route::through(points, tol));
+    spdlog::info("target ({:.1f}, {:.1f}) px, tolerance {:.1f} px, {} waypoint(s)", t.x_px, t.y_px,
+                 tol, t.num_waypoints);
+  } catch (const servo::ServoError& e) {
+    spdlog::error("target rejected: {}", e.what());
+  }
+}
+
+void ControlLoop::setRoute(const servo::Route& route) {
+  servo_.setRoute(route);
+  spdlog::info("route of {} points ({:.0f} px) to target ({:.1f}, {:.1f}), {} bifurcation(s)",
+               route.points().size(), route.length(), route.target().x(), route.target().y(),
+               route.bifurcations().size());
+}
+
+void ControlLoop::applyAction(AxesAction action) {
+  try {
+    switch (action) {
+      case AxesAction::kNone: break;
+      case AxesAction::kEnable: axes_.enable(); break;
+      case AxesAction::kStop: axes_.stop(); break;
+      case AxesAction::kQuickStop: axes_.quickStop(); break;
+      case AxesAction::kDisable: axes_.disable(); break;
+      case AxesAction::kResetFaults:
+        axes_error_.clear();
+        axes_.resetFaults();
+        break;
+    }
+  } catch (const std::exception& e) {
+    // The cause persists (a drive still faulted, the bus still off): the next period's inputs
+    // show it and the supervisor keeps or re-enters its stopped state.
+    axes_error_ = std::string(supervisor::toString(action)) + " failed: " + e.what();
+    spdlog::error("axes: {}", axes_error_);
+  }
+}
+
+void ControlLoop::step(int64_t now_utime) {
+  try {
+    slave_ = axes_.poll();
+  } catch (const std::exception& e) {
+    axes_error_ = std::string("poll failed: ") + e.what();
+  }
+  supervisor::Inputs in;
+  in.now_utime = now_utime;
+  if (master_) {
+    in.has_master = true;
+    in.master_age_us = now_utime - master_arrival_utime_;
+    in.master_push_mm_s = master_->push_pull_velocity_mm_s;
+    in.master_rotation_deg_s = master_->rotation_velocity_deg_s;
+    in.dead_man = master_->deadman_pressed;
+    in.estop = master_->estop_pressed;
+    using M = endoservo_lcm::master_command_t;
+    switch (master_->mode_request) {
+      case M::MODE_TELEOP: in.mode_request = supervisor::ModeRequest::kTeleop; break;
+      case M::MODE_AUTO: in.mode_request = supervisor::ModeRequest::kAuto; break;
+      case M::MODE_HOLD: in.mode_request = supervisor::ModeRequest::kHold; break;
+      case M::MODE_RESET: in.mode_request = supervisor::ModeRequest::kReset; break;
+      default: in.mode_request = supervisor::ModeRequest::kNone; break;
+    }
+  }
+  if (force_) {
+    in.has_force = true;
+    in.force_age_us = now_utime - force_arrival_utime_;
+    in.force_n = force_->proximal_force_n;
+    in.force_sensor_ok = force_->status == endoservo_lcm::force_reading_t::STATUS_OK;
+  }
+  in.has_frame = has_frame_;
+  in.frame_age_us = now_utime - frame_arrival_utime_;
+  const bool tracking_ok = track_ && track_->status == tracking::TrackStatus::kTracking;
+  if (track_ && tracker_.initialised() && track_arrival_utime_ > 0) {
+    in.has_track = true;
+    in.track_age_us = now_utime - track_arrival_utime_;
+    in.track = static_cast<supervisor::TrackQuality>(track_->status);
+  }
+  auto health = [](const axes::AxisState& a) {
+    supervisor::DriveHealth h;
+    h.enabled = a.status == axes::AxisStatus::kEnabled;
+    h.fault = a.status == axes::AxisStatus::kFault;
+    h.lost = a.status == axes::AxisStatus::kLost;
+    h.text = a.fault_text;
+    return h;
+  };
+  in.push_drive = health(slave_.push_pull);
+  in.rotation_drive = health(slave_.rotation);
+  in.bus_ok = slave_.bus_ok && axes_error_.empty();
+  in.bus_error = !slave_.bus_ok ? slave_.bus_error : axes_error_;
+  in.push_position_mm = slave_.push_pull.position;
+  in.rotation_position_deg = slave_.rotation.position;
+
+  servo::ServoInputs si;
+  si.now_utime = now_utime;
+  si.active = supervisor_.state() == State::kAuto;
+  si.tip_valid = tracking_ok && in.has_track && in.track_age_us <= supervisor_.limits().track_timeout_us;
+  if (track_) si.tip_px = servo::PointPx(track_->box.cx, track_->box.cy);
+  si.tip_utime = track_arrival_utime_;
+  si.push_position_mm = slave_.push_pull.position;
+  si.rotation_position_deg = slave_.rotation.position;
+  try {
+    servo_out_ = servo_.update(si);
+  } catch (const servo::ServoError& e) {
+    spdlog::error("servo: {}", e.what());
+    servo_out_ = servo::ServoOutput{};
+    servo_out_.phase = servo::Phase::kFailed;
+    servo_out_.push_mm_s = std::nan("");  // the supervisor stops on a non-finite velocity
+  }
+  in.servo_push_mm_s = servo_out_.push_mm_s;
+  in.servo_rotation_deg_s = servo_out_.rotation_deg_s;
+  in.servo_has_target = servo_.hasRoute() && servo_out_.phase != servo::Phase::kFailed;
+  in.servo_arrived = servo_out_.arrived;
+
+  command_ = supervisor_.step(in);
+  if (command_.transition) {
+    const auto& t = *command_.transition;
+    spdlog::info("supervisor: {} -> {}: {} ({})", supervisor::toString(t.from),
+                 supervisor::toString(t.to), supervisor::toString(t.reason), t.text);
+    last_transition_ = t;
+    last_transition_.utime = wall_clock_();
+    events_.push_back({now_utime, t});
+  }
+  if (command_.refused != Reason::kNone) {
+    static core::RateLimitedCounter reports;
+    if (uint64_t n = reports.countAndCheck(now_utime))
+      spdlog::warn("supervisor refused a request: {} ({}) [{}x]", supervisor::toString(command_.refused),
+                   command_.refused_text, n);
+  }
+  applyAction(command_.action);
+  const State st = command_.state;
+  const bool may_command = st == State::kArmed || st == State::kTeleop || st == State::kAuto ||
+                           st == State::kHold || (st == State::kFault && command_.retracting);
+  axes::CommandResult sent;
+  if (may_command) {
+    try {
+      sent = axes_.setVelocity(command_.push_mm_s, command_.rotation_deg_s);
+    } catch (const std::exception& e) {
+      axes_error_ = std::string("setVelocity failed: ") + e.what();
+      spdlog::error("axes: {}", axes_error_);
+    }
+  }
+  endoservo_lcm::axis_command_t ac{};
+  ac.utime = wall_clock_();
+  ac.sequence = sequence_++;
+  ac.push_pull_velocity_mm_s = may_command ? sent.push_pull_mm_s : 0.0;
+  ac.rotation_velocity_deg_s = may_command ? sent.rotation_deg_s : 0.0;
+  ac.clamp_closed = slave_.clamp_closed;
+  using AC = endoservo_lcm::axis_command_t;
+  ac.source = command_.action == AxesAction::kQuickStop ? AC::SOURCE_QUICK_STOP
+              : st == State::kTeleop                     ? AC::SOURCE_TELEOP
+              : st == State::kAuto                       ? AC::SOURCE_SERVO
+                                                         : AC::SOURCE_STOP;
+  sink_.axisCommand(ac);
+  publishAxisState(slave_);
+  publishStatus(now_utime, command_.transition.has_value());
+  if (keep_samples_) {
+    Sample s;
+    s.utime = now_utime;
+    s.state = st;
+    s.target_error_px = servo_.hasRoute() && track_ ? servo_out_.target_error_px : -1.0;
+    s.force_n = force_ ? force_->proximal_force_n : 0.0;
+    s.push_mm_s = ac.push_pull_velocity_mm_s;
+    s.rotation_deg_s = ac.rotation_velocity_deg_s;
+    s.push_position_mm = slave_.push_pull.position;
+    s.rotation_position_deg = slave_.rotation.position;
+    samples_.push_back(s);
+  }
+  ++period_count_;
+}
+
+void ControlLoop::publishAxisState(const axes::SlaveState& s) {
+  endoservo_lcm::axis_state_t m{};
+  m.utime = wall_clock_();
+  m.push_pull_position_mm = s.push_pull.position;
+  m.push_pull_velocity_mm_s = s.push_pull.velocity;
+  m.push_pull_commanded_velocity_mm_s = s.push_pull.commanded_velocity;
+  m.push_pull_limited = s.push_pull.limited;
+  m.push_pull_status = static_cast<int8_t>(s.push_pull.status);
+  m.push_pull_fault_code = s.push_pull.fault_code;
+  m.push_pull_fault_text = s.push_pull.fault_text;
+  m.rotation_position_deg = s.rotation.position;
+  m.rotation_velocity_deg_s = s.rotation.velocity;
+  m.rotation_commanded_velocity_deg_s = s.rotation.commanded_velocity;
+  m.rotation_limited = s.rotation.limited;
+  m.rotation_status = static_cast<int8_t>(s.rotation.status);
+  m.rotation_fault_code = s.rotation.fault_code;
+  m.rotation_fault_text = s.rotation.fault_text;
+  m.clamp_closed = s.clamp_closed;
+  m.bus_ok = s.bus_ok;
+  m.bus_error = s.bus_error;
+  sink_.axisState(m);
+}
+
+void ControlLoop::publishStatus(int64_t now_utime, bool force) {
+  (void)now_utime;
+  if (!force && period_count_ % config_.status_every_periods != 0) return;
+  endoservo_lcm::servo_status_t m{};
+  m.utime = wall_clock_();
+  m.state = toLcmState(supervisor_.state());
+  m.previous_state = toLcmState(last_transition_.from);
+  m.transition_utime = last_transition_.utime;
+  m.reason_code = shutting_down_ ? endoservo_lcm::servo_status_t::REASON_SHUTDOWN
+                                  : toLcmReason(last_transition_.reason);
+  m.reason = std::string(supervisor::toString(last_transition_.reason)) +
+             (last_transition_.text.empty() ? "" : ": " + last_transition_.text);
+  m.has_target = servo_.hasRoute();
+  m.error_x_px = servo_out_.feature_error_px.x();
+  m.error_y_px = servo_out_.feature_error_px.y();
+  m.distance_to_target_px = servo_out_.target_error_px;
+  m.route_index = 0;
+  m.route_length = servo_.hasRoute() ? static_cast<int32_t>(servo_.route().points().size()) : 0;
+  if (servo_.hasRoute() && servo_.route().length() > 0) {
+    // The index of the route point just ahead of the tip's progress.
+    const auto& pts = servo_.route().points();
+    double s = 0.0;
+    int32_t idx = 0;
+    for (size_t i = 1; i < pts.size(); ++i) {
+      s += (pts[i] - pts[i - 1]).norm();
+      idx = static_cast<int32_t>(i);
+      if (s >= servo_out_.progress_px) break;
+    }
+    m.route_index = idx;
+  }
+  m.arrived = servo_out_.arrived;
+  m.speed_scale = command_.speed_scale;
+  sink_.servoStatus(m);
+}
+
+void ControlLoop::shutdown(int64_t now_utime) {
+  try {
+    axes_.stop();
+    axes_.disable();
+  } catch (const std::exception& e) {
+    spdlog::error("axes: stop/disable at shutdown failed: {}", e.what());
+  }
+  last_transition_.from = supervisor_.state();
+  last_transition_.to = supervisor_.state();
+  last_transition_.reason = Reason::kNone;
+  last_transition_.text = "shutdown: drives stopped and disabled";
+  last_transition_.utime = wall_clock_();
+  shutting_down_ = true;
+  publishStatus(now_utime, true);
+  spdlog::info("shutdown: drives stopped and disabled");
+}
+
+}  // namespace endoservo::servo_app

@@ -1,0 +1,147 @@
+#pragma once
+// The servo app's control loop, one object so that the app, the end-to-end tests and the
+// benchmark run exactly the same code: frames -> tracker -> servo -> supervisor -> axes.
+//
+// Time is the caller's (a monotonic microsecond clock, real or simulated): every input is
+// handed in with the time it arrived, and step(now) runs one control period. Outputs go to an
+// OutputSink as the project's LCM messages (the app publishes them; tests inspect them).
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "endoservo/axes/slave_axes.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/lcm_types.hpp"
+#include "endoservo/servo/tip_servo.hpp"
+#include "endoservo/supervisor/supervisor.hpp"
+#include "endoservo/tracking/asms_tracker.hpp"
+
+namespace endoservo::servo_app {
+
+/// Settings of the loop (section `servo_app` of config/servo.yaml).
+struct LoopConfig {
+  int64_t control_period_us = 5'000;
+  double target_tolerance_px = 2.0;
+  // Force feedback for the master's MR brake.
+  double feedback_min_level = 0.05;
+  double feedback_max_level = 0.8;
+  double feedback_force_at_max_n = 2.0;
+  int status_every_periods = 10;  ///< servo_status this often (and on every transition)
+
+  static LoopConfig fromConfig(const core::ConfigNode& section);
+};
+
+/// Where the loop's messages go.
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  virtual void tipTrack(const endoservo_lcm::tip_track_t&) {}
+  virtual void axisCommand(const endoservo_lcm::axis_command_t&) {}
+  virtual void axisState(const endoservo_lcm::axis_state_t&) {}
+  virtual void servoStatus(const endoservo_lcm::servo_status_t&) {}
+  virtual void forceFeedback(const endoservo_lcm::force_feedback_t&) {}
+};
+
+/// One control period, for plots and summaries.
+struct Sample {
+  int64_t utime = 0;
+  supervisor::State state = supervisor::State::kIdle;
+  double target_error_px = -1.0;  ///< tracked tip to target, -1 without a target or tip
+  double force_n = 0.0;
+  double push_mm_s = 0.0;         ///< commanded (after the supervisor)
+  double rotation_deg_s = 0.0;
+  double push_position_mm = 0.0;
+  double rotation_position_deg = 0.0;
+};
+
+/// What stopped or changed the loop, in order.
+struct Event {
+  int64_t utime = 0;
+  supervisor::Transition transition;
+};
+
+class ControlLoop {
+ public:
+  /// `wall_clock` stamps outgoing messages (utime, microseconds since the epoch); the loop's
+  /// own time (ages, periods) is the `now_utime` its methods are given.
+  ControlLoop(const LoopConfig& config, const supervisor::Limits& limits,
+              const servo::ServoParams& servo_params, const tracking::TrackerParams& tracker_params,
+              axes::SlaveAxes& axes, OutputSink& sink, std::function<int64_t()> wall_clock);
+
+  // ---- inputs ----
+  /// A frame arrived at loop time `now_utime`: tracks it (if the tracker is initialised or an
+  /// init is pending) and publishes the tip track.
+  void onFrame(const tracking::ImageView& frame, int64_t frame_utime, int64_t sequence,
+               int64_t now_utime);
+  void onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime);
+  void onForce(const endoservo_lcm::force_reading_t& f, int64_t now_utime);
+  /// A target (with waypoints) or a clear; an invalid one is rejected with a log line.
+  void onTarget(const endoservo_lcm::target_t& t);
+  /// A route from a vessel map (centreline) to its last point.
+  void setRoute(const servo::Route& route);
+  /// (Re)initialises the tracker on the next frame with this box (or on `frame` now).
+  void onTrackerInit(const tracking::Box& box);
+  void initTracker(const tracking::ImageView& frame, const tracking::Box& box);
+
+  /// One control period at loop time `now_utime`.
+  void step(int64_t now_utime);
+  /// Stops and disables the drives (SIGINT/SIGTERM, end of run); publishes the last status.
+  void shutdown(int64_t now_utime);
+
+  // ---- observation ----
+  supervisor::State state() const { return supervisor_.state(); }
+  const supervisor::Supervisor& supervisor() const { return supervisor_; }
+  const servo::TipServo& servo() const { return servo_; }
+  const servo::ServoOutput& lastServoOutput() const { return servo_out_; }
+  const supervisor::Command& lastCommand() const { return command_; }
+  std::optional<tracking::TrackResult> lastTrack() const { return track_; }
+  const std::vector<Sample>& samples() const { return samples_; }
+  const std::vector<Event>& events() const { return events_; }
+  void keepSamples(bool keep) { keep_samples_ = keep; }
+  const LoopConfig& config() const { return config_; }
+
+ private:
+  void applyAction(supervisor::AxesAction action);
+  void publishStatus(int64_t now_utime, bool force);
+  void publishAxisState(const axes::SlaveState& s);
+
+  LoopConfig config_;
+  supervisor::Supervisor supervisor_;
+  servo::TipServo servo_;
+  tracking::AsmsTracker tracker_;
+  axes::SlaveAxes& axes_;
+  OutputSink& sink_;
+  std::function<int64_t()> wall_clock_;
+
+  std::optional<tracking::Box> pending_init_;
+  std::optional<tracking::TrackResult> track_;
+  int64_t track_arrival_utime_ = 0;
+  int64_t frame_arrival_utime_ = 0;
+  bool has_frame_ = false;
+
+  std::optional<endoservo_lcm::master_command_t> master_;
+  int64_t master_arrival_utime_ = 0;
+  std::optional<endoservo_lcm::force_reading_t> force_;
+  int64_t force_arrival_utime_ = 0;
+
+  axes::SlaveState slave_;
+  std::string axes_error_;  ///< an exception from the axes layer, seen as a bus error
+  servo::ServoOutput servo_out_;
+  supervisor::Command command_;
+  int64_t sequence_ = 0;
+  int64_t period_count_ = 0;
+  supervisor::Transition last_transition_;
+  bool keep_samples_ = true;
+  bool shutting_down_ = false;
+  std::vector<Sample> samples_;
+  std::vector<Event> events_;
+};
+
+/// The state/reason codes of servo_status_t for the supervisor's enums.
+int8_t toLcmState(supervisor::State s);
+int8_t toLcmReason(supervisor::Reason r);
+
+}  // namespace endoservo::servo_app

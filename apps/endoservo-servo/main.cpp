@@ -1,0 +1,326 @@
+// endoservo-servo: the control terminal's servo process. Frames (LCM, or a video/camera
+// directly) -> tracker -> visual servo -> safety supervisor -> slave axes (CANopen over
+// SocketCAN), with LCM for master commands, force, targets and tracker init in, and tip tracks,
+// axis commands/states, servo status and force feedback out.
+//
+// --sim hosts the simulator in this process (phantom, frames, load cell, and the slave's virtual
+// CiA 402 drives on an in-process CAN bus, since this machine's kernel has no CAN) and runs the
+// semi-autonomous advance to a target non-interactively: the main job. It prints a summary and
+// writes plots (PNG) and an LCM log of the run.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include <opencv2/videoio.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "closed_loop_run.hpp"
+#include "control_loop.hpp"
+#include "endoservo/axes/axes_config.hpp"
+#include "endoservo/axes/canopen_slave_axes.hpp"
+#include "endoservo/can/in_process_bus.hpp"
+#include "endoservo/can/socketcan_bus.hpp"
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/core/log.hpp"
+#include "endoservo/messaging/bus.hpp"
+#include "endoservo/messaging/config.hpp"
+#include "endoservo/messaging/frame_codec.hpp"
+#include "endoservo/tracking/image_view.hpp"
+#include "endoservo/vdrive/drive_runner.hpp"
+#include "endoservo/vdrive/virtual_drive.hpp"
+#include "kinematic_axes.hpp"
+#include "lcm_sink.hpp"
+#include "servo_display.hpp"
+
+using namespace endoservo;
+
+namespace {
+
+volatile bool g_stop = false;
+void onSignal(int) { g_stop = true; }
+
+struct Docs {
+  core::ConfigDocument servo, supervisor, tracker, messaging, axes, sim;
+};
+
+/// Applies "section.key=value" to the document that has that section.
+void applyOverride(Docs& d, const std::string& assignment) {
+  const std::string section = assignment.substr(0, assignment.find('.'));
+  core::ConfigDocument* target = nullptr;
+  for (core::ConfigDocument* doc : {&d.servo, &d.supervisor, &d.tracker, &d.messaging, &d.axes, &d.sim})
+    if (doc->root().has(section)) target = doc;
+  if (!target)
+    throw core::ConfigError("", assignment, 0,
+                            "override names a section that no config file of this app has");
+  target->applyOverride(assignment);
+}
+
+servo_app::RunSettings runSettings(const Docs& d) {
+  const auto c = d.servo.section("closed_loop");
+  c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
+                   "settle_after_arrival_s", "end_after_stop_s", "log_frames_every"});
+  const auto s = d.sim.section("sim");
+  servo_app::RunSettings r;
+  r.route = c.get<std::string>("route");
+  r.target_before_end_mm = c.getInRange("target_before_end_mm", 0.0, 100.0);
+  r.duration_s = c.getInRange("duration_s", 0.1, 3600.0);
+  r.breathing = c.get<bool>("breathing");
+  r.settle_after_arrival_s = c.getInRange("settle_after_arrival_s", 0.0, 60.0);
+  r.end_after_stop_s = c.getInRange("end_after_stop_s", -1.0, 3600.0);
+  r.log_frames_every = c.getIntInRange("log_frames_every", 0, 1000);
+  r.frame_rate_hz = s.getInRange("frame_rate_hz", 1.0, 1000.0);
+  r.physics_rate_hz = s.getInRange("physics_rate_hz", 10.0, 10000.0);
+  r.force_rate_hz = s.getInRange("force_rate_hz", 1.0, 10000.0);
+  r.master_rate_hz = s.getInRange("master_rate_hz", 1.0, 10000.0);
+  return r;
+}
+
+/// The main job's operator: presses the dead-man after half a second and asks for auto, holds
+/// it for the rest of the run (the supervisor stops at arrival).
+sim::MasterScript autoScript(double duration_s) {
+  const std::string yaml =
+      "segments:\n"
+      "  - {duration_s: 0.5, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}\n"
+      "  - {duration_s: " + std::to_string(duration_s) +
+      ", push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: true, mode: auto}\n";
+  const auto doc = core::ConfigDocument::parse("script:\n" + [&] {
+    std::string indented;
+    std::istringstream in(yaml);
+    for (std::string line; std::getline(in, line);) indented += "  " + line + "\n";
+    return indented;
+  }(), "<built-in auto script>");
+  return sim::MasterScript::fromConfig(doc.section("script"));
+}
+
+/// The slave for --sim in real time: two virtual CiA 402 drives on an in-process CAN bus,
+/// each on its own thread, and the CANopen axes talking to them.
+struct VirtualSlave {
+  explicit VirtualSlave(const axes::AxesConfig& cfg) : bus("sim-can") {
+    master_end = bus.connect("terminal");
+    for (canopen::NodeId id : {cfg.push_pull.node_id, cfg.rotation.node_id}) {
+      ends.push_back(bus.connect("drive-" + std::to_string(id)));
+      vdrive::DriveConfig dc;
+      dc.node_id = id;
+      drives.push_back(std::make_unique<vdrive::VirtualDrive>(*ends.back(), dc));
+      runners.push_back(std::make_unique<vdrive::DriveRunner>(*drives.back()));
+    }
+    slave = std::make_unique<axes::CanopenSlaveAxes>(*master_end, cfg);
+  }
+  ~VirtualSlave() {
+    slave.reset();
+    for (auto& r : runners) r->stop();
+  }
+  can::InProcessBus bus;
+  std::unique_ptr<can::InProcessBus::Endpoint> master_end;
+  std::vector<std::unique_ptr<can::InProcessBus::Endpoint>> ends;
+  std::vector<std::unique_ptr<vdrive::VirtualDrive>> drives;
+  std::vector<std::unique_ptr<vdrive::DriveRunner>> runners;
+  std::unique_ptr<axes::CanopenSlaveAxes> slave;
+};
+
+int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::string& out_dir,
+           bool live_lcm, bool display) {
+  const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
+  servo_app::LcmSink sink(msg.channels);
+  std::filesystem::create_directories(out_dir);
+  const std::string log_path = out_dir + "/run.lcmlog";
+  std::filesystem::remove(log_path);
+  messaging::Bus log_bus("file://" + log_path + "?mode=w");
+  sink.addBus(&log_bus);
+  std::unique_ptr<messaging::Bus> live;
+  if (live_lcm) {
+    live = std::make_unique<messaging::Bus>(msg.lcm_url);
+    sink.addBus(live.get());
+  }
+  const servo_app::RunSettings settings = runSettings(docs);
+  std::unique_ptr<servo_app::KinematicSlaveAxes> kinematic;
+  std::unique_ptr<VirtualSlave> virtual_slave;
+  axes::SlaveAxes* axes = nullptr;
+  if (axes_kind == "kinematic") {
+    kinematic = std::make_unique<servo_app::KinematicSlaveAxes>();
+    axes = kinematic.get();
+  } else {
+    if (sim_time)
+      throw std::invalid_argument("--sim-time needs --axes kinematic: the CANopen master keeps a real clock");
+    virtual_slave = std::make_unique<VirtualSlave>(axes::AxesConfig::fromConfig(docs.axes));
+    axes = virtual_slave->slave.get();
+  }
+  servo_app::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
+                               autoScript(settings.duration_s), *axes, kinematic.get(), sink);
+  run.setInputLogger([&](const endoservo_lcm::frame_t* f, const endoservo_lcm::master_command_t* m,
+                         const endoservo_lcm::force_reading_t* fr, const endoservo_lcm::tip_truth_t* t) {
+    if (f) sink.publish(msg.channels.frame, *f);
+    if (m) sink.publish(msg.channels.master_command, *m);
+    if (fr) sink.publish(msg.channels.force_reading, *fr);
+    if (t) sink.publish(msg.channels.tip_truth, *t);
+  });
+  std::unique_ptr<servo_app::ServoDisplay> view;
+  if (display) {
+    view = std::make_unique<servo_app::ServoDisplay>("endoservo-servo --sim");
+    run.setHook([&](servo_app::RunContext& ctx) {
+      if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0)
+        view->show(run.lastFrame(), run.loop(), &run.route());
+    });
+  }
+  spdlog::info("closed loop: route {}, axes {}, {} time; output in {}", settings.route, axes_kind,
+               sim_time ? "simulated" : "real", out_dir);
+  const servo_app::RunResult result = run.run(!sim_time, &g_stop);
+  run.loop().shutdown(run.nowUtime());
+  const std::string summary = servo_app::summarize(result);
+  std::cout << summary << std::flush;
+  std::ofstream(out_dir + "/summary.txt") << summary;
+  servo_app::writePlots(run.loop().samples(), run.loop().supervisor().limits(), out_dir + "/plots.png");
+  std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
+  return result.arrived ? 0 : 1;
+}
+
+/// The control terminal with real hardware: frames from LCM or a video/camera, axes over
+/// SocketCAN, everything else over LCM; runs until SIGINT/SIGTERM.
+int runTerminal(Docs& docs, const std::string& bus_name, const std::string& video, bool display) {
+  const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
+  messaging::Bus bus(msg.lcm_url);
+  servo_app::LcmSink sink(msg.channels);
+  sink.addBus(&bus);
+  axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
+  if (!bus_name.empty()) axes_cfg.bus_interface = bus_name;
+  can::SocketCanBus can_bus(axes_cfg.bus_interface);
+  axes::CanopenSlaveAxes axes(can_bus, axes_cfg);
+  servo_app::ControlLoop loop(
+      servo_app::LoopConfig::fromConfig(docs.servo.section("servo_app")),
+      supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),
+      servo::ServoParams::fromConfig(docs.servo.section("servo")),
+      tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
+      [] { return core::wallUtime(); });
+  loop.keepSamples(false);
+  std::unique_ptr<servo_app::ServoDisplay> view;
+  if (display) view = std::make_unique<servo_app::ServoDisplay>("endoservo-servo");
+  cv::Mat last_frame;
+  int64_t frame_count = 0;
+  auto deliver = [&](const tracking::ImageView& v, int64_t utime, int64_t seq) {
+    loop.onFrame(v, utime, seq, core::monotonicUtime());
+  };
+  if (video.empty()) {
+    bus.subscribe<endoservo_lcm::frame_t>(msg.channels.frame, [&](const endoservo_lcm::frame_t& f, const auto&) {
+      try {
+        const messaging::DecodedFrame d = messaging::decodeFrame(f);
+        deliver(d.view(), f.utime, f.sequence);
+        if (view) d.mat().copyTo(last_frame);
+      } catch (const messaging::InvalidMessage& e) {
+        static core::RateLimitedCounter reports;
+        if (uint64_t n = reports.countAndCheck(core::monotonicUtime()))
+          spdlog::error("frame on {} dropped: {} ({}x)", msg.channels.frame, e.what(), n);
+      }
+    });
+  }
+  bus.subscribe<endoservo_lcm::master_command_t>(msg.channels.master_command, [&](const auto& m, const auto&) {
+    loop.onMasterCommand(m, core::monotonicUtime());
+  });
+  bus.subscribe<endoservo_lcm::force_reading_t>(msg.channels.force_reading, [&](const auto& m, const auto&) {
+    loop.onForce(m, core::monotonicUtime());
+  });
+  bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) { loop.onTarget(m); });
+  bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
+    loop.onTrackerInit(tracking::Box::fromCorner(m.box_left_px, m.box_top_px, m.box_width_px, m.box_height_px));
+  });
+  cv::VideoCapture capture;
+  if (!video.empty()) {
+    const bool is_camera = !video.empty() && std::all_of(video.begin(), video.end(), ::isdigit);
+    if (!(is_camera ? capture.open(std::stoi(video)) : capture.open(video)))
+      throw std::runtime_error("cannot open video or camera '" + video + "'");
+  }
+  const int64_t period = loop.config().control_period_us;
+  const int64_t start = core::monotonicUtime();
+  cv::Mat grabbed, grey;
+  for (int64_t k = 0; !g_stop; ++k) {
+    const int64_t deadline = start + (k + 1) * period;
+    // Messages until the period ends; then one control step.
+    while (core::monotonicUtime() < deadline - 200) {
+      const int left_ms = static_cast<int>((deadline - core::monotonicUtime()) / 1000);
+      bus.handle(std::max(0, left_ms));
+      if (left_ms <= 0) break;
+    }
+    if (capture.isOpened() && capture.grab() && capture.retrieve(grabbed)) {
+      cv::cvtColor(grabbed, grey, cv::COLOR_BGR2GRAY);
+      deliver(tracking::viewOf(grey), core::wallUtime(), frame_count++);
+      if (view) grey.copyTo(last_frame);
+    }
+    core::sleepUntilMonotonic(deadline);
+    loop.step(core::monotonicUtime());
+    if (view && !last_frame.empty() && k % 6 == 0) {
+      const auto ev = view->show(last_frame, loop, &loop.servo().route());
+      if (ev.box) loop.onTrackerInit(*ev.box);
+      if (ev.target) {
+        endoservo_lcm::target_t t{};
+        t.x_px = ev.target->x();
+        t.y_px = ev.target->y();
+        t.tolerance_px = loop.config().target_tolerance_px;
+        loop.onTarget(t);
+      }
+    }
+  }
+  loop.shutdown(core::monotonicUtime());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"endoservo-servo: tracker + visual servo + safety supervisor + slave axes"};
+  std::string servo_cfg = core::defaultConfigPath("servo.yaml");
+  std::string sup_cfg = core::defaultConfigPath("supervisor.yaml");
+  std::string tracker_cfg = core::defaultConfigPath("tracker.yaml");
+  std::string msg_cfg = core::defaultConfigPath("messaging.yaml");
+  std::string axes_cfg = core::defaultConfigPath("axes.yaml");
+  std::string sim_cfg = core::defaultConfigPath("sim.yaml");
+  std::vector<std::string> overrides;
+  bool sim = false, sim_time = false, display = false, live_lcm = false;
+  std::string axes_kind = "canopen", out_dir = "closed-loop-run", bus_name, video, level = "info";
+  std::string route;
+  app.add_option("--config", servo_cfg, "servo and app config (config/servo.yaml)");
+  app.add_option("--supervisor-config", sup_cfg, "supervisor limits (config/supervisor.yaml)");
+  app.add_option("--tracker-config", tracker_cfg, "tracker config (config/tracker.yaml)");
+  app.add_option("--messaging-config", msg_cfg, "LCM URL and channels (config/messaging.yaml)");
+  app.add_option("--axes-config", axes_cfg, "CANopen axes (config/axes.yaml)");
+  app.add_option("--sim-config", sim_cfg, "simulator (config/sim.yaml), with --sim");
+  app.add_option("--set", overrides, "override any config value: section.key=value");
+  app.add_flag("--sim", sim, "host the simulator in this process and run to the target (main job)");
+  app.add_flag("--sim-time", sim_time, "with --sim: simulated time (fast, repeatable; kinematic axes)");
+  app.add_option("--axes", axes_kind, "with --sim: canopen (virtual CiA 402 drives on an in-process "
+                                      "CAN bus, real time) or kinematic")
+      ->check(CLI::IsMember({"canopen", "kinematic"}));
+  app.add_option("--route", route, "with --sim: phantom route to the target (task_a, task_b, ...)");
+  app.add_option("--out", out_dir, "with --sim: folder for summary.txt, plots.png, run.lcmlog");
+  app.add_flag("--lcm", live_lcm, "with --sim: also publish live on LCM");
+  app.add_option("--bus", bus_name, "SocketCAN interface of the drives (default: config/axes.yaml)");
+  app.add_option("--video", video, "frames from a video file or a camera index instead of LCM");
+  app.add_flag("--display", display, "live view: box, target, route, force, state; drag a box to "
+                                     "(re)initialise the tracker, click to set the target");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    core::setupLogging("endoservo-servo", level);
+    Docs docs{core::ConfigDocument::load(servo_cfg),     core::ConfigDocument::load(sup_cfg),
+              core::ConfigDocument::load(tracker_cfg),   core::ConfigDocument::load(msg_cfg),
+              core::ConfigDocument::load(axes_cfg),      core::ConfigDocument::load(sim_cfg)};
+    if (!route.empty()) docs.servo.applyOverride("closed_loop.route=" + route);
+    for (const auto& o : overrides) applyOverride(docs, o);
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    if (sim) {
+      if (sim_time) axes_kind = "kinematic";
+      return runSim(docs, axes_kind, sim_time, out_dir, live_lcm, display);
+    }
+    return runTerminal(docs, bus_name, video, display);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    std::cerr << "endoservo-servo: " << e.what() << "\n";
+    return 2;
+  }
+}
