@@ -10,7 +10,8 @@ add_executable(test_can
 target_link_libraries(test_can PRIVATE endoservo::can GTest::gtest_main endoservo::warnings)
 gtest_discover_tests(test_can)
 
-add_executable(test_can_vcan test_can_vcan.cpp)
+# The host check runs in the guest too, where it takes the "kernel has CAN" branch.
+add_executable(test_can_vcan test_can_vcan.cpp test_socketcan_host.cpp)
 target_link_libraries(test_can_vcan PRIVATE endoservo::can GTest::gtest_main endoservo::warnings)
 endoservo_add_vcan_test(NAME can_vcan COMMAND $<TARGET_FILE:test_can_vcan> TIMEOUT 120)
 

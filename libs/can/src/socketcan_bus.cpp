@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "endoservo/can/kernel_frame.hpp"
 
 namespace endoservo::can {
@@ -189,6 +191,8 @@ void SocketCanBus::linkLost(int errno_value, const std::string& during) {
   }
   const std::string what = errno_value == ENODEV ? "the interface was removed during "
                                                  : "the interface went down during ";
+  spdlog::warn("can: {}: {}{}; waiting for it to come back", options_.interface_name, what,
+               during);
   throw InterfaceDownError(
       Error::describe(options_.interface_name,
                       what + during + " (waiting for it to come back)", errno_value),
@@ -201,7 +205,8 @@ void SocketCanBus::recoverLink(Clock::time_point deadline, const std::string& du
       std::lock_guard<std::mutex> lock(mutex_);
       if (link_ == LinkState::kUp) return;  // the other direction recovered it meanwhile
       bool usable = true;
-      if (link_ == LinkState::kRemoved) {
+      const bool reopened = link_ == LinkState::kRemoved;
+      if (reopened) {
         try {
           const int fresh = openSocket();
           ::dup2(fresh, fd_);  // same number: a caller's poll set stays valid
@@ -223,6 +228,8 @@ void SocketCanBus::recoverLink(Clock::time_point deadline, const std::string& du
         link_ = LinkState::kUp;
         link_errno_ = 0;
         ++recovery_count_;
+        spdlog::info("can: {}: the interface is up again{}; carrying on",
+                     options_.interface_name, reopened ? " (socket reopened)" : "");
         return;
       }
     }
