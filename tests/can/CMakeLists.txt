@@ -21,3 +21,8 @@ add_test(NAME vcan_guest_script
           "${CMAKE_CURRENT_BINARY_DIR}/vcan_guest_scratch")
 set_tests_properties(vcan_guest_script PROPERTIES
   LABELS vcan TIMEOUT 120 FIXTURES_REQUIRED endoservo_vcan_guest)
+
+# Send->receive latency on the in-process bus and on vcan (a figure, not a test; run it in the
+# guest with `scripts/vcan-guest.sh -- <build>/bin/bench_can vcan0`).
+add_executable(bench_can bench_can.cpp)
+target_link_libraries(bench_can PRIVATE endoservo::can endoservo::warnings)
