@@ -14,6 +14,14 @@
 namespace endoservo::track_app {
 
 namespace {
+// Colours by their RGB values: ViSP's named colours (vpColor::green, ...) come out white on some
+// X visuals (seen under Xvfb at depth 24), custom ones are drawn as given.
+const vpColor kTrackingColour(0, 220, 0);
+const vpColor kLowConfidenceColour(255, 150, 0);
+const vpColor kLostColour(255, 0, 0);
+const vpColor kTruthColour(255, 255, 0);
+const vpColor kTextColour(255, 255, 255);
+
 void drawBox(const vpImage<vpRGBa>& image, const tracking::Box& box, const vpColor& colour) {
   vpDisplay::displayRectangle(image, vpImagePoint(box.top(), box.left()), box.width, box.height,
                               colour, false, 2);
@@ -63,15 +71,15 @@ void FrameDisplay::show(const cv::Mat& frame, const tracking::TrackResult& resul
     impl_->open = true;
   }
   vpDisplay::display(impl_->image);
-  if (truth) drawBox(impl_->image, *truth, vpColor::yellow);
-  const vpColor colour = result.status == tracking::TrackStatus::kTracking      ? vpColor::green
-                         : result.status == tracking::TrackStatus::kLowConfidence ? vpColor::orange
-                                                                                 : vpColor::red;
+  if (truth) drawBox(impl_->image, *truth, kTruthColour);
+  const vpColor colour = result.status == tracking::TrackStatus::kTracking        ? kTrackingColour
+                         : result.status == tracking::TrackStatus::kLowConfidence ? kLowConfidenceColour
+                                                                                 : kLostColour;
   drawBox(impl_->image, result.box, colour);
   char text[128];
   std::snprintf(text, sizeof text, "frame %d  %s  similarity %.2f  scale %.2f", frame_index + 1,
                 tracking::toString(result.status), result.similarity, result.scale);
-  vpDisplay::displayText(impl_->image, 15, 10, text, vpColor::white);
+  vpDisplay::displayText(impl_->image, 15, 10, text, kTextColour);
   vpDisplay::flush(impl_->image);
 }
 

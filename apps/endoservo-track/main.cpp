@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/evaluation/box_io.hpp"
@@ -65,6 +66,7 @@ struct Options {
   std::string out;
   std::string plots;
   bool display = false;
+  double display_fps = 25.0;
   std::string log_level = "warn";
 };
 
@@ -227,8 +229,11 @@ std::vector<Job> videoJobs(const Options& o) {
 }
 
 JobResult runJob(const Job& job, const endoservo::tracking::TrackerParams& params,
-                 endoservo::track_app::FrameDisplay* display, Progress& progress) {
+                 endoservo::track_app::FrameDisplay* display, double display_fps,
+                 Progress& progress) {
   auto frames = job.open_frames();
+  const int64_t display_period_us = display_fps > 0.0 ? static_cast<int64_t>(1e6 / display_fps) : 0;
+  int64_t next_show_utime = endoservo::core::monotonicUtime();
   ev::FrameObserver observer = [&](int index, const cv::Mat& frame,
                                    const endoservo::tracking::TrackResult& result) {
     progress.frameDone(job.name);
@@ -236,6 +241,11 @@ JobResult runJob(const Job& job, const endoservo::tracking::TrackerParams& param
       std::optional<Box> truth;
       if (index < static_cast<int>(job.truth.size())) truth = job.truth[static_cast<size_t>(index)];
       display->show(frame, result, truth, index);
+      // Offline tracking runs far faster than a person can watch: pace the shown frames.
+      if (display_period_us > 0) {
+        next_show_utime = std::max(next_show_utime + display_period_us, endoservo::core::monotonicUtime());
+        endoservo::core::sleepUntilMonotonic(next_show_utime);
+      }
     }
   };
   JobResult out;
@@ -333,7 +343,7 @@ int run(const Options& o) {
   std::vector<JobResult> results;
   for (const auto& job : jobs) {
     try {
-      results.push_back(runJob(job, params, display.get(), progress));
+      results.push_back(runJob(job, params, display.get(), o.display_fps, progress));
     } catch (...) {
       progress.clear();
       throw;
@@ -379,6 +389,8 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "write the tracked boxes (x,y,w,h per frame); a folder for several sequences");
   app.add_option("--plots", o.plots, "write precision and success plots (PNG and CSV) into this folder");
   app.add_flag("--display", o.display, "show the frames with the boxes (ViSP X11 window)");
+  app.add_option("--display-fps", o.display_fps, "with --display: frames shown per second (0 = as fast as tracked)")
+      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error, critical or off")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
