@@ -33,6 +33,11 @@ tracker:
   multi_start: true               # restart around the position when the similarity drops
   multi_start_radius: 1.0         # restart points at this many box sizes from the position
   restart_ratio: 0.85             # restart below this share of the reference similarity
+  template_weight: 0.0            # rank candidate modes by similarity + this * template NCC
+  template_refine: false          # move the final box to the nearby template NCC maximum
+  template_update_rate: 0.05      # template update per confident frame (0 = keep init's)
+  tip_search: true                # box on the open end of a line (wire tip): walk to the end
+  tip_search_length: 2.0          # box lengths beyond the box that the walk may go
   reacquire: true                 # after a loss, search around the last position each frame
   reacquire_radius: 4.0           # box sizes: the search radius grows up to this
   reacquire_ratio: 0.9            # share of the reference similarity needed to re-acquire

@@ -121,6 +121,8 @@ TEST(Config, DefaultFileHasThePapersValues) {
   EXPECT_EQ(p.motion_prediction, d.motion_prediction);
   EXPECT_DOUBLE_EQ(p.reacquire_ratio, d.reacquire_ratio);
   EXPECT_DOUBLE_EQ(p.restart_ratio, d.restart_ratio);
+  EXPECT_DOUBLE_EQ(p.template_weight, d.template_weight);
+  EXPECT_DOUBLE_EQ(p.template_update_rate, d.template_update_rate);
   EXPECT_DOUBLE_EQ(p.max_scale_step, d.max_scale_step);
 }
 

@@ -72,6 +72,20 @@ void BinMapper::mapRect(const ImageView& v, int x0, int y0, int w, int h, uint16
   }
 }
 
+void BinMapper::lumaRow(const ImageView& v, int x0, int y, int w, uint8_t* out) const {
+  const int bpp = bytesPerPixel(v.format);
+  const uint8_t* src = v.data + static_cast<size_t>(y) * v.stride_bytes +
+                       static_cast<size_t>(x0) * static_cast<size_t>(bpp);
+  if (v.format == PixelFormat::kGrey8) {
+    for (int x = 0; x < w; ++x) out[x] = src[x];
+    return;
+  }
+  for (int x = 0; x < w; ++x, src += bpp) {
+    out[x] = static_cast<uint8_t>(
+        (77 * src[r_offset_] + 150 * src[g_offset_] + 29 * src[b_offset_]) >> 8);
+  }
+}
+
 void BinPlane::fill(const ImageView& v, const BinMapper& mapper, int x0, int y0, int x1,
                     int y1) {
   image_width_ = v.width;
@@ -87,6 +101,39 @@ void BinPlane::fill(const ImageView& v, const BinMapper& mapper, int x0, int y0,
   const size_t n = static_cast<size_t>(width_) * static_cast<size_t>(height_);
   if (bins_.size() < n) bins_.resize(n);
   mapper.mapRect(v, x0_, y0_, width_, height_, bins_.data());
+  // Integral image of the luminance, for the cell means of the template.
+  const size_t iw = static_cast<size_t>(width_) + 1;
+  const size_t in = iw * (static_cast<size_t>(height_) + 1);
+  if (integral_.size() < in) integral_.resize(in);
+  if (luma_row_.size() < static_cast<size_t>(width_)) luma_row_.resize(static_cast<size_t>(width_));
+  std::fill(integral_.begin(), integral_.begin() + static_cast<std::ptrdiff_t>(iw), 0u);
+  for (int y = 0; y < height_; ++y) {
+    mapper.lumaRow(v, x0_, y0_ + y, width_, luma_row_.data());
+    uint32_t* prev = integral_.data() + static_cast<size_t>(y) * iw;
+    uint32_t* cur = prev + iw;
+    cur[0] = 0;
+    uint32_t row_sum = 0;
+    for (int x = 0; x < width_; ++x) {
+      row_sum += luma_row_[static_cast<size_t>(x)];
+      cur[x + 1] = prev[x + 1] + row_sum;
+    }
+  }
+}
+
+bool BinPlane::meanLuma(int x0, int y0, int x1, int y1, double& mean) const {
+  x0 = std::max(x0, x0_);
+  y0 = std::max(y0, y0_);
+  x1 = std::min(x1, x0_ + width_);
+  y1 = std::min(y1, y0_ + height_);
+  if (x1 <= x0 || y1 <= y0) return false;
+  const size_t iw = static_cast<size_t>(width_) + 1;
+  auto at = [&](int x, int y) {
+    return static_cast<double>(
+        integral_[static_cast<size_t>(y - y0_) * iw + static_cast<size_t>(x - x0_)]);
+  };
+  mean = (at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0)) /
+         (static_cast<double>(x1 - x0) * static_cast<double>(y1 - y0));
+  return true;
 }
 
 bool BinPlane::covers(int x0, int y0, int x1, int y1) const {
@@ -107,6 +154,53 @@ void BinPlane::swap(BinPlane& o) noexcept {
   std::swap(image_width_, o.image_width_);
   std::swap(image_height_, o.image_height_);
   bins_.swap(o.bins_);
+  integral_.swap(o.integral_);
+}
+
+void templateGrid(double box_w, double box_h, int& cols, int& rows) {
+  // Cells of at least 1 px, at most kMaxTemplateCells per side: a 4 px wide wire keeps 1 px
+  // columns across its width (cells need not be square).
+  cols = std::clamp(static_cast<int>(std::lround(box_w)), 1, kMaxTemplateCells);
+  rows = std::clamp(static_cast<int>(std::lround(box_h)), 1, kMaxTemplateCells);
+}
+
+bool sampleTemplate(const BinPlane& plane, double cx, double cy, double w, double h, int cols,
+                    int rows, std::vector<double>& out) {
+  out.resize(static_cast<size_t>(cols) * static_cast<size_t>(rows));
+  const double left = cx - 0.5 * w, top = cy - 0.5 * h;
+  const double cw = w / cols, ch = h / rows;
+  double sum = 0.0;
+  size_t k = 0;
+  for (int j = 0; j < rows; ++j) {
+    const int y0 = static_cast<int>(std::lround(top + j * ch));
+    const int y1 = std::max(y0 + 1, static_cast<int>(std::lround(top + (j + 1) * ch)));
+    for (int i = 0; i < cols; ++i, ++k) {
+      const int x0 = static_cast<int>(std::lround(left + i * cw));
+      const int x1 = std::max(x0 + 1, static_cast<int>(std::lround(left + (i + 1) * cw)));
+      if (x0 < plane.x0() || y0 < plane.y0() || x1 > plane.x1() || y1 > plane.y1()) return false;
+      double m = 0.0;
+      plane.meanLuma(x0, y0, x1, y1, m);
+      out[k] = m;
+      sum += m;
+    }
+  }
+  const double mean = sum / static_cast<double>(out.size());
+  double norm2 = 0.0;
+  for (double& v : out) {
+    v -= mean;
+    norm2 += v * v;
+  }
+  // A patch flatter than about half a grey level per cell carries no shape: all zero.
+  const double inv = norm2 > 0.25 * static_cast<double>(out.size()) ? 1.0 / std::sqrt(norm2) : 0.0;
+  for (double& v : out) v *= inv;
+  return true;
+}
+
+double templateCorrelation(const std::vector<double>& a, const std::vector<double>& b) {
+  double dot = 0.0;
+  const size_t n = std::min(a.size(), b.size());
+  for (size_t i = 0; i < n; ++i) dot += a[i] * b[i];
+  return dot;
 }
 
 // ---- histograms --------------------------------------------------------------------------

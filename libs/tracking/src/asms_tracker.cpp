@@ -27,6 +27,26 @@ constexpr double kRestartGain = 0.05;
 constexpr int kRegionSlackPx = 8;
 // Displacements shorter than this (px) are not worth a second, predicted start.
 constexpr double kMinPredictionPx = 1.0;
+// Moves per step size of the template hill-climb (bounds its cost: 8 correlations a move).
+constexpr int kRefineMoves = 3;
+// The template hill-climb runs only where the template matches at least this well (below it
+// the template is noise, e.g. a colour target with the background's luminance), and moves only
+// for a gain of kRefineGain, so noise in the correlation does not shake the box.
+constexpr double kMinRefineCorrelation = 0.5;
+constexpr double kRefineGain = 0.01;
+// Template window = box grown by this many px on each side: the context gives the correlation
+// the target's edges (inside a uniform box, or across a 4 px wire, it has none), but more of
+// it would match the init frame's background rather than the target.
+constexpr double kTemplateMarginPx = 2.0;
+// Tip search: the line has ended after this many px below the threshold (gaps of noise
+// shorter than this are bridged); it needs this many target-like pixels in the box and a
+// principal axis this many times longer (in variance) than wide to count as a line.
+constexpr int kTipGapPx = 3;
+// How much the walk's direction turns towards a sideways step (per px): follows bends of a
+// radius down to about 1 / kTipTurn px... softened by the 1 px lateral steps.
+constexpr double kTipTurn = 0.15;
+constexpr double kTipMinPixels = 6.0;
+constexpr double kTipElongation = 4.0;
 // Update rate of the reference similarity (running mean over confidently tracked frames):
 // slow enough that a few bad frames do not lower the bar, fast enough to follow lighting.
 constexpr double kReferenceRate = 0.05;
@@ -63,7 +83,12 @@ struct AsmsTracker::Impl {
   double vx = 0, vy = 0;  // last displacement per frame, px (constant-velocity prediction)
   bool lost = false;
   int frames_lost = 0;
-  double reference_similarity = -1.0;  // < 0: not known yet (set by the first update)
+  double reference_score = -10.0;  // below -2: not known yet (set by the first update)
+  bool referenceKnown() const { return reference_score > -2.0; }
+
+  // Coarse grey template (cols x rows cells), zero-mean unit-norm; empty when unavailable.
+  std::vector<double> tmpl, tmpl_sample;
+  int tmpl_cols = 1, tmpl_rows = 1;
   TrackResult last;
 
   // Scratch, reused every frame (no allocation once grown).
@@ -84,6 +109,8 @@ struct AsmsTracker::Impl {
     /// than the background does. A plain similarity ranks a background patch whose grey levels
     /// resemble the target as high as the target itself.
     double discrimination() const { return similarity - rho_background; }
+    double correlation = 0;  // template NCC
+    double combined = 0;     // similarity + template_weight * correlation: ranks candidates
   };
 
   asms::Ellipse kernelAt(double x, double y, double scale) const {
@@ -151,6 +178,11 @@ struct AsmsTracker::Impl {
     if (asms::kernelHistogram(pl, e, params.kernel, sim_hist) <= 0.0) return sc;
     sc.similarity = asms::bhattacharyya(sim_hist, q);
     sc.rho_background = asms::bhattacharyya(sim_hist, background);
+    if (!tmpl.empty() && params.template_weight > 0.0 &&
+        sampleAt(pl, &frame, x, y, scale, tmpl_sample)) {
+      sc.correlation = asms::templateCorrelation(tmpl, tmpl_sample);
+    }
+    sc.combined = sc.similarity + params.template_weight * sc.correlation;
     return sc;
   }
 
@@ -175,7 +207,7 @@ struct AsmsTracker::Impl {
                           img_h) < params.min_visible_fraction) {
         continue;  // a mode pushed against the border is not a better place for the target
       }
-      if (!best.ok || (sc.similarity > best_score.similarity + gain && sc.similarity >= floor)) {
+      if (!best.ok || (sc.combined > best_score.combined + gain && sc.combined >= floor)) {
         best = c;
         best_score = sc;
       }
@@ -202,6 +234,263 @@ struct AsmsTracker::Impl {
   TrackResult track(const ImageView& frame);
   TrackResult searchAfterLoss(const ImageView& frame);
   void updateBackground(const ImageView& frame);
+
+  /// Template window size at `scale`.
+  double templateW(double scale) const {
+    return 2.0 * scale * a0 + 2.0 * kTemplateMarginPx;
+  }
+  double templateH(double scale) const {
+    return 2.0 * scale * b0 + 2.0 * kTemplateMarginPx;
+  }
+  bool sampleAt(asms::BinPlane& pl, const ImageView* frame, double x, double y, double scale,
+                std::vector<double>& out) {
+    const double w = templateW(scale), h = templateH(scale);
+    if (asms::sampleTemplate(pl, x, y, w, h, tmpl_cols, tmpl_rows, out)) return true;
+    if (frame == nullptr) return false;
+    ensureRegion(pl, *frame, x, y, scale, 0.0);
+    return asms::sampleTemplate(pl, x, y, w, h, tmpl_cols, tmpl_rows, out);
+  }
+  /// Template NCC at (x, y, scale); -2 when it cannot be sampled (window leaves the image).
+  double correlationAt(const ImageView& frame, double x, double y, double scale) {
+    if (!sampleAt(plane, &frame, x, y, scale, tmpl_sample)) return -2.0;
+    return asms::templateCorrelation(tmpl, tmpl_sample);
+  }
+
+  /// Hill-climbs the template correlation from (x, y): steps of one template cell, then half,
+  /// then 1 px, at most kRefineMoves moves per step size. The histogram mode is biased where
+  /// parts of the target look like the background; the template puts the box back on the
+  /// target's shape.
+  void refineByTemplate(const ImageView& frame, double& x, double& y, double scale) {
+    if (tmpl.empty() || params.template_weight <= 0.0) return;
+    double best = correlationAt(frame, x, y, scale);
+    if (best < kMinRefineCorrelation) return;
+    const double cw = templateW(scale) / tmpl_cols, ch = templateH(scale) / tmpl_rows;
+    const std::array<std::array<double, 2>, 3> steps{
+        {{cw, ch}, {std::max(1.0, 0.5 * cw), std::max(1.0, 0.5 * ch)}, {1.0, 1.0}}};
+    for (const auto& step : steps) {
+      for (int move = 0; move < kRefineMoves; ++move) {
+        double bx = x, by = y, bc = best + kRefineGain;
+        for (int j = -1; j <= 1; ++j) {
+          for (int i = -1; i <= 1; ++i) {
+            if (i == 0 && j == 0) continue;
+            double nx = x + i * step[0], ny = y + j * step[1];
+            clampInside(nx, ny);
+            const double c = correlationAt(frame, nx, ny, scale);
+            if (c > bc) {
+              bc = c;
+              bx = nx;
+              by = ny;
+            }
+          }
+        }
+        if (bx == x && by == y) break;
+        best = bc;
+        x = bx;
+        y = by;
+      }
+    }
+  }
+
+  // ---- tip search: the end of an open line-like target (a wire tip) ----------------------
+  // A histogram (and a mean-shift on it) is blind along a uniform wire: every place on the
+  // shaft scores like the tip. When the init box holds the end of a line-like structure that
+  // leaves the box on the other side, the tracker walks along the line to its end each frame
+  // and keeps the box at the offset from the end it had at init.
+  bool tip_mode = false;
+  double tip_dx = 1.0, tip_dy = 0.0;  // unit direction from the shaft towards the tip
+  double tip_offset = 0.0;            // px at scale 1: box centre = end - tip_offset * dir
+  double tip_half_width = 1.5;        // px: half the cross-section averaged across the line
+  std::vector<double> likelihood;     // per bin: q / (q + b), target-likeness in [0, 1]
+
+  void updateLikelihood() {
+    for (size_t u = 0; u < likelihood.size(); ++u) {
+      const double qu = q[static_cast<int>(u)], bu = background[static_cast<int>(u)];
+      likelihood[u] = qu + bu > 0.0 ? qu / (qu + bu) : 0.0;
+    }
+  }
+  double likelihoodAt(const asms::BinPlane& pl, double x, double y) const {
+    const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
+    if (ix < pl.x0() || iy < pl.y0() || ix >= pl.x1() || iy >= pl.y1()) return -1.0;
+    return likelihood[pl.row(iy)[ix]];
+  }
+  /// Mean likelihood across the line at distance t from (x, y) along (dx, dy); -1 outside.
+  double profileAt(const asms::BinPlane& pl, double x, double y, double dx, double dy,
+                   double t) const {
+    double sum = 0.0;
+    int n = 0;
+    for (double o = -tip_half_width; o <= tip_half_width + 1e-9; o += 1.0) {
+      const double v = likelihoodAt(pl, x + t * dx - o * dy, y + t * dy + o * dx);
+      if (v < 0.0) return -1.0;
+      sum += v;
+      ++n;
+    }
+    return n > 0 ? sum / n : -1.0;
+  }
+  /// Walks from (x, y) along (dx, dy) to where the line ends (the profile stays under the
+  /// threshold for kTipGapPx), following the line's bends: after each 1 px step the walk moves
+  /// sideways to the best of the offsets -1, 0, +1 px, and its direction turns towards the
+  /// path it took. Returns false when the line does not end within max_t px (or the walk left
+  /// the mapped region); otherwise the end point and the path length to it. In both cases
+  /// end_x, end_y receive the farthest point found on the line.
+  bool findEnd(const asms::BinPlane& pl, double x, double y, double dx, double dy, double max_t,
+               double threshold, double& end_t, double* end_x = nullptr,
+               double* end_y = nullptr) const {
+    int below = 0;
+    double last_on = 0.0, ex = x, ey = y;
+    double px = x, py = y;
+    for (double t = 0.0; t <= max_t; t += 1.0) {
+      double best = -1.0, best_o = 0.0;
+      for (double o = -1.0; o <= 1.0; o += 1.0) {
+        const double v = profileAt(pl, px - o * dy, py + o * dx, dx, dy, 0.0);
+        if (v > best + 1e-9 || (o == 0.0 && v >= best - 1e-9)) {
+          best = v;
+          best_o = o;
+        }
+      }
+      if (best < 0.0) break;  // left the image or the mapped region
+      if (best >= threshold) {
+        below = 0;
+        last_on = t;
+        // Follow the line sideways and turn the direction a little towards it.
+        px -= best_o * dy;
+        py += best_o * dx;
+        const double tx = dx - kTipTurn * best_o * dy, ty = dy + kTipTurn * best_o * dx;
+        const double n = std::hypot(tx, ty);
+        dx = tx / n;
+        dy = ty / n;
+        ex = px;
+        ey = py;
+      } else if (++below >= kTipGapPx) {
+        end_t = last_on;
+        if (end_x != nullptr) *end_x = ex;
+        if (end_y != nullptr) *end_y = ey;
+        return true;
+      }
+      px += dx;
+      py += dy;
+    }
+    end_t = last_on;
+    if (end_x != nullptr) *end_x = ex;
+    if (end_y != nullptr) *end_y = ey;
+    return false;
+  }
+  /// Principal axis of the target-like pixels (likelihood > 0.5) in the box at (x, y); false
+  /// when they are too few or not line-like.
+  bool lineAxis(const asms::BinPlane& pl, double x, double y, double w, double h, double& dx,
+                double& dy) const {
+    double n = 0, mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0;
+    for (int iy = static_cast<int>(std::floor(y - 0.5 * h)); iy < std::ceil(y + 0.5 * h); ++iy) {
+      for (int ix = static_cast<int>(std::floor(x - 0.5 * w)); ix < std::ceil(x + 0.5 * w);
+           ++ix) {
+        const double v = likelihoodAt(pl, ix + 0.5, iy + 0.5);
+        if (v <= 0.5) continue;
+        n += 1;
+        mx += ix;
+        my += iy;
+        sxx += static_cast<double>(ix) * ix;
+        syy += static_cast<double>(iy) * iy;
+        sxy += static_cast<double>(ix) * iy;
+      }
+    }
+    if (n < kTipMinPixels) return false;
+    mx /= n;
+    my /= n;
+    const double cxx = sxx / n - mx * mx, cyy = syy / n - my * my, cxy = sxy / n - mx * my;
+    const double tr = cxx + cyy, det = cxx * cyy - cxy * cxy;
+    const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+    const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
+    if (!(l1 > kTipElongation * std::max(l2, 0.25))) return false;
+    const double ang = 0.5 * std::atan2(2.0 * cxy, cxx - cyy);
+    dx = std::cos(ang);
+    dy = std::sin(ang);
+    return true;
+  }
+  double tipThreshold() const {
+    // Halfway between the background's mean likelihood and the model's.
+    double on = 0.0, off = 0.0;
+    for (int u : q.touched()) on += q[u] * likelihood[static_cast<size_t>(u)];
+    for (int u : background.touched()) off += background[u] * likelihood[static_cast<size_t>(u)];
+    return 0.5 * (on + off);
+  }
+
+  /// At init: is the box the end of an open line? Sets tip_mode, direction and offset.
+  void detectTip(const ImageView& frame, double bw, double bh) {
+    tip_mode = false;
+    if (!params.tip_search) return;
+    likelihood.assign(static_cast<size_t>(q.size()), 0.0);
+    updateLikelihood();
+    double dx = 0, dy = 0;
+    if (!lineAxis(plane, cx, cy, bw, bh, dx, dy)) return;
+    const double reach = params.tip_search_length * std::max(bw, bh);
+    plane.invalidate();
+    ensureRegion(plane, frame, cx, cy, 1.0, reach);
+    const double thr = tipThreshold();
+    // Half extent of the box along the axis.
+    const double half = 0.5 * (std::abs(dx) * bw + std::abs(dy) * bh);
+    double e_plus = 0, e_minus = 0;
+    const bool end_plus = findEnd(plane, cx, cy, dx, dy, reach, thr, e_plus);
+    const bool end_minus = findEnd(plane, cx, cy, -dx, -dy, reach, thr, e_minus);
+    const bool inside_plus = end_plus && e_plus < half;
+    const bool inside_minus = end_minus && e_minus < half;
+    if (inside_plus == inside_minus) return;  // both ends in the box, or none: not a tip
+    // The other side must run out of the box (the shaft).
+    if (inside_plus && end_minus && e_minus < half) return;
+    if (inside_minus && end_plus && e_plus < half) return;
+    tip_mode = true;
+    tip_dx = inside_plus ? dx : -dx;
+    tip_dy = inside_plus ? dy : -dy;
+    tip_offset = inside_plus ? e_plus : e_minus;
+    tip_half_width = std::clamp(0.15 * std::min(bw, bh), 1.0, 3.0);
+  }
+
+  /// Each frame in tip mode: re-estimate the line's direction near the box and move the box
+  /// to the same offset from the line's end as at init.
+  void followTip(const ImageView& frame) {
+    updateLikelihood();
+    const double bw = 2.0 * s * a0, bh = 2.0 * s * b0;
+    const double reach = params.tip_search_length * std::max(bw, bh);
+    ensureRegion(plane, frame, cx, cy, s, reach);
+    double dx = 0, dy = 0;
+    if (lineAxis(plane, cx, cy, bw, bh, dx, dy)) {
+      if (dx * tip_dx + dy * tip_dy < 0.0) {
+        dx = -dx;
+        dy = -dy;
+      }
+      tip_dx = dx;
+      tip_dy = dy;
+    }
+    // Walk from a point on the shaft behind the expected tip, so that a tip that advanced
+    // past the box is still found, and one that retracted is found too.
+    const double back = tip_offset * s + 0.5 * std::max(bw, bh);
+    const double sx = cx - back * tip_dx, sy = cy - back * tip_dy;
+    if (profileAt(plane, sx, sy, tip_dx, tip_dy, 0.0) < 0.0) return;
+    double end_t = 0.0, ex = 0.0, ey = 0.0;
+    // When the line runs on past the walk (a fast push), go as far as the walk got: the next
+    // frames walk on from there.
+    findEnd(plane, sx, sy, tip_dx, tip_dy, back + reach, tipThreshold(), end_t, &ex, &ey);
+    if (end_t <= 0.0) return;  // not even the start is on the line
+    double nx = ex - tip_offset * s * tip_dx;
+    double ny = ey - tip_offset * s * tip_dy;
+    clampInside(nx, ny);
+    cx = nx;
+    cy = ny;
+  }
+
+  /// Blends the template at the current box into the model template (on confident frames).
+  void updateTemplate() {
+    if (tmpl.empty() || params.template_update_rate <= 0.0) return;
+    if (!sampleAt(plane, nullptr, cx, cy, s, tmpl_sample)) return;
+    double norm2 = 0.0;
+    for (size_t i = 0; i < tmpl.size(); ++i) {
+      tmpl[i] = (1.0 - params.template_update_rate) * tmpl[i] +
+                params.template_update_rate * tmpl_sample[i];
+      norm2 += tmpl[i] * tmpl[i];
+    }
+    if (norm2 > 0.0) {
+      const double inv = 1.0 / std::sqrt(norm2);
+      for (double& v : tmpl) v *= inv;
+    }
+  }
 };
 
 AsmsTracker::AsmsTracker(TrackerParams params) : impl_(std::make_unique<Impl>()) {
@@ -260,6 +549,13 @@ void AsmsTracker::init(const ImageView& frame, const Box& box) {
                        " contains no pixel centre inside the image");
   }
   m.updateBackground(frame);
+  asms::templateGrid(m.templateW(1.0), m.templateH(1.0), m.tmpl_cols, m.tmpl_rows);
+  m.tmpl.clear();
+  m.reference_score = -10.0;
+  if (!m.sampleAt(m.plane, &frame, m.cx, m.cy, 1.0, m.tmpl)) {
+    m.tmpl.clear();  // box touches the border: rank by the histogram alone
+  }
+  m.detectTip(frame, box.width, box.height);
   m.prev_plane.swap(m.plane);
   m.has_prev = true;
   m.initialised = true;
@@ -305,8 +601,8 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   if (best_score.similarity < 0.0) best = Converged{cx, cy, 1.0, 0, false};
   int iterations = best.iterations;
 
-  const double reference = reference_similarity > 0.0 ? reference_similarity : 1.0;
-  if (params.multi_start && best_score.similarity < params.restart_ratio * reference) {
+  const double reference = referenceKnown() ? reference_score : best_score.combined;
+  if (params.multi_start && best_score.combined < params.restart_ratio * reference) {
     // Fast motion or a distractor: restart around the position at one box size.
     const double dx = params.multi_start_radius * s_prev * 2.0 * a0;
     const double dy = params.multi_start_radius * s_prev * 2.0 * b0;
@@ -344,6 +640,8 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     cy = best.cy;
   }
   clampInside(cx, cy);
+  if (tip_mode) followTip(frame);
+  if (params.template_refine) refineByTemplate(frame, cx, cy, s);
 
   const Score final_score = score(plane, frame, cx, cy, s);
   const double w = s * 2.0 * a0, hh = s * 2.0 * b0;
@@ -372,11 +670,11 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     vx = nvx;
     vy = nvy;
     if (status == TrackStatus::kTracking) {
-      reference_similarity = reference_similarity < 0.0
-                                 ? final_score.similarity
-                                 : (1.0 - kReferenceRate) * reference_similarity +
-                                       kReferenceRate * final_score.similarity;
+      reference_score = !referenceKnown() ? final_score.combined
+                                          : (1.0 - kReferenceRate) * reference_score +
+                                                kReferenceRate * final_score.combined;
       updateBackground(frame);
+      updateTemplate();
     }
   }
   return makeResult(final_score.similarity, status, iterations);
@@ -404,14 +702,14 @@ TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
       iterations += c.iterations;
       if (!c.ok) continue;
       const Score sc = score(plane, frame, c.cx, c.cy, s);
-      if (!best.ok || sc.similarity > best_score.similarity) {
+      if (!best.ok || sc.combined > best_score.combined) {
         best = c;
         best_score = sc;
       }
     }
   }
-  const double reference = reference_similarity > 0.0 ? reference_similarity : 1.0;
-  const bool found = best.ok && best_score.similarity >= params.reacquire_ratio * reference &&
+  const double reference = referenceKnown() ? reference_score : 1.0;
+  const bool found = best.ok && best_score.combined >= params.reacquire_ratio * reference &&
                      best_score.similarity >= params.low_confidence_similarity &&
                      best_score.similarity > best_score.rho_background &&
                      visibleFraction(best.cx, best.cy, bw, bh, img_w, img_h) >=

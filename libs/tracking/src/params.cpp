@@ -80,6 +80,12 @@ void TrackerParams::validate() const {
           "(0, 20]");
   require(reacquire_ratio >= 0 && reacquire_ratio <= 1, "reacquire_ratio", reacquire_ratio,
           "[0, 1]");
+  require(template_weight >= 0 && template_weight <= 10, "template_weight", template_weight,
+          "[0, 10]");
+  require(template_update_rate >= 0 && template_update_rate <= 1, "template_update_rate",
+          template_update_rate, "[0, 1]");
+  require(tip_search_length > 0 && tip_search_length <= 10, "tip_search_length",
+          tip_search_length, "(0, 10]");
   require(restart_ratio >= 0 && restart_ratio <= 1, "restart_ratio", restart_ratio, "[0, 1]");
 }
 
@@ -90,7 +96,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
                    "background_weighting", "background_margin", "background_update_rate",
                    "kernel_scale", "min_kernel_semi_axis_px", "min_scale", "max_scale",
                    "max_scale_step", "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
-                   "restart_ratio", "reacquire", "reacquire_radius", "reacquire_ratio"});
+                   "restart_ratio", "template_weight", "template_refine", "template_update_rate", "tip_search", "tip_search_length", "reacquire", "reacquire_radius", "reacquire_ratio"});
   TrackerParams p;
   p.epsilon = t.getInRange("epsilon", 1e-6, 100.0);
   p.max_iter = t.getIntInRange("max_iter", 1, 100);
@@ -135,6 +141,11 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.reacquire = t.get<bool>("reacquire");
   p.reacquire_radius = t.getInRange("reacquire_radius", 0.1, 20.0);
   p.restart_ratio = t.getInRange("restart_ratio", 0.0, 1.0);
+  p.template_weight = t.getInRange("template_weight", 0.0, 10.0);
+  p.template_refine = t.get<bool>("template_refine");
+  p.tip_search = t.get<bool>("tip_search");
+  p.tip_search_length = t.getInRange("tip_search_length", 0.1, 10.0);
+  p.template_update_rate = t.getInRange("template_update_rate", 0.0, 1.0);
   p.reacquire_ratio = t.getInRange("reacquire_ratio", 0.0, 1.0);
   p.validate();
   return p;

@@ -41,6 +41,8 @@ class BinMapper {
   /// Bins of the rectangle [x0, x0+w) x [y0, y0+h) of `v` (inside the image) into `out`,
   /// row by row (w * h values).
   void mapRect(const ImageView& v, int x0, int y0, int w, int h, uint16_t* out) const;
+  /// Luminance (grey value, or Y of a colour pixel) of w pixels of row y from x0.
+  void lumaRow(const ImageView& v, int x0, int y, int w, uint8_t* out) const;
 
  private:
   PixelFormat format_ = PixelFormat::kGrey8;
@@ -71,6 +73,9 @@ class BinPlane {
   const uint16_t* row(int y) const {
     return bins_.data() + static_cast<size_t>(y - y0_) * static_cast<size_t>(width_) - x0_;
   }
+  /// Mean luminance of the pixels of [x0, x1) x [y0, y1) (clipped to the plane) from the
+  /// plane's integral image; false when nothing of it is in the plane.
+  bool meanLuma(int x0, int y0, int x1, int y1, double& mean) const;
   void swap(BinPlane& other) noexcept;
   /// Forgets the mapped rectangle (a new frame arrived): covers() is false until fill().
   void invalidate() { width_ = height_ = 0; }
@@ -79,7 +84,24 @@ class BinPlane {
   int x0_ = 0, y0_ = 0, width_ = 0, height_ = 0;
   int image_width_ = 0, image_height_ = 0;
   std::vector<uint16_t> bins_;
+  std::vector<uint32_t> integral_;  ///< (width+1) x (height+1) sums of luminance
+  std::vector<uint8_t> luma_row_;
 };
+
+/// A coarse grey template of the target (not in the paper: histograms ignore where the grey
+/// levels are, so a clip or a lead wire with the tip's grey levels scores like the tip). The
+/// window (the box with some context around it) is cut into cols x rows cells (at most
+/// kMaxTemplateCells per side, cells at least 1 px wide and high), each cell is the mean luminance of its pixels, and the vector is made
+/// zero-mean and unit-norm, so the score is a normalised cross-correlation in [-1, 1] that
+/// ignores brightness and contrast changes. Averaging cells makes it robust to pixel noise.
+constexpr int kMaxTemplateCells = 16;
+void templateGrid(double box_w, double box_h, int& cols, int& rows);
+/// Samples the box centred at (cx, cy) of size w x h into `out` (cols * rows values, zero-mean,
+/// unit-norm; all zero for a flat patch). False when a cell lies outside the plane.
+bool sampleTemplate(const BinPlane& plane, double cx, double cy, double w, double h, int cols,
+                    int rows, std::vector<double>& out);
+/// Dot product of two sampled templates (their normalised cross-correlation).
+double templateCorrelation(const std::vector<double>& a, const std::vector<double>& b);
 
 /// A histogram that remembers which bins are non-zero, so that clearing it, normalising it and
 /// the Bhattacharyya sum cost the number of occupied bins, not bins^3.

@@ -102,18 +102,33 @@ struct TrackerParams {
   double min_box_side_px = 2.0;
   /// Also start the search at the constant-velocity prediction and keep the better one.
   bool motion_prediction = true;
-  /// When the similarity falls below restart_ratio times the reference similarity (a running
-  /// mean of the similarity on confidently tracked frames: colour histograms score lower than
+  /// When the score (see template_weight) falls below restart_ratio times the reference score
+  /// (a running mean of it on confidently tracked frames: colour histograms score lower than
   /// grey ones, so a fixed level would not fit both), restart from 8 points around the position
-  /// at multi_start_radius box sizes, and keep the most discriminative mode (similarity to the
-  /// model minus similarity to the background).
+  /// at multi_start_radius box sizes, and keep the best-scoring mode.
   bool multi_start = true;
   double multi_start_radius = 1.0;
   double restart_ratio = 0.85;
+  /// Weight of the coarse grey template's normalised cross-correlation (asms_core.hpp) in the
+  /// score that ranks candidate modes (plain, predicted, restarts, re-acquisition):
+  /// score = similarity + template_weight * correlation. 0 ranks by the histogram alone.
+  double template_weight = 0.0;
+  /// Move the final mode to the nearby maximum of the template correlation (hill-climb in
+  /// steps of a template cell down to 1 px).
+  bool template_refine = false;
+  /// Exponential update rate of the template on confidently tracked frames (0 = keep init's).
+  double template_update_rate = 0.05;
+  /// Tip search (for a wire tip): when the init box holds the end of a line-like structure
+  /// that leaves the box on the other side, walk along the line each frame to its end and keep
+  /// the box at the init offset from it (a histogram cannot tell the tip from the shaft).
+  /// Targets that are not open lines (a ball, a car, a pedestrian) are not affected.
+  bool tip_search = true;
+  /// How far beyond the box the walk goes, in box lengths.
+  double tip_search_length = 2.0;
   /// After a loss, search around the last trusted position (radius growing by one box size per
   /// frame up to reacquire_radius box sizes) and report kTracking again when the best mode's
-  /// similarity is at least reacquire_ratio times the reference similarity (and at least
-  /// low_confidence_similarity), and the model explains it better than the background.
+  /// score is at least reacquire_ratio times the reference score, its similarity at least
+  /// low_confidence_similarity, and the model explains it better than the background.
   bool reacquire = true;
   double reacquire_radius = 4.0;
   double reacquire_ratio = 0.9;
