@@ -211,10 +211,9 @@ TEST_F(RealBus, VelocityProfileReadBackAndTheFramesCandumpSaw) {
   Terminal t;
   t.axes.enable();
   const auto moving = t.loop.command(4.0, 60.0, 1500ms);
-  const auto braking = t.loop.command(0.0, 0.0, 500ms);
-  ASSERT_TRUE(t.loop.pollUntil([](const axes::SlaveState& s) {
-    return s.push_pull.velocity == 0.0 && s.rotation.velocity == 0.0;
-  }, kStateLimit));
+  bool still = false;
+  const auto braking = t.loop.commandStandstill(kStateLimit, &still);
+  ASSERT_TRUE(still) << "the axes did not come to rest";
   const axes::SlaveState s = t.axes.poll();
   const double expected_mm = moving.push_pull_mm + braking.push_pull_mm;
   const double expected_deg = moving.rotation_deg + braking.rotation_deg;
@@ -402,8 +401,8 @@ TEST_F(RealBus, KilledTerminalLetsTheDrivesStopByTheirHeartbeatConsumer) {
     std::this_thread::sleep_for(50ms);
   ASSERT_TRUE(std::ifstream(dir_ + "/ready")) << "terminal did not enable\n" << terminal_->logTail();
   std::this_thread::sleep_for(700ms);  // moving
-  const int64_t killed_utime = core::wallUtime();
   terminal_->stop(SIGKILL, 2000ms);
+  const int64_t killed_utime = core::wallUtime();  // reaped: it sends nothing after this
   // Until candump has seen both drives report the lost terminal and stand still.
   const bool both_stopped = waitForFrames([&](const std::vector<LoggedFrame>& log) {
     for (uint32_t node : {1u, 2u}) {
@@ -426,7 +425,7 @@ TEST_F(RealBus, KilledTerminalLetsTheDrivesStopByTheirHeartbeatConsumer) {
   const auto log = stopCandump();
   const auto terminal_beats = withId(log, 0x77F);
   ASSERT_FALSE(terminal_beats.empty());
-  EXPECT_LE(terminal_beats.back().wall_utime, killed_utime + 5000);
+  EXPECT_LE(terminal_beats.back().wall_utime, killed_utime);
   for (uint32_t node : {1u, 2u}) {
     const auto emcy = withId(log, 0x080 + node);
     EXPECT_TRUE(std::any_of(emcy.begin(), emcy.end(), [&](const LoggedFrame& f) {

@@ -57,6 +57,7 @@ class AxesRig {
   }
 
   axes::CanopenSlaveAxes& axes() { return *axes_; }
+  ControlLoop& loop() { return *loop_; }
   can::InProcessBus& bus() { return bus_; }
   const axes::AxesConfig& config() const { return config_; }
   VirtualDrive& pushPullDrive() { return *drives_[0]; }

@@ -47,6 +47,26 @@ class ControlLoop {
     return t;
   }
 
+  /// Commands zero until the axes send zero and report standing still, or `timeout`; returns
+  /// the travel meanwhile (like command()). The ramp-down takes as many control periods as
+  /// the acceleration limit needs, however late a loaded machine runs them (the limiter caps
+  /// each period's step), so it is not a fixed time.
+  Travel commandStandstill(std::chrono::milliseconds timeout, bool* reached = nullptr) {
+    Travel total;
+    const int64_t end = core::monotonicUtime() + timeout.count() * 1000;
+    bool still = false;
+    while (!still && core::monotonicUtime() < end) {
+      const Travel t = command(0.0, 0.0, kControlPeriod);
+      total.push_pull_mm += t.push_pull_mm;
+      total.rotation_deg += t.rotation_deg;
+      const axes::SlaveState s = axes_.state();
+      still = sent_pp_ == 0.0 && sent_rot_ == 0.0 && s.push_pull.velocity == 0.0 &&
+              s.rotation.velocity == 0.0;
+    }
+    if (reached) *reached = still;
+    return total;
+  }
+
   /// poll() every period until `done(state)` or `timeout`; whether `done` came true.
   bool pollUntil(const std::function<bool(const axes::SlaveState&)>& done,
                  std::chrono::milliseconds timeout) {

@@ -30,12 +30,11 @@ TEST(MasterVsDrive, EnablesMovesAndReadsBackPositions) {
   EXPECT_EQ(*rig.pushPullDrive().readObject(0x6061, 0), 3u);  // profile velocity mode
 
   auto [pp1, rot1] = rig.command(5.0, 90.0, 1000ms);
-  auto [pp2, rot2] = rig.command(0.0, 0.0, 300ms);
-  const double expected_pp = pp1 + pp2;
-  const double expected_rot = rot1 + rot2;
-  ASSERT_TRUE(rig.pollUntil([](const axes::SlaveState& st) {
-    return st.push_pull.velocity == 0.0 && st.rotation.velocity == 0.0;
-  }));
+  bool still = false;
+  const auto braking = rig.loop().commandStandstill(testing::kWaitLimit, &still);
+  ASSERT_TRUE(still) << "the axes did not come to rest";
+  const double expected_pp = pp1 + braking.push_pull_mm;
+  const double expected_rot = rot1 + braking.rotation_deg;
   s = rig.axes().poll();
   // The profile moved the axes about 5 mm and 90 deg (minus the ramps).
   EXPECT_GT(expected_pp, 4.0);
