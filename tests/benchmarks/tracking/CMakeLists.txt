@@ -3,3 +3,9 @@
 add_executable(bench_tracking bench_tracking.cpp)
 target_link_libraries(bench_tracking PRIVATE endoservo::evaluation endoservo::tracking
                       endoservo::core benchmark::benchmark endoservo::warnings)
+# A tiny smoke run (ASMS grey 640x480 only, a few iterations) so CI notices a benchmark that no
+# longer starts; it asserts nothing about time.
+add_test(NAME bench_tracking_smoke
+  COMMAND bench_tracking --benchmark_filter=asms/grey/640x480 --benchmark_min_time=0.01
+          --benchmark_repetitions=1)
+set_tests_properties(bench_tracking_smoke PROPERTIES TIMEOUT 120)
