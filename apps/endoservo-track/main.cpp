@@ -23,6 +23,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,7 @@ struct Options {
   std::string input;
   bool synthetic = false;
   std::string synthetic_size = "640x480";
+  std::string synthetic_target = "40x40";
   int synthetic_frames = 200;
   bool synthetic_colour = false;
   unsigned synthetic_seed = 1;
@@ -133,24 +135,31 @@ endoservo::tracking::TrackerParams trackerParams(const Options& o) {
   return params;
 }
 
-std::pair<int, int> parseSize(const std::string& text) {
+std::pair<int, int> parseSize(const std::string& text, const char* option) {
   int w = 0, h = 0;
   char x = 0, extra = 0;
   if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
       w <= 0 || h <= 0) {
-    throw ev::MalformedBox("--synthetic-size", 0, "expected WIDTHxHEIGHT such as 640x480, got '" + text + "'");
+    throw ev::MalformedBox(option, 0, "expected WIDTHxHEIGHT such as 640x480, got '" + text + "'");
   }
   return {w, h};
 }
 
 std::vector<Job> syntheticJobs(const Options& o, std::shared_ptr<ev::SyntheticSequence>& keep) {
   ev::SyntheticParams p;
-  std::tie(p.width_px, p.height_px) = parseSize(o.synthetic_size);
+  std::tie(p.width_px, p.height_px) = parseSize(o.synthetic_size, "--synthetic-size");
+  const auto [target_w, target_h] = parseSize(o.synthetic_target, "--synthetic-target");
+  p.target_width_px = target_w;
+  p.target_height_px = target_h;
   p.frame_count = o.synthetic_frames;
   p.period_frames = std::max(1, o.synthetic_frames);
   p.colour = o.synthetic_colour;
   p.seed = o.synthetic_seed;
-  keep = std::make_shared<ev::SyntheticSequence>(p);
+  try {
+    keep = std::make_shared<ev::SyntheticSequence>(p);
+  } catch (const std::invalid_argument& e) {
+    throw ev::InvalidBox("--synthetic-target", 0, e.what());
+  }
   Job job;
   job.name = std::string("synthetic_") + (p.colour ? "colour_" : "grey_") + o.synthetic_size;
   auto seq = keep;
@@ -376,6 +385,8 @@ int main(int argc, char** argv) {
                  "sequence folder (img/ + groundtruth.txt), folder of sequence folders, or video file");
   app.add_flag("--synthetic", o.synthetic, "track a generated sequence (textured target moving and scaling on noise)");
   app.add_option("--synthetic-size", o.synthetic_size, "generated frame size WIDTHxHEIGHT")->capture_default_str();
+  app.add_option("--synthetic-target", o.synthetic_target, "generated target size WIDTHxHEIGHT at scale 1")
+      ->capture_default_str();
   app.add_option("--synthetic-frames", o.synthetic_frames, "generated frame count")
       ->check(CLI::Range(2, 100000))->capture_default_str();
   app.add_flag("--synthetic-colour", o.synthetic_colour, "generate colour frames instead of grey");

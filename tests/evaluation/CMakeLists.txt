@@ -4,7 +4,8 @@ add_executable(test_evaluation
   test_box_io.cpp
   test_sequence.cpp
   test_synthetic.cpp
-  test_plots.cpp)
+  test_plots.cpp
+  test_run.cpp)
 target_link_libraries(test_evaluation PRIVATE endoservo::evaluation GTest::gtest_main
                       endoservo::warnings)
 gtest_discover_tests(test_evaluation DISCOVERY_TIMEOUT 60)
