@@ -402,6 +402,18 @@ TEST(VirtualDrive, AbortConnectionOptionFaultLatchesTheHeartbeatError) {
   EXPECT_EQ(emcyCodes(h), std::vector<uint16_t>{canopen::emcy_code::kHeartbeatError});
 }
 
+TEST(VirtualDrive, TerminalHeartbeatLossIsReportedEvenWhenNothingMoves) {
+  DriveHarness h;
+  h.sdoWriteOk(0x6007, 0, 1, 2);  // fault reaction, but the drive is not driving
+  h.sdoWriteOk(0x1016, 1, canopen::od::consumerHeartbeatEntry(kTerminal, 100), 4);
+  h.terminalHeartbeat();
+  h.clearFrames();
+  h.run(300);
+  EXPECT_TRUE(h.drive().status().terminal_heartbeat_lost);
+  EXPECT_EQ(h.drive().status().power_state, DriveState::kSwitchOnDisabled);
+  EXPECT_EQ(emcyCodes(h), std::vector<uint16_t>{canopen::emcy_code::kHeartbeatError});
+}
+
 TEST(VirtualDrive, OvercurrentFaultsWithEmcyAndResets) {
   DriveHarness h;
   h.enable(10000, 100000);

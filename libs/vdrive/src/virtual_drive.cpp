@@ -750,29 +750,30 @@ void VirtualDrive::setPowerStateChanged(DriveState before, const std::string& ca
                 canopen::cia402::toString(power_.state()) + " (" + cause + ")");
 }
 
-void VirtualDrive::reactToLostConnection(uint16_t code, const std::string& why, int64_t now) {
+bool VirtualDrive::reactToLostConnection(uint16_t code, const std::string& why, int64_t now) {
   const DriveState before = power_.state();
   const auto option = static_cast<AbortConnectionOption>(
       static_cast<int16_t>(od_.integer(kAbortConnectionOptionCode)));
   const bool driving = before == DriveState::kOperationEnabled ||
                        before == DriveState::kQuickStopActive ||
                        before == DriveState::kSwitchedOn || before == DriveState::kReadyToSwitchOn;
-  if (!driving) return;  // power stage off already: nothing to stop
+  if (!driving) return false;  // power stage off already: nothing to stop
   switch (option) {
     case AbortConnectionOption::kNoAction:
       emit(now, why + ": 0x6007 = 0, no action");
-      return;
+      return false;
     case AbortConnectionOption::kFault:
       raiseFault(code, kErrorRegisterCommunication, why, now);
-      return;
+      return true;
     case AbortConnectionOption::kDisableVoltage:
       if (power_.forceDisableVoltage()) setPowerStateChanged(before, why + ", 0x6007 = 2", now);
-      return;
+      return false;
     case AbortConnectionOption::kQuickStop:
       if (power_.forceQuickStop(quickStopOption()))
         setPowerStateChanged(before, why + ", 0x6007 = 3", now);
-      return;
+      return false;
   }
+  return false;
 }
 
 void VirtualDrive::raiseFault(uint16_t code, uint8_t register_bits, const std::string& why,
@@ -905,13 +906,9 @@ void VirtualDrive::checkHeartbeatConsumer(int64_t now) {
                           std::to_string(time_ms) + " ms)";
   emit(now, why);
   updateErrorRegister(now, false);
-  const auto option = static_cast<AbortConnectionOption>(
-      static_cast<int16_t>(od_.integer(kAbortConnectionOptionCode)));
-  // The fault reaction sends its own EMCY with this code; every other reaction reports here.
-  if (option != AbortConnectionOption::kFault || power_.state() == DriveState::kFault ||
-      power_.state() == DriveState::kSwitchOnDisabled)
+  // A fault reaction reports with its own EMCY of this code; otherwise it is reported here.
+  if (!reactToLostConnection(emcy_code::kHeartbeatError, why, now))
     sendEmcy(emcy_code::kHeartbeatError, now);
-  reactToLostConnection(emcy_code::kHeartbeatError, why, now);
 }
 
 void VirtualDrive::produceHeartbeat(int64_t now) {

@@ -16,7 +16,8 @@
 //   - fault injection: overcurrent (EMCY 0x2310), missed heartbeat, stall (EMCY 0x7121), silent.
 //
 // Time is the caller's: poll(now_utime) with any monotonic microsecond clock, so tests step a
-// drive deterministically; DriveRunner (drive_runner.hpp) runs it in real time on a thread.
+// drive deterministically; DriveRunner (drive_runner.hpp) runs it in real time on a thread,
+// on core::monotonicUtime() (do not mix it with another clock on the same drive).
 // Every public method is thread-safe.
 #include <chrono>
 #include <cstdint>
@@ -185,7 +186,8 @@ class VirtualDrive {
   void boot(int64_t now, bool reset_application);
   void setNmtState(canopen::NmtState s, int64_t now);
   void setPowerStateChanged(DriveState before, const std::string& cause, int64_t now);
-  void reactToLostConnection(uint16_t code, const std::string& why, int64_t now);
+  /// 0x6007's reaction; true when it raised a fault (which sent its EMCY with `code`).
+  bool reactToLostConnection(uint16_t code, const std::string& why, int64_t now);
   void raiseFault(uint16_t code, uint8_t register_bits, const std::string& why, int64_t now);
   void sendEmcy(uint16_t code, int64_t now);
   /// Recomputes 0x1001 from the active errors; with `report_reset`, an EMCY 0x0000 when the
