@@ -37,7 +37,7 @@ tracker:
   template_refine: false          # move the final box to the nearby template NCC maximum
   template_update_rate: 0.05      # template update per confident frame (0 = keep init's)
   tip_search: true                # box on the open end of a line (wire tip): walk to the end
-  tip_search_length: 2.0          # box lengths beyond the box that the walk may go
+  tip_search_length: 1.0          # box lengths the walk goes beyond the box (and max jump)
   reacquire: true                 # after a loss, search around the last position each frame
   reacquire_radius: 4.0           # box sizes: the search radius grows up to this
   reacquire_ratio: 0.9            # share of the reference similarity needed to re-acquire

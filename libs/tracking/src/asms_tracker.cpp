@@ -42,11 +42,15 @@ constexpr double kTemplateMarginPx = 2.0;
 // shorter than this are bridged); it needs this many target-like pixels in the box and a
 // principal axis this many times longer (in variance) than wide to count as a line.
 constexpr int kTipGapPx = 3;
+constexpr int kTipWindow = 3;
 // How much the walk's direction turns towards a sideways step (per px): follows bends of a
 // radius down to about 1 / kTipTurn px... softened by the 1 px lateral steps.
 constexpr double kTipTurn = 0.15;
 constexpr double kTipMinPixels = 6.0;
 constexpr double kTipElongation = 4.0;
+// A pixel counts for the line's axis when its bin is at least this much more frequent in the
+// target than in the background (q / (q + b)): 0.5 would let noise pixels blur the axis.
+constexpr double kTipLinePixelLikelihood = 0.7;
 // Update rate of the reference similarity (running mean over confidently tracked frames):
 // slow enough that a few bad frames do not lower the bar, fast enough to follow lighting.
 constexpr double kReferenceRate = 0.05;
@@ -300,7 +304,8 @@ struct AsmsTracker::Impl {
   double tip_dx = 1.0, tip_dy = 0.0;  // unit direction from the shaft towards the tip
   double tip_offset = 0.0;            // px at scale 1: box centre = end - tip_offset * dir
   double tip_half_width = 1.5;        // px: half the cross-section averaged across the line
-  std::vector<double> likelihood;     // per bin: q / (q + b), target-likeness in [0, 1]
+  std::vector<double> likelihood;     // per bin: q / (q + b) at init, target-likeness in [0, 1]
+  double tip_threshold = 0.5;         // profile level halfway between the line and background
 
   void updateLikelihood() {
     for (size_t u = 0; u < likelihood.size(); ++u) {
@@ -335,8 +340,14 @@ struct AsmsTracker::Impl {
   bool findEnd(const asms::BinPlane& pl, double x, double y, double dx, double dy, double max_t,
                double threshold, double& end_t, double* end_x = nullptr,
                double* end_y = nullptr) const {
-    int below = 0;
-    double last_on = 0.0, ex = x, ey = y;
+    // On/off is decided on the mean of the last kTipWindow steps' best profile values: the
+    // best of three lateral offsets alone is biased upwards by noise and would walk on into
+    // the background.
+    std::array<double, kTipWindow> window{};
+    std::array<std::array<double, 2>, kTipWindow> points{};
+    int below = 0, filled = 0;
+    bool ended = false;
+    double last_on = -1.0, ex = x, ey = y;
     double px = x, py = y;
     for (double t = 0.0; t <= max_t; t += 1.0) {
       double best = -1.0, best_o = 0.0;
@@ -348,33 +359,41 @@ struct AsmsTracker::Impl {
         }
       }
       if (best < 0.0) break;  // left the image or the mapped region
-      if (best >= threshold) {
+      const size_t slot = static_cast<size_t>(filled % kTipWindow);
+      window[slot] = best;
+      points[slot] = {px, py};
+      ++filled;
+      double mean = 0.0;
+      const int n = std::min(filled, kTipWindow);
+      for (int k = 0; k < n; ++k) mean += window[static_cast<size_t>(k)];
+      mean /= n;
+      if (mean >= threshold) {
         below = 0;
-        last_on = t;
+        // The window's middle step is the last one known to be on the line.
+        const int mid = std::max(0, filled - 1 - kTipWindow / 2);
+        last_on = static_cast<double>(mid);
+        ex = points[static_cast<size_t>(mid % kTipWindow)][0];
+        ey = points[static_cast<size_t>(mid % kTipWindow)][1];
         // Follow the line sideways and turn the direction a little towards it.
         px -= best_o * dy;
         py += best_o * dx;
         const double tx = dx - kTipTurn * best_o * dy, ty = dy + kTipTurn * best_o * dx;
-        const double n = std::hypot(tx, ty);
-        dx = tx / n;
-        dy = ty / n;
-        ex = px;
-        ey = py;
+        const double nn = std::hypot(tx, ty);
+        dx = tx / nn;
+        dy = ty / nn;
       } else if (++below >= kTipGapPx) {
-        end_t = last_on;
-        if (end_x != nullptr) *end_x = ex;
-        if (end_y != nullptr) *end_y = ey;
-        return true;
+        ended = true;
+        break;
       }
       px += dx;
       py += dy;
     }
-    end_t = last_on;
+    end_t = std::max(last_on, 0.0);
     if (end_x != nullptr) *end_x = ex;
     if (end_y != nullptr) *end_y = ey;
-    return false;
+    return ended && last_on >= 0.0;
   }
-  /// Principal axis of the target-like pixels (likelihood > 0.5) in the box at (x, y); false
+  /// Principal axis of the target-like pixels (likelihood > kTipLinePixelLikelihood) in the box at (x, y); false
   /// when they are too few or not line-like.
   bool lineAxis(const asms::BinPlane& pl, double x, double y, double w, double h, double& dx,
                 double& dy) const {
@@ -383,7 +402,7 @@ struct AsmsTracker::Impl {
       for (int ix = static_cast<int>(std::floor(x - 0.5 * w)); ix < std::ceil(x + 0.5 * w);
            ++ix) {
         const double v = likelihoodAt(pl, ix + 0.5, iy + 0.5);
-        if (v <= 0.5) continue;
+        if (v <= kTipLinePixelLikelihood) continue;
         n += 1;
         mx += ix;
         my += iy;
@@ -424,7 +443,7 @@ struct AsmsTracker::Impl {
     const double reach = params.tip_search_length * std::max(bw, bh);
     plane.invalidate();
     ensureRegion(plane, frame, cx, cy, 1.0, reach);
-    const double thr = tipThreshold();
+    double thr = tipThreshold();
     // Half extent of the box along the axis.
     const double half = 0.5 * (std::abs(dx) * bw + std::abs(dy) * bh);
     double e_plus = 0, e_minus = 0;
@@ -436,17 +455,39 @@ struct AsmsTracker::Impl {
     // The other side must run out of the box (the shaft).
     if (inside_plus && end_minus && e_minus < half) return;
     if (inside_minus && end_plus && e_plus < half) return;
+    // Threshold from the line itself: the mean profile along the shaft inside the box versus
+    // the background's mean likelihood (the model's mean mixes line and background pixels).
+    double on = 0.0;
+    int n_on = 0;
+    const double shaft_len = std::min(inside_plus ? e_minus : e_plus, half);
+    for (double t = 0.0; t <= shaft_len; t += 1.0) {
+      const double v = profileAt(plane, cx, cy, inside_plus ? -dx : dx, inside_plus ? -dy : dy, t);
+      if (v >= 0.0) {
+        on += v;
+        ++n_on;
+      }
+    }
+    double off = 0.0;
+    for (int u : background.touched()) off += background[u] * likelihood[static_cast<size_t>(u)];
+    if (n_on == 0 || on / n_on <= off) return;
+    thr = 0.5 * (on / n_on + off);
+    // Ends again with the line's own threshold.
+    double e = 0.0;
+    if (!findEnd(plane, cx, cy, inside_plus ? dx : -dx, inside_plus ? dy : -dy, reach, thr, e) ||
+        e >= half) {
+      return;
+    }
+    tip_threshold = thr;
     tip_mode = true;
     tip_dx = inside_plus ? dx : -dx;
     tip_dy = inside_plus ? dy : -dy;
-    tip_offset = inside_plus ? e_plus : e_minus;
+    tip_offset = e;
     tip_half_width = std::clamp(0.15 * std::min(bw, bh), 1.0, 3.0);
   }
 
   /// Each frame in tip mode: re-estimate the line's direction near the box and move the box
   /// to the same offset from the line's end as at init.
   void followTip(const ImageView& frame) {
-    updateLikelihood();
     const double bw = 2.0 * s * a0, bh = 2.0 * s * b0;
     const double reach = params.tip_search_length * std::max(bw, bh);
     ensureRegion(plane, frame, cx, cy, s, reach);
@@ -463,12 +504,17 @@ struct AsmsTracker::Impl {
     // past the box is still found, and one that retracted is found too.
     const double back = tip_offset * s + 0.5 * std::max(bw, bh);
     const double sx = cx - back * tip_dx, sy = cy - back * tip_dy;
-    if (profileAt(plane, sx, sy, tip_dx, tip_dy, 0.0) < 0.0) return;
+    // The walk must start on the line (else the box is not on the wire any more: leave it to
+    // the mean-shift and the status).
+    if (profileAt(plane, sx, sy, tip_dx, tip_dy, 0.0) < tip_threshold) return;
     double end_t = 0.0, ex = 0.0, ey = 0.0;
     // When the line runs on past the walk (a fast push), go as far as the walk got: the next
     // frames walk on from there.
-    findEnd(plane, sx, sy, tip_dx, tip_dy, back + reach, tipThreshold(), end_t, &ex, &ey);
+    findEnd(plane, sx, sy, tip_dx, tip_dy, back + reach, tip_threshold, end_t, &ex, &ey);
     if (end_t <= 0.0) return;  // not even the start is on the line
+    if (std::hypot(ex - tip_offset * s * tip_dx - cx, ey - tip_offset * s * tip_dy - cy) > reach) {
+      return;  // a jump longer than the search: not the same line
+    }
     double nx = ex - tip_offset * s * tip_dx;
     double ny = ey - tip_offset * s * tip_dy;
     clampInside(nx, ny);
@@ -594,7 +640,10 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   Converged best;
   Score best_score{-1.0, 0.0};
   std::array<std::array<double, 2>, 2> first{{{cx, cy}, {cx + vx, cy + vy}}};
-  const bool predict = params.motion_prediction && std::hypot(vx, vy) >= kMinPredictionPx;
+  // In tip mode the walk along the wire follows pushes, and a restart would land on any piece
+  // of wire (every piece scores like the tip): neither prediction nor restarts there.
+  const bool predict =
+      params.motion_prediction && !tip_mode && std::hypot(vx, vy) >= kMinPredictionPx;
   // One bin plane for both starts, so they do not refill it in turn.
   ensureRegion(plane, frame, cx, cy, s_prev, predict ? std::max(std::abs(vx), std::abs(vy)) : 0.0);
   bestOf(frame, first, predict ? 2 : 1, s_prev, best, best_score, kRestartGain, 0.0);
@@ -602,7 +651,7 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   int iterations = best.iterations;
 
   const double reference = referenceKnown() ? reference_score : best_score.combined;
-  if (params.multi_start && best_score.combined < params.restart_ratio * reference) {
+  if (params.multi_start && !tip_mode && best_score.combined < params.restart_ratio * reference) {
     // Fast motion or a distractor: restart around the position at one box size.
     const double dx = params.multi_start_radius * s_prev * 2.0 * a0;
     const double dy = params.multi_start_radius * s_prev * 2.0 * b0;
@@ -621,8 +670,10 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     iterations = best.iterations;
   }
 
-  // Steps 5-6: scale blending with the forward-backward check.
-  double h = best.ok ? best.h : 1.0;
+  // Steps 5-6: scale blending with the forward-backward check. In tip mode the scale is kept:
+  // the wire runs on out of the box, so the target always looks larger than its box to the
+  // scale estimate, which would grow the box along the shaft and fail the check every frame.
+  double h = best.ok && !tip_mode ? best.h : 1.0;
   bool scale_inconsistent = false;
   double s_new = (1.0 - params.gamma) * s_prev + params.gamma * h * s_prev;
   if (best.ok && std::abs(std::log(h)) > params.theta_s && has_prev) {

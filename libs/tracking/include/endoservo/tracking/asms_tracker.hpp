@@ -123,8 +123,10 @@ struct TrackerParams {
   /// the box at the init offset from it (a histogram cannot tell the tip from the shaft).
   /// Targets that are not open lines (a ball, a car, a pedestrian) are not affected.
   bool tip_search = true;
-  /// How far beyond the box the walk goes, in box lengths.
-  double tip_search_length = 2.0;
+  /// How far beyond the box the walk goes, in box lengths; also the longest jump the walk may
+  /// make the box do in one frame. Motion prediction and restarts are off in tip mode (every
+  /// piece of wire scores like the tip).
+  double tip_search_length = 1.0;
   /// After a loss, search around the last trusted position (radius growing by one box size per
   /// frame up to reacquire_radius box sizes) and report kTracking again when the best mode's
   /// score is at least reacquire_ratio times the reference score, its similarity at least
