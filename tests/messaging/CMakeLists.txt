@@ -1,5 +1,6 @@
-# Tests of the LCM types and the messaging layer (deterministic: memq:// and file://), and the
-# integration tests over UDP multicast in a network namespace of their own.
+# Tests of the LCM types and the messaging layer (deterministic: memq:// and file://), of the
+# tracker service, and the integration tests over real UDP multicast in a network namespace of
+# their own (scripts/netns-run.sh).
 add_executable(test_messaging_types test_lcm_types.cpp test_wire_check.cpp)
 target_link_libraries(test_messaging_types PRIVATE endoservo::messaging GTest::gtest_main
                       endoservo::warnings)
@@ -9,3 +10,31 @@ add_executable(test_messaging test_bus.cpp test_frame_codec.cpp test_messaging_c
 target_link_libraries(test_messaging PRIVATE endoservo::messaging GTest::gtest_main
                       endoservo::warnings)
 gtest_discover_tests(test_messaging DISCOVERY_TIMEOUT 60)
+
+add_executable(test_messaging_trackd test_trackd_service.cpp)
+target_link_libraries(test_messaging_trackd PRIVATE endoservo_trackd_service endoservo::evaluation
+                      GTest::gtest_main endoservo::warnings)
+gtest_discover_tests(test_messaging_trackd DISCOVERY_TIMEOUT 60)
+
+# Scripted master console and load cell for scripts/make-test-log.sh (not a test).
+add_executable(messaging_session_signals tools/session_signals.cpp)
+target_link_libraries(messaging_session_signals PRIVATE endoservo::messaging CLI11::CLI11
+                      endoservo::warnings)
+
+set(session_log "${CMAKE_SOURCE_DIR}/tests/data/session.lcmlog")
+set(session_tracks "${CMAKE_SOURCE_DIR}/tests/data/session_tracks.lcmlog")
+
+# lcm-logplayer -> endoservo-trackd -> lcm-logger over UDP multicast in a private namespace;
+# the captured tip tracks must match the deterministic replay within 1 px.
+add_test(NAME messaging_replay_over_udpm
+  COMMAND "${CMAKE_SOURCE_DIR}/scripts/netns-run.sh"
+          "${CMAKE_CURRENT_SOURCE_DIR}/replay_over_udpm.sh"
+          "$<TARGET_FILE_DIR:endoservo-trackd>" "${session_log}")
+set_tests_properties(messaging_replay_over_udpm PROPERTIES TIMEOUT 120)
+
+# Regression: today's tracker on the recorded session gives the recorded tip tracks (within
+# 1 px). A deliberate change of the tracker's behaviour: re-run scripts/make-test-log.sh.
+add_test(NAME messaging_replay_regression
+  COMMAND endoservo-replay-check --frames "${session_log}" --expected "${session_tracks}"
+          --tolerance-px 1.0)
+set_tests_properties(messaging_replay_regression PROPERTIES TIMEOUT 120)

@@ -2,7 +2,9 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 
 #include "endoservo/messaging/config.hpp"
 
@@ -85,19 +87,22 @@ void Bus::unsubscribe(SubscriptionId id) {
 
 Bus::HandleResult Bus::handle(int timeout_ms) {
   if (end_of_input_) return HandleResult::kEndOfInput;
+  errno = 0;
   const int rc = lcm_->lcm.handleTimeout(timeout_ms);
+  const int err = errno;
   if (handler_error_) {
     std::exception_ptr e = handler_error_;
     handler_error_ = nullptr;
     std::rethrow_exception(e);
   }
   if (rc > 0) return HandleResult::kHandled;
-  if (rc == 0) return HandleResult::kTimeout;
+  // A signal (SIGINT to stop the process) interrupts the wait: nothing was handled.
+  if (rc == 0 || (rc < 0 && err == EINTR)) return HandleResult::kTimeout;
   if (url_.rfind("file://", 0) == 0) {  // the log provider returns an error at the end
     end_of_input_ = true;
     return HandleResult::kEndOfInput;
   }
-  throw BusError(url_, "handle() failed");
+  throw BusError(url_, std::string("handle() failed: ") + (err != 0 ? std::strerror(err) : "provider error"));
 }
 
 SubscriptionStats Bus::stats(SubscriptionId id) const { return subscriptions_.at(id)->stats; }

@@ -90,7 +90,7 @@ class Bus {
   using SubscriptionId = int;
   enum class HandleResult {
     kHandled,     ///< at least one message was received (handled or dropped)
-    kTimeout,     ///< nothing arrived within the timeout
+    kTimeout,     ///< nothing arrived within the timeout (or a signal interrupted the wait)
     kEndOfInput,  ///< a file:// log was read to its end
   };
 
