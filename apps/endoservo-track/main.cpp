@@ -81,6 +81,7 @@ struct Job {
   std::vector<Box> truth;  ///< empty: no metrics
   std::string truth_file;  ///< for messages
   int frame_count = -1;    ///< -1 unknown (video)
+  bool check_truth_on_first_frame = false;
 };
 
 struct JobResult {
@@ -196,7 +197,10 @@ std::vector<Job> folderJobs(const Options& o) {
       }
     }
     // Boxes that cannot fit the frames are an input error, found before tracking starts.
-    if (!seq.ground_truth.empty()) ev::checkGroundTruthFits(seq, ev::readFrame(seq.frame_files[0]).size());
+    if (!seq.ground_truth.empty()) {
+      ev::checkGroundTruthFits(seq.ground_truth, seq.ground_truth_file.string(),
+                               ev::readFrame(seq.frame_files[0]).size());
+    }
     Job job;
     job.name = seq.name;
     const auto files = seq.frame_files;
@@ -233,6 +237,7 @@ std::vector<Job> videoJobs(const Options& o) {
   if (!o.groundtruth.empty()) {
     job.truth = ev::readBoxFile(o.groundtruth, origin(o));
     job.truth_file = o.groundtruth;
+    job.check_truth_on_first_frame = true;
   }
   return {job};
 }
@@ -245,6 +250,10 @@ JobResult runJob(const Job& job, const endoservo::tracking::TrackerParams& param
   int64_t next_show_utime = endoservo::core::monotonicUtime();
   ev::FrameObserver observer = [&](int index, const cv::Mat& frame,
                                    const endoservo::tracking::TrackResult& result) {
+    // A video's ground truth meets its frame size only now (folders are checked up front).
+    if (index == 0 && job.check_truth_on_first_frame) {
+      ev::checkGroundTruthFits(job.truth, job.truth_file, frame.size());
+    }
     progress.frameDone(job.name);
     if (display) {
       std::optional<Box> truth;

@@ -60,18 +60,16 @@ TEST(Run, InitialBoxOutsideTheFirstFrameNamesItsSource) {
 }
 
 TEST(Run, GroundTruthMustFitTheFrames) {
-  ev::SequenceFolder seq;
-  seq.ground_truth_file = "gt.txt";
-  seq.ground_truth = {Box::fromCorner(10, 10, 20, 20), Box::fromCorner(150, 10, 20, 20),
+  std::vector<Box> truth = {Box::fromCorner(10, 10, 20, 20), Box::fromCorner(150, 10, 20, 20),
                       Box::fromCorner(400, 10, 20, 20)};
   // Frame 2 is partly outside a 160-wide image (fine), frame 3 wholly (an error on line 3).
-  std::string msg = messageOf<ev::InvalidBox>([&] { ev::checkGroundTruthFits(seq, {160, 120}); });
+  std::string msg = messageOf<ev::InvalidBox>([&] { ev::checkGroundTruthFits(truth, "gt.txt", {160, 120}); });
   EXPECT_NE(msg.find("gt.txt:3:"), std::string::npos) << msg;
-  seq.ground_truth[2] = Box::fromCorner(20, 20, 20, 20);
-  EXPECT_NO_THROW(ev::checkGroundTruthFits(seq, {160, 120}));
+  truth[2] = Box::fromCorner(20, 20, 20, 20);
+  EXPECT_NO_THROW(ev::checkGroundTruthFits(truth, "gt.txt", {160, 120}));
   // The first box must be wholly inside.
-  seq.ground_truth[0] = Box::fromCorner(150, 10, 20, 20);
-  msg = messageOf<ev::InvalidBox>([&] { ev::checkGroundTruthFits(seq, {160, 120}); });
+  truth[0] = Box::fromCorner(150, 10, 20, 20);
+  msg = messageOf<ev::InvalidBox>([&] { ev::checkGroundTruthFits(truth, "gt.txt", {160, 120}); });
   EXPECT_NE(msg.find("gt.txt:1:"), std::string::npos) << msg;
 }
 

@@ -179,6 +179,13 @@ TEST(TrackApp, VideoWithInitAndGroundTruth) {
   ASSERT_EQ(o.exit_code, 0) << o.err;
   EXPECT_TRUE(std::regex_match(o.out, kSummaryLine)) << o.out;
 
+  truth[4] = endoservo::tracking::Box::fromCorner(1000, 1000, 20, 20);
+  ev::writeBoxFile((tmp / "bad_gt.txt").string(), truth, ev::BoxOrigin::kOneBased);
+  const Outcome bad = runApp({video.string(), "--init", init, "--groundtruth", (tmp / "bad_gt.txt").string()});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_TRUE(contains(bad.err, "bad_gt.txt:5:")) << bad.err;
+  EXPECT_TRUE(bad.out.empty()) << bad.out;
+
   const Outcome no_init = runApp({video.string()});
   EXPECT_EQ(no_init.exit_code, 1);
   EXPECT_TRUE(contains(no_init.err, "--init")) << no_init.err;

@@ -51,14 +51,14 @@ TrackedRun trackFrames(FrameSource& frames, const tracking::Box& initial_box,
   return run;
 }
 
-void checkGroundTruthFits(const SequenceFolder& sequence, const cv::Size& frame_size) {
-  const std::string file = sequence.ground_truth_file.string();
-  for (size_t i = 0; i < sequence.ground_truth.size(); ++i) {
+void checkGroundTruthFits(const std::vector<tracking::Box>& truth, const std::string& file,
+                          const cv::Size& frame_size) {
+  for (size_t i = 0; i < truth.size(); ++i) {
     const int line = static_cast<int>(i) + 1;
     if (i == 0) {
-      checkBoxInsideImage(sequence.ground_truth[i], frame_size.width, frame_size.height, file, line);
+      checkBoxInsideImage(truth[i], frame_size.width, frame_size.height, file, line);
     } else {
-      checkBoxOverlapsImage(sequence.ground_truth[i], frame_size.width, frame_size.height, file, line);
+      checkBoxOverlapsImage(truth[i], frame_size.width, frame_size.height, file, line);
     }
   }
 }

@@ -40,8 +40,10 @@ TrackedRun trackFrames(FrameSource& frames, const tracking::Box& initial_box,
                        const BoxSource& box_source, const tracking::TrackerParams& params,
                        const FrameObserver& observer = {}, int max_frames = -1);
 
-/// Checks every ground-truth box of a sequence against its frame size: the first must lie
-/// inside the image, later ones must overlap it. Throws InvalidBox naming the file and line.
-void checkGroundTruthFits(const SequenceFolder& sequence, const cv::Size& frame_size);
+/// Checks every ground-truth box (read from `file`, one per line) against the frame size: the
+/// first must lie inside the image, later ones must overlap it. Throws InvalidBox naming the
+/// file and line.
+void checkGroundTruthFits(const std::vector<tracking::Box>& truth, const std::string& file,
+                          const cv::Size& frame_size);
 
 }  // namespace endoservo::evaluation
