@@ -91,6 +91,46 @@ TEST(Tracker, FollowsThinFourPixelTarget) {
   }
 }
 
+// A guidewire: a dark curved line entering from the left, its tip advancing along the curve
+// (1 px/frame, then a fast push of 5 px/frame), on a noisy background. The box is on the tip
+// (the shaft leaves it on the left): a histogram alone slides along the shaft, so this is the
+// tip search's job. The box must stay within 3 px of the tip region's centre.
+TEST(Tracker, FollowsWireTipAlongItsShaft) {
+  const int W = 320, H = 240;
+  auto pathY = [](double x) { return 120.0 + 30.0 * std::sin(x / 50.0); };
+  auto render = [&](double tip_x, uint32_t seed) {
+    cv::Mat f(H, W, CV_8UC1, cv::Scalar(150));
+    std::vector<cv::Point> pts;
+    for (double x = -10; x < tip_x; x += 2.0) {
+      pts.emplace_back(static_cast<int>(x * 16), static_cast<int>(pathY(x) * 16));
+    }
+    pts.emplace_back(static_cast<int>(tip_x * 16), static_cast<int>(pathY(tip_x) * 16));
+    cv::polylines(f, pts, false, cv::Scalar(95), 3, cv::LINE_AA, 4);
+    cv::Mat noise(H, W, CV_16SC1);
+    cv::RNG rng(seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 12);
+    cv::Mat f16;
+    f.convertTo(f16, CV_16SC1);
+    f16 += noise;
+    f16.convertTo(f, CV_8UC1);
+    return f;
+  };
+  // Tip region centre: 8 px behind the tip along the curve (approximately, in x).
+  auto truth = [&](double tip_x) { return cv::Point2d(tip_x - 7.0, pathY(tip_x - 7.0)); };
+  double tip = 80.0;
+  AsmsTracker t;  // (with tip_search off this drifts ~100 px along the shaft)
+  t.init(viewOf(render(tip, 1)), Box{truth(tip).x, truth(tip).y, 20, 12});
+  double worst = 0.0;
+  for (int i = 1; i < 70; ++i) {
+    tip += (i >= 30 && i < 38) ? 5.0 : 1.0;
+    const TrackResult r = t.update(viewOf(render(tip, 100 + i)));
+    expectSane(r, W, H);
+    EXPECT_NE(r.status, TrackStatus::kLost) << "frame " << i;
+    worst = std::max(worst, std::hypot(r.box.cx - truth(tip).x, r.box.cy - truth(tip).y));
+  }
+  EXPECT_LE(worst, 3.0);
+}
+
 // The target moves out through the right edge: the tracker must say lost once it is gone,
 // keep its box inside the image meanwhile, and never report tracking on an empty background.
 TEST(Tracker, TargetLeavingTheImageIsLost) {
