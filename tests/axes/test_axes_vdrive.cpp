@@ -310,6 +310,30 @@ TEST(AxesOnVirtualDrives, DrivesStopByThemselvesWhenTheTerminalFallsSilent) {
   EXPECT_TRUE(s.push_pull.status != ax::AxisStatus::kEnabled);
 }
 
+TEST(AxesOnVirtualDrives, ADriveLeavingOperationByItselfIsAFaultNotReEnabled) {
+  Rig rig;
+  rig.axes().enable();
+  rig.runFor(100, [&] { rig.axes().setVelocity(2.0, 20.0); });
+  // Another node (local control, a second master) disables the push-pull drive by SDO.
+  rig.spy().send(co::encodeSdoDownloadRequest(1, 0x6040, 0, 0x0000, 2), std::chrono::microseconds(0));
+  ASSERT_TRUE(rig.runUntil(
+      [&] { return rig.axes().state().push_pull.status == ax::AxisStatus::kFault; }, 3000,
+      [&] { rig.axes().setVelocity(2.0, 20.0); }));
+  EXPECT_NE(rig.axes().state().push_pull.fault_text.find("left operation enabled by itself"),
+            std::string::npos)
+      << rig.axes().state().push_pull.fault_text;
+  // The other axis is quick-stopped, and the disabled one stays disabled.
+  ASSERT_TRUE(rig.runUntil([&] { return quickStoppedOrOff(rig.rot().status()) &&
+                                        rig.rot().status().velocity_inc_s == 0.0; },
+                           3000));
+  rig.runFor(100, [&] { rig.axes().setVelocity(2.0, 20.0); });
+  EXPECT_NE(rig.push().status().power_state, co::cia402::DriveState::kOperationEnabled);
+  // An operator's reset and enable bring both back.
+  rig.axes().resetFaults();
+  rig.axes().enable();
+  EXPECT_EQ(rig.axes().poll().push_pull.status, ax::AxisStatus::kEnabled);
+}
+
 TEST(AxesOnVirtualDrives, BusErrorFrameIsABusFaultAndStopsBoth) {
   Rig rig;
   rig.axes().enable();

@@ -248,6 +248,13 @@ void Master::handleStatusword(NodeStatus& n, uint16_t statusword) {
   if (n.drive_state == cia402::DriveState::kFault ||
       n.drive_state == cia402::DriveState::kFaultReactionActive) {
     if (!n.fault) latchFault(n, 0, "statusword " + hex(statusword, 4) + " reports a fault");
+  } else if (before == cia402::DriveState::kOperationEnabled &&
+             n.drive_state != cia402::DriveState::kOperationEnabled &&
+             n.goal == cia402::Goal::kOperationEnabled && !n.fault) {
+    // Nobody here asked for it (local control, another master, a drive-side stop): never
+    // re-enable such a drive behind the operator's back.
+    latchFault(n, 0, std::string("left operation enabled by itself (now ") +
+                         toString(n.drive_state) + ", statusword " + hex(statusword, 4) + ")");
   }
   stepStateMachine(n, false);
 }
