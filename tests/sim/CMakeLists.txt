@@ -12,3 +12,11 @@ add_executable(test_sim
 target_link_libraries(test_sim PRIVATE endoservo::sim endoservo::tracking GTest::gtest_main
                       endoservo::warnings)
 gtest_discover_tests(test_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The app end to end (runs endoservo-sim for a few seconds, reads back its LCM log).
+add_executable(test_sim_app test_sim_app.cpp)
+target_link_libraries(test_sim_app PRIVATE endoservo::messaging endoservo::core GTest::gtest_main
+                      endoservo::warnings)
+target_compile_definitions(test_sim_app PRIVATE ENDOSERVO_SIM_APP="$<TARGET_FILE:endoservo-sim>")
+add_dependencies(test_sim_app endoservo-sim)
+gtest_discover_tests(test_sim_app DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -1,0 +1,335 @@
+// endoservo-sim: runs the simulated slave side in real time so that the control terminal's
+// processes work without a robot, an X-ray or a patient:
+//   - frames of the phantom and the wire (frame channel) at sim.frame_rate_hz, with the true
+//     tip on the tip_truth channel (for evaluation only);
+//   - load-cell readings (force_reading channel) at sim.force_rate_hz;
+//   - the slave's two drives as virtual CiA 402 drives on a SocketCAN interface (--bus vcan0),
+//     for the terminal's CANopen master; or, with --bus none, the axes follow the scripted
+//     master velocities directly (no CAN at all: frames for the tracker, demos);
+//   - a scripted teleoperation scenario on the master_command channel (--scenario NAME
+//     --publish-master).
+//
+//   endoservo-sim --bus vcan0                           # drives for endoservo-servo on vcan0
+//   endoservo-sim --scenario teleop_task_b --duration 30   # no CAN: scripted push into task B
+//   endoservo-sim --scenario teleop_task_a --publish-master --bus vcan0
+//
+// Exit status: 0 after --duration or on SIGINT/SIGTERM, 1 on an error (named, e.g. no SocketCAN
+// in this kernel), 2 for a bad command line.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "endoservo/axes/axes_config.hpp"
+#include "endoservo/can/error.hpp"
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/core/log.hpp"
+#include "endoservo/messaging/bus.hpp"
+#include "endoservo/messaging/config.hpp"
+#include "endoservo/messaging/frame_codec.hpp"
+#include "endoservo/sim/error.hpp"
+#include "endoservo/sim/master_script.hpp"
+#include "endoservo/sim/simulated_slave.hpp"
+#include "endoservo/sim/simulator.hpp"
+#include "endoservo_lcm/force_reading_t.hpp"
+#include "endoservo_lcm/frame_t.hpp"
+#include "endoservo_lcm/master_command_t.hpp"
+#include "endoservo_lcm/tip_truth_t.hpp"
+
+namespace {
+
+namespace core = endoservo::core;
+namespace sim = endoservo::sim;
+namespace msg = endoservo::messaging;
+namespace lcmt = endoservo_lcm;
+
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+struct Options {
+  std::string config = core::defaultConfigPath("sim.yaml");
+  std::string messaging_config = core::defaultConfigPath("messaging.yaml");
+  std::string axes_config = core::defaultConfigPath("axes.yaml");
+  std::string script_file;  // scenarios from another file than the config
+  std::vector<std::string> overrides;
+  std::string log_level = "info";
+};
+
+/// Sends an override to the document that has its first section.
+void applyOverride(const std::string& assignment, core::ConfigDocument& sim_doc,
+                   core::ConfigDocument& messaging_doc, core::ConfigDocument& axes_doc) {
+  const std::string section = assignment.substr(0, assignment.find('.'));
+  for (core::ConfigDocument* d : {&sim_doc, &messaging_doc, &axes_doc}) {
+    if (d->root().has(section)) {
+      d->applyOverride(assignment);
+      return;
+    }
+  }
+  throw core::ConfigError("", assignment, 0,
+                          "override names a section that none of sim.yaml, messaging.yaml, "
+                          "axes.yaml has");
+}
+
+struct AppSettings {
+  std::string phantom, route, bus, scenario;
+  double frame_rate_hz = 30, physics_rate_hz = 200, force_rate_hz = 100, master_rate_hz = 100;
+  double duration_s = 0;
+  bool publish_master = false;
+
+  static AppSettings fromConfig(const core::ConfigDocument& doc) {
+    const auto s = doc.section("sim");
+    s.checkOnlyKeys({"phantom", "route", "seed", "width_px", "height_px", "frame_rate_hz",
+                     "physics_rate_hz", "force_rate_hz", "duration_s", "bus", "scenario",
+                     "publish_master", "master_rate_hz"});
+    AppSettings a;
+    a.phantom = s.get<std::string>("phantom");
+    a.route = s.get<std::string>("route");
+    a.bus = s.get<std::string>("bus");
+    a.scenario = s.get<std::string>("scenario");
+    // Rates: 1 Hz is a slideshow for debugging; beyond 1 kHz frames exceed any fluoroscope and
+    // force readings any load-cell amplifier we would use.
+    a.frame_rate_hz = s.getInRange("frame_rate_hz", 1.0, 1000.0);
+    a.physics_rate_hz = s.getInRange("physics_rate_hz", 10.0, 10000.0);
+    a.force_rate_hz = s.getInRange("force_rate_hz", 1.0, 10000.0);
+    a.master_rate_hz = s.getInRange("master_rate_hz", 1.0, 10000.0);
+    a.duration_s = s.getInRange("duration_s", 0.0, 24.0 * 3600.0);
+    a.publish_master = s.get<bool>("publish_master");
+    if (a.publish_master && a.scenario == "none")
+      s.fail("publish_master", "is true but sim.scenario is none: there is nothing to publish");
+    return a;
+  }
+};
+
+int64_t periodUs(double hz) { return static_cast<int64_t>(std::llround(1e6 / hz)); }
+
+int run(const Options& o) {
+  core::ConfigDocument sim_doc = core::ConfigDocument::load(o.config);
+  core::ConfigDocument messaging_doc = core::ConfigDocument::load(o.messaging_config);
+  core::ConfigDocument axes_doc = core::ConfigDocument::load(o.axes_config);
+  for (const auto& a : o.overrides) applyOverride(a, sim_doc, messaging_doc, axes_doc);
+  sim_doc.root().checkOnlyKeys({"sim", "wire", "force", "render", "scenarios"});
+  const AppSettings app = AppSettings::fromConfig(sim_doc);
+  const auto mcfg = msg::MessagingConfig::fromConfig(messaging_doc.section("messaging"));
+
+  sim::Simulator simulator(sim::VesselPhantom::load(sim::VesselPhantom::resolvePath(app.phantom)),
+                           sim::SimulatorParams::fromConfig(sim_doc));
+  const sim::Route route = simulator.phantom().route(app.route);
+  spdlog::info("phantom '{}' ({:.0f} mm of vessel), route '{}' {:.0f} mm, frames {}x{} at {} Hz",
+               simulator.phantom().name(), simulator.phantom().totalLength(), route.name,
+               route.centreline_mm.length(), simulator.mapping().width_px,
+               simulator.mapping().height_px, app.frame_rate_hz);
+
+  std::optional<sim::MasterScript> script;
+  if (app.scenario != "none") {
+    script = o.script_file.empty()
+                 ? sim::MasterScript::fromConfig(sim_doc.section("scenarios").section(app.scenario))
+                 : sim::MasterScript::load(o.script_file, app.scenario);
+    spdlog::info("scenario '{}': {} ({} segments, {:.1f} s)", app.scenario, script->description(),
+                 script->segments().size(), script->duration_s());
+  }
+
+  // The slave: virtual drives on a CAN interface, or (bus none) axes that integrate the
+  // scripted master velocities themselves.
+  std::unique_ptr<sim::SimulatedSlave> slave;
+  if (app.bus != "none") {
+    const auto axes_config = endoservo::axes::AxesConfig::fromConfig(axes_doc);
+    try {
+      slave = std::make_unique<sim::SimulatedSlave>(sim::SimulatedSlave::socketCan(app.bus), axes_config);
+    } catch (const endoservo::can::CanUnsupportedError& e) {
+      spdlog::error("cannot host the virtual drives on {}: this kernel has no SocketCAN ({}). Run "
+                    "inside the qemu guest (scripts/vcan-guest.sh), or use --bus none (the "
+                    "scripted master velocities then move the axes directly), or let "
+                    "endoservo-servo --sim host the simulator on its in-process bus.",
+                    app.bus, e.what());
+      return 1;
+    }
+    spdlog::info("virtual drives {} (push-pull) and {} (rotation) on {}", axes_config.push_pull.node_id,
+                 axes_config.rotation.node_id, app.bus);
+  } else {
+    spdlog::info("no CAN bus: the axes follow the scripted master velocities{}",
+                 script ? "" : " (no scenario: nothing moves)");
+  }
+
+  msg::Bus bus(mcfg.lcm_url);
+  spdlog::info("publishing on {}: {}, {}, {}{}", bus.url(), mcfg.channels.frame, mcfg.channels.tip_truth,
+               mcfg.channels.force_reading, app.publish_master ? ", " + mcfg.channels.master_command : "");
+
+  const int64_t physics_us = periodUs(app.physics_rate_hz), frame_us = periodUs(app.frame_rate_hz);
+  const int64_t force_us = periodUs(app.force_rate_hz), master_us = periodUs(app.master_rate_hz);
+  const int64_t start = core::monotonicUtime();
+  const int64_t end = app.duration_s > 0 ? start + static_cast<int64_t>(std::llround(app.duration_s * 1e6)) : INT64_MAX;
+  int64_t next_physics = start, next_frame = start, next_force = start, next_master = start;
+  int64_t last_physics = start;
+  int64_t frame_seq = 0, force_seq = 0, master_seq = 0;
+  int last_segment = -2;
+  sim::AxisPositions direct;  // bus none: integrated scripted velocities
+  cv::Mat image;
+  lcmt::frame_t frame_msg;
+  msg::FrameEncodeOptions enc;  // raw: what the tracker reads without a decode
+  double max_force_n = 0.0;
+  int64_t render_us_total = 0;
+
+  while (!g_stop) {
+    const int64_t now = core::monotonicUtime();
+    if (now >= end) break;
+    const double t_s = (now - start) * 1e-6;
+    const sim::ScriptedCommand cmd = script ? script->at(t_s) : sim::ScriptedCommand{};
+    if (slave && !slave->runnerError().empty())
+      throw sim::SimError("a virtual drive stopped: " + slave->runnerError());
+
+    if (now >= next_physics) {
+      const double dt = std::max(1e-6, (now - last_physics) * 1e-6);
+      last_physics = now;
+      sim::AxisPositions p;
+      if (slave) {
+        p = slave->positions();
+      } else {
+        if (cmd.deadman_pressed && !cmd.estop_pressed) {
+          direct.push_pull_mm += cmd.push_pull_mm_s * dt;
+          direct.rotation_deg += cmd.rotation_deg_s * dt;
+        }
+        p = direct;
+      }
+      const sim::SimState& st = simulator.step(dt, p.push_pull_mm, p.rotation_deg);
+      max_force_n = std::max(max_force_n, std::abs(st.force.true_n));
+      next_physics += physics_us;
+      // Late by less than a period: keep the cadence; by more (a stall): resync, no burst.
+      if (next_physics <= now - physics_us) next_physics = now + physics_us;
+    }
+    if (now >= next_force) {
+      const sim::SimState& st = simulator.state();
+      lcmt::force_reading_t f{};
+      f.utime = core::wallUtime();
+      f.sequence = force_seq++;
+      f.proximal_force_n = st.force.measured_n;
+      f.status = st.force.overrange ? lcmt::force_reading_t::STATUS_OVERRANGE : lcmt::force_reading_t::STATUS_OK;
+      bus.publish(mcfg.channels.force_reading, f);
+      next_force += force_us;
+      if (next_force <= now - force_us) next_force = now + force_us;
+    }
+    if (now >= next_frame) {
+      const int64_t r0 = core::monotonicUtime();
+      const sim::RenderTruth truth = simulator.render(image);
+      render_us_total += core::monotonicUtime() - r0;
+      const int64_t utime = core::wallUtime();
+      const int64_t seq = frame_seq++;
+      msg::encodeFrame(image, utime, seq, "endoservo-sim " + simulator.phantom().name(), enc, frame_msg);
+      bus.publish(mcfg.channels.frame, frame_msg);
+      const sim::SimState& st = simulator.state();
+      lcmt::tip_truth_t tt{};
+      tt.utime = utime;
+      tt.frame_utime = utime;
+      tt.frame_sequence = seq;
+      tt.tip_x_px = truth.tip_px.x();
+      tt.tip_y_px = truth.tip_px.y();
+      tt.visible = truth.tip_visible;
+      tt.tip_x_mm = st.wire.tip_mm.x();
+      tt.tip_y_mm = st.wire.tip_mm.y();
+      tt.tip_heading_deg = truth.tip_heading_deg;
+      tt.inserted_length_mm = st.wire.inserted_mm;
+      tt.tip_rotation_deg = st.wire.rotation_deg;
+      tt.segment_id = st.wire.segment;
+      tt.segment_name = st.wire.aneurysm >= 0
+                            ? simulator.phantom().aneurysms()[static_cast<size_t>(st.wire.aneurysm)].name
+                            : simulator.phantom().segment(st.wire.segment).name;
+      tt.proximal_force_n = st.force.true_n;
+      bus.publish(mcfg.channels.tip_truth, tt);
+      if (seq % static_cast<int64_t>(std::max(1.0, app.frame_rate_hz * 5)) == 0)
+        spdlog::info("t={:.1f} s inserted {:.1f} mm, tip in {} ({}), force {:.3f} N, tip at ({:.1f}, {:.1f}) px",
+                     t_s, st.wire.inserted_mm, tt.segment_name, sim::toString(st.wire.contact),
+                     st.force.true_n, tt.tip_x_px, tt.tip_y_px);
+      next_frame += frame_us;
+      if (next_frame <= now - frame_us) next_frame = now + frame_us;
+    }
+    if (app.publish_master && now >= next_master) {
+      lcmt::master_command_t m{};
+      m.utime = core::wallUtime();
+      m.sequence = master_seq++;
+      m.push_pull_velocity_mm_s = cmd.push_pull_mm_s;
+      m.rotation_velocity_deg_s = cmd.rotation_deg_s;
+      m.deadman_pressed = cmd.deadman_pressed;
+      m.estop_pressed = cmd.estop_pressed;
+      // A segment's mode request goes out once, when the segment starts.
+      m.mode_request = cmd.segment != last_segment ? static_cast<int8_t>(cmd.mode) : 0;
+      if (cmd.segment != last_segment && cmd.mode != sim::ModeRequest::kNoChange)
+        spdlog::info("master: segment {} asks for {}", cmd.segment, sim::toString(cmd.mode));
+      last_segment = cmd.segment;
+      bus.publish(mcfg.channels.master_command, m);
+      next_master += master_us;
+      if (next_master <= now - master_us) next_master = now + master_us;
+    }
+    int64_t next = std::min({next_physics, next_frame, next_force, end});
+    if (app.publish_master) next = std::min(next, next_master);
+    core::sleepUntilMonotonic(next);
+  }
+  if (slave) slave->stop();
+  const sim::SimState& st = simulator.state();
+  spdlog::info("done after {:.1f} s: {} frames (render {:.2f} ms mean), {} force readings, {} master "
+               "commands; inserted {:.1f} mm, tip in '{}' ({}), largest force {:.3f} N",
+               (core::monotonicUtime() - start) * 1e-6, frame_seq,
+               frame_seq ? render_us_total * 1e-3 / frame_seq : 0.0, force_seq, master_seq,
+               st.wire.inserted_mm, simulator.phantom().segment(st.wire.segment).name,
+               sim::toString(st.wire.contact), max_force_n);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"endoservo-sim: simulated phantom, wire, load cell, frames and slave drives"};
+  Options o;
+  std::string bus, scenario, phantom, route, size;
+  double duration = -1;
+  bool publish_master = false;
+  cli.add_option("--config", o.config, "simulator config (default config/sim.yaml)");
+  cli.add_option("--messaging-config", o.messaging_config, "LCM URL and channels (config/messaging.yaml)");
+  cli.add_option("--axes-config", o.axes_config, "drive node ids and mechanics (config/axes.yaml)");
+  cli.add_option("--set", o.overrides, "override a config value: section.key=value (any of the three files)");
+  cli.add_option("--bus", bus, "CAN interface for the virtual drives (vcan0), or none");
+  cli.add_option("--scenario", scenario, "scripted master commands: a scenario of sim.yaml's scenarios");
+  cli.add_option("--script", o.script_file, "a YAML file with scenarios: (instead of sim.yaml's)");
+  cli.add_flag("--publish-master", publish_master, "publish the scenario on the master_command channel");
+  cli.add_option("--phantom", phantom, "phantom file (config/phantoms/NAME or a path)");
+  cli.add_option("--route", route, "route to report: a named route or a branch end");
+  cli.add_option("--size", size, "frame size WIDTHxHEIGHT, e.g. 1024x1024");
+  cli.add_option("--duration", duration, "stop after this many seconds (0 = until SIGINT)");
+  cli.add_option("--log-level", o.log_level, "trace, debug, info, warn, error");
+  CLI11_PARSE(cli, argc, argv);
+
+  if (!bus.empty()) o.overrides.push_back("sim.bus=" + bus);
+  if (!scenario.empty()) o.overrides.push_back("sim.scenario=" + scenario);
+  if (publish_master) o.overrides.push_back("sim.publish_master=true");
+  if (!phantom.empty()) o.overrides.push_back("sim.phantom=" + phantom);
+  if (!route.empty()) o.overrides.push_back("sim.route=" + route);
+  if (duration >= 0) o.overrides.push_back("sim.duration_s=" + std::to_string(duration));
+  if (!size.empty()) {
+    const auto x = size.find('x');
+    if (x == std::string::npos || x == 0 || x + 1 >= size.size()) {
+      std::fprintf(stderr, "--size: expected WIDTHxHEIGHT, got '%s'\n", size.c_str());
+      return 2;
+    }
+    o.overrides.push_back("sim.width_px=" + size.substr(0, x));
+    o.overrides.push_back("sim.height_px=" + size.substr(x + 1));
+  }
+  try {
+    core::setupLogging("endoservo-sim", o.log_level);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "--log-level: %s\n", e.what());
+    return 2;
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
