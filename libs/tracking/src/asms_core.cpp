@@ -87,7 +87,8 @@ void BinMapper::lumaRow(const ImageView& v, int x0, int y, int w, uint8_t* out) 
 }
 
 void BinPlane::fill(const ImageView& v, const BinMapper& mapper, int x0, int y0, int x1,
-                    int y1) {
+                    int y1, bool with_luma) {
+  has_luma_ = false;
   image_width_ = v.width;
   image_height_ = v.height;
   x0_ = std::clamp(x0, 0, v.width);
@@ -101,6 +102,8 @@ void BinPlane::fill(const ImageView& v, const BinMapper& mapper, int x0, int y0,
   const size_t n = static_cast<size_t>(width_) * static_cast<size_t>(height_);
   if (bins_.size() < n) bins_.resize(n);
   mapper.mapRect(v, x0_, y0_, width_, height_, bins_.data());
+  if (!with_luma) return;
+  has_luma_ = true;
   // Integral image of the luminance, for the cell means of the template.
   const size_t iw = static_cast<size_t>(width_) + 1;
   const size_t in = iw * (static_cast<size_t>(height_) + 1);
@@ -121,6 +124,7 @@ void BinPlane::fill(const ImageView& v, const BinMapper& mapper, int x0, int y0,
 }
 
 bool BinPlane::meanLuma(int x0, int y0, int x1, int y1, double& mean) const {
+  if (!has_luma_) return false;
   x0 = std::max(x0, x0_);
   y0 = std::max(y0, y0_);
   x1 = std::min(x1, x0_ + width_);
@@ -155,6 +159,7 @@ void BinPlane::swap(BinPlane& o) noexcept {
   std::swap(image_height_, o.image_height_);
   bins_.swap(o.bins_);
   integral_.swap(o.integral_);
+  std::swap(has_luma_, o.has_luma_);
 }
 
 void templateGrid(double box_w, double box_h, int& cols, int& rows) {
@@ -179,7 +184,7 @@ bool sampleTemplate(const BinPlane& plane, double cx, double cy, double w, doubl
       const int x1 = std::max(x0 + 1, static_cast<int>(std::lround(left + (i + 1) * cw)));
       if (x0 < plane.x0() || y0 < plane.y0() || x1 > plane.x1() || y1 > plane.y1()) return false;
       double m = 0.0;
-      plane.meanLuma(x0, y0, x1, y1, m);
+      if (!plane.meanLuma(x0, y0, x1, y1, m)) return false;
       out[k] = m;
       sum += m;
     }

@@ -25,8 +25,10 @@ constexpr double kRestartGain = 0.05;
 // Search region around the kernel (px), beyond the kernel's own extent: covers the motion of
 // a few px per frame without refilling the bin plane.
 constexpr int kRegionSlackPx = 8;
-// Displacements shorter than this (px) are not worth a second, predicted start.
+// Displacements shorter than kMinPredictionPx, or than this share of the kernel's shorter
+// semi-axis, are not worth a second, predicted start.
 constexpr double kMinPredictionPx = 1.0;
+constexpr double kPredictionShare = 0.25;
 // Moves per step size of the template hill-climb (bounds its cost: 8 correlations a move).
 constexpr int kRefineMoves = 3;
 // The template hill-climb runs only where the template matches at least this well (below it
@@ -117,6 +119,9 @@ struct AsmsTracker::Impl {
     double combined = 0;     // similarity + template_weight * correlation: ranks candidates
   };
 
+  /// The template needs the luminance integral image; without it the planes skip building it.
+  bool usesTemplate() const { return params.template_weight > 0.0 || params.template_refine; }
+
   asms::Ellipse kernelAt(double x, double y, double scale) const {
     const double k = params.kernel_scale;
     return {x, y, std::max(k * scale * a0, params.min_kernel_semi_axis_px),
@@ -135,7 +140,7 @@ struct AsmsTracker::Impl {
     const int y0 = static_cast<int>(std::floor(y - hy)), y1 = static_cast<int>(std::ceil(y + hy));
     if (pl.covers(x0, y0, x1, y1) && pl.imageWidth() == frame.width) return;
     const int r = static_cast<int>(std::ceil(reach)) + kRegionSlackPx;
-    pl.fill(frame, mapper, x0 - r, y0 - r, x1 + r, y1 + r);
+    pl.fill(frame, mapper, x0 - r, y0 - r, x1 + r, y1 + r, usesTemplate());
   }
 
   /// Steps 1-4 of section III.C from (x, y) at scale `s_start`: returns the mode and the scale
@@ -598,7 +603,7 @@ void AsmsTracker::init(const ImageView& frame, const Box& box) {
   asms::templateGrid(m.templateW(1.0), m.templateH(1.0), m.tmpl_cols, m.tmpl_rows);
   m.tmpl.clear();
   m.reference_score = -10.0;
-  if (!m.sampleAt(m.plane, &frame, m.cx, m.cy, 1.0, m.tmpl)) {
+  if (!m.usesTemplate() || !m.sampleAt(m.plane, &frame, m.cx, m.cy, 1.0, m.tmpl)) {
     m.tmpl.clear();  // box touches the border: rank by the histogram alone
   }
   m.detectTip(frame, box.width, box.height);
@@ -642,8 +647,12 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   std::array<std::array<double, 2>, 2> first{{{cx, cy}, {cx + vx, cy + vy}}};
   // In tip mode the walk along the wire follows pushes, and a restart would land on any piece
   // of wire (every piece scores like the tip): neither prediction nor restarts there.
-  const bool predict =
-      params.motion_prediction && !tip_mode && std::hypot(vx, vy) >= kMinPredictionPx;
+  // A displacement well inside the kernel is within the plain start's basin: a second start
+  // only costs time there.
+  const asms::Ellipse k0 = kernelAt(cx, cy, s_prev);
+  const bool predict = params.motion_prediction && !tip_mode &&
+                       std::hypot(vx, vy) >= std::max(kMinPredictionPx,
+                                                      kPredictionShare * std::min(k0.a, k0.b));
   // One bin plane for both starts, so they do not refill it in turn.
   ensureRegion(plane, frame, cx, cy, s_prev, predict ? std::max(std::abs(vx), std::abs(vy)) : 0.0);
   bestOf(frame, first, predict ? 2 : 1, s_prev, best, best_score, kRestartGain, 0.0);

@@ -60,8 +60,10 @@ class BinMapper {
 class BinPlane {
  public:
   /// Maps [x0, x1) x [y0, y1), clipped to the image; reuses its buffer (no allocation once
-  /// it has grown to the largest region seen).
-  void fill(const ImageView& v, const BinMapper& mapper, int x0, int y0, int x1, int y1);
+  /// it has grown to the largest region seen). With `with_luma` it also builds the integral
+  /// image of the luminance (for meanLuma and the template).
+  void fill(const ImageView& v, const BinMapper& mapper, int x0, int y0, int x1, int y1,
+            bool with_luma = true);
   /// True when [x0, x1) x [y0, y1), clipped to the image, lies inside the mapped rectangle.
   bool covers(int x0, int y0, int x1, int y1) const;
   int x0() const { return x0_; }
@@ -74,7 +76,8 @@ class BinPlane {
     return bins_.data() + static_cast<size_t>(y - y0_) * static_cast<size_t>(width_) - x0_;
   }
   /// Mean luminance of the pixels of [x0, x1) x [y0, y1) (clipped to the plane) from the
-  /// plane's integral image; false when nothing of it is in the plane.
+  /// plane's integral image; false when nothing of it is in the plane or the plane was filled
+  /// without luminance.
   bool meanLuma(int x0, int y0, int x1, int y1, double& mean) const;
   void swap(BinPlane& other) noexcept;
   /// Forgets the mapped rectangle (a new frame arrived): covers() is false until fill().
@@ -86,6 +89,7 @@ class BinPlane {
   std::vector<uint16_t> bins_;
   std::vector<uint32_t> integral_;  ///< (width+1) x (height+1) sums of luminance
   std::vector<uint8_t> luma_row_;
+  bool has_luma_ = false;
 };
 
 /// A coarse grey template of the target (not in the paper: histograms ignore where the grey
