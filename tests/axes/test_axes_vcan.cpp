@@ -2,7 +2,7 @@
 // registered with endoservo_add_vcan_test): the drives in a separate endoservo-vdrive process,
 // candump as an independent peer recording the bus. The master's own scenarios on vcan (profile,
 // heartbeat lost, EMCY, error frames, garbage) are in tests/realbus; these are the tool's: every
-// subcommand end to end, and a tool killed mid-jog leaving the drives to stop by themselves.
+// subcommand (list, clamp, jog; state is what each prints) end to end, and a tool killed mid-jog leaving the drives to stop by themselves.
 // Timing is relaxed through --set (the guest is emulated); bounded waits only bound a failure.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -41,12 +41,13 @@ constexpr double kCountsPerMm = 1600.0;  // config/axes.yaml: 200 x 16 / 2 mm
 /// Bounds on waits for something that must happen; only reached when it does not.
 constexpr int kBoundMs = 15000;
 
-/// The default config with the timing of an emulated guest on a loaded host: 100 ms heartbeats,
-/// lost after 5 (500 ms); TPDOs every 50 ms, lost after 10.
+/// The default config with the timing of an emulated guest on a loaded host (one emulated CPU
+/// shared by the drives, the tool and candump): 100 ms heartbeats, lost after 10 (1 s); TPDOs
+/// every 50 ms, lost after 20.
 const std::vector<std::string> kGuestTiming = {
     "canopen.terminal_heartbeat_period_ms=100", "canopen.drive_heartbeat_period_ms=100",
-    "canopen.heartbeat_missed_periods=5",       "canopen.tpdo_event_timer_ms=50",
-    "canopen.tpdo_missed_periods=10",           "canopen.sdo_timeout_ms=1000",
+    "canopen.heartbeat_missed_periods=10",      "canopen.tpdo_event_timer_ms=50",
+    "canopen.tpdo_missed_periods=20",           "canopen.sdo_timeout_ms=1000",
     "canopen.state_timeout_ms=5000",            "canopen.boot_timeout_ms=10000"};
 
 std::string readFile(const std::string& path) {
@@ -196,8 +197,9 @@ TEST_F(AxesOnVcan, ToolListsJogsAndClamps) {
   EXPECT_NE(tool({"clamp", "close"}, "clamp-close").find("clamp     closed"), std::string::npos);
   const std::string jog =
       tool({"jog", "--axis", "push_pull", "--velocity", "2", "--time", "1"}, "jog");
-  EXPECT_NE(tool({"clamp", "open"}, "clamp-open").find("clamp     open"), std::string::npos);
-  EXPECT_NE(tool({"state"}, "state").find("push_pull disabled"), std::string::npos);
+  const std::string open = tool({"clamp", "open"}, "clamp-open");
+  EXPECT_NE(open.find("clamp     open"), std::string::npos) << open;
+  EXPECT_NE(open.find("push_pull disabled"), std::string::npos) << "the state it printed";
 
   // The position the tool printed after the jog is the drive's own, and about 2 mm/s x 1 s.
   std::smatch m;
@@ -246,7 +248,7 @@ TEST_F(AxesOnVcan, KilledTerminalStopsTheDrivesByTheirHeartbeatConsumer) {
   }
   ASSERT_TRUE(moving) << terminal.output();
   terminal.stop(SIGKILL);
-  // The drives' consumer (500 ms) fires: each sends EMCY 0x8130 (heartbeat error) and stops.
+  // The drives' consumer (1 s) fires: each sends EMCY 0x8130 (heartbeat error) and stops.
   auto emcySeen = [&](const std::string& id) {
     return readFile(dir_ + "/candump.log").find(id + "#3081") != std::string::npos;
   };
