@@ -20,3 +20,7 @@ target_link_libraries(test_sim_app PRIVATE endoservo::messaging endoservo::core 
 target_compile_definitions(test_sim_app PRIVATE ENDOSERVO_SIM_APP="$<TARGET_FILE:endoservo-sim>")
 add_dependencies(test_sim_app endoservo-sim)
 gtest_discover_tests(test_sim_app DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Render and physics-step times (Google Benchmark; not a ctest test).
+add_executable(bench_sim bench_sim.cpp)
+target_link_libraries(bench_sim PRIVATE endoservo::sim benchmark::benchmark endoservo::warnings)

@@ -72,6 +72,28 @@ void warpScaleTranslate(const cv::Mat& src, cv::Mat& dst, double s, double tx, d
     wx[static_cast<std::size_t>(x)] = static_cast<int>(std::lround((sx - i) * kOne));
   }
   std::vector<int> row(static_cast<std::size_t>(w * ch + ch));
+  if (ch == 1) {
+    // Grey: the common case, with the inner loops free of the channel loop.
+    std::vector<uint16_t> r16(static_cast<std::size_t>(w + 1));
+    for (int y = 0; y < h; ++y) {
+      const double sy = std::clamp((y + 0.5 - ty) / s - 0.5, 0.0, h - 1.0);
+      const int j = std::min(static_cast<int>(sy), h - 2 < 0 ? 0 : h - 2);
+      const int fy = static_cast<int>(std::lround((sy - j) * kOne));
+      const uint8_t* r0 = src.ptr<uint8_t>(j);
+      const uint8_t* r1 = src.ptr<uint8_t>(std::min(j + 1, h - 1));
+      for (int i = 0; i < w; ++i)
+        r16[static_cast<std::size_t>(i)] = static_cast<uint16_t>(r0[i] * (kOne - fy) + r1[i] * fy);
+      r16[static_cast<std::size_t>(w)] = r16[static_cast<std::size_t>(w - 1)];
+      uint8_t* out = dst.ptr<uint8_t>(y);
+      const uint16_t* rr = r16.data();
+      for (int x = 0; x < w; ++x) {
+        const int base = x0[static_cast<std::size_t>(x)], fx = wx[static_cast<std::size_t>(x)];
+        out[x] = static_cast<uint8_t>((rr[base] * (kOne - fx) + rr[base + 1] * fx + (1 << (2 * kFracBits - 1))) >>
+                                      (2 * kFracBits));
+      }
+    }
+    return;
+  }
   for (int y = 0; y < h; ++y) {
     const double sy = std::clamp((y + 0.5 - ty) / s - 0.5, 0.0, h - 1.0);
     const int j = std::min(static_cast<int>(sy), h - 2 < 0 ? 0 : h - 2);

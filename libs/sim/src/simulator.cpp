@@ -54,7 +54,9 @@ const SimState& Simulator::step(double dt_s, double push_pull_mm, double rotatio
 }
 
 RenderTruth Simulator::render(cv::Mat& out) {
-  const WireShape shape = wire_->shape(0.5 * renderer_->mapping().mm_per_px);
+  // The body every 2 px (its curvature is smooth at that scale; each drawn segment costs a
+  // thick antialiased line), the J tip at its own finer sampling.
+  const WireShape shape = wire_->shape(2.0 * renderer_->mapping().mm_per_px);
   return renderer_->render(shape, state_.time_s, tip_velocity_px_s_, out);
 }
 

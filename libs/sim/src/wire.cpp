@@ -182,7 +182,7 @@ const WireState& Wire::update(double push_pull_mm, double rotation_deg) {
     turning += p.line->turningUpTo(local_end) - p.line->turningUpTo(p.begin);
   }
   state_.turning_rad = turning;
-  const WireShape s = shape(params_.tip_length_mm / kTipSamples);
+  const WireShape s = shape(params_.tip_length_mm / kTipSamples, false);  // the tip is enough
   state_.tip_mm = s.tip_mm.back();
   const Vec2 d = s.tip_mm.back() - s.tip_mm[s.tip_mm.size() - 2];
   Vec2 t;
@@ -241,13 +241,16 @@ Vec2 Wire::bodyPoint(double path_s, double extra_lateral_mm, Vec2* tangent) cons
   return point;
 }
 
-WireShape Wire::shape(double step_mm) const {
+WireShape Wire::shape(double step_mm) const { return shape(step_mm, true); }
+
+WireShape Wire::shape(double step_mm, bool with_body) const {
   if (!(step_mm > 0)) throw SimError("wire shape: step must be > 0");
   WireShape out;
   const double tip = state_.tip_arc_mm;
   const double tip_len = std::min(params_.tip_length_mm, tip);
   const double base = tip - tip_len;
-  for (double s = 0.0; s < base; s += step_mm) out.body_mm.push_back(bodyPoint(s, 0.0, nullptr));
+  if (with_body)
+    for (double s = 0.0; s < base; s += step_mm) out.body_mm.push_back(bodyPoint(s, 0.0, nullptr));
   out.body_mm.push_back(bodyPoint(base, 0.0, nullptr));
   // The J tip: a circular arc of length tip_length bent by tip_bend in the plane of the bend;
   // its image is the lateral deviation scaled by cos(rotation) (the out-of-plane part is

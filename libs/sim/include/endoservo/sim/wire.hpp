@@ -95,6 +95,7 @@ class Wire {
     int aneurysm = -1;
     double pathEnd() const { return offset + end - begin; }
   };
+  WireShape shape(double step_mm, bool with_body) const;
   const Piece& pieceAt(double path_s, double* local_s) const;
   double lateralOffset(const Piece& piece, double local_s, double path_s) const;
   Vec2 bodyPoint(double path_s, double extra_lateral_mm, Vec2* tangent) const;
