@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -332,6 +333,23 @@ TEST(AxesOnVirtualDrives, ADriveLeavingOperationByItselfIsAFaultNotReEnabled) {
   rig.axes().resetFaults();
   rig.axes().enable();
   EXPECT_EQ(rig.axes().poll().push_pull.status, ax::AxisStatus::kEnabled);
+}
+
+TEST(AxesOnVirtualDrives, ARebootedDriveIsAFaultAndIsConfiguredAgainOnReset) {
+  Rig rig;
+  rig.axes().enable();
+  // Another node resets the rotation drive: it boots with its factory settings.
+  rig.spy().send(co::encodeNmt(co::NmtCommand::kResetNode, 2), std::chrono::microseconds(0));
+  ASSERT_TRUE(rig.runUntil(
+      [&] { return rig.axes().state().rotation.status == ax::AxisStatus::kFault; }, 3000));
+  EXPECT_NE(rig.axes().state().rotation.fault_text.find("rebooted"), std::string::npos)
+      << rig.axes().state().rotation.fault_text;
+  EXPECT_NE(rig.rot().readObject(0x6060, 0), std::optional<uint32_t>(3u));  // setup lost
+  rig.axes().resetFaults();  // configures node 2 again and starts it
+  EXPECT_EQ(rig.rot().readObject(0x6060, 0), std::optional<uint32_t>(3u));
+  EXPECT_EQ(rig.rot().status().nmt_state, co::NmtState::kOperational);
+  rig.axes().enable();
+  EXPECT_EQ(rig.axes().poll().rotation.status, ax::AxisStatus::kEnabled);
 }
 
 TEST(AxesOnVirtualDrives, BusErrorFrameIsABusFaultAndStopsBoth) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "endoservo/canopen/objects.hpp"
 #include "endoservo/core/clock.hpp"
