@@ -103,28 +103,20 @@ int main(int argc, char** argv) {
     spdlog::error("--node: each node id may appear once");
     return 2;
   }
+  // An action for a node this process does not run would silently do nothing: refuse it.
+  auto checkedNode = [&distinct](vdrive::FaultAction a, const char* option) {
+    if (a.node != 0 && !distinct.count(a.node))
+      throw vdrive::VdriveError(std::string(option) + " '" + a.text + "': node " +
+                                std::to_string(a.node) + " is not one of the --node ids");
+    return a;
+  };
   vdrive::FaultSchedule schedule;
-  try {
-    for (const auto& text : fault_texts) {
-      vdrive::FaultAction a = vdrive::parseFaultAction(text);
-      if (a.node != 0 && !distinct.count(a.node))
-        throw vdrive::VdriveError("fault action '" + text + "': node " + std::to_string(a.node) +
-                                  " is not one of the --node ids");
-      schedule.add(std::move(a));
-    }
-  } catch (const vdrive::VdriveError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  }
   std::vector<vdrive::FaultAction> on_signal;
   try {
-    for (const auto& text : signal_texts) {
-      vdrive::FaultAction a = vdrive::parseUntimedFaultAction(text);
-      if (a.node != 0 && !distinct.count(a.node))
-        throw vdrive::VdriveError("--on-sigusr1 '" + text + "': node " + std::to_string(a.node) +
-                                  " is not one of the --node ids");
-      on_signal.push_back(std::move(a));
-    }
+    for (const auto& text : fault_texts)
+      schedule.add(checkedNode(vdrive::parseFaultAction(text), "--fault"));
+    for (const auto& text : signal_texts)
+      on_signal.push_back(checkedNode(vdrive::parseUntimedFaultAction(text), "--on-sigusr1"));
   } catch (const vdrive::VdriveError& e) {
     spdlog::error("{}", e.what());
     return 2;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -116,11 +117,18 @@ class RealBus : public ::testing::Test {
              << "): the real-bus tests run inside the vcan guest: ctest -L vcan";
     }
     // candump records everything, error frames included; line-buffered so the test can read
-    // the log while it runs.
+    // the log while it runs. The log lives in the guest's own tmpfs: a write per frame over
+    // the 9p share is slow enough on a loaded host for candump's socket to overflow (and lose
+    // the very frames the test looks for); a large receive buffer covers the rest. It is copied
+    // into realbus-out/ at the end for whoever reads a failure.
+    local_dir_ = "/tmp/endoservo-realbus-" + std::to_string(::getpid()) + "-" + info->name();
+    ::mkdir(local_dir_.c_str(), 0755);
+    candump_path_ = local_dir_ + "/candump.log";
+    std::remove(candump_path_.c_str());
     candump_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{"stdbuf", "-oL", "candump", "-L",
+        std::vector<std::string>{"stdbuf", "-oL", "candump", "-L", "-r", "4194304",
                                  std::string(kBus) + ",0:0,#FFFFFFFF"},
-        dir_ + "/candump.log");
+        candump_path_);
     const bool recording = waitForFrames([](const std::vector<LoggedFrame>& log) {
       return !withId(log, kMarkerId).empty();
     }, [&] { bus_->send(can::makeFrame(kMarkerId, {0xCA, 0xFE}), 10ms); });
@@ -135,6 +143,8 @@ class RealBus : public ::testing::Test {
     for (auto* p : {&terminal_, &node1_, &node2_})
       if (*p) (*p)->stop(SIGTERM, 5000ms);
     if (candump_) candump_->stop(SIGINT, 3000ms);
+    std::ifstream in(candump_path_, std::ios::binary);
+    std::ofstream(dir_ + "/candump.log", std::ios::binary) << in.rdbuf();
   }
 
   /// Both drives, node 1 (push-pull) and 2 (rotation), each in its own process.
@@ -170,10 +180,10 @@ class RealBus : public ::testing::Test {
   /// Stops candump and returns everything it recorded.
   std::vector<LoggedFrame> stopCandump() {
     candump_->stop(SIGINT, 3000ms);
-    return readCandumpLog(dir_ + "/candump.log");
+    return readCandumpLog(candump_path_);
   }
 
-  std::vector<LoggedFrame> framesSoFar() { return readCandumpLog(dir_ + "/candump.log"); }
+  std::vector<LoggedFrame> framesSoFar() { return readCandumpLog(candump_path_); }
 
   bool waitForFrames(const std::function<bool(const std::vector<LoggedFrame>&)>& done,
                      const std::function<void()>& each_round = {}) {
@@ -188,7 +198,9 @@ class RealBus : public ::testing::Test {
 
   std::string statusPath(int node) const { return dir_ + "/node" + std::to_string(node) + ".status"; }
 
-  std::string dir_;
+  std::string dir_;        // on the build tree (shared with the host): logs, status files
+  std::string local_dir_;  // in the guest's tmpfs: candump's log
+  std::string candump_path_;
   std::unique_ptr<can::SocketCanBus> bus_;  // the test's own node: markers, error frames
   std::unique_ptr<ChildProcess> candump_;
   std::unique_ptr<ChildProcess> node1_;
@@ -283,15 +295,17 @@ TEST_F(RealBus, VelocityProfileReadBackAndTheFramesCandumpSaw) {
   };
   const double drive_period = t.config.master.drive_heartbeat_period_ms;
   const double terminal_period = t.config.master.terminal_heartbeat_period_ms;
+  // Never faster than configured; slower only by what a loaded emulated CPU delays (the
+  // liveness limits of these scenarios allow 8 periods).
   for (uint32_t id : {0x701u, 0x702u}) {
     const double p = meanPeriodMs(id, 0x05);
     EXPECT_GT(p, 0.8 * drive_period) << std::hex << id;
-    EXPECT_LT(p, 1.25 * drive_period) << std::hex << id;
+    EXPECT_LT(p, 2.0 * drive_period) << std::hex << id;
     std::printf("heartbeat 0x%03X: mean period %.1f ms (configured %.0f)\n", id, p, drive_period);
   }
   const double tp = meanPeriodMs(0x700u + t.config.master.terminal_node, 0x05);
   EXPECT_GT(tp, 0.8 * terminal_period);
-  EXPECT_LT(tp, 1.25 * terminal_period);
+  EXPECT_LT(tp, 2.0 * terminal_period);
   std::printf("terminal heartbeat: mean period %.1f ms (configured %.0f)\n", tp, terminal_period);
 }
 
@@ -305,9 +319,10 @@ TEST_F(RealBus, DriveHeartbeatLostFaultsTheAxisAndQuickStopsTheOther) {
     return s.rotation.status == AxisStatus::kLost;
   }, kStateLimit));
   const int64_t lost_seen_utime = core::wallUtime();
-  ASSERT_TRUE(t.loop.pollUntil([](const axes::SlaveState& s) {
+  EXPECT_TRUE(t.loop.pollUntil([](const axes::SlaveState& s) {
     return s.push_pull.status == AxisStatus::kQuickStop && s.push_pull.velocity == 0.0;
-  }, kStateLimit)) << "push-pull not quick-stopped";
+  }, kStateLimit)) << "the master does not see push-pull quick-stopped: "
+                   << axes::toString(t.axes.poll().push_pull.status);
   const auto [d1, d2] = stopDrives();
   EXPECT_EQ(d1.get("state"), "quick stop active") << d1.line;
   EXPECT_EQ(d1.number("velocity_inc_s"), 0.0) << d1.line;
