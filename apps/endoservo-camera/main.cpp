@@ -147,12 +147,18 @@ int run(const Options& o) {
   if (o.publish_truth && !synthetic)
     throw std::invalid_argument("--publish-truth needs --synthetic");
 
+  std::optional<endoservo::tracking::Box> init_box;  // checked before anything is published
+  if (o.tracker_init == "truth")
+    init_box = synthetic->truthAt(0);
+  else if (!o.tracker_init.empty())
+    init_box = ev::parseBoxLine(o.tracker_init, ev::BoxOrigin::kZeroBased, "--tracker-init", 1);
+
   msg::Bus bus(mcfg.lcm_url);
   spdlog::info("publishing {} on {} ('{}') at {} fps, {} {}", source_name, mcfg.channels.frame,
                bus.url(), rate_fps, colour, enc.encoding == msg::FrameEncoding::kRaw ? "raw" : "jpeg");
 
   const auto period_us = static_cast<int64_t>(1e6 / rate_fps);
-  const int64_t start = endoservo::core::monotonicUtime();
+  int64_t start = 0;  // the first frame's publish time: the schedule starts there
   endoservo::core::RateLimitedCounter late_reports;
   cv::Mat image, converted;
   endoservo_lcm::frame_t frame;
@@ -174,8 +180,9 @@ int run(const Options& o) {
     }
     // Real-time pacing: frame i leaves at start + i * period (no drift); a frame that is late
     // (slow disk, slow decode) goes at once and is counted.
-    const int64_t deadline = start + sequence * period_us;
     const int64_t now = endoservo::core::monotonicUtime();
+    if (sequence == 0) start = now;
+    const int64_t deadline = start + sequence * period_us;
     if (now > deadline + period_us) {
       ++late;
       if (const uint64_t n = late_reports.countAndCheck(now))
@@ -201,20 +208,10 @@ int run(const Options& o) {
         t.segment_name = "synthetic target centre";
         bus.publish(mcfg.channels.tip_truth, t);
       }
-      if (sequence == 0 && o.tracker_init == "truth") {
-        endoservo_lcm::tracker_init_t init{};
-        init.utime = endoservo::core::wallUtime();
-        init.frame_utime = utime;
-        init.frame_sequence = 0;
-        init.box_left_px = truth.left();
-        init.box_top_px = truth.top();
-        init.box_width_px = truth.width;
-        init.box_height_px = truth.height;
-        bus.publish(mcfg.channels.tracker_init, init);
-      }
     }
-    if (sequence == 0 && !o.tracker_init.empty() && o.tracker_init != "truth") {
-      const auto box = ev::parseBoxLine(o.tracker_init, ev::BoxOrigin::kZeroBased, "--tracker-init", 1);
+    if (sequence == 0 && init_box) {
+      // The operator's box on the first frame, as the display would send it.
+      const endoservo::tracking::Box& box = *init_box;
       endoservo_lcm::tracker_init_t init{};
       init.utime = endoservo::core::wallUtime();
       init.frame_utime = utime;

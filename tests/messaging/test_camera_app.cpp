@@ -1,0 +1,98 @@
+// endoservo-camera end to end, deterministic: it publishes a folder of PNG images into a log
+// file (LCM's file:// provider), and the log holds every image, in order, pixel for pixel,
+// with its sequence number; JPEG encoding stays close; a bad option value is refused.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "endoservo/messaging/bus.hpp"
+#include "endoservo/messaging/frame_codec.hpp"
+
+#ifndef ENDOSERVO_CAMERA_APP
+#error "ENDOSERVO_CAMERA_APP (path of endoservo-camera) must be defined by CMake"
+#endif
+
+namespace endoservo::messaging {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CameraApp : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) / ("camera_app_" + std::to_string(::getpid()));
+    fs::create_directories(dir_ / "img");
+    for (int i = 0; i < 6; ++i) {
+      cv::Mat m(48, 64, CV_8UC1);
+      cv::randu(m, 0, 256);
+      images_.push_back(m);
+      char name[32];
+      std::snprintf(name, sizeof name, "%04d.png", i + 1);
+      ASSERT_TRUE(cv::imwrite((dir_ / "img" / name).string(), m));
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  int runCamera(const std::string& extra) {
+    const std::string cmd = std::string(ENDOSERVO_CAMERA_APP) + " --images " + dir_.string() +
+                            " --set messaging.lcm_url=file://" + log().string() +
+                            "?mode=w --set camera.rate_fps=200 --log-level warn " + extra;
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::vector<endoservo_lcm::frame_t> readLog() {
+    Bus bus("file://" + log().string() + "?speed=0");
+    std::vector<endoservo_lcm::frame_t> frames;
+    bus.subscribe<endoservo_lcm::frame_t>(
+        "FRAME", [&](const endoservo_lcm::frame_t& f, const ReceiveInfo&) { frames.push_back(f); });
+    while (bus.handle(2000) == Bus::HandleResult::kHandled) {
+    }
+    return frames;
+  }
+  fs::path log() const { return dir_ / "frames.lcmlog"; }
+
+  fs::path dir_;
+  std::vector<cv::Mat> images_;
+};
+
+TEST_F(CameraApp, PublishesEveryImageInOrderPixelForPixel) {
+  ASSERT_EQ(runCamera(""), 0);
+  const auto frames = readLog();
+  ASSERT_EQ(frames.size(), images_.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].sequence, static_cast<int64_t>(i));
+    EXPECT_EQ(frames[i].encoding, endoservo_lcm::frame_t::ENCODING_RAW);
+    EXPECT_EQ(cv::norm(decodeFrame(frames[i]).mat(), images_[i], cv::NORM_INF), 0.0) << i;
+    if (i > 0) {
+      EXPECT_GE(frames[i].utime, frames[i - 1].utime);
+    }
+  }
+}
+
+TEST_F(CameraApp, CountAndJpegEncodingAreApplied) {
+  ASSERT_EQ(runCamera("--count 3 --set camera.encoding=jpeg --set camera.jpeg_quality=95"), 0);
+  const auto frames = readLog();
+  ASSERT_EQ(frames.size(), 3u);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].encoding, endoservo_lcm::frame_t::ENCODING_JPEG);
+    const cv::Mat d = decodeFrame(frames[i]).mat();
+    ASSERT_EQ(d.size(), images_[i].size());
+    // Random noise is JPEG's worst case; at quality 95 the mean error stays a few grey levels.
+    EXPECT_LT(cv::norm(d, images_[i], cv::NORM_L1) / static_cast<double>(d.total()), 12.0);
+  }
+}
+
+TEST_F(CameraApp, MisspeltEncodingIsAnError) {
+  EXPECT_EQ(runCamera("--set camera.encoding=jpg"), 1);
+}
+
+}  // namespace
+}  // namespace endoservo::messaging
