@@ -80,3 +80,11 @@ TEST(Config, SyntaxErrorHasLine) {
 TEST(Config, MissingFile) {
   EXPECT_THROW(ConfigDocument::load("/nonexistent/endoservo.yaml"), ConfigError);
 }
+
+TEST(Config, CopiesAreIndependent) {
+  auto doc = ConfigDocument::parse(kText, "t.yaml");
+  ConfigDocument copy = doc;
+  copy.applyOverride("tracker.epsilon=0.5");
+  EXPECT_DOUBLE_EQ(doc.section("tracker").get<double>("epsilon"), 0.1);
+  EXPECT_DOUBLE_EQ(copy.section("tracker").get<double>("epsilon"), 0.5);
+}

@@ -85,6 +85,19 @@ class ConfigDocument {
   /// document, so a misspelt override is an error rather than an ignored setting.
   void applyOverride(const std::string& assignment);
 
+  // yaml-cpp nodes are shared references: copies clone the tree so that an override applied to
+  // one copy never shows up in another.
+  ConfigDocument(const ConfigDocument& other) : root_(YAML::Clone(other.root_)), file_(other.file_) {}
+  ConfigDocument& operator=(const ConfigDocument& other) {
+    if (this != &other) {
+      root_ = YAML::Clone(other.root_);
+      file_ = other.file_;
+    }
+    return *this;
+  }
+  ConfigDocument(ConfigDocument&&) = default;
+  ConfigDocument& operator=(ConfigDocument&&) = default;
+
   ConfigNode root() const { return ConfigNode(root_, file_, ""); }
   ConfigNode section(const std::string& key) const { return root().section(key); }
   const std::string& file() const { return file_; }
