@@ -9,6 +9,7 @@
 //
 //   bench_tracking [--benchmark_repetitions=N] [--benchmark_filter=asms] ...
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -145,6 +146,7 @@ const char* const kTrackers[] = {"asms", "kcf", "csrt"};
 // every benchmark kept for the summary table.
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
+  explicit CollectingReporter(OutputOptions options) : ConsoleReporter(options) {}
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const auto& run : runs) {
@@ -241,7 +243,10 @@ int main(int argc, char** argv) {
   int cargc = static_cast<int>(cargs.size());
   benchmark::Initialize(&cargc, cargs.data());
   if (benchmark::ReportUnrecognizedArguments(cargc, cargs.data())) return 1;
-  CollectingReporter reporter;
+  // Colours only on a terminal (a custom reporter does not follow --benchmark_color).
+  const bool terminal = ::isatty(STDOUT_FILENO) == 1;
+  CollectingReporter reporter(terminal ? benchmark::ConsoleReporter::OO_ColorTabular
+                                       : benchmark::ConsoleReporter::OO_Tabular);
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
   printSummary(reporter);
