@@ -21,6 +21,7 @@ tracker:
 
   # ---- robustness additions (not in the paper; set to the neutral value to get the paper) ----
   background_weighting: true      # Vojir's background-ratio weights (target like background)
+  background_share: 1.0           # share of those weights; the rest is the paper's Eq. 14
   background_margin: 0.5          # background ring = box grown by this share of its size per side
   background_update_rate: 0.05    # background histogram update per confident frame (0 = fixed)
   kernel_scale: 1.3               # kernel semi-axes relative to the target's (1 = the paper)

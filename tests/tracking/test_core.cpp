@@ -146,6 +146,10 @@ TEST(Weights, Eq14AndBackgroundRatio) {
   binWeights(p, q, &b, w);
   EXPECT_NEAR(w[0], 1.46410162, 1e-7);
   EXPECT_DOUBLE_EQ(w[1], 0.0);
+  // Half and half: w0 = 0.5 * 1.46410 + 0.5 * 1.41421, w1 = 0.5 * 0 + 0.5 * 0.81650.
+  binWeights(p, q, &b, w, 0.5);
+  EXPECT_NEAR(w[0], 0.5 * 1.46410162 + 0.5 * 1.41421356, 1e-7);
+  EXPECT_NEAR(w[1], 0.5 * 0.81649658, 1e-8);
 }
 
 // 5x5 plane; kernel centre (2.5, 2.5), a = b = 1.6 (a^2 = 2.56): the 3x3 block around the centre

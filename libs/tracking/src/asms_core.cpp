@@ -377,7 +377,7 @@ double bhattacharyya(const Histogram& p, const Histogram& q) {
 }
 
 void binWeights(const Histogram& p, const Histogram& q, const Histogram* background,
-                std::vector<double>& w) {
+                std::vector<double>& w, double background_share) {
   if (background == nullptr) {
     for (int u : p.touched()) {
       const double pu = p[u];
@@ -397,7 +397,8 @@ void binWeights(const Histogram& p, const Histogram& q, const Histogram* backgro
     }
     const double wq = std::sqrt(q[u] / pu) * inv_q;
     const double wb = std::sqrt((*background)[u] / pu) * inv_b;
-    w[static_cast<size_t>(u)] = std::max(0.0, wq - wb);
+    w[static_cast<size_t>(u)] = background_share * std::max(0.0, wq - wb) +
+                                (1.0 - background_share) * std::sqrt(q[u] / pu);
   }
 }
 

@@ -110,11 +110,7 @@ struct AsmsTracker::Impl {
   };
   struct Score {
     double similarity = 0;  // rho(p_target, q)
-    double rho_background = 0;
-    /// What candidates are ranked by: how much better the model explains the target ellipse
-    /// than the background does. A plain similarity ranks a background patch whose grey levels
-    /// resemble the target as high as the target itself.
-    double discrimination() const { return similarity - rho_background; }
+    double rho_background = 0;  // rho(p_target, background): re-acquisition must beat it
     double correlation = 0;  // template NCC
     double combined = 0;     // similarity + template_weight * correlation: ranks candidates
   };
@@ -154,7 +150,7 @@ struct AsmsTracker::Impl {
       if (frame != nullptr) ensureRegion(pl, *frame, c.cx, c.cy, scale, 0.0);
       const asms::Ellipse e = kernelAt(c.cx, c.cy, scale);
       if (asms::kernelHistogram(pl, e, params.kernel, p) <= 0.0) break;  // Eq. 10-11
-      asms::binWeights(p, q, bg, weights);                                // Eq. 14
+      asms::binWeights(p, q, bg, weights, params.background_share);       // Eq. 14
       asms::StepSums sums =
           asms::stepSums(pl, e, scale * a0, scale * b0, params.kernel, weights);  // Eq. 15
       if (!(sums.G > 0.0) && bg != nullptr) {

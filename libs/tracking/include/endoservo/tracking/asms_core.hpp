@@ -146,9 +146,10 @@ double bhattacharyya(const Histogram& p, const Histogram& q);
 /// entries; other entries are left as they are):
 ///   background == nullptr: Eq. 14, w_u = sqrt(q_u / p_u);
 ///   otherwise (Vojir's background ratio): w_u = max(0, sqrt(q_u/p_u) / rho(p,q)
-///                                                  - sqrt(b_u/p_u) / rho(p,b)).
+///                                                  - sqrt(b_u/p_u) / rho(p,b)),
+///   blended with Eq. 14 as share * (background ratio) + (1 - share) * (Eq. 14).
 void binWeights(const Histogram& p, const Histogram& q, const Histogram* background,
-                std::vector<double>& w);
+                std::vector<double>& w, double background_share = 1.0);
 
 /// Sums over the pixels of the kernel ellipse for one joint step (Eq. 15-21).
 struct StepSums {

@@ -9,8 +9,9 @@
 // iterated until the shift is under epsilon or max_iter, then the forward-backward scale check
 // and scale blending of section III.C. Robustness additions (all in TrackerParams, each can be
 // switched off to get the paper's plain method): background-ratio weights, a kernel larger than
-// the target, multi-start search when the similarity drops, constant-velocity prediction, and
-// re-acquisition after a loss. Only pixels around the target are read: the work per frame is
+// the target, a second-moment scale step, multi-start search when the score drops,
+// constant-velocity prediction, a walk along the wire to its end when the target is a wire tip
+// (tip search), an optional coarse grey template, and re-acquisition after a loss. Only pixels around the target are read: the work per frame is
 // proportional to the search region, never to the image.
 //
 // Usage:
@@ -79,6 +80,10 @@ struct TrackerParams {
   /// Vojir's background-ratio weights: w = max(0, sqrt(q/p)/rho_q - sqrt(b/p)/rho_b), where b
   /// is a histogram of a ring around the target, so background-like grey levels get no weight.
   bool background_weighting = true;
+  /// Share of the background-ratio weights in the weights actually used; the rest is the
+  /// paper's Eq. 14. Measured on the shared sequences: 1 is best in colour and on the crossing
+  /// pedestrian, 0.7 better on the grey car and ball (see README).
+  double background_share = 1.0;
   /// Ring of the background histogram: the box grown by this share of its size on each side.
   double background_margin = 0.5;
   /// Exponential update rate of the background histogram while tracking confidently
