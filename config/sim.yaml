@@ -3,7 +3,7 @@
 # --set section.key=value.
 sim:
   phantom: paper_cerebral.yaml   # a file of config/phantoms/, or a path
-  route: task_a                  # route published for the servo: a named route or a branch end
+  route: task_a                  # route reported at start-up: a named route or a branch end
   seed: 1                        # fixes noise, wire wander and force noise: equal seeds, equal runs
   width_px: 1024                 # frame size; the phantom's view is fitted into it
   height_px: 1024
