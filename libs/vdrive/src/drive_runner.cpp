@@ -28,6 +28,23 @@ std::string DriveRunner::error() const {
   return error_;
 }
 
+void DriveRunner::drainWaitingFrames(core::RateLimitedCounter& receive_errors) {
+  // Bounded, so a flooded bus cannot keep the drive from advancing its own state.
+  constexpr int kMaxFramesPerDrain = 256;
+  for (int i = 0; i < kMaxFramesPerDrain; ++i) {
+    std::optional<can::Frame> frame;
+    try {
+      frame = drive_.bus().receive(std::chrono::microseconds(0));
+    } catch (const can::Error& e) {
+      if (const uint64_t n = receive_errors.countAndCheck(core::monotonicUtime()))
+        spdlog::warn("vdrive node {}: receive failed ({}x): {}", drive_.nodeId(), n, e.what());
+      return;
+    }
+    if (!frame) return;
+    drive_.handleFrame(*frame, core::monotonicUtime());
+  }
+}
+
 void DriveRunner::run() {
   core::RateLimitedCounter receive_errors;
   const int64_t tick_us = tick_.count();
@@ -36,6 +53,11 @@ void DriveRunner::run() {
     while (!stop_requested_) {
       int64_t now = core::monotonicUtime();
       if (now >= next_tick) {
+        // Read what is already waiting before advancing: a drive thread that was starved of CPU
+        // must see the terminal's queued heartbeats before its heartbeat consumer judges the
+        // terminal lost (the master does the same: read, then check).
+        drainWaitingFrames(receive_errors);
+        now = core::monotonicUtime();
         drive_.advance(now);
         next_tick += tick_us;
         if (next_tick <= now) next_tick = now + tick_us;  // fell behind: skip, do not burst

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "endoservo/core/log.hpp"
 #include "endoservo/vdrive/virtual_drive.hpp"
 
 namespace endoservo::vdrive {
@@ -34,6 +35,7 @@ class DriveRunner {
 
  private:
   void run();
+  void drainWaitingFrames(core::RateLimitedCounter& receive_errors);
   VirtualDrive& drive_;
   const std::chrono::microseconds tick_;
   std::atomic<bool> stop_requested_{false};
