@@ -45,17 +45,24 @@ servo:
   # Bifurcation: turn the J-tip towards the chosen branch (the desired point is moved this far
   # sideways), starting this far before the bifurcation and until this far past it.
   branch_lateral_px: 4.0
-  branch_approach_px: 60.0
+  branch_approach_px: 90.0
   branch_pass_px: 30.0
-  # Do not advance past the last px before the bifurcation until the tip sits at least
-  # branch_gate_offset_px on the chosen side: otherwise it would take the other branch.
+  # Do not advance past the last 12 px before the bifurcation until the J tip points to the
+  # chosen side. Its sideways offset follows cos(rotation) around a middle that bends shift
+  # (the wire lies on the outer wall), so the side is judged against the range of offsets seen
+  # while the tip was turned by at least branch_sweep_deg: "on the side" = at least
+  # branch_side_fraction of the half range towards it (0.85: within ~30 deg, well clear of the
+  # |cos| < 0.3 where a J tip goes straight on into the carina); a range under
+  # branch_gate_offset_px px is noise, not a J tip.
   branch_gate_px: 12.0
   branch_gate_offset_px: 1.5
+  branch_side_fraction: 0.85
+  branch_sweep_deg: 200.0
   # A tip farther than this from the route has entered the wrong branch: pull it back.
   off_route_px: 25.0
   # Turning speed while looking for the chosen side at a bifurcation (the J tip's sideways
   # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side).
-  branch_search_deg_s: 45.0
+  branch_search_deg_s: 60.0
   # Final approach: within 60 px (~10 mm) of the target, past the bifurcations, turn the J tip
   # (at 30 deg/s, reversing when the offset grows) until the tip sits within 1 px of the
   # centreline the target lies on; the bent tip otherwise sits beside it.
@@ -93,5 +100,9 @@ closed_loop:
   # End the run this long after any other stop (hold, fault, e-stop), when the operator does
   # not resume it (s): the main job's operator only holds the dead-man.
   end_after_stop_s: 2.0
+  # After a stop caused by the image (tracker low confidence or lost, stale frames), the
+  # simulated operator looks, releases the dead-man for 0.3 s and presses it again, at most this
+  # many times per run (the supervisor re-enters auto only on a good track).
+  operator_resumes: 5
   # Frames recorded into the LCM log: every 3rd (JPEG), to keep the log small.
   log_frames_every: 3

@@ -13,13 +13,15 @@ supervisor:
   # The load cell is read at >= 100 Hz; without a fresh force the hard limit cannot be enforced,
   # so teleop and auto stop after 10 missed readings.
   force_timeout_ms: 100
-  # Proximal forces while navigating a guidewire are a few tenths of a newton; ~1 N at the
-  # proximal end already means the tip is pressed into a wall. Above the warning force the
-  # advance slows linearly down to force_min_speed_scale at the hard limit.
-  force_warning_n: 0.6
-  # At the hard limit the robot stops and latches a fault (vessel wall safety; well under the
-  # ~2-4 N reported for perforation by a guidewire tip).
-  force_hard_limit_n: 1.2
+  # Proximal force while navigating: friction grows with the inserted length and the path's
+  # turning, to ~0.6-0.9 N at the end of a 200 mm route through four bends (the phantom of the
+  # paper, config/sim.yaml). Above the warning force the advance slows linearly down to
+  # force_min_speed_scale at the hard limit, so the operator feels it coming.
+  force_warning_n: 1.0
+  # At the hard limit the robot stops and latches a fault: a tip pressed into a wall (or a
+  # dead end) shows a sharp rise on top of the friction; 1.5 N stays well under the ~2-4 N
+  # reported for vessel perforation by a guidewire tip.
+  force_hard_limit_n: 1.5
   # Slowest fraction of the commanded speed just below the hard limit (never zero: the operator
   # must still be able to finish a gentle push past a narrowing).
   force_min_speed_scale: 0.2

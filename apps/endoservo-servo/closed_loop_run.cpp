@@ -162,6 +162,23 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
       next_physics += physics_period;
     }
     RunContext ctx(t_s, *this);
+    if (loop_->state() == State::kHold && release_until_s_ < 0 && resumes_done_ < settings_.operator_resumes) {
+      const Reason r = loop_->supervisor().lastReason();
+      if (r == Reason::kTrackLowConfidence || r == Reason::kTrackLost || r == Reason::kFrameStale ||
+          r == Reason::kTrackStale) {
+        ++resumes_done_;
+        release_until_s_ = t_s + 0.3;
+        spdlog::info("operator: stopped ({}), releasing the dead-man and pressing it again", supervisor::toString(r));
+      }
+    }
+    if (release_until_s_ >= 0) {
+      if (t_s < release_until_s_) {
+        endoservo_lcm::master_command_t released{};
+        ctx.master_override = released;
+      } else {
+        release_until_s_ = -1.0;
+      }
+    }
     if (hook_) hook_(ctx);
     if (next_master <= now_utime_) {
       next_master += master_period;

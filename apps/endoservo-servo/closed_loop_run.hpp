@@ -37,6 +37,10 @@ struct RunSettings {
   bool stop_at_arrival = true;        ///< end the run once the supervisor holds at the target
   double settle_after_arrival_s = 0.5;
   double end_after_stop_s = -1.0;     ///< end this long after a stop that lasts (< 0: never)
+  /// The simulated operator, after a stop because of the image (tracker low confidence or lost,
+  /// stale frames or tracks), looks, releases the dead-man for a moment and presses it again:
+  /// at most this many times per run (0 = never).
+  int operator_resumes = 0;
   int log_frames_every = 3;           ///< frames written to the LCM log: every n-th (0 = none)
 };
 
@@ -134,6 +138,8 @@ class ClosedLoopRun {
   int64_t master_sequence_ = 0;
   int64_t force_sequence_ = 0;
   int last_segment_ = -2;
+  int resumes_done_ = 0;
+  double release_until_s_ = -1.0;
 };
 
 /// Text summary of a run (one line per item), as the main job prints it.

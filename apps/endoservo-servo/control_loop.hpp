@@ -136,6 +136,7 @@ class ControlLoop {
   supervisor::Transition last_transition_;
   bool keep_samples_ = true;
   bool shutting_down_ = false;
+  int64_t last_logged_tip_utime_ = -1;
   std::vector<Sample> samples_;
   std::vector<Event> events_;
 };

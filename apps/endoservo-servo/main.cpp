@@ -65,7 +65,8 @@ void applyOverride(Docs& d, const std::string& assignment) {
 servo_app::RunSettings runSettings(const Docs& d) {
   const auto c = d.servo.section("closed_loop");
   c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
-                   "settle_after_arrival_s", "end_after_stop_s", "log_frames_every"});
+                   "settle_after_arrival_s", "end_after_stop_s", "operator_resumes",
+                   "log_frames_every"});
   const auto s = d.sim.section("sim");
   servo_app::RunSettings r;
   r.route = c.get<std::string>("route");
@@ -74,6 +75,7 @@ servo_app::RunSettings runSettings(const Docs& d) {
   r.breathing = c.get<bool>("breathing");
   r.settle_after_arrival_s = c.getInRange("settle_after_arrival_s", 0.0, 60.0);
   r.end_after_stop_s = c.getInRange("end_after_stop_s", -1.0, 3600.0);
+  r.operator_resumes = c.getIntInRange("operator_resumes", 0, 1000);
   r.log_frames_every = c.getIntInRange("log_frames_every", 0, 1000);
   r.frame_rate_hz = s.getInRange("frame_rate_hz", 1.0, 1000.0);
   r.physics_rate_hz = s.getInRange("physics_rate_hz", 10.0, 10000.0);

@@ -63,7 +63,8 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
                    "broyden_max_rotation_column_px_deg", "broyden_max_push_column_px_mm",
                    "branch_lateral_px", "branch_approach_px", "branch_pass_px", "branch_gate_px",
                    "branch_gate_offset_px", "off_route_px", "branch_search_deg_s",
-                   "final_approach_px", "final_lateral_tolerance_px", "final_search_deg_s"});
+                   "final_approach_px", "final_lateral_tolerance_px", "final_search_deg_s",
+                   "branch_side_fraction", "branch_sweep_deg"});
   ServoParams p;
   p.gain_at_zero = s.getInRange("gain_at_zero", 0.001, 100);
   p.gain_at_infinity = s.getInRange("gain_at_infinity", 0.001, 100);
@@ -95,6 +96,8 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
   p.off_route_px = s.getInRange("off_route_px", 0.1, 1000);
   p.branch_search_deg_s = s.getInRange("branch_search_deg_s", 0.1, 1000);
   p.final_approach_px = s.getInRange("final_approach_px", 0, 1000);
+  p.branch_side_fraction = s.getInRange("branch_side_fraction", 0.05, 0.95);
+  p.branch_sweep_deg = s.getInRange("branch_sweep_deg", 0, 720);
   p.final_lateral_tolerance_px = s.getInRange("final_lateral_tolerance_px", 0.01, 100);
   p.final_search_deg_s = s.getInRange("final_search_deg_s", 0.1, 1000);
   try {
@@ -131,6 +134,8 @@ void TipServo::setRoute(const Route& route) {
   if (route.empty()) throw ServoError("setRoute: empty route (use clearRoute)");
   route_ = route;
   progress_px_ = 0.0;
+  zone_active_ = false;
+  branch_chosen_ = false;
   arrived_ = false;
   failed_ = false;
   failed_note_.clear();
@@ -252,7 +257,7 @@ void TipServo::limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out) {
   out.rotation_deg_s = command_[1];
 }
 
-void TipServo::desiredPoint(const PointPx& tip, ServoOutput& out) {
+void TipServo::desiredPoint(const PointPx& tip, double rotation_deg, ServoOutput& out) {
   out.target_error_px = (tip - route_.target()).norm();
   if (route_.points().size() == 1) {
     out.next_point_px = route_.target();
@@ -273,18 +278,44 @@ void TipServo::desiredPoint(const PointPx& tip, ServoOutput& out) {
     out.note = "off route by " + std::to_string(dist) + " px: pulling back";
   }
   PointPx next = route_.pointAt(s_next);
+  bool in_zone = false;
   for (const auto& b : route_.bifurcations()) {
-    if (s >= b.at_px - params_.branch_approach_px && s <= b.at_px + params_.branch_pass_px) {
-      out.in_branch_zone = true;
-      out.branch_offset_px = b.side * route_.lateralOffset(tip, s);
-      if (s_next < route_.length()) {
-        const PointPx t = route_.tangentAt(s_next);
-        next += b.side * params_.branch_lateral_px * PointPx(-t.y(), t.x());
-      }
-      if (s >= b.at_px - params_.branch_gate_px && s <= b.at_px &&
-          out.branch_offset_px < params_.branch_gate_offset_px)
-        out.gated = true;
+    if (s < b.at_px - params_.branch_approach_px || s > b.at_px + params_.branch_pass_px) continue;
+    in_zone = true;
+    out.in_branch_zone = true;
+    if (s_next < route_.length()) {
+      const PointPx t = route_.tangentAt(s_next);
+      next += b.side * params_.branch_lateral_px * PointPx(-t.y(), t.x());
     }
+    const bool at_gate = s >= b.at_px - params_.branch_gate_px && s <= b.at_px;
+    if (!at_gate || branch_chosen_) continue;
+    // Stopped just before the bifurcation: turn the J tip and learn the range of its sideways
+    // offset here (the middle of that range is where the wire lies; bends shift it).
+    const double raw = route_.lateralOffset(tip, s);
+    if (!zone_active_) {
+      zone_active_ = true;
+      zone_offset_min_ = zone_offset_max_ = raw;
+      zone_rotation_min_ = zone_rotation_max_ = rotation_deg;
+    }
+    zone_offset_min_ = std::min(zone_offset_min_, raw);
+    zone_offset_max_ = std::max(zone_offset_max_, raw);
+    zone_rotation_min_ = std::min(zone_rotation_min_, rotation_deg);
+    zone_rotation_max_ = std::max(zone_rotation_max_, rotation_deg);
+    const double half_range = 0.5 * (zone_offset_max_ - zone_offset_min_);
+    const bool range_known = zone_rotation_max_ - zone_rotation_min_ >= params_.branch_sweep_deg &&
+                             2.0 * half_range >= params_.branch_gate_offset_px;
+    const double mid = 0.5 * (zone_offset_max_ + zone_offset_min_);
+    // Signed towards the chosen side, in units of the half range: >= fraction is "on the side".
+    out.branch_offset_px = range_known ? b.side * (raw - mid) / half_range : -1.0;
+    if (out.branch_offset_px >= params_.branch_side_fraction) {
+      branch_chosen_ = true;  // the J tip points to the chosen side: go, and keep it there
+    } else {
+      out.gated = true;
+    }
+  }
+  if (!in_zone) {
+    zone_active_ = false;
+    branch_chosen_ = false;
   }
   out.lateral_offset_px = route_.lateralOffset(tip, s);
   bool past_bifurcations = true;
@@ -384,7 +415,7 @@ ServoOutput TipServo::update(const ServoInputs& in) {
     return finish(out);
   };
   if (route_.empty()) return halt(Phase::kNoTarget);
-  if (in.tip_valid) desiredPoint(in.tip_px, out);
+  if (in.tip_valid) desiredPoint(in.tip_px, in.rotation_position_deg, out);
   if (failed_) {
     out.note = failed_note_;
     return halt(Phase::kFailed);
@@ -438,13 +469,9 @@ ServoOutput TipServo::update(const ServoInputs& in) {
     const bool use_rotation = route_.bifurcations().empty() && route_.points().size() == 1;
     wanted_ = controlLaw(in.tip_px, out.next_point_px, use_rotation || out.in_branch_zone, &gain);
     if (out.in_branch_zone) {
-      // Near a bifurcation the rotation only picks the branch: turn at a constant speed until
-      // the tip sits on the chosen side, then keep the J tip where it is.
-      if (out.branch_offset_px < params_.branch_gate_offset_px) {
-        wanted_[1] = search_direction_ * params_.branch_search_deg_s;
-      } else {
-        wanted_[1] = 0.0;
-      }
+      // Near a bifurcation the rotation only picks the branch: at the gate, turn at a constant
+      // speed until the tip points to the chosen side, then keep the J tip where it is.
+      wanted_[1] = out.gated ? search_direction_ * params_.branch_search_deg_s : 0.0;
       if (out.gated && wanted_[0] > 0) wanted_[0] = 0.0;
     } else if (out.in_final_approach) {
       // Extremum seeking on |offset|: the offset follows cos(rotation), so turn at a constant

@@ -61,7 +61,13 @@ struct ServoParams {
   double branch_approach_px = 60.0;    ///< start biasing this far before the bifurcation
   double branch_pass_px = 30.0;        ///< keep biasing this far after it
   double branch_gate_px = 12.0;        ///< no advance within this distance until on the right side
-  double branch_gate_offset_px = 1.5;  ///< how far on the chosen side counts as "on the side"
+  double branch_gate_offset_px = 1.5;  ///< smallest offset range that shows the J tip's side
+  /// The J tip counts as "on the chosen side" when its offset, relative to the middle of the
+  /// range seen while turning, is at least this fraction of the half range towards that side
+  /// (0.6 = within ~50 deg of pointing squarely at it). The range is trusted once the tip was
+  /// turned by at least branch_sweep_deg near the bifurcation.
+  double branch_side_fraction = 0.6;
+  double branch_sweep_deg = 200.0;
   double off_route_px = 25.0;          ///< farther from the route: pull back to it
   /// Rotation speed while turning the J tip towards the chosen branch. The tip's sideways
   /// offset goes with cos(rotation), so its gradient vanishes where the tip points squarely to
@@ -154,7 +160,7 @@ class TipServo {
   Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation,
                              double* gain);
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
-  void desiredPoint(const PointPx& tip, ServoOutput& out);
+  void desiredPoint(const PointPx& tip, double rotation_deg, ServoOutput& out);
 
   ServoParams params_;
   Route route_;
@@ -175,6 +181,13 @@ class TipServo {
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
   int64_t last_update_utime_ = INT64_MIN;
   double progress_px_ = 0.0;
+  // What the J tip's sideways offset did while turning near the current bifurcation: its range
+  // (min, max) and the rotation swept, so that "on the chosen side" is judged against the
+  // offset's own middle (the wire rarely lies centred: bends push it to the outer wall).
+  bool zone_active_ = false;
+  bool branch_chosen_ = false;  ///< the J tip was found on the chosen side at this bifurcation
+  double zone_offset_min_ = 0.0, zone_offset_max_ = 0.0;
+  double zone_rotation_min_ = 0.0, zone_rotation_max_ = 0.0;
   double final_direction_ = 1.0;     ///< way the J tip is turned while nulling the offset
   double final_best_offset_px_ = 1e9; ///< smallest |offset| seen in this turning direction
   double search_direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side

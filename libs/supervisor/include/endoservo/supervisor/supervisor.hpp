@@ -105,8 +105,8 @@ struct Limits {
   int64_t frame_timeout_us = 150'000;
   int64_t track_timeout_us = 150'000;
   int64_t force_timeout_us = 100'000;
-  double force_warning_n = 0.6;
-  double force_hard_limit_n = 1.2;
+  double force_warning_n = 1.0;
+  double force_hard_limit_n = 1.5;
   double force_min_speed_scale = 0.2;
   bool retract_enabled = true;
   double retract_speed_mm_s = 2.0;

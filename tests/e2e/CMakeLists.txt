@@ -1,0 +1,10 @@
+# End-to-end scenarios of the closed loop with the simulator (the servo app's own loop code).
+if(NOT TARGET endoservo_servo_loop)
+  message(WARNING "tests/e2e: endoservo_servo_loop is not built (see apps/endoservo-servo); no e2e tests")
+  return()
+endif()
+add_executable(test_e2e_sim test_e2e_sim.cpp)
+target_link_libraries(test_e2e_sim PRIVATE endoservo_servo_loop GTest::gtest_main endoservo::warnings)
+target_compile_definitions(test_e2e_sim PRIVATE
+  ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
+gtest_discover_tests(test_e2e_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,235 @@
+// End-to-end scenarios in simulated time: the simulator renders frames and force from the axis
+// positions, the app's own control loop (tracker -> servo -> supervisor -> kinematic axes)
+// closes the loop, and each scenario asserts its outcome: where the tip ended, which state the
+// supervisor is in and why, what was commanded in the period that saw the cause.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "e2e_support.hpp"
+#include "kinematic_axes.hpp"
+
+using namespace endoservo;
+using namespace endoservo::e2e;
+using servo_app::ClosedLoopRun;
+using servo_app::KinematicSlaveAxes;
+using servo_app::RunContext;
+using supervisor::Reason;
+using supervisor::State;
+
+namespace {
+
+/// The true tip may sit a few px from the tracked box centre (the tracker's bias on the J tip);
+/// arrival itself is judged by the servo on the tracked tip, within the 3 px asked for.
+constexpr double kTrackedArrivalPx = 3.0;
+constexpr double kTrueTipAllowancePx = 10.0;
+
+struct Rig {
+  Configs cfg;
+  RecordingSink sink;
+  KinematicSlaveAxes axes;
+  std::unique_ptr<ClosedLoopRun> run;
+  Rig(const std::string& script, servo_app::RunSettings s) {
+    run = std::make_unique<ClosedLoopRun>(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s,
+                                          scenario(script), axes, &axes, sink);
+  }
+  const supervisor::Limits& limits() { return run->loop().supervisor().limits(); }
+};
+
+void reachInBranch(const std::string& route, const std::string& branch) {
+  servo_app::RunSettings s = settingsFor(route, 120.0);
+  s.operator_resumes = 5;
+  Rig rig("auto", s);
+  const servo_app::RunResult r = rig.run->run(false);
+  ASSERT_TRUE(r.arrived) << servo_app::summarize(r);
+  EXPECT_EQ(r.final_branch, branch) << servo_app::summarize(r);
+  EXPECT_LE(r.final_tracked_error_px, kTrackedArrivalPx) << servo_app::summarize(r);
+  EXPECT_LE(r.final_error_px, kTrueTipAllowancePx) << servo_app::summarize(r);
+  EXPECT_EQ(r.final_state, State::kHold);
+  EXPECT_EQ(rig.run->loop().supervisor().lastReason(), Reason::kArrived);
+  // Nothing moves in hold: the last commands are zero.
+  ASSERT_FALSE(rig.sink.commands.empty());
+  EXPECT_EQ(rig.sink.commands.back().push_pull_velocity_mm_s, 0.0);
+  EXPECT_EQ(rig.sink.commands.back().rotation_velocity_deg_s, 0.0);
+  EXPECT_LT(r.max_force_n, rig.limits().force_hard_limit_n);
+}
+
+TEST(E2eSim, ReachesTargetInUpperBranch) { reachInBranch("task_a", "upper"); }
+TEST(E2eSim, ReachesTargetInLowerBranch) { reachInBranch("task_b", "lower"); }
+
+/// Runs the auto scenario and applies `cause` from `at_s` on; returns the result and checks
+/// that the step which first saw the cause already commanded zero.
+struct StopCheck {
+  servo_app::RunResult result;
+  double cause_s = 0.0;
+  double stop_s = -1.0;
+  double command_at_stop_push = 1.0;
+  double command_at_stop_rot = 1.0;
+  supervisor::AxesAction action_at_stop = supervisor::AxesAction::kNone;
+};
+
+StopCheck stopScenario(double at_s, const std::function<void(Rig&, RunContext&)>& cause,
+                       const std::function<void(double, cv::Mat&)>& frame_hook = nullptr) {
+  servo_app::RunSettings s = settingsFor("task_a", at_s + 2.0);
+  Rig rig("auto", s);
+  StopCheck c;
+  c.cause_s = at_s;
+  bool moving_before = false;
+  size_t events_seen = 0;
+  rig.run->setHook([&](RunContext& ctx) {
+    // The previous period's command (the hook runs before this period's step).
+    const auto& loop = rig.run->loop();
+    for (; events_seen < loop.events().size(); ++events_seen) {
+      const auto& e = loop.events()[events_seen];
+      if (c.stop_s < 0 && ctx.t_s > at_s &&
+          (e.transition.to == State::kHold || e.transition.to == State::kFault)) {
+        c.stop_s = (e.utime - rig.run->startUtime()) * 1e-6;
+        c.command_at_stop_push = loop.lastCommand().push_mm_s;
+        c.command_at_stop_rot = loop.lastCommand().rotation_deg_s;
+        c.action_at_stop = loop.lastCommand().action;
+      }
+    }
+    if (ctx.t_s < at_s && loop.state() == State::kAuto && std::fabs(loop.lastCommand().push_mm_s) > 0.5)
+      moving_before = true;
+    if (ctx.t_s >= at_s) cause(rig, ctx);
+  });
+  if (frame_hook) rig.run->setFrameHook(frame_hook);
+  c.result = rig.run->run(false);
+  EXPECT_TRUE(moving_before) << "the tip was not advancing in auto before the cause";
+  return c;
+}
+
+void expectStop(const StopCheck& c, State state, std::initializer_list<Reason> reasons, double within_s) {
+  ASSERT_GE(c.stop_s, 0.0) << "no stop: " << servo_app::summarize(c.result);
+  ASSERT_FALSE(c.result.stops.empty());
+  const auto& t = c.result.stops.front().transition;
+  EXPECT_EQ(t.to, state) << servo_app::summarize(c.result);
+  EXPECT_NE(std::find(reasons.begin(), reasons.end(), t.reason), reasons.end())
+      << "reason: " << supervisor::toString(t.reason) << " (" << t.text << ")";
+  EXPECT_LE(c.stop_s - c.cause_s, within_s);
+  EXPECT_EQ(c.command_at_stop_push, 0.0);
+  EXPECT_EQ(c.command_at_stop_rot, 0.0);
+  EXPECT_EQ(c.result.final_state, state);
+}
+
+constexpr double kPeriodS = 0.005;
+
+TEST(E2eSim, DeadManReleaseStopsInOnePeriod) {
+  const StopCheck c = stopScenario(4.0, [](Rig&, RunContext& ctx) {
+    endoservo_lcm::master_command_t released{};
+    ctx.master_override = released;
+  });
+  // The master publishes at 100 Hz: the release arrives within 10 ms, the stop in that period.
+  expectStop(c, State::kHold, {Reason::kDeadManReleased}, 0.010 + kPeriodS);
+  EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kStop);
+}
+
+TEST(E2eSim, StaleMasterStops) {
+  const StopCheck c = stopScenario(4.0, [](Rig&, RunContext& ctx) { ctx.deliver_master = false; });
+  Configs cfg;
+  const auto limits = supervisor::Limits::fromConfig(cfg.supervisor.section("supervisor"));
+  expectStop(c, State::kHold, {Reason::kMasterStale}, limits.master_timeout_us * 1e-6 + 0.010 + kPeriodS);
+}
+
+TEST(E2eSim, StaleFramesStopAuto) {
+  const StopCheck c = stopScenario(4.0, [](Rig&, RunContext& ctx) { ctx.deliver_frames = false; });
+  Configs cfg;
+  const auto limits = supervisor::Limits::fromConfig(cfg.supervisor.section("supervisor"));
+  // Frames and the tracks computed on them go stale together; frames are checked first.
+  expectStop(c, State::kHold, {Reason::kFrameStale}, limits.frame_timeout_us * 1e-6 + 0.034 + kPeriodS);
+}
+
+TEST(E2eSim, TrackerLossStopsAuto) {
+  // The image goes flat grey (the X-ray's exposure failed): nothing like the tip is left.
+  const StopCheck c = stopScenario(
+      4.0, [](Rig&, RunContext&) {},
+      [](double t_s, cv::Mat& frame) {
+        if (t_s >= 4.0) frame.setTo(cv::Scalar::all(170));
+      });
+  expectStop(c, State::kHold, {Reason::kTrackLost, Reason::kTrackLowConfidence}, 0.034 + 2 * kPeriodS);
+}
+
+TEST(E2eSim, DriveFaultQuickStopsAndLatches) {
+  const StopCheck c = stopScenario(4.0, [](Rig& rig, RunContext& ctx) {
+    if (ctx.t_s < 4.0 + kPeriodS) rig.axes.inject(KinematicSlaveAxes::Fault::kOvercurrent, "EMCY 0x2310 overcurrent");
+  });
+  expectStop(c, State::kFault, {Reason::kDriveFault}, 2 * kPeriodS);
+  EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
+  EXPECT_NE(c.result.stops.front().transition.text.find("0x2310"), std::string::npos);
+}
+
+TEST(E2eSim, DriveLostQuickStops) {
+  const StopCheck c = stopScenario(4.0, [](Rig& rig, RunContext& ctx) {
+    if (ctx.t_s < 4.0 + kPeriodS) rig.axes.inject(KinematicSlaveAxes::Fault::kLost, "heartbeat missed");
+  });
+  expectStop(c, State::kFault, {Reason::kDriveLost}, 2 * kPeriodS);
+  EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
+}
+
+TEST(E2eSim, BusOffQuickStops) {
+  const StopCheck c = stopScenario(4.0, [](Rig& rig, RunContext& ctx) {
+    if (ctx.t_s < 4.0 + kPeriodS) rig.axes.inject(KinematicSlaveAxes::Fault::kBusOff, "bus-off");
+  });
+  expectStop(c, State::kFault, {Reason::kBusError}, 2 * kPeriodS);
+  EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
+}
+
+TEST(E2eSim, WallContactStopsBeforeTheHardLimitIsPassedByMoreThanOnePeriodsRise) {
+  Rig rig("push_into_dead_end", settingsFor("task_a", 40.0));
+  const servo_app::RunResult r = rig.run->run(false);
+  const double hard = rig.limits().force_hard_limit_n;
+  ASSERT_FALSE(r.stops.empty()) << servo_app::summarize(r);
+  EXPECT_EQ(r.stops.front().transition.reason, Reason::kForceHardLimit) << servo_app::summarize(r);
+  EXPECT_EQ(r.final_state, State::kFault);
+  // The force that tripped the stop and the largest one after it: within one control
+  // period's rise (taken from the samples just before the trip) of the hard limit.
+  const auto& samples = rig.run->loop().samples();
+  const int64_t trip = r.stops.front().utime;
+  size_t i_trip = 0;
+  while (i_trip < samples.size() && samples[i_trip].utime < trip) ++i_trip;
+  ASSERT_GT(i_trip, 10u);
+  double rise = 0.0;
+  for (size_t i = i_trip - 10; i < i_trip; ++i) rise = std::max(rise, samples[i + 1].force_n - samples[i].force_n);
+  double peak = 0.0;
+  for (size_t i = i_trip; i < samples.size(); ++i) peak = std::max(peak, samples[i].force_n);
+  EXPECT_GT(rise, 0.0);
+  EXPECT_LE(peak, hard + rise) << "peak " << peak << " N, hard limit " << hard << " N, rise " << rise;
+  // The retract unloaded the wall: the force ends below the warning level.
+  EXPECT_LT(samples.back().force_n, rig.limits().force_warning_n);
+  // The master's brake saw the rise: saturated or near its cap at the peak.
+  double max_level = 0.0;
+  for (const auto& f : rig.sink.feedback) max_level = std::max(max_level, f.resistance_level);
+  EXPECT_GT(max_level, 0.5);
+}
+
+TEST(E2eSim, TeleopFollowsTheMasterWithScalingAndLimits) {
+  Rig rig("teleop_scaling", settingsFor("task_a", 5.45));  // the script ends at 5.5 s
+  const supervisor::Limits limits = rig.limits();
+  int scaled = 0, limited = 0;
+  double measured_push_at_3s = 0.0;
+  rig.run->setHook([&](RunContext& ctx) {
+    const auto& cmd = rig.run->loop().lastCommand();
+    if (ctx.t_s > 1.5 && ctx.t_s < 3.4) {
+      EXPECT_EQ(cmd.state, State::kTeleop);
+      EXPECT_NEAR(cmd.push_mm_s, 4.0 * limits.teleop_push_scale, 1e-9);
+      EXPECT_NEAR(cmd.rotation_deg_s, 20.0 * limits.teleop_rotation_scale, 1e-9);
+      ++scaled;
+    }
+    if (ctx.t_s > 3.0 && measured_push_at_3s == 0.0) measured_push_at_3s = rig.axes.state().push_pull.velocity;
+    if (ctx.t_s > 4.0 && ctx.t_s < 5.4) {
+      EXPECT_NEAR(cmd.push_mm_s, limits.max_push_mm_s, 1e-9);
+      EXPECT_NEAR(cmd.rotation_deg_s, -limits.max_rotation_deg_s, 1e-9);
+      EXPECT_TRUE(cmd.limited);
+      ++limited;
+    }
+  });
+  const servo_app::RunResult r = rig.run->run(false);
+  EXPECT_GT(scaled, 100);
+  EXPECT_GT(limited, 100);
+  // The axes followed the scaled command.
+  EXPECT_NEAR(measured_push_at_3s, 4.0 * limits.teleop_push_scale, 0.05);
+  EXPECT_TRUE(r.stops.empty()) << servo_app::summarize(r);
+}
+
+}  // namespace
