@@ -6,7 +6,8 @@
 //   endoservo-trackd --input-url 'file://session.lcmlog?speed=0'
 //                    --output-url 'file://tracks.lcmlog?mode=w'  # a log, as fast as possible
 //
-// It stops at the end of a file:// input, or on SIGINT/SIGTERM. Exit status 0, 1 on an error
+// It stops at the end of a file:// input, on SIGINT/SIGTERM, or (--exit-after-idle-s) when the
+// frames stop. Exit status 0, 1 on an error
 // (named), 2 for a bad command line.
 #include <CLI/CLI.hpp>
 
@@ -36,6 +37,7 @@ struct Options {
   std::string init_box;
   int64_t init_frame = -1;
   std::string input_url, output_url;
+  double exit_after_idle_s = 0.0;
   std::string log_level = "info";
 };
 
@@ -65,9 +67,21 @@ int run(const Options& o) {
                input.url(), mcfg.channels.tip_track, output.url(),
                o.init_box.empty() ? ", waiting for a tracker_init" : "");
   int64_t next_report = core::monotonicUtime() + 10'000'000;
+  int64_t last_frame_utime = 0;
+  uint64_t frames_seen = 0;
+  const auto idle_limit_us = static_cast<int64_t>(o.exit_after_idle_s * 1e6);
   while (!g_stop) {
     if (input.handle(100) == messaging::Bus::HandleResult::kEndOfInput) break;
-    if (const int64_t now = core::monotonicUtime(); now >= next_report) {
+    const int64_t now = core::monotonicUtime();
+    if (service.stats().frames != frames_seen) {
+      frames_seen = service.stats().frames;
+      last_frame_utime = now;
+    }
+    if (idle_limit_us > 0 && frames_seen > 0 && now - last_frame_utime > idle_limit_us) {
+      spdlog::info("no frame for {} s: stopping", o.exit_after_idle_s);
+      break;
+    }
+    if (now >= next_report) {
       next_report = now + 10'000'000;  // a line every 10 s shows the service is alive
       const auto& s = service.stats();
       spdlog::info("{} frames, {} tracks, {} inits, {} refused, {} dropped", s.frames, s.tracks,
@@ -96,6 +110,9 @@ int main(int argc, char** argv) {
                  "sequence number of the frame --init-box applies to (default: the first)");
   app.add_option("--input-url", o.input_url, "LCM URL to read frames from (default: config)");
   app.add_option("--output-url", o.output_url, "LCM URL to publish tip tracks on (default: input)");
+  app.add_option("--exit-after-idle-s", o.exit_after_idle_s,
+                 "stop when no frame arrived for this long after the first one (0 = never)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {

@@ -48,7 +48,8 @@ wait_for_line() {
 lcm-logger -c TIP_TRACK -f "$tmp/captured.lcmlog" >"$tmp/logger.out" 2>&1 &
 logger=$!
 pids+=("$logger")
-"$bin/endoservo-trackd" >"$tmp/trackd.out" 2>&1 &
+# It stops by itself once the frames have stopped for 3 s (after the replay's last frame).
+"$bin/endoservo-trackd" --exit-after-idle-s 3 >"$tmp/trackd.out" 2>&1 &
 trackd=$!
 pids+=("$trackd")
 wait_for_line "$tmp/logger.out" "Opening log file"
@@ -56,17 +57,16 @@ wait_for_line "$tmp/trackd.out" "tracking frames of"
 
 lcm-logplayer "$session"
 
-# Let the last frames through: wait until the capture stops growing (the logger flushes every
-# 100 ms), at most 30 s.
+wait "$trackd" || { echo "FAIL: endoservo-trackd failed:" >&2; cat "$tmp/trackd.out" >&2; exit 1; }
+# Its last tracks are on their way to the logger: wait until the capture has stopped growing
+# for a second (the logger flushes every 100 ms), at most 30 s.
 last=-1
-for i in $(seq 60); do
-  sleep 0.5
+for i in $(seq 30); do
+  sleep 1
   size=$(stat -c %s "$tmp/captured.lcmlog" 2>/dev/null || echo 0)
   [ "$size" = "$last" ] && break
   last=$size
 done
-kill -INT "$trackd"
-wait "$trackd" || { echo "FAIL: endoservo-trackd failed:" >&2; cat "$tmp/trackd.out" >&2; exit 1; }
 kill -INT "$logger"
 wait "$logger" || true
 pids=()

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include "endoservo/tracking/types.hpp"
+#include "messages_for_tests.hpp"
+
 #include <vector>
 
 namespace {
@@ -38,18 +41,11 @@ TEST(LcmTypes, FrameRoundTripKeepsHeaderAndPixels) {
 }
 
 TEST(LcmTypes, TargetRoundTripKeepsWaypoints) {
-  endoservo_lcm::target_t t;
-  t.utime = 5;
-  t.action = endoservo_lcm::target_t::ACTION_SET;
-  t.x_px = 100.5;
-  t.y_px = 200.25;
-  t.tolerance_px = 3.0;
-  t.num_waypoints = 2;
-  t.waypoint_x_px = {10.0, 20.0};
-  t.waypoint_y_px = {30.0, 40.0};
+  const auto t = endoservo::messaging::testing::sampleTarget();
   const auto u = roundTrip(t);
+  EXPECT_EQ(u.waypoint_x_px, t.waypoint_x_px);
   EXPECT_EQ(u.waypoint_y_px, t.waypoint_y_px);
-  EXPECT_DOUBLE_EQ(u.tolerance_px, 3.0);
+  EXPECT_DOUBLE_EQ(u.tolerance_px, t.tolerance_px);
 }
 
 TEST(LcmTypes, EveryTypeHasADistinctFingerprint) {
@@ -64,17 +60,19 @@ TEST(LcmTypes, EveryTypeHasADistinctFingerprint) {
     for (size_t j = i + 1; j < hashes.size(); ++j) EXPECT_NE(hashes[i], hashes[j]) << i << " " << j;
 }
 
-TEST(LcmTypes, StatusConstantsMatchTheAxesLibraryOrder) {
+TEST(LcmTypes, StatusConstantsMatchTheLibrariesEnumerations) {
   // libs/axes AxisStatus: Disabled 0, Enabled 1, QuickStop 2, Fault 3, Lost 4.
   EXPECT_EQ(endoservo_lcm::axis_state_t::STATUS_DISABLED, 0);
   EXPECT_EQ(endoservo_lcm::axis_state_t::STATUS_ENABLED, 1);
   EXPECT_EQ(endoservo_lcm::axis_state_t::STATUS_QUICK_STOP, 2);
   EXPECT_EQ(endoservo_lcm::axis_state_t::STATUS_FAULT, 3);
   EXPECT_EQ(endoservo_lcm::axis_state_t::STATUS_LOST, 4);
-  // libs/tracking TrackStatus: Tracking 0, LowConfidence 1, Lost 2.
-  EXPECT_EQ(endoservo_lcm::tip_track_t::STATUS_TRACKING, 0);
-  EXPECT_EQ(endoservo_lcm::tip_track_t::STATUS_LOW_CONFIDENCE, 1);
-  EXPECT_EQ(endoservo_lcm::tip_track_t::STATUS_LOST, 2);
+  // The tracker service publishes tracking::TrackStatus cast to the message's status.
+  using endoservo::tracking::TrackStatus;
+  EXPECT_EQ(endoservo_lcm::tip_track_t::STATUS_TRACKING, static_cast<int>(TrackStatus::kTracking));
+  EXPECT_EQ(endoservo_lcm::tip_track_t::STATUS_LOW_CONFIDENCE,
+            static_cast<int>(TrackStatus::kLowConfidence));
+  EXPECT_EQ(endoservo_lcm::tip_track_t::STATUS_LOST, static_cast<int>(TrackStatus::kLost));
 }
 
 }  // namespace
