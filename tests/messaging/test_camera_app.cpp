@@ -12,6 +12,8 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
@@ -41,8 +43,9 @@ class CameraApp : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  int runCamera(const std::string& extra) {
-    const std::string cmd = std::string(ENDOSERVO_CAMERA_APP) + " --images " + dir_.string() +
+  int runCamera(const std::string& extra, const std::string& source = "") {
+    const std::string cmd = std::string(ENDOSERVO_CAMERA_APP) + " " +
+                            (source.empty() ? "--images " + dir_.string() : source) +
                             " --set messaging.lcm_url=file://" + log().string() +
                             "?mode=w --set camera.rate_fps=200 --log-level warn " + extra;
     const int status = std::system(cmd.c_str());
@@ -87,6 +90,29 @@ TEST_F(CameraApp, CountAndJpegEncodingAreApplied) {
     ASSERT_EQ(d.size(), images_[i].size());
     // Random noise is JPEG's worst case; at quality 95 the mean error stays a few grey levels.
     EXPECT_LT(cv::norm(d, images_[i], cv::NORM_L1) / static_cast<double>(d.total()), 12.0);
+  }
+}
+
+TEST_F(CameraApp, VideoFileFramesArePublishedInColourWhenAsked) {
+  const fs::path video = dir_ / "clip.avi";
+  {
+    cv::VideoWriter writer(video.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0,
+                           cv::Size(64, 48));
+    ASSERT_TRUE(writer.isOpened()) << "OpenCV cannot write an MJPG AVI here";
+    for (int i = 0; i < 5; ++i) {
+      cv::Mat m(48, 64, CV_8UC3, cv::Scalar(40 * i, 100, 200 - 30 * i));
+      writer.write(m);
+    }
+  }
+  ASSERT_EQ(runCamera("--set camera.colour=colour", "--video " + video.string()), 0);
+  const auto frames = readLog();
+  ASSERT_EQ(frames.size(), 5u);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].format, endoservo_lcm::frame_t::FORMAT_BGR8);
+    const cv::Mat d = decodeFrame(frames[i]).mat();
+    const cv::Scalar mean = cv::mean(d);
+    EXPECT_NEAR(mean[0], 40.0 * static_cast<double>(i), 8.0) << i;  // blue channel, as written
+    EXPECT_NEAR(mean[2], 200.0 - 30.0 * static_cast<double>(i), 8.0) << i;
   }
 }
 
