@@ -16,7 +16,7 @@ add_library(endoservo_servo_loop STATIC
   control_loop.cpp kinematic_axes.cpp closed_loop_run.cpp)
 target_include_directories(endoservo_servo_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(endoservo_servo_loop
-  PUBLIC endoservo::servo endoservo::supervisor endoservo::tracking endoservo::axes
+  PUBLIC endoservo::servo endoservo::supervisor endoservo::tracking endoservo::axes endoservo::vdrive endoservo::can
          endoservo::sim endoservo::messaging endoservo::lcm_types endoservo::opencv endoservo::core
   PRIVATE endoservo::warnings)
 

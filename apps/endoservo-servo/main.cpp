@@ -38,6 +38,7 @@
 #include "kinematic_axes.hpp"
 #include "lcm_sink.hpp"
 #include "servo_display.hpp"
+#include "virtual_slave.hpp"
 
 using namespace endoservo;
 
@@ -101,32 +102,6 @@ sim::MasterScript autoScript(double duration_s) {
   return sim::MasterScript::fromConfig(doc.section("script"));
 }
 
-/// The slave for --sim in real time: two virtual CiA 402 drives on an in-process CAN bus,
-/// each on its own thread, and the CANopen axes talking to them.
-struct VirtualSlave {
-  explicit VirtualSlave(const axes::AxesConfig& cfg) : bus("sim-can") {
-    master_end = bus.connect("terminal");
-    for (canopen::NodeId id : {cfg.push_pull.node_id, cfg.rotation.node_id}) {
-      ends.push_back(bus.connect("drive-" + std::to_string(id)));
-      vdrive::DriveConfig dc;
-      dc.node_id = id;
-      drives.push_back(std::make_unique<vdrive::VirtualDrive>(*ends.back(), dc));
-      runners.push_back(std::make_unique<vdrive::DriveRunner>(*drives.back()));
-    }
-    slave = std::make_unique<axes::CanopenSlaveAxes>(*master_end, cfg);
-  }
-  ~VirtualSlave() {
-    slave.reset();
-    for (auto& r : runners) r->stop();
-  }
-  can::InProcessBus bus;
-  std::unique_ptr<can::InProcessBus::Endpoint> master_end;
-  std::vector<std::unique_ptr<can::InProcessBus::Endpoint>> ends;
-  std::vector<std::unique_ptr<vdrive::VirtualDrive>> drives;
-  std::vector<std::unique_ptr<vdrive::DriveRunner>> runners;
-  std::unique_ptr<axes::CanopenSlaveAxes> slave;
-};
-
 int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::string& out_dir,
            bool live_lcm, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
@@ -143,7 +118,7 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
   }
   const servo_app::RunSettings settings = runSettings(docs);
   std::unique_ptr<servo_app::KinematicSlaveAxes> kinematic;
-  std::unique_ptr<VirtualSlave> virtual_slave;
+  std::unique_ptr<servo_app::VirtualSlave> virtual_slave;
   axes::SlaveAxes* axes = nullptr;
   if (axes_kind == "kinematic") {
     kinematic = std::make_unique<servo_app::KinematicSlaveAxes>();
@@ -151,7 +126,7 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
   } else {
     if (sim_time)
       throw std::invalid_argument("--sim-time needs --axes kinematic: the CANopen master keeps a real clock");
-    virtual_slave = std::make_unique<VirtualSlave>(axes::AxesConfig::fromConfig(docs.axes));
+    virtual_slave = std::make_unique<servo_app::VirtualSlave>(axes::AxesConfig::fromConfig(docs.axes));
     axes = virtual_slave->slave.get();
   }
   servo_app::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
@@ -205,8 +180,11 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   if (display) view = std::make_unique<servo_app::ServoDisplay>("endoservo-servo");
   cv::Mat last_frame;
   int64_t frame_count = 0;
+  // A frame is tracked and followed by a control step at once: the velocity computed from it
+  // reaches the drives without waiting for the next period.
   auto deliver = [&](const tracking::ImageView& v, int64_t utime, int64_t seq) {
     loop.onFrame(v, utime, seq, core::monotonicUtime());
+    loop.step(core::monotonicUtime());
   };
   if (video.empty()) {
     bus.subscribe<endoservo_lcm::frame_t>(msg.channels.frame, [&](const endoservo_lcm::frame_t& f, const auto&) {

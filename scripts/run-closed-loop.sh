@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The main job: the simulator and the servo app together in one process (endoservo-servo
+# --sim). The phantom of the paper renders 1024x1024 fluoroscopy-like frames; the slave's two
+# axes are virtual CiA 402 drives on an in-process CAN bus (this kernel has no CAN), driven by
+# the real CANopen master; the tracker follows the wire tip, the visual servo advances it
+# semi-autonomously (the simulated operator holds the dead-man) through the bifurcation into
+# the chosen branch to a target, under the safety supervisor. Real time: about a minute.
+#
+# Prints a summary (time to target, final error in px, largest force, any stop and why) and
+# writes, in ${OUT:-closed-loop-run}/: summary.txt, plots.png (tip error, force, axis velocities
+# over time) and run.lcmlog (every message of the run, LCM log format: lcm-logplayer replays
+# it, lcm-spy decodes it with the project's jar, see the README).
+#
+#   scripts/run-closed-loop.sh                       # upper branch (task A)
+#   ROUTE=task_b scripts/run-closed-loop.sh          # lower branch (task B)
+#   FAST=1 scripts/run-closed-loop.sh                # simulated time, kinematic axes: seconds
+#   scripts/run-closed-loop.sh --set servo.max_push_mm_s=4    # any config override
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+if [ -z "${SKIP_SETUP:-}" ]; then
+  "$here/scripts/install-deps.sh"
+  "$here/scripts/build.sh"
+fi
+build_dir=${BUILD_DIR:-$here/build}
+app="$build_dir/bin/endoservo-servo"
+[ -x "$app" ] || { echo "run-closed-loop: $app is missing: the build did not produce it" >&2; exit 1; }
+out=${OUT:-$PWD/closed-loop-run}
+args=(--sim --route "${ROUTE:-task_a}" --out "$out")
+if [ -n "${FAST:-}" ]; then args+=(--sim-time); else args+=(--axes canopen); fi
+# The log goes through LCM's file:// provider, so no multicast route is needed; --lcm (live
+# publishing as well) would need one: run it under scripts/netns-run.sh on a machine without.
+exec "$app" "${args[@]}" "$@"

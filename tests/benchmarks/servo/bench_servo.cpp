@@ -1,0 +1,182 @@
+// Latency from a frame's arrival to the velocity command on the CAN bus, and the CPU use of the
+// servo app's loop, at 30 and 120 frames per second, 1024x1024 grey.
+//
+// The app's loop (tracker -> servo -> supervisor -> CANopen axes) runs in real time against two
+// virtual CiA 402 drives on an in-process CAN bus; a separate endpoint on that bus receives
+// every frame with its arrival time. Frames are rendered by the simulator beforehand (the
+// renderer is not part of the app) and delivered at the given rate; each one is tracked and
+// followed at once by a control step, whose RPDO1 to the push-pull drive ends the latency.
+// CPU: the loop thread's CPU time (CLOCK_THREAD_CPUTIME_ID) over the wall time of the run;
+// the virtual drives' threads (the robot) are not counted.
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <ctime>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "closed_loop_run.hpp"
+#include "control_loop.hpp"
+#include "kinematic_axes.hpp"
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/core/log.hpp"
+#include "endoservo/tracking/image_view.hpp"
+#include "virtual_slave.hpp"
+
+using namespace endoservo;
+
+namespace {
+
+int64_t threadCpuUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1'000'000LL + ts.tv_nsec / 1000;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return -1.0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+struct NullSink : servo_app::OutputSink {};
+
+void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const cv::Rect2d& init_box,
+           const servo::Route& route, core::ConfigDocument& servo_doc, core::ConfigDocument& sup_doc,
+           core::ConfigDocument& tracker_doc, core::ConfigDocument& axes_doc) {
+  servo_app::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
+  const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(axes_doc);
+  const uint32_t rpdo1 = 0x200 + axes_cfg.push_pull.node_id;
+  auto sniffer = slave.bus.connect("sniffer");
+  std::atomic<bool> stop{false};
+  std::mutex mutex;
+  std::vector<int64_t> rpdo_times;
+  std::thread listen([&] {
+    while (!stop) {
+      auto f = sniffer->receive(std::chrono::milliseconds(20));
+      if (f && !f->error && f->id == rpdo1) {
+        const int64_t t = core::monotonicUtime();
+        std::lock_guard<std::mutex> lock(mutex);
+        rpdo_times.push_back(t);
+      }
+    }
+  });
+  NullSink sink;
+  servo_app::ControlLoop loop(servo_app::LoopConfig::fromConfig(servo_doc.section("servo_app")),
+                              supervisor::Limits::fromConfig(sup_doc.section("supervisor")),
+                              servo::ServoParams::fromConfig(servo_doc.section("servo")),
+                              tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")),
+                              *slave.slave, sink, [] { return core::wallUtime(); });
+  loop.keepSamples(false);
+  loop.initTracker(tracking::viewOf(frames.front()),
+                   tracking::Box::fromCorner(init_box.x, init_box.y, init_box.width, init_box.height));
+  loop.setRoute(route);
+  endoservo_lcm::master_command_t mc{};
+  endoservo_lcm::force_reading_t fr{};
+  fr.proximal_force_n = 0.1;
+  const int64_t period = loop.config().control_period_us;
+  const int64_t frame_period = static_cast<int64_t>(1e6 / fps);
+  const int64_t start = core::monotonicUtime();
+  int64_t next_frame = start + 1'000'000;  // after arming
+  int64_t next_step = start;
+  size_t frame_index = 0;
+  int direction = 1;
+  std::vector<double> latencies_ms;
+  int64_t cpu_start = -1, wall_start = -1;
+  const int64_t end = start + 1'000'000 + static_cast<int64_t>(seconds * 1e6);
+  while (core::monotonicUtime() < end) {
+    const int64_t now = core::monotonicUtime();
+    mc.deadman_pressed = now > start + 200'000;
+    mc.mode_request = endoservo_lcm::master_command_t::MODE_AUTO;
+    loop.onMasterCommand(mc, now);
+    loop.onForce(fr, now);
+    if (now >= next_frame) {
+      next_frame += frame_period;
+      if (cpu_start < 0 && loop.state() == supervisor::State::kAuto) {
+        cpu_start = threadCpuUs();
+        wall_start = now;
+      }
+      size_t before;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        before = rpdo_times.size();
+      }
+      const int64_t t0 = core::monotonicUtime();
+      loop.onFrame(tracking::viewOf(frames[frame_index]), core::wallUtime(), static_cast<int64_t>(frame_index), t0);
+      loop.step(core::monotonicUtime());
+      next_step = core::monotonicUtime() + period;
+      // The RPDO of this step: the first one after `before`.
+      for (int spin = 0; spin < 2000; ++spin) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (rpdo_times.size() > before) {
+          if (cpu_start >= 0) latencies_ms.push_back((rpdo_times[before] - t0) / 1000.0);
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::microseconds(5));
+      }
+      // Ping-pong through the recorded motion so the tip moves smoothly.
+      if (frame_index + 1 >= frames.size()) direction = -1;
+      if (frame_index == 0) direction = 1;
+      frame_index += direction;
+    }
+    if (core::monotonicUtime() >= next_step) {
+      loop.step(core::monotonicUtime());
+      next_step += period;
+    }
+    const int64_t wake = std::min(next_step, next_frame);
+    core::sleepUntilMonotonic(wake);
+  }
+  const int64_t cpu_us = threadCpuUs() - cpu_start;
+  const int64_t wall_us = core::monotonicUtime() - wall_start;
+  loop.shutdown(core::monotonicUtime());
+  stop = true;
+  listen.join();
+  std::printf("servo_loop fps=%.0f size=1024x1024 grey frames=%zu latency_frame_to_can_ms median=%.3f p99=%.3f max=%.3f "
+              "cpu_percent_of_one_core=%.1f state=%s\n",
+              fps, latencies_ms.size(), percentile(latencies_ms, 0.5), percentile(latencies_ms, 0.99),
+              percentile(latencies_ms, 1.0), cpu_start >= 0 ? 100.0 * cpu_us / std::max<int64_t>(1, wall_us) : -1.0,
+              supervisor::toString(loop.state()));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    core::setupLogging("bench_servo", "warn");
+    const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
+    auto load = [](const char* n) { return core::ConfigDocument::load(core::defaultConfigPath(n)); };
+    core::ConfigDocument sim_doc = load("sim.yaml"), servo_doc = load("servo.yaml"),
+                         sup_doc = load("supervisor.yaml"), tracker_doc = load("tracker.yaml"),
+                         axes_doc = load("axes.yaml");
+    sim_doc.applyOverride("sim.width_px=1024");
+    sim_doc.applyOverride("sim.height_px=1024");
+    // Frames of a tip advancing at 3 mm/s, rendered beforehand (30 fps worth of motion).
+    NullSink null_sink;
+    servo_app::KinematicSlaveAxes unused;
+    servo_app::RunSettings settings;
+    servo_app::ClosedLoopRun scene(sim_doc, servo_doc, sup_doc, tracker_doc, settings,
+                                   sim::MasterScript::fromConfig(core::ConfigDocument::parse(
+                                       "s:\n  segments:\n    - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}\n",
+                                       "<bench>").section("s")),
+                                   unused, &unused, null_sink);
+    sim::Simulator& sim = scene.simulator();
+    std::vector<cv::Mat> frames;
+    cv::Rect2d init_box;
+    for (int i = 0; i < 120; ++i) {
+      sim.step(1.0 / 30.0, 20.0 + i * 0.1, 0.0);
+      cv::Mat f;
+      const sim::RenderTruth t = sim.render(f);
+      if (i == 0) init_box = t.tip_box_px;
+      frames.push_back(f.clone());
+    }
+    for (double fps : {30.0, 120.0})
+      runAt(fps, seconds, frames, init_box, scene.route(), servo_doc, sup_doc, tracker_doc, axes_doc);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_servo: %s\n", e.what());
+    return 2;
+  }
+}
