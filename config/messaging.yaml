@@ -3,9 +3,10 @@
 messaging:
   # LCM provider URL. Empty = as LCM users expect: the LCM_DEFAULT_URL environment variable if
   # set, else LCM's default udpm://239.255.76.67:7667?ttl=0 (ttl=0 keeps the traffic on this
-  # host). For 1024x1024 frames at 60 fps add ?recv_buf_size=8388608 (and raise
-  # net.core.rmem_max): a frame is ~16 UDP fragments, and a default 208 KiB socket buffer
-  # holds fewer than four frames' worth when the receiver is briefly descheduled.
+  # host). For 1024x1024 frames at 60 fps add &recv_buf_size=4194304 (the net.core.rmem_max of
+  # these machines; the kernel doubles it to 8 MiB = 8 frames): a frame is 16 UDP fragments of
+  # 64 KiB, and the default 208 KiB buffer cannot hold even one while the receiver is
+  # descheduled. Measured (bench_messaging_transport): no drop in 60 s with it.
   lcm_url: ""
   # One channel per message type (keys are the lcm_types/ type names without _t). Plain names
   # only: LCM treats a subscription's channel as a regular expression.
