@@ -6,7 +6,8 @@ messaging:
   # host). For 1024x1024 frames at 60 fps add &recv_buf_size=4194304 (the net.core.rmem_max of
   # these machines; the kernel doubles it to 8 MiB = 8 frames): a frame is 16 UDP fragments of
   # 64 KiB, and the default 208 KiB buffer cannot hold even one while the receiver is
-  # descheduled. Measured (bench_messaging_transport): no drop in 60 s with it.
+  # descheduled. Measured (bench_messaging_transport, 60 s): no drop at a load average of 5;
+  # at a load of 10 on 2 cores 14 of 3600 frames dropped unless the processes ran SCHED_FIFO.
   lcm_url: ""
   # One channel per message type (keys are the lcm_types/ type names without _t). Plain names
   # only: LCM treats a subscription's channel as a regular expression.
