@@ -8,3 +8,11 @@ target_link_libraries(test_e2e_sim PRIVATE endoservo_servo_loop GTest::gtest_mai
 target_compile_definitions(test_e2e_sim PRIVATE
   ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
 gtest_discover_tests(test_e2e_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The same loop over the real CANopen stack and virtual drives on an in-process bus, in real
+# time (a few seconds per scenario).
+add_executable(test_e2e_canopen test_e2e_canopen.cpp)
+target_link_libraries(test_e2e_canopen PRIVATE endoservo_servo_loop GTest::gtest_main endoservo::warnings)
+target_compile_definitions(test_e2e_canopen PRIVATE
+  ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
+gtest_discover_tests(test_e2e_canopen DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -1,0 +1,80 @@
+// End-to-end scenarios over the real CANopen stack, in real time: the closed loop with the
+// simulator as in test_e2e_sim, but the axes are libs/axes' CanopenSlaveAxes talking CiA 402
+// to two virtual drives (libs/vdrive) on an in-process CAN bus. A drive fault (EMCY), a drive
+// going silent and a bus-off error frame each must end in the fault state with its reason,
+// with zero velocity commanded from the period that saw it on.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "e2e_support.hpp"
+#include "endoservo/core/clock.hpp"
+#include "virtual_slave.hpp"
+
+using namespace endoservo;
+using namespace endoservo::e2e;
+using servo_app::RunContext;
+using supervisor::Reason;
+using supervisor::State;
+
+namespace {
+
+enum class Cause { kOvercurrent, kSilent, kBusOff };
+
+void faultScenario(Cause cause, Reason expected) {
+  Configs cfg;
+  auto axes_doc = Configs::load("axes.yaml");
+  servo_app::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
+  RecordingSink sink;
+  const double cause_s = 4.0;
+  servo_app::RunSettings s = settingsFor("task_a", cause_s + 1.5);
+  servo_app::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s, scenario("auto"),
+                               *slave.slave, nullptr, sink);
+  bool injected = false, moving_before = false;
+  size_t commands_at_cause = 0;
+  run.setHook([&](RunContext& ctx) {
+    const auto& loop = run.loop();
+    if (ctx.t_s < cause_s && loop.state() == State::kAuto && std::fabs(loop.lastCommand().push_mm_s) > 0.5)
+      moving_before = true;
+    if (ctx.t_s >= cause_s && !injected) {
+      injected = true;
+      commands_at_cause = sink.commands.size();
+      switch (cause) {
+        case Cause::kOvercurrent: slave.drives[0]->inject(vdrive::InjectedFault::kOvercurrent, core::monotonicUtime()); break;
+        case Cause::kSilent: slave.drives[1]->inject(vdrive::InjectedFault::kSilent, core::monotonicUtime()); break;
+        case Cause::kBusOff: {
+          can::Frame err;
+          err.error = true;
+          err.id = 0x040;  // CAN_ERR_BUSOFF
+          err.dlc = 8;
+          slave.bus.inject(err);
+          break;
+        }
+      }
+    }
+  });
+  const servo_app::RunResult r = run.run(true);
+  run.loop().shutdown(run.nowUtime());
+  EXPECT_TRUE(moving_before) << servo_app::summarize(r);
+  ASSERT_FALSE(r.stops.empty()) << servo_app::summarize(r);
+  const auto& first = r.stops.front().transition;
+  EXPECT_EQ(first.to, State::kFault) << servo_app::summarize(r);
+  EXPECT_EQ(first.reason, expected) << servo_app::summarize(r);
+  EXPECT_EQ(r.final_state, State::kFault);
+  // From the stop on, every command is zero (quick stop, then nothing).
+  const int64_t stop_wall = run.wallUtime() - (run.nowUtime() - r.stops.front().utime);
+  size_t after = 0;
+  for (size_t i = commands_at_cause; i < sink.commands.size(); ++i) {
+    if (sink.commands[i].utime < stop_wall) continue;
+    ++after;
+    EXPECT_EQ(sink.commands[i].push_pull_velocity_mm_s, 0.0);
+    EXPECT_EQ(sink.commands[i].rotation_velocity_deg_s, 0.0);
+  }
+  EXPECT_GT(after, 10u);
+}
+
+TEST(E2eCanopen, DriveFaultEmcyQuickStops) { faultScenario(Cause::kOvercurrent, Reason::kDriveFault); }
+TEST(E2eCanopen, DriveSilentIsLost) { faultScenario(Cause::kSilent, Reason::kDriveLost); }
+TEST(E2eCanopen, BusOffIsABusError) { faultScenario(Cause::kBusOff, Reason::kBusError); }
+
+}  // namespace
