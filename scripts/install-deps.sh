@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   libvisp-dev libopencv-dev libopencv-contrib-dev libeigen3-dev
-  liblcm-dev liblcm-bin liblcm-java default-jdk-headless
+  liblcm-dev liblcm-bin liblcm-java libjchart2d-java default-jdk-headless
   libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   can-utils iproute2 qemu-system-x86 busybox-static xz-utils
