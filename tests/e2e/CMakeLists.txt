@@ -16,3 +16,12 @@ target_link_libraries(test_e2e_canopen PRIVATE endoservo_servo_loop GTest::gtest
 target_compile_definitions(test_e2e_canopen PRIVATE
   ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
 gtest_discover_tests(test_e2e_canopen DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# On the real SocketCAN bus (vcan0) inside the qemu guest.
+add_executable(test_e2e_vcan test_e2e_vcan.cpp)
+target_link_libraries(test_e2e_vcan PRIVATE endoservo_servo_loop GTest::gtest_main endoservo::warnings)
+target_compile_definitions(test_e2e_vcan PRIVATE
+  ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
+if(COMMAND endoservo_add_vcan_test)
+  endoservo_add_vcan_test(NAME e2e_vcan COMMAND $<TARGET_FILE:test_e2e_vcan> TIMEOUT 90)
+endif()
