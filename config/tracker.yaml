@@ -20,6 +20,8 @@ tracker:
   min_visible_fraction: 0.5       # less of the box inside the image: the target left, lost
 
   # ---- robustness additions (not in the paper; set to the neutral value to get the paper) ----
+  # (score = similarity + template_weight * template NCC; with the template off it is the
+  #  similarity; its reference is a running mean over confidently tracked frames)
   background_weighting: true      # Vojir's background-ratio weights (target like background)
   background_share: 1.0           # share of those weights; the rest is the paper's Eq. 14
   background_margin: 0.5          # background ring = box grown by this share of its size per side
@@ -33,7 +35,7 @@ tracker:
   motion_prediction: true         # also start at the constant-velocity prediction
   multi_start: true               # restart around the position when the similarity drops
   multi_start_radius: 1.0         # restart points at this many box sizes from the position
-  restart_ratio: 0.85             # restart below this share of the reference similarity
+  restart_ratio: 0.85             # restart below this share of the running reference score
   template_weight: 0.0            # rank candidate modes by similarity + this * template NCC
   template_refine: false          # move the final box to the nearby template NCC maximum
   template_update_rate: 0.05      # template update per confident frame (0 = keep init's)
@@ -41,4 +43,4 @@ tracker:
   tip_search_length: 1.0          # box lengths the walk goes beyond the box (and max jump)
   reacquire: true                 # after a loss, search around the last position each frame
   reacquire_radius: 4.0           # box sizes: the search radius grows up to this
-  reacquire_ratio: 0.9            # share of the reference similarity needed to re-acquire
+  reacquire_ratio: 0.9            # share of the reference score needed to re-acquire
