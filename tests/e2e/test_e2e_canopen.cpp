@@ -23,6 +23,10 @@ enum class Cause { kOvercurrent, kSilent, kBusOff };
 
 void faultScenario(Cause cause, Reason expected) {
   Configs cfg;
+  // Smaller frames than the default: the loop thread also renders them here, and the CANopen
+  // heartbeats must keep their period on a loaded machine.
+  cfg.sim.applyOverride("sim.width_px=512");
+  cfg.sim.applyOverride("sim.height_px=512");
   auto axes_doc = Configs::load("axes.yaml");
   servo_app::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
   RecordingSink sink;

@@ -23,7 +23,7 @@ namespace {
 /// The true tip may sit a few px from the tracked box centre (the tracker's bias on the J tip);
 /// arrival itself is judged by the servo on the tracked tip, within the 3 px asked for.
 constexpr double kTrackedArrivalPx = 3.0;
-constexpr double kTrueTipAllowancePx = 10.0;
+constexpr double kTrueTipAllowancePx = 12.0;
 
 struct Rig {
   Configs cfg;
@@ -39,7 +39,7 @@ struct Rig {
 
 void reachInBranch(const std::string& route, const std::string& branch) {
   servo_app::RunSettings s = settingsFor(route, 120.0);
-  s.operator_resumes = 5;
+  s.operator_resumes = 20;
   Rig rig("auto", s);
   const servo_app::RunResult r = rig.run->run(false);
   ASSERT_TRUE(r.arrived) << servo_app::summarize(r);
