@@ -106,3 +106,6 @@ closed_loop:
   operator_resumes: 5
   # Frames recorded into the LCM log: every 3rd (JPEG), to keep the log small.
   log_frames_every: 3
+  # jpeg (quality 85, ~10x smaller) or raw (exact pixels: a replay through the tracker then
+  # reproduces the run's commands exactly).
+  log_frame_encoding: jpeg

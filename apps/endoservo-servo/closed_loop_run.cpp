@@ -89,6 +89,22 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   truth_ = sim_->render(frame_);
   if (frame_hook_) frame_hook_(t_s, frame_);
   const int64_t seq = frame_count_++;
+  if (init_pending_) {
+    init_pending_ = false;
+    const cv::Rect2d b = truth_.tip_box_px;
+    loop_->onTrackerInit(tracking::Box::fromCorner(b.x, b.y, b.width, b.height));
+    if (init_logger_) {
+      endoservo_lcm::tracker_init_t ti{};
+      ti.utime = wallUtime();
+      ti.frame_utime = wallUtime();
+      ti.frame_sequence = seq;
+      ti.box_left_px = b.x;
+      ti.box_top_px = b.y;
+      ti.box_width_px = b.width;
+      ti.box_height_px = b.height;
+      init_logger_(ti);
+    }
+  }
   if (deliver) loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
   if (input_logger_) {
     endoservo_lcm::tip_truth_t tt{};
@@ -110,7 +126,7 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
     if (deliver && settings_.log_frames_every > 0 && seq % settings_.log_frames_every == 0) {
       endoservo_lcm::frame_t f;
       messaging::FrameEncodeOptions opt;
-      opt.encoding = messaging::FrameEncoding::kJpeg;
+      opt.encoding = settings_.log_frames_raw ? messaging::FrameEncoding::kRaw : messaging::FrameEncoding::kJpeg;
       opt.jpeg_quality = 85;
       messaging::encodeFrame(frame_, wallUtime(), seq, "endoservo-servo --sim", opt, f);
       input_logger_(&f, nullptr, nullptr, &tt);
@@ -136,13 +152,12 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
   const double end_s = std::min(settings_.duration_s, script_.duration_s() > 0 ? script_.duration_s()
                                                                                : settings_.duration_s);
   if (kinematic_) kinematic_->advance(now_utime_);
-  // The operator marks the tip on the first frame (as in the paper, by dragging a box).
-  truth_ = sim_->render(frame_);
-  {
-    const cv::Rect2d b = truth_.tip_box_px;
-    loop_->initTracker(tracking::viewOf(frame_), tracking::Box::fromCorner(b.x, b.y, b.width, b.height));
-  }
+  // The operator marks the tip on the first frame (as in the paper, by dragging a box): the
+  // box goes in as a tracker init, so that a recorded run holds it too.
   loop_->setRoute(route_);
+  init_pending_ = true;
+  renderAndDeliver(0.0, true);
+  next_frame = start_utime_ + frame_period;
   double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
   size_t events_seen = 0;
   for (int64_t k = 0;; ++k) {

@@ -42,6 +42,7 @@ struct RunSettings {
   /// at most this many times per run (0 = never).
   int operator_resumes = 0;
   int log_frames_every = 3;           ///< frames written to the LCM log: every n-th (0 = none)
+  bool log_frames_raw = false;        ///< raw pixels in the log (exact replay) instead of JPEG
 };
 
 /// What a run produced.
@@ -99,6 +100,9 @@ class ClosedLoopRun {
   /// periods against the monotonic clock (for the CANopen axes); `stop_flag` ends it early.
   RunResult run(bool real_time, const volatile bool* stop_flag = nullptr);
 
+  /// Where the operator's tracker init goes besides the loop (the LCM log).
+  void setInitLogger(std::function<void(const endoservo_lcm::tracker_init_t&)> f) { init_logger_ = std::move(f); }
+
   ControlLoop& loop() { return *loop_; }
   sim::Simulator& simulator() { return *sim_; }
   const servo::Route& route() const { return route_; }
@@ -139,6 +143,8 @@ class ClosedLoopRun {
   int64_t force_sequence_ = 0;
   int last_segment_ = -2;
   int resumes_done_ = 0;
+  bool init_pending_ = false;
+  std::function<void(const endoservo_lcm::tracker_init_t&)> init_logger_;
   double release_until_s_ = -1.0;
 };
 

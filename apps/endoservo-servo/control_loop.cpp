@@ -101,9 +101,12 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
                           int64_t now_utime) {
   has_frame_ = true;
   frame_arrival_utime_ = now_utime;
+  bool just_initialised = false;
   if (pending_init_) {
     try {
+      // The box was drawn on this frame: it is the track of this frame.
       initTracker(frame, *pending_init_);
+      just_initialised = true;
     } catch (const tracking::TrackingError& e) {
       spdlog::error("tracker init rejected: {}", e.what());
       pending_init_.reset();
@@ -112,7 +115,7 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   if (!tracker_.initialised()) return;
   tracking::TrackResult r;
   try {
-    r = tracker_.update(frame);
+    r = just_initialised ? tracker_.lastResult() : tracker_.update(frame);
   } catch (const tracking::TrackingError& e) {
     // A frame of another size or format: the track is lost, the supervisor stops auto.
     static core::RateLimitedCounter reports;

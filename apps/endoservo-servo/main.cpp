@@ -39,12 +39,14 @@
 #include "lcm_sink.hpp"
 #include "servo_display.hpp"
 #include "virtual_slave.hpp"
+#include "replay_axes.hpp"
 
 using namespace endoservo;
 
 namespace {
 
 volatile bool g_stop = false;
+int64_t loop_now_utime = 0;  ///< --replay: the recorded time of the message being handled
 void onSignal(int) { g_stop = true; }
 
 struct Docs {
@@ -67,7 +69,7 @@ servo_app::RunSettings runSettings(const Docs& d) {
   const auto c = d.servo.section("closed_loop");
   c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
                    "settle_after_arrival_s", "end_after_stop_s", "operator_resumes",
-                   "log_frames_every"});
+                   "log_frames_every", "log_frame_encoding"});
   const auto s = d.sim.section("sim");
   servo_app::RunSettings r;
   r.route = c.get<std::string>("route");
@@ -78,6 +80,9 @@ servo_app::RunSettings runSettings(const Docs& d) {
   r.end_after_stop_s = c.getInRange("end_after_stop_s", -1.0, 3600.0);
   r.operator_resumes = c.getIntInRange("operator_resumes", 0, 1000);
   r.log_frames_every = c.getIntInRange("log_frames_every", 0, 1000);
+  const std::string enc = c.get<std::string>("log_frame_encoding");
+  if (enc != "raw" && enc != "jpeg") c.fail("log_frame_encoding", "must be raw or jpeg, not '" + enc + "'");
+  r.log_frames_raw = enc == "raw";
   r.frame_rate_hz = s.getInRange("frame_rate_hz", 1.0, 1000.0);
   r.physics_rate_hz = s.getInRange("physics_rate_hz", 10.0, 10000.0);
   r.force_rate_hz = s.getInRange("force_rate_hz", 1.0, 10000.0);
@@ -138,6 +143,24 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
     if (fr) sink.publish(msg.channels.force_reading, *fr);
     if (t) sink.publish(msg.channels.tip_truth, *t);
   });
+  {
+    // The route (from the phantom's vessel map) as the operator's target with waypoints, so
+    // that the log holds it (the bifurcations stay with the live servo).
+    endoservo_lcm::target_t t{};
+    t.utime = core::wallUtime();
+    t.action = endoservo_lcm::target_t::ACTION_SET;
+    const auto& pts = run.route().points();
+    t.x_px = pts.back().x();
+    t.y_px = pts.back().y();
+    t.tolerance_px = run.route().tolerancePx();
+    t.num_waypoints = static_cast<int32_t>(pts.size() - 1);
+    for (size_t i = 0; i + 1 < pts.size(); ++i) {
+      t.waypoint_x_px.push_back(pts[i].x());
+      t.waypoint_y_px.push_back(pts[i].y());
+    }
+    sink.publish(msg.channels.target, t);
+  }
+  run.setInitLogger([&](const endoservo_lcm::tracker_init_t& t) { sink.publish(msg.channels.tracker_init, t); });
   std::unique_ptr<servo_app::ServoDisplay> view;
   if (display) {
     view = std::make_unique<servo_app::ServoDisplay>("endoservo-servo --sim");
@@ -249,6 +272,58 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   return 0;
 }
 
+/// Runs the loop on a recorded session played back on LCM (lcm-logplayer): the recorded
+/// inputs go in with their recorded times, each recorded axis_state (one per control period,
+/// published after that period's command) makes the loop step at that period's time with that
+/// state, and what the loop commands is published on the channels prefixed with `prefix`.
+int runReplay(Docs& docs, const std::string& prefix) {
+  const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
+  messaging::Bus bus(msg.lcm_url);
+  messaging::Channels out = msg.channels;
+  for (std::string* c : {&out.tip_track, &out.axis_command, &out.axis_state, &out.servo_status, &out.force_feedback})
+    *c = prefix + *c;
+  servo_app::LcmSink sink(out);
+  sink.addBus(&bus);
+  servo_app::ReplayAxes axes;
+  servo_app::ControlLoop loop(
+      servo_app::LoopConfig::fromConfig(docs.servo.section("servo_app")),
+      supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),
+      servo::ServoParams::fromConfig(docs.servo.section("servo")),
+      tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
+      [&] { return loop_now_utime; });
+  loop.keepSamples(false);
+  bool route_set = false;
+  bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
+    loop.onTrackerInit(tracking::Box::fromCorner(m.box_left_px, m.box_top_px, m.box_width_px, m.box_height_px));
+  });
+  bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) {
+    loop.onTarget(m);
+    route_set = true;
+  });
+  bus.subscribe<endoservo_lcm::frame_t>(msg.channels.frame, [&](const endoservo_lcm::frame_t& f, const auto&) {
+    const messaging::DecodedFrame d = messaging::decodeFrame(f);
+    loop_now_utime = f.utime;
+    loop.onFrame(d.view(), f.utime, f.sequence, f.utime);
+  });
+  bus.subscribe<endoservo_lcm::master_command_t>(msg.channels.master_command, [&](const auto& m, const auto&) {
+    loop_now_utime = m.utime;
+    loop.onMasterCommand(m, m.utime);
+  });
+  bus.subscribe<endoservo_lcm::force_reading_t>(msg.channels.force_reading, [&](const auto& m, const auto&) {
+    loop_now_utime = m.utime;
+    loop.onForce(m, m.utime);
+  });
+  bus.subscribe<endoservo_lcm::axis_state_t>(msg.channels.axis_state, [&](const auto& m, const auto&) {
+    axes.setRecorded(m);
+    loop_now_utime = m.utime;
+    loop.step(m.utime);
+  });
+  spdlog::info("replay: waiting for a recorded session on LCM ({}); outputs on {}*", bus.url(), prefix);
+  (void)route_set;
+  while (!g_stop) bus.handle(100);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -283,6 +358,9 @@ int main(int argc, char** argv) {
   app.add_flag("--display", display, "live view: box, target, route, force, state; drag a box to "
                                      "(re)initialise the tracker, click to set the target");
   app.add_option("--log-level", level, "trace, debug, info, warn, error");
+  std::string replay_prefix;
+  app.add_option("--replay", replay_prefix, "run the loop on a session played back on LCM, publishing "
+                                            "its outputs on the channels with this prefix (e.g. REPLAY_)");
   CLI11_PARSE(app, argc, argv);
   try {
     core::setupLogging("endoservo-servo", level);
@@ -293,6 +371,7 @@ int main(int argc, char** argv) {
     for (const auto& o : overrides) applyOverride(docs, o);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
+    if (!replay_prefix.empty()) return runReplay(docs, replay_prefix);
     if (sim) {
       if (sim_time) axes_kind = "kinematic";
       return runSim(docs, axes_kind, sim_time, out_dir, live_lcm, display);

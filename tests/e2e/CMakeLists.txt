@@ -25,3 +25,15 @@ target_compile_definitions(test_e2e_vcan PRIVATE
 if(COMMAND endoservo_add_vcan_test)
   endoservo_add_vcan_test(NAME e2e_vcan COMMAND $<TARGET_FILE:test_e2e_vcan> TIMEOUT 90)
 endif()
+
+# lcm-logger records a run, lcm-logplayer replays it into the app's --replay mode (in a private
+# network namespace for LCM multicast).
+add_executable(test_e2e_replay test_e2e_replay.cpp)
+target_link_libraries(test_e2e_replay PRIVATE endoservo::lcm_types PkgConfig::LCM GTest::gtest_main endoservo::warnings)
+target_compile_definitions(test_e2e_replay PRIVATE
+  ENDOSERVO_E2E_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+  ENDOSERVO_E2E_REPLAY_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/lcm_replay.sh"
+  ENDOSERVO_NETNS_RUN="${CMAKE_SOURCE_DIR}/scripts/netns-run.sh"
+  ENDOSERVO_SERVO_APP="$<TARGET_FILE:endoservo-servo>")
+add_dependencies(test_e2e_replay endoservo-servo)
+gtest_discover_tests(test_e2e_replay DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
