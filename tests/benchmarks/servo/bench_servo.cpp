@@ -84,12 +84,17 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
   int64_t next_step = start;
   size_t frame_index = 0;
   int direction = 1;
-  std::vector<double> latencies_ms;
+  std::vector<double> latencies_ms, send_latencies_ms;
+  int64_t release_until = 0;
+  int64_t auto_steps = 0, steps = 0;
   int64_t cpu_start = -1, wall_start = -1;
   const int64_t end = start + 1'000'000 + static_cast<int64_t>(seconds * 1e6);
   while (core::monotonicUtime() < end) {
     const int64_t now = core::monotonicUtime();
-    mc.deadman_pressed = now > start + 200'000;
+    // The operator holds the dead-man; after a stop (the replayed frames are open loop, the
+    // tracker may lose confidence where they turn back) a short release and press resumes auto.
+    if (loop.state() == supervisor::State::kHold && release_until < now) release_until = now + 20'000;
+    mc.deadman_pressed = now > start + 200'000 && now >= release_until;
     mc.mode_request = endoservo_lcm::master_command_t::MODE_AUTO;
     loop.onMasterCommand(mc, now);
     loop.onForce(fr, now);
@@ -107,15 +112,21 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
       const int64_t t0 = core::monotonicUtime();
       loop.onFrame(tracking::viewOf(frames[frame_index]), core::wallUtime(), static_cast<int64_t>(frame_index), t0);
       loop.step(core::monotonicUtime());
-      next_step = core::monotonicUtime() + period;
+      const int64_t t_sent = core::monotonicUtime();
+      next_step = t_sent + period;
       // The RPDO of this step: the first one after `before`.
-      for (int spin = 0; spin < 2000; ++spin) {
+      // Waits at most 3 ms (the CANopen master must keep polling for its heartbeat); a step
+      // that sent no RPDO (nothing changed) gives no sample.
+      for (const int64_t give_up = core::monotonicUtime() + 3000; core::monotonicUtime() < give_up;) {
         std::lock_guard<std::mutex> lock(mutex);
         if (rpdo_times.size() > before) {
-          if (cpu_start >= 0) latencies_ms.push_back((rpdo_times[before] - t0) / 1000.0);
+          if (cpu_start >= 0) {
+            latencies_ms.push_back((rpdo_times[before] - t0) / 1000.0);
+            send_latencies_ms.push_back((t_sent - t0) / 1000.0);
+          }
           break;
         }
-        std::this_thread::sleep_for(std::chrono::microseconds(5));
+        std::this_thread::yield();
       }
       // Ping-pong through the recorded motion so the tip moves smoothly.
       if (frame_index + 1 >= frames.size()) direction = -1;
@@ -125,20 +136,30 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
     if (core::monotonicUtime() >= next_step) {
       loop.step(core::monotonicUtime());
       next_step += period;
+      if (cpu_start >= 0) {
+        ++steps;
+        if (loop.state() == supervisor::State::kAuto) ++auto_steps;
+      }
     }
     const int64_t wake = std::min(next_step, next_frame);
     core::sleepUntilMonotonic(wake);
   }
   const int64_t cpu_us = threadCpuUs() - cpu_start;
+  const std::string state_at_end = std::string(supervisor::toString(loop.state())) + " (" +
+                                   supervisor::toString(loop.supervisor().lastReason()) + ")";
   const int64_t wall_us = core::monotonicUtime() - wall_start;
   loop.shutdown(core::monotonicUtime());
   stop = true;
   listen.join();
-  std::printf("servo_loop fps=%.0f size=1024x1024 grey frames=%zu latency_frame_to_can_ms median=%.3f p99=%.3f max=%.3f "
-              "cpu_percent_of_one_core=%.1f state=%s\n",
+  std::printf("servo_loop fps=%.0f size=1024x1024 grey frames=%zu\n"
+              "  latency frame arrival -> RPDO received by another bus node: median=%.3f ms p99=%.3f ms max=%.3f ms\n"
+              "  latency frame arrival -> RPDO handed to the bus (step done): median=%.3f ms p99=%.3f ms max=%.3f ms\n"
+              "  loop thread cpu=%.1f %% of one core; periods in auto %.0f %%; state at end %s\n",
               fps, latencies_ms.size(), percentile(latencies_ms, 0.5), percentile(latencies_ms, 0.99),
-              percentile(latencies_ms, 1.0), cpu_start >= 0 ? 100.0 * cpu_us / std::max<int64_t>(1, wall_us) : -1.0,
-              supervisor::toString(loop.state()));
+              percentile(latencies_ms, 1.0), percentile(send_latencies_ms, 0.5), percentile(send_latencies_ms, 0.99),
+              percentile(send_latencies_ms, 1.0),
+              cpu_start >= 0 ? 100.0 * cpu_us / std::max<int64_t>(1, wall_us) : -1.0,
+              steps > 0 ? 100.0 * auto_steps / steps : 0.0, state_at_end.c_str());
 }
 
 }  // namespace
