@@ -172,8 +172,16 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
     if (t_s > end_s) break;
     if (kinematic_) kinematic_->advance(now_utime_);
     const axes::SlaveState axes_state = axes_.state();
+    // The drives report their position by TPDO every few ms; between two reports the wire
+    // keeps moving at the reported velocity (else the physics would see it stop and start,
+    // and the velocity-dependent friction would flicker).
+    auto position_at = [&](const axes::AxisState& a, int64_t t) {
+      if (!real_time || a.update_utime <= 0 || t <= a.update_utime) return a.position;
+      return a.position + a.velocity * std::min<int64_t>(t - a.update_utime, 50'000) * 1e-6;
+    };
     while (next_physics <= now_utime_) {
-      sim_->step(physics_period * 1e-6, axes_state.push_pull.position, axes_state.rotation.position);
+      sim_->step(physics_period * 1e-6, position_at(axes_state.push_pull, next_physics),
+                 position_at(axes_state.rotation, next_physics));
       next_physics += physics_period;
     }
     RunContext ctx(t_s, *this);

@@ -350,7 +350,7 @@ void ControlLoop::step(int64_t now_utime) {
     Sample s;
     s.utime = now_utime;
     s.state = st;
-    s.target_error_px = servo_.hasRoute() && track_ ? servo_out_.target_error_px : -1.0;
+    s.target_error_px = servo_.hasRoute() && si.tip_valid ? servo_out_.target_error_px : -1.0;
     s.force_n = force_ ? force_->proximal_force_n : 0.0;
     s.push_mm_s = ac.push_pull_velocity_mm_s;
     s.rotation_deg_s = ac.rotation_velocity_deg_s;
