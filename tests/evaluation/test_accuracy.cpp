@@ -27,16 +27,25 @@ struct Floor {
   double auc;
 };
 
-// Provisional floors, about 0.1 below what the tracker reached on 2026-12-13 at 12:10; to be
-// re-measured with the tracker's final code.
+// Measured on 2026-12-13 at 13:26 with the tracker of commit 2acb924 and the default
+// config/tracker.yaml (2-core machine; the metrics do not depend on its speed):
+//   sequence       mode    p@5    p@20   s@0.5  auc
+//   otb_crossing   grey    0.733  1.000  1.000  0.676
+//   otb_crossing   colour  0.758  1.000  0.967  0.683
+//   vot2014_car    grey    0.143  0.647  0.456  0.393
+//   vot2014_car    colour  0.560  0.710  0.671  0.548
+//   vot2015_ball1  grey    0.010  0.133  0.076  0.100
+//   vot2015_ball1  colour  0.724  1.000  1.000  0.668
+// Each floor is about 0.03 below its measured value (a frame or two of slack on these
+// 105-252 frame sequences), so a real regression fails and a rounding difference does not.
 const Floor kFloors[] = {
     // sequence        grey   p@5   p@20  s@0.5  auc
-    {"otb_crossing",  true,  0.60, 0.90, 0.90, 0.60},
-    {"otb_crossing",  false, 0.65, 0.90, 0.85, 0.60},
-    {"vot2014_car",   true,  0.05, 0.55, 0.35, 0.30},
-    {"vot2014_car",   false, 0.45, 0.60, 0.55, 0.45},
-    {"vot2015_ball1", true,  0.00, 0.10, 0.05, 0.05},
-    {"vot2015_ball1", false, 0.60, 0.90, 0.90, 0.55},
+    {"otb_crossing",  true,  0.70, 0.97, 0.97, 0.64},
+    {"otb_crossing",  false, 0.72, 0.97, 0.93, 0.65},
+    {"vot2014_car",   true,  0.11, 0.61, 0.42, 0.36},
+    {"vot2014_car",   false, 0.53, 0.68, 0.64, 0.51},
+    {"vot2015_ball1", true,  0.00, 0.10, 0.04, 0.07},
+    {"vot2015_ball1", false, 0.69, 0.97, 0.97, 0.63},
 };
 
 // So that a failing case is named by its sequence and mode, not by the bytes of the struct.
