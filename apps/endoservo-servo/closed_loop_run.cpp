@@ -267,7 +267,9 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
   result.duration_s = (now_utime_ - start_utime_) * 1e-6;
   result.arrived = arrived_at_s >= 0;
   if (result.arrived && auto_since_s >= 0) result.time_to_target_s = arrived_at_s - auto_since_s;
-  result.final_error_px = (sim_->tipPx() - route_.target()).norm();
+  // The true tip is what the simulator publishes as truth (the radiopaque marker's centre, the
+  // part the operator marks and the tracker follows), not the wire's bare end behind it.
+  result.final_error_px = (truth_.tip_px - route_.target()).norm();
   if (auto tr = loop_->lastTrack()) result.final_tracked_error_px =
       (servo::PointPx(tr->box.cx, tr->box.cy) - route_.target()).norm();
   result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;

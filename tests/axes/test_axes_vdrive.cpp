@@ -165,6 +165,9 @@ TEST(AxesOnVirtualDrives, FollowsAVelocityProfileAndReadsPositionsBack) {
 TEST(AxesOnVirtualDrives, LimitsAreAppliedAndReported) {
   Rig rig;
   rig.axes().enable();
+  // One control period after enabling, as a real loop commands: a command in the same
+  // microsecond as enable() may only change the velocity by acceleration x (almost) 0.
+  rig.runFor(20);
   const ax::CommandResult r = rig.axes().setVelocity(50.0, -1000.0);
   EXPECT_TRUE(r.limited);
   EXPECT_NE(r.limit_reason.find("push_pull velocity+acceleration"), std::string::npos)

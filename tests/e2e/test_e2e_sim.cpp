@@ -20,10 +20,10 @@ using supervisor::State;
 
 namespace {
 
-/// The true tip may sit a few px from the tracked box centre (the tracker's bias on the J tip);
-/// arrival itself is judged by the servo on the tracked tip, within the 3 px asked for.
+/// Arrival is judged by the servo on the tracked tip; the simulator's true tip (the marker the
+/// operator marked) must be within the same 3 px of the target.
 constexpr double kTrackedArrivalPx = 3.0;
-constexpr double kTrueTipAllowancePx = 12.0;
+constexpr double kTrueTipAllowancePx = 3.0;
 
 struct Rig {
   Configs cfg;
