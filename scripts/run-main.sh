@@ -1,42 +1,16 @@
 #!/usr/bin/env bash
-# The README's first command, until the closed servo loop exists: installs the packages, builds,
-# then runs the tracker offline (endoservo-track) on a generated sequence, grey and colour, and
-# on the public sequences when they are present beside the tree (../shared/data, or
-# $ENDOSERVO_DATA_DIR), printing the metrics and writing boxes and precision/success plots.
+# The README's first command: installs the packages, builds, then runs the main job on its
+# embedded default: the phantom simulator and the servo app together (endoservo-servo --sim), the
+# wire tip advanced semi-autonomously through the bifurcation into the chosen branch to a target
+# (about a minute in real time), ending with a summary (time to target, final error in px,
+# largest force, any stop and why), plots and a recorded LCM log of the run.
 #
-#   scripts/run-main.sh                 # output in ./main-output
-#   OUTPUT_DIR=/tmp/run scripts/run-main.sh
+#   scripts/run-main.sh                      # upper branch (task A), output in ./closed-loop-run
+#   ROUTE=task_b OUT=/tmp/run scripts/run-main.sh
+#   FAST=1 scripts/run-main.sh               # simulated time: a few seconds
+# The tracker's offline evaluation on recorded sequences is scripts/run-tracker-eval.sh.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-build_dir=${BUILD_DIR:-$here/build}
-out_dir=${OUTPUT_DIR:-$PWD/main-output}
-data_dir=${ENDOSERVO_DATA_DIR:-$here/../shared/data}
-
 "$here/scripts/install-deps.sh"
-BUILD_DIR="$build_dir" "$here/scripts/build.sh"
-
-track="$build_dir/bin/endoservo-track"
-mkdir -p "$out_dir"
-echo "run-main: output in $out_dir"
-
-for mode in grey colour; do
-  name="synthetic_$mode"
-  flags=()
-  [ "$mode" = colour ] && flags+=(--synthetic-colour)
-  echo "== $name: generated 640x480 sequence, 40x40 target moving and scaling on noise"
-  "$track" --synthetic "${flags[@]}" --synthetic-size 640x480 --synthetic-frames 300 \
-    --out "$out_dir/$name/boxes.txt" --plots "$out_dir/$name/plots"
-done
-
-if [ -d "$data_dir" ]; then
-  for mode in colour grey; do
-    flags=()
-    [ "$mode" = grey ] && flags+=(--grey)
-    echo "== public sequences in $data_dir, $mode"
-    "$track" "$data_dir" "${flags[@]}" --out "$out_dir/public_$mode/boxes" \
-      --plots "$out_dir/public_$mode/plots"
-  done
-else
-  echo "run-main: no public sequences at $data_dir (set ENDOSERVO_DATA_DIR to use them)"
-fi
-echo "run-main: boxes and plots (precision.png, success.png, *.csv) written under $out_dir"
+"$here/scripts/build.sh"
+SKIP_SETUP=1 exec "$here/scripts/run-closed-loop.sh" "$@"
