@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The tracker's offline evaluation: installs the packages, builds, then runs the tracker
 # (endoservo-track) on a generated sequence, grey and colour, and on the public sequences when
-# they are present beside the tree (../shared/data, or $ENDOSERVO_DATA_DIR), printing the metrics and writing boxes and precision/success plots.
+# they are present beside the tree (../shared/data, or $ENDOSERVO_DATA_DIR), printing the
+# metrics and writing boxes and precision/success plots.
 #
 #   scripts/run-tracker-eval.sh                 # output in ./tracker-eval-output
 #   OUTPUT_DIR=/tmp/run scripts/run-tracker-eval.sh
