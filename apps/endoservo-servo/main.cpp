@@ -20,8 +20,8 @@
 #include <opencv2/videoio.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "closed_loop_run.hpp"
-#include "control_loop.hpp"
+#include "endoservo/control/closed_loop_run.hpp"
+#include "endoservo/control/control_loop.hpp"
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/axes/canopen_slave_axes.hpp"
 #include "endoservo/can/in_process_bus.hpp"
@@ -35,11 +35,11 @@
 #include "endoservo/tracking/image_view.hpp"
 #include "endoservo/vdrive/drive_runner.hpp"
 #include "endoservo/vdrive/virtual_drive.hpp"
-#include "kinematic_axes.hpp"
-#include "lcm_sink.hpp"
+#include "endoservo/control/kinematic_axes.hpp"
+#include "endoservo/control/lcm_sink.hpp"
 #include "servo_display.hpp"
-#include "virtual_slave.hpp"
-#include "replay_axes.hpp"
+#include "endoservo/control/virtual_slave.hpp"
+#include "endoservo/control/replay_axes.hpp"
 
 using namespace endoservo;
 
@@ -65,13 +65,13 @@ void applyOverride(Docs& d, const std::string& assignment) {
   target->applyOverride(assignment);
 }
 
-servo_app::RunSettings runSettings(const Docs& d) {
+control::RunSettings runSettings(const Docs& d) {
   const auto c = d.servo.section("closed_loop");
   c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
                    "settle_after_arrival_s", "end_after_stop_s", "operator_resumes",
                    "log_frames_every", "log_frame_encoding"});
   const auto s = d.sim.section("sim");
-  servo_app::RunSettings r;
+  control::RunSettings r;
   r.route = c.get<std::string>("route");
   r.target_before_end_mm = c.getInRange("target_before_end_mm", 0.0, 100.0);
   r.duration_s = c.getInRange("duration_s", 0.1, 3600.0);
@@ -110,7 +110,7 @@ sim::MasterScript autoScript(double duration_s) {
 int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::string& out_dir,
            bool live_lcm, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
-  servo_app::LcmSink sink(msg.channels);
+  control::LcmSink sink(msg.channels);
   std::filesystem::create_directories(out_dir);
   const std::string log_path = out_dir + "/run.lcmlog";
   std::filesystem::remove(log_path);
@@ -121,20 +121,20 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
     live = std::make_unique<messaging::Bus>(msg.lcm_url);
     sink.addBus(live.get());
   }
-  const servo_app::RunSettings settings = runSettings(docs);
-  std::unique_ptr<servo_app::KinematicSlaveAxes> kinematic;
-  std::unique_ptr<servo_app::VirtualSlave> virtual_slave;
+  const control::RunSettings settings = runSettings(docs);
+  std::unique_ptr<control::KinematicSlaveAxes> kinematic;
+  std::unique_ptr<control::VirtualSlave> virtual_slave;
   axes::SlaveAxes* axes = nullptr;
   if (axes_kind == "kinematic") {
-    kinematic = std::make_unique<servo_app::KinematicSlaveAxes>();
+    kinematic = std::make_unique<control::KinematicSlaveAxes>();
     axes = kinematic.get();
   } else {
     if (sim_time)
       throw std::invalid_argument("--sim-time needs --axes kinematic: the CANopen master keeps a real clock");
-    virtual_slave = std::make_unique<servo_app::VirtualSlave>(axes::AxesConfig::fromConfig(docs.axes));
+    virtual_slave = std::make_unique<control::VirtualSlave>(axes::AxesConfig::fromConfig(docs.axes));
     axes = virtual_slave->slave.get();
   }
-  servo_app::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
+  control::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
                                autoScript(settings.duration_s), *axes, kinematic.get(), sink);
   run.setInputLogger([&](const endoservo_lcm::frame_t* f, const endoservo_lcm::master_command_t* m,
                          const endoservo_lcm::force_reading_t* fr, const endoservo_lcm::tip_truth_t* t) {
@@ -161,22 +161,22 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
     sink.publish(msg.channels.target, t);
   }
   run.setInitLogger([&](const endoservo_lcm::tracker_init_t& t) { sink.publish(msg.channels.tracker_init, t); });
-  std::unique_ptr<servo_app::ServoDisplay> view;
+  std::unique_ptr<control::ServoDisplay> view;
   if (display) {
-    view = std::make_unique<servo_app::ServoDisplay>("endoservo-servo --sim");
-    run.setHook([&](servo_app::RunContext& ctx) {
+    view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
+    run.setHook([&](control::RunContext& ctx) {
       if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0)
         view->show(run.lastFrame(), run.loop(), &run.route());
     });
   }
   spdlog::info("closed loop: route {}, axes {}, {} time; output in {}", settings.route, axes_kind,
                sim_time ? "simulated" : "real", out_dir);
-  const servo_app::RunResult result = run.run(!sim_time, &g_stop);
+  const control::RunResult result = run.run(!sim_time, &g_stop);
   run.loop().shutdown(run.nowUtime());
-  const std::string summary = servo_app::summarize(result);
+  const std::string summary = control::summarize(result);
   std::cout << summary << std::flush;
   std::ofstream(out_dir + "/summary.txt") << summary;
-  servo_app::writePlots(run.loop().samples(), run.loop().supervisor().limits(), out_dir + "/plots.png");
+  control::writePlots(run.loop().samples(), run.loop().supervisor().limits(), out_dir + "/plots.png");
   std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
   return result.arrived ? 0 : 1;
 }
@@ -186,21 +186,21 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
 int runTerminal(Docs& docs, const std::string& bus_name, const std::string& video, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
   messaging::Bus bus(msg.lcm_url);
-  servo_app::LcmSink sink(msg.channels);
+  control::LcmSink sink(msg.channels);
   sink.addBus(&bus);
   axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
   if (!bus_name.empty()) axes_cfg.bus_interface = bus_name;
   can::SocketCanBus can_bus(axes_cfg.bus_interface);
   axes::CanopenSlaveAxes axes(can_bus, axes_cfg);
-  servo_app::ControlLoop loop(
-      servo_app::LoopConfig::fromConfig(docs.servo.section("servo_app")),
+  control::ControlLoop loop(
+      control::LoopConfig::fromConfig(docs.servo.section("servo_app")),
       supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),
       servo::ServoParams::fromConfig(docs.servo.section("servo")),
       tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
       [] { return core::wallUtime(); });
   loop.keepSamples(false);
-  std::unique_ptr<servo_app::ServoDisplay> view;
-  if (display) view = std::make_unique<servo_app::ServoDisplay>("endoservo-servo");
+  std::unique_ptr<control::ServoDisplay> view;
+  if (display) view = std::make_unique<control::ServoDisplay>("endoservo-servo");
   cv::Mat last_frame;
   int64_t frame_count = 0;
   // A frame is tracked and followed by a control step at once: the velocity computed from it
@@ -282,11 +282,11 @@ int runReplay(Docs& docs, const std::string& prefix) {
   messaging::Channels out = msg.channels;
   for (std::string* c : {&out.tip_track, &out.axis_command, &out.axis_state, &out.servo_status, &out.force_feedback})
     *c = prefix + *c;
-  servo_app::LcmSink sink(out);
+  control::LcmSink sink(out);
   sink.addBus(&bus);
-  servo_app::ReplayAxes axes;
-  servo_app::ControlLoop loop(
-      servo_app::LoopConfig::fromConfig(docs.servo.section("servo_app")),
+  control::ReplayAxes axes;
+  control::ControlLoop loop(
+      control::LoopConfig::fromConfig(docs.servo.section("servo_app")),
       supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),
       servo::ServoParams::fromConfig(docs.servo.section("servo")),
       tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,

@@ -11,7 +11,7 @@
 #include <visp3/core/vpImageConvert.h>
 #include <visp3/gui/vpDisplayX.h>
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 struct ServoDisplay::Impl {
   std::string title;
@@ -102,4 +102,4 @@ DisplayEvents ServoDisplay::show(const cv::Mat& frame, const ControlLoop& loop, 
   return events;
 }
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

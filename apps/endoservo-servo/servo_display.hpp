@@ -10,9 +10,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "control_loop.hpp"
+#include "endoservo/control/control_loop.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 class DisplayUnavailable : public std::runtime_error {
  public:
@@ -37,4 +37,4 @@ class ServoDisplay {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

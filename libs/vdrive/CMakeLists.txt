@@ -2,10 +2,6 @@
 # server, PDOs, heartbeat producer/consumer, EMCY, the power state machine, a velocity ramp
 # integrated into position, and fault injection. Used by the real-bus tests, the
 # endoservo-vdrive app and the closed-loop simulator.
-if(NOT TARGET endoservo::canopen)
-  message(WARNING "vdrive: endoservo::canopen does not exist yet; endoservo_vdrive not built")
-  return()
-endif()
 add_library(endoservo_vdrive
   src/motion.cpp
   src/drive_state_machine.cpp

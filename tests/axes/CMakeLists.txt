@@ -11,23 +11,15 @@ target_link_libraries(test_axes_vdrive PRIVATE endoservo::axes endoservo::vdrive
 # ctest -j spreads them.
 gtest_discover_tests(test_axes_vdrive TEST_PREFIX "axes_vdrive." PROPERTIES TIMEOUT 60)
 
-# The top level adds tests/<concern>/ folders only; until tests/benchmarks/ has a
-# CMakeLists.txt of its own (the lead's), the axes benchmark is added from here.
-if(NOT EXISTS "${CMAKE_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt")
-  add_subdirectory("${CMAKE_SOURCE_DIR}/tests/benchmarks/axes"
-                   "${CMAKE_BINARY_DIR}/tests/benchmarks/axes")
-endif()
 
 # The bring-up tool endoservo-axes on vcan0 inside the qemu guest: every subcommand against the
 # drives of an endoservo-vdrive process, candump recording, the tool killed mid-jog. (The
 # master's own real-bus scenarios are tests/realbus.)
-if(TARGET endoservo-vdrive AND TARGET endoservo-axes AND COMMAND endoservo_add_vcan_test)
-  add_executable(test_axes_vcan test_axes_vcan.cpp)
-  target_link_libraries(test_axes_vcan PRIVATE endoservo::core GTest::gtest_main
-                        endoservo::warnings)
-  target_compile_definitions(test_axes_vcan PRIVATE
-    ENDOSERVO_VDRIVE_EXE="$<TARGET_FILE:endoservo-vdrive>"
-    ENDOSERVO_AXES_EXE="$<TARGET_FILE:endoservo-axes>")
-  add_dependencies(test_axes_vcan endoservo-vdrive endoservo-axes)
-  endoservo_add_vcan_test(NAME axes_vcan COMMAND $<TARGET_FILE:test_axes_vcan> TIMEOUT 120)
-endif()
+add_executable(test_axes_vcan test_axes_vcan.cpp)
+target_link_libraries(test_axes_vcan PRIVATE endoservo::core GTest::gtest_main
+                      endoservo::warnings)
+target_compile_definitions(test_axes_vcan PRIVATE
+  ENDOSERVO_VDRIVE_EXE="$<TARGET_FILE:endoservo-vdrive>"
+  ENDOSERVO_AXES_EXE="$<TARGET_FILE:endoservo-axes>")
+add_dependencies(test_axes_vcan endoservo-vdrive endoservo-axes)
+endoservo_add_vcan_test(NAME axes_vcan COMMAND $<TARGET_FILE:test_axes_vcan> TIMEOUT 120)

@@ -5,14 +5,14 @@
 #include <string>
 #include <vector>
 
-#include "closed_loop_run.hpp"
+#include "endoservo/control/closed_loop_run.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/sim/master_script.hpp"
 
 namespace endoservo::e2e {
 
 /// Keeps every message the loop published.
-struct RecordingSink : servo_app::OutputSink {
+struct RecordingSink : control::OutputSink {
   std::vector<endoservo_lcm::axis_command_t> commands;
   std::vector<endoservo_lcm::servo_status_t> statuses;
   std::vector<endoservo_lcm::force_feedback_t> feedback;
@@ -35,8 +35,8 @@ inline sim::MasterScript scenario(const std::string& name) {
   return sim::MasterScript::load(ENDOSERVO_E2E_SCENARIOS, name);
 }
 
-inline servo_app::RunSettings settingsFor(const std::string& route, double duration_s) {
-  servo_app::RunSettings s;
+inline control::RunSettings settingsFor(const std::string& route, double duration_s) {
+  control::RunSettings s;
   s.route = route;
   s.duration_s = duration_s;
   s.log_frames_every = 0;

@@ -9,11 +9,11 @@
 
 #include "e2e_support.hpp"
 #include "endoservo/core/clock.hpp"
-#include "virtual_slave.hpp"
+#include "endoservo/control/virtual_slave.hpp"
 
 using namespace endoservo;
 using namespace endoservo::e2e;
-using servo_app::RunContext;
+using control::RunContext;
 using supervisor::Reason;
 using supervisor::State;
 
@@ -28,11 +28,11 @@ void faultScenario(Cause cause, Reason expected) {
   cfg.sim.applyOverride("sim.width_px=512");
   cfg.sim.applyOverride("sim.height_px=512");
   auto axes_doc = Configs::load("axes.yaml");
-  servo_app::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
+  control::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
   RecordingSink sink;
   const double cause_s = 4.0;
-  servo_app::RunSettings s = settingsFor("task_a", cause_s + 1.5);
-  servo_app::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s, scenario("auto"),
+  control::RunSettings s = settingsFor("task_a", cause_s + 1.5);
+  control::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s, scenario("auto"),
                                *slave.slave, nullptr, sink);
   bool injected = false, moving_before = false;
   size_t commands_at_cause = 0;
@@ -57,13 +57,13 @@ void faultScenario(Cause cause, Reason expected) {
       }
     }
   });
-  const servo_app::RunResult r = run.run(true);
+  const control::RunResult r = run.run(true);
   run.loop().shutdown(run.nowUtime());
-  EXPECT_TRUE(moving_before) << servo_app::summarize(r);
-  ASSERT_FALSE(r.stops.empty()) << servo_app::summarize(r);
+  EXPECT_TRUE(moving_before) << control::summarize(r);
+  ASSERT_FALSE(r.stops.empty()) << control::summarize(r);
   const auto& first = r.stops.front().transition;
-  EXPECT_EQ(first.to, State::kFault) << servo_app::summarize(r);
-  EXPECT_EQ(first.reason, expected) << servo_app::summarize(r);
+  EXPECT_EQ(first.to, State::kFault) << control::summarize(r);
+  EXPECT_EQ(first.reason, expected) << control::summarize(r);
   EXPECT_EQ(r.final_state, State::kFault);
   // From the stop on, every command is zero (quick stop, then nothing).
   const int64_t stop_wall = run.wallUtime() - (run.nowUtime() - r.stops.front().utime);

@@ -8,13 +8,13 @@
 #include <cmath>
 
 #include "e2e_support.hpp"
-#include "kinematic_axes.hpp"
+#include "endoservo/control/kinematic_axes.hpp"
 
 using namespace endoservo;
 using namespace endoservo::e2e;
-using servo_app::ClosedLoopRun;
-using servo_app::KinematicSlaveAxes;
-using servo_app::RunContext;
+using control::ClosedLoopRun;
+using control::KinematicSlaveAxes;
+using control::RunContext;
 using supervisor::Reason;
 using supervisor::State;
 
@@ -30,7 +30,7 @@ struct Rig {
   RecordingSink sink;
   KinematicSlaveAxes axes;
   std::unique_ptr<ClosedLoopRun> run;
-  Rig(const std::string& script, servo_app::RunSettings s) {
+  Rig(const std::string& script, control::RunSettings s) {
     run = std::make_unique<ClosedLoopRun>(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s,
                                           scenario(script), axes, &axes, sink);
   }
@@ -38,14 +38,14 @@ struct Rig {
 };
 
 void reachInBranch(const std::string& route, const std::string& branch) {
-  servo_app::RunSettings s = settingsFor(route, 120.0);
+  control::RunSettings s = settingsFor(route, 120.0);
   s.operator_resumes = 20;
   Rig rig("auto", s);
-  const servo_app::RunResult r = rig.run->run(false);
-  ASSERT_TRUE(r.arrived) << servo_app::summarize(r);
-  EXPECT_EQ(r.final_branch, branch) << servo_app::summarize(r);
-  EXPECT_LE(r.final_tracked_error_px, kTrackedArrivalPx) << servo_app::summarize(r);
-  EXPECT_LE(r.final_error_px, kTrueTipAllowancePx) << servo_app::summarize(r);
+  const control::RunResult r = rig.run->run(false);
+  ASSERT_TRUE(r.arrived) << control::summarize(r);
+  EXPECT_EQ(r.final_branch, branch) << control::summarize(r);
+  EXPECT_LE(r.final_tracked_error_px, kTrackedArrivalPx) << control::summarize(r);
+  EXPECT_LE(r.final_error_px, kTrueTipAllowancePx) << control::summarize(r);
   EXPECT_EQ(r.final_state, State::kHold);
   EXPECT_EQ(rig.run->loop().supervisor().lastReason(), Reason::kArrived);
   // Nothing moves in hold: the last commands are zero.
@@ -61,7 +61,7 @@ TEST(E2eSim, ReachesTargetInLowerBranch) { reachInBranch("task_b", "lower"); }
 /// Runs the auto scenario and applies `cause` from `at_s` on; returns the result and checks
 /// that the step which first saw the cause already commanded zero.
 struct StopCheck {
-  servo_app::RunResult result;
+  control::RunResult result;
   double cause_s = 0.0;
   double stop_s = -1.0;
   double command_at_stop_push = 1.0;
@@ -71,7 +71,7 @@ struct StopCheck {
 
 StopCheck stopScenario(double at_s, const std::function<void(Rig&, RunContext&)>& cause,
                        const std::function<void(double, cv::Mat&)>& frame_hook = nullptr) {
-  servo_app::RunSettings s = settingsFor("task_a", at_s + 2.0);
+  control::RunSettings s = settingsFor("task_a", at_s + 2.0);
   Rig rig("auto", s);
   StopCheck c;
   c.cause_s = at_s;
@@ -101,10 +101,10 @@ StopCheck stopScenario(double at_s, const std::function<void(Rig&, RunContext&)>
 }
 
 void expectStop(const StopCheck& c, State state, std::initializer_list<Reason> reasons, double within_s) {
-  ASSERT_GE(c.stop_s, 0.0) << "no stop: " << servo_app::summarize(c.result);
+  ASSERT_GE(c.stop_s, 0.0) << "no stop: " << control::summarize(c.result);
   ASSERT_FALSE(c.result.stops.empty());
   const auto& t = c.result.stops.front().transition;
-  EXPECT_EQ(t.to, state) << servo_app::summarize(c.result);
+  EXPECT_EQ(t.to, state) << control::summarize(c.result);
   EXPECT_NE(std::find(reasons.begin(), reasons.end(), t.reason), reasons.end())
       << "reason: " << supervisor::toString(t.reason) << " (" << t.text << ")";
   EXPECT_LE(c.stop_s - c.cause_s, within_s);
@@ -177,10 +177,10 @@ TEST(E2eSim, BusOffQuickStops) {
 
 TEST(E2eSim, WallContactStopsBeforeTheHardLimitIsPassedByMoreThanOnePeriodsRise) {
   Rig rig("push_into_dead_end", settingsFor("task_a", 40.0));
-  const servo_app::RunResult r = rig.run->run(false);
+  const control::RunResult r = rig.run->run(false);
   const double hard = rig.limits().force_hard_limit_n;
-  ASSERT_FALSE(r.stops.empty()) << servo_app::summarize(r);
-  EXPECT_EQ(r.stops.front().transition.reason, Reason::kForceHardLimit) << servo_app::summarize(r);
+  ASSERT_FALSE(r.stops.empty()) << control::summarize(r);
+  EXPECT_EQ(r.stops.front().transition.reason, Reason::kForceHardLimit) << control::summarize(r);
   EXPECT_EQ(r.final_state, State::kFault);
   // The force that tripped the stop and the largest one after it: within one control
   // period's rise (taken from the samples just before the trip) of the hard limit.
@@ -224,12 +224,12 @@ TEST(E2eSim, TeleopFollowsTheMasterWithScalingAndLimits) {
       ++limited;
     }
   });
-  const servo_app::RunResult r = rig.run->run(false);
+  const control::RunResult r = rig.run->run(false);
   EXPECT_GT(scaled, 100);
   EXPECT_GT(limited, 100);
   // The axes followed the scaled command.
   EXPECT_NEAR(measured_push_at_3s, 4.0 * limits.teleop_push_scale, 0.05);
-  EXPECT_TRUE(r.stops.empty()) << servo_app::summarize(r);
+  EXPECT_TRUE(r.stops.empty()) << control::summarize(r);
 }
 
 }  // namespace

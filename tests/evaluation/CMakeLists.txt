@@ -27,9 +27,3 @@ target_compile_definitions(test_evaluation_accuracy PRIVATE
   ENDOSERVO_DATA_DIR="${ENDOSERVO_DATA_DIR}")
 gtest_discover_tests(test_evaluation_accuracy DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
-# The top level adds tests/<concern>/ folders only; until tests/benchmarks/ gets its own
-# CMakeLists.txt (which would add its subfolders), the tracking benchmark is added from here.
-if(NOT EXISTS "${CMAKE_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt")
-  add_subdirectory("${CMAKE_SOURCE_DIR}/tests/benchmarks/tracking"
-                   "${CMAKE_BINARY_DIR}/tests/benchmarks/tracking")
-endif()

@@ -39,13 +39,6 @@ add_test(NAME messaging_replay_regression
           --tolerance-px 1.0)
 set_tests_properties(messaging_replay_regression PROPERTIES TIMEOUT 120)
 
-# The messaging benchmarks live in tests/benchmarks/messaging. The top level adds tests/* one
-# level deep and tests/benchmarks has no CMakeLists.txt of its own (yet): add ours from here
-# unless a tests/benchmarks/CMakeLists.txt (sorted before tests/messaging) already did.
-if(NOT TARGET bench_messaging_transport)
-  add_subdirectory("${CMAKE_SOURCE_DIR}/tests/benchmarks/messaging"
-                   "${CMAKE_BINARY_DIR}/tests/benchmarks/messaging")
-endif()
 
 add_executable(test_messaging_camera test_camera_app.cpp)
 target_link_libraries(test_messaging_camera PRIVATE endoservo::messaging GTest::gtest_main

@@ -2,10 +2,6 @@
 # endoservo-vdrive processes, the master (CanopenSlaveAxes) in the test or in realbus_terminal,
 # candump recording the bus. One GoogleTest binary, one guest boot: each scenario starts its own
 # processes. Label vcan (endoservo_add_vcan_test).
-if(NOT TARGET endoservo::vdrive OR NOT TARGET endoservo::axes OR NOT COMMAND endoservo_add_vcan_test)
-  message(WARNING "tests/realbus: needs endoservo::vdrive, endoservo::axes and endoservo_add_vcan_test")
-  return()
-endif()
 add_executable(realbus_terminal realbus_terminal.cpp)
 target_link_libraries(realbus_terminal PRIVATE
   endoservo::axes endoservo::can endoservo::core CLI11::CLI11 endoservo::warnings)

@@ -26,11 +26,9 @@ add_executable(bench_sim bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE endoservo::sim benchmark::benchmark endoservo::warnings)
 
 # endoservo-sim's virtual drives on vcan0 inside the qemu guest, commanded by the real master.
-if(COMMAND endoservo_add_vcan_test)
-  add_executable(test_sim_vcan test_sim_vcan.cpp)
-  target_link_libraries(test_sim_vcan PRIVATE endoservo::axes endoservo::can endoservo::messaging
-                        endoservo::core GTest::gtest_main endoservo::warnings)
-  target_compile_definitions(test_sim_vcan PRIVATE ENDOSERVO_SIM_APP="$<TARGET_FILE:endoservo-sim>")
-  add_dependencies(test_sim_vcan endoservo-sim)
-  endoservo_add_vcan_test(NAME sim_vcan COMMAND $<TARGET_FILE:test_sim_vcan> TIMEOUT 120)
-endif()
+add_executable(test_sim_vcan test_sim_vcan.cpp)
+target_link_libraries(test_sim_vcan PRIVATE endoservo::axes endoservo::can endoservo::messaging
+                      endoservo::core GTest::gtest_main endoservo::warnings)
+target_compile_definitions(test_sim_vcan PRIVATE ENDOSERVO_SIM_APP="$<TARGET_FILE:endoservo-sim>")
+add_dependencies(test_sim_vcan endoservo-sim)
+endoservo_add_vcan_test(NAME sim_vcan COMMAND $<TARGET_FILE:test_sim_vcan> TIMEOUT 120)

@@ -1,9 +1,5 @@
 # Unit tests of the virtual drive (stepped clock, scripted frames on the in-process bus) and
 # of the CANopen master against it.
-if(NOT TARGET endoservo::vdrive)
-  message(WARNING "tests/vdrive: endoservo::vdrive not built; test_vdrive skipped at configure time")
-  return()
-endif()
 add_executable(test_vdrive
   test_motion.cpp
   test_state_machine.cpp
@@ -13,9 +9,7 @@ target_link_libraries(test_vdrive PRIVATE endoservo::vdrive GTest::gtest_main en
 gtest_discover_tests(test_vdrive)
 
 # The master (libs/axes CanopenSlaveAxes) against two virtual drives on the in-process bus.
-if(TARGET endoservo::axes)
-  add_executable(test_vdrive_master test_master_vs_drive.cpp)
-  target_link_libraries(test_vdrive_master PRIVATE
-    endoservo::vdrive endoservo::axes GTest::gtest_main endoservo::warnings)
-  gtest_discover_tests(test_vdrive_master)
-endif()
+add_executable(test_vdrive_master test_master_vs_drive.cpp)
+target_link_libraries(test_vdrive_master PRIVATE
+  endoservo::vdrive endoservo::axes GTest::gtest_main endoservo::warnings)
+gtest_discover_tests(test_vdrive_master)

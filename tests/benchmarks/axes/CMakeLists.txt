@@ -5,8 +5,6 @@
 add_executable(bench_axes bench_axes.cpp)
 target_link_libraries(bench_axes PRIVATE endoservo::axes endoservo::vdrive CLI11::CLI11
                       endoservo::warnings)
-if(COMMAND endoservo_add_vcan_test)
-  endoservo_add_vcan_test(NAME bench_axes_vcan
-                          COMMAND $<TARGET_FILE:bench_axes> --bus vcan0 --seconds 0.5
-                          TIMEOUT 90)
-endif()
+endoservo_add_vcan_test(NAME bench_axes_vcan
+                        COMMAND $<TARGET_FILE:bench_axes> --bus vcan0 --seconds 0.5
+                        TIMEOUT 90)

@@ -16,14 +16,14 @@
 #include <thread>
 #include <vector>
 
-#include "closed_loop_run.hpp"
-#include "control_loop.hpp"
-#include "kinematic_axes.hpp"
+#include "endoservo/control/closed_loop_run.hpp"
+#include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/kinematic_axes.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/tracking/image_view.hpp"
-#include "virtual_slave.hpp"
+#include "endoservo/control/virtual_slave.hpp"
 
 using namespace endoservo;
 
@@ -42,12 +42,12 @@ double percentile(std::vector<double> v, double p) {
   return v[i];
 }
 
-struct NullSink : servo_app::OutputSink {};
+struct NullSink : control::OutputSink {};
 
 void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const cv::Rect2d& init_box,
            const servo::Route& route, core::ConfigDocument& servo_doc, core::ConfigDocument& sup_doc,
            core::ConfigDocument& tracker_doc, core::ConfigDocument& axes_doc) {
-  servo_app::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
+  control::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
   const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(axes_doc);
   const uint32_t rpdo1 = 0x200 + axes_cfg.push_pull.node_id;
   auto sniffer = slave.bus.connect("sniffer");
@@ -65,7 +65,7 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
     }
   });
   NullSink sink;
-  servo_app::ControlLoop loop(servo_app::LoopConfig::fromConfig(servo_doc.section("servo_app")),
+  control::ControlLoop loop(control::LoopConfig::fromConfig(servo_doc.section("servo_app")),
                               supervisor::Limits::fromConfig(sup_doc.section("supervisor")),
                               servo::ServoParams::fromConfig(servo_doc.section("servo")),
                               tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")),
@@ -176,9 +176,9 @@ int main(int argc, char** argv) {
     sim_doc.applyOverride("sim.height_px=1024");
     // Frames of a tip advancing at 3 mm/s, rendered beforehand (30 fps worth of motion).
     NullSink null_sink;
-    servo_app::KinematicSlaveAxes unused;
-    servo_app::RunSettings settings;
-    servo_app::ClosedLoopRun scene(sim_doc, servo_doc, sup_doc, tracker_doc, settings,
+    control::KinematicSlaveAxes unused;
+    control::RunSettings settings;
+    control::ClosedLoopRun scene(sim_doc, servo_doc, sup_doc, tracker_doc, settings,
                                    sim::MasterScript::fromConfig(core::ConfigDocument::parse(
                                        "s:\n  segments:\n    - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}\n",
                                        "<bench>").section("s")),

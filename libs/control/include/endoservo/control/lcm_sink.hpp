@@ -5,11 +5,11 @@
 #include <mutex>
 #include <vector>
 
-#include "control_loop.hpp"
+#include "endoservo/control/control_loop.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 class LcmSink : public OutputSink {
  public:
@@ -37,4 +37,4 @@ class LcmSink : public OutputSink {
   std::mutex mutex_;
 };
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

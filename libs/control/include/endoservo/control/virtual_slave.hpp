@@ -12,7 +12,7 @@
 #include "endoservo/vdrive/drive_runner.hpp"
 #include "endoservo/vdrive/virtual_drive.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 struct VirtualSlave {
   explicit VirtualSlave(const axes::AxesConfig& cfg) : bus("sim-can") {
@@ -39,4 +39,4 @@ struct VirtualSlave {
 };
 
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

@@ -1,11 +1,11 @@
-#include "control_loop.hpp"
+#include "endoservo/control/control_loop.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "endoservo/core/log.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 using supervisor::AxesAction;
 using supervisor::Reason;
@@ -436,4 +436,4 @@ void ControlLoop::shutdown(int64_t now_utime) {
   spdlog::info("shutdown: drives stopped and disabled");
 }
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

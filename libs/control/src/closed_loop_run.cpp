@@ -1,4 +1,4 @@
-#include "closed_loop_run.hpp"
+#include "endoservo/control/closed_loop_run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,9 +13,9 @@
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/sim/error.hpp"
 #include "endoservo/tracking/image_view.hpp"
-#include "kinematic_axes.hpp"
+#include "endoservo/control/kinematic_axes.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 using supervisor::Reason;
 using supervisor::State;
@@ -384,4 +384,4 @@ void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& li
   if (!cv::imwrite(png_path, img)) throw std::runtime_error("plots: cannot write " + png_path);
 }
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

@@ -1,9 +1,9 @@
-#include "kinematic_axes.hpp"
+#include "endoservo/control/kinematic_axes.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 using axes::AxisStatus;
 
@@ -115,4 +115,4 @@ void KinematicSlaveAxes::resetFaults() {
   state_.bus_error.clear();
 }
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

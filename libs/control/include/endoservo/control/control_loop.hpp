@@ -19,7 +19,7 @@
 #include "endoservo/supervisor/supervisor.hpp"
 #include "endoservo/tracking/asms_tracker.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 /// Settings of the loop (section `servo_app` of config/servo.yaml).
 struct LoopConfig {
@@ -145,4 +145,4 @@ class ControlLoop {
 int8_t toLcmState(supervisor::State s);
 int8_t toLcmReason(supervisor::Reason r);
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

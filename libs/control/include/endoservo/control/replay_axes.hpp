@@ -6,7 +6,7 @@
 #include "endoservo/axes/slave_axes.hpp"
 #include "endoservo/lcm_types.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 class ReplayAxes : public axes::SlaveAxes {
  public:
@@ -49,4 +49,4 @@ class ReplayAxes : public axes::SlaveAxes {
   axes::SlaveState state_;
 };
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

@@ -10,7 +10,7 @@
 
 #include "endoservo/axes/slave_axes.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 struct KinematicAxesParams {
   double push_accel_mm_s2 = 50.0;      ///< ramp of the drive (its profile acceleration)
@@ -54,4 +54,4 @@ class KinematicSlaveAxes : public axes::SlaveAxes {
   uint64_t commands_ = 0;
 };
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control

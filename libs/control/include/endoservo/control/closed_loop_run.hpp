@@ -16,12 +16,12 @@
 
 #include <opencv2/core.hpp>
 
-#include "control_loop.hpp"
+#include "endoservo/control/control_loop.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/sim/master_script.hpp"
 #include "endoservo/sim/simulator.hpp"
 
-namespace endoservo::servo_app {
+namespace endoservo::control {
 
 /// The settings of a closed-loop run (section `servo_app.run` of config/servo.yaml, and the
 /// `sim` section of config/sim.yaml for rates and size).
@@ -155,4 +155,4 @@ std::string summarize(const RunResult& r);
 void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& limits,
                 const std::string& png_path);
 
-}  // namespace endoservo::servo_app
+}  // namespace endoservo::control
