@@ -102,8 +102,11 @@ closed_loop:
   end_after_stop_s: 2.0
   # After a stop caused by the image (tracker low confidence or lost, stale frames), the
   # simulated operator looks, releases the dead-man for 0.3 s and presses it again, at most this
-  # many times per run (the supervisor re-enters auto only on a good track).
-  operator_resumes: 5
+  # many times per run (the supervisor re-enters auto only on a good track). Where the wire
+  # crosses the contrast-filled bifurcation the tracker's similarity dips below the
+  # low-confidence threshold for a second or two, several times in a row: 20 lets the operator
+  # carry on as the end-to-end tests do; every one of those stops is still in the summary.
+  operator_resumes: 20
   # Frames recorded into the LCM log: every 3rd (JPEG), to keep the log small.
   log_frames_every: 3
   # jpeg (quality 85, ~10x smaller) or raw (exact pixels: a replay through the tracker then
