@@ -38,6 +38,7 @@
 #include "endoservo/sim/master_script.hpp"
 #include "endoservo/sim/simulated_slave.hpp"
 #include "endoservo/sim/simulator.hpp"
+#include "endoservo/sim/tip_truth_message.hpp"
 #include "endoservo_lcm/force_reading_t.hpp"
 #include "endoservo_lcm/frame_t.hpp"
 #include "endoservo_lcm/master_command_t.hpp"
@@ -223,23 +224,7 @@ int run(const Options& o) {
       msg::encodeFrame(image, utime, seq, "endoservo-sim " + simulator.phantom().name(), enc, frame_msg);
       bus.publish(mcfg.channels.frame, frame_msg);
       const sim::SimState& st = simulator.state();
-      lcmt::tip_truth_t tt{};
-      tt.utime = utime;
-      tt.frame_utime = utime;
-      tt.frame_sequence = seq;
-      tt.tip_x_px = truth.tip_px.x();
-      tt.tip_y_px = truth.tip_px.y();
-      tt.visible = truth.tip_visible;
-      tt.tip_x_mm = st.wire.tip_mm.x();
-      tt.tip_y_mm = st.wire.tip_mm.y();
-      tt.tip_heading_deg = truth.tip_heading_deg;
-      tt.inserted_length_mm = st.wire.inserted_mm;
-      tt.tip_rotation_deg = st.wire.rotation_deg;
-      tt.segment_id = st.wire.segment;
-      tt.segment_name = st.wire.aneurysm >= 0
-                            ? simulator.phantom().aneurysms()[static_cast<size_t>(st.wire.aneurysm)].name
-                            : simulator.phantom().segment(st.wire.segment).name;
-      tt.proximal_force_n = st.force.true_n;
+      const lcmt::tip_truth_t tt = sim::tipTruthMessage(simulator, truth, utime, seq);
       bus.publish(mcfg.channels.tip_truth, tt);
       if (seq % static_cast<int64_t>(std::max(1.0, app.frame_rate_hz * 5)) == 0)
         spdlog::info("t={:.1f} s inserted {:.1f} mm, tip in {} ({}), force {:.3f} N, tip at ({:.1f}, {:.1f}) px",

@@ -16,3 +16,10 @@ target_link_libraries(endoservo_sim
   PUBLIC endoservo::core endoservo::opencv Eigen3::Eigen endoservo::vdrive endoservo::axes
          endoservo::can
   PRIVATE endoservo::warnings)
+
+# The simulator's truth as LCM messages (endoservo-sim and the closed-loop run publish it).
+add_library(endoservo_sim_messages src/tip_truth_message.cpp)
+add_library(endoservo::sim_messages ALIAS endoservo_sim_messages)
+target_link_libraries(endoservo_sim_messages
+  PUBLIC endoservo::sim endoservo::lcm_types
+  PRIVATE endoservo::warnings)

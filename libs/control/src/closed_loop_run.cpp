@@ -12,6 +12,7 @@
 #include "endoservo/core/log.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/sim/error.hpp"
+#include "endoservo/sim/tip_truth_message.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "endoservo/control/kinematic_axes.hpp"
 
@@ -107,22 +108,7 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   }
   if (deliver) loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
   if (input_logger_) {
-    endoservo_lcm::tip_truth_t tt{};
-    const sim::SimState& st = sim_->state();
-    tt.utime = wallUtime();
-    tt.frame_utime = wallUtime();
-    tt.frame_sequence = seq;
-    tt.tip_x_px = truth_.tip_px.x();
-    tt.tip_y_px = truth_.tip_px.y();
-    tt.visible = truth_.tip_visible;
-    tt.tip_x_mm = st.wire.tip_mm.x();
-    tt.tip_y_mm = st.wire.tip_mm.y();
-    tt.tip_heading_deg = truth_.tip_heading_deg;
-    tt.inserted_length_mm = st.wire.inserted_mm;
-    tt.tip_rotation_deg = st.wire.rotation_deg;
-    tt.segment_id = st.wire.segment;
-    tt.segment_name = sim_->phantom().segment(st.wire.segment).name;
-    tt.proximal_force_n = st.force.true_n;
+    const endoservo_lcm::tip_truth_t tt = sim::tipTruthMessage(*sim_, truth_, wallUtime(), seq);
     if (deliver && settings_.log_frames_every > 0 && seq % settings_.log_frames_every == 0) {
       endoservo_lcm::frame_t f;
       messaging::FrameEncodeOptions opt;
