@@ -39,6 +39,7 @@ tracker:
   template_weight: 0.0            # rank candidate modes by similarity + this * template NCC
   template_refine: false          # move the final box to the nearby template NCC maximum
   template_update_rate: 0.05      # template update per confident frame (0 = keep init's)
+  marker_centring: true           # init box holds a dark/bright blob (tip marker): centre on it
   tip_search: true                # box on the open end of a line (wire tip): walk to the end
   tip_search_length: 1.0          # box lengths the walk goes beyond the box (and max jump)
   reacquire: true                 # after a loss, search around the last position each frame

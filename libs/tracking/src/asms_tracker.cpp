@@ -9,6 +9,7 @@
 
 #include "endoservo/tracking/asms_core.hpp"
 #include "endoservo/tracking/image_view.hpp"
+#include "marker.hpp"
 
 namespace endoservo::tracking {
 
@@ -56,6 +57,17 @@ constexpr double kTipLinePixelLikelihood = 0.7;
 // Update rate of the reference similarity (running mean over confidently tracked frames):
 // slow enough that a few bad frames do not lower the bar, fast enough to follow lighting.
 constexpr double kReferenceRate = 0.05;
+// Marker centring: the window around each start is this share of the box's larger side (half
+// side), and never less than this many marker spreads, so the blob is inside it after the
+// motion of a frame.
+constexpr double kMarkerWindowShare = 0.6;
+constexpr double kMarkerWindowSpreads = 3.0;
+// A fix weaker than this (contrast share times pixel share, see marker.hpp) is low confidence:
+// a blurred, half-hidden or half-left marker; a jump found by the wide search needs more.
+constexpr double kMarkerLowStrength = 0.5;
+constexpr double kMarkerJumpStrength = 0.6;
+// The predicted start replaces the mean-shift start only when its blob is this much stronger.
+constexpr double kMarkerStartGain = 0.1;
 
 std::string boxText(const Box& b) {
   return "(cx=" + std::to_string(b.cx) + ", cy=" + std::to_string(b.cy) +
@@ -234,6 +246,29 @@ struct AsmsTracker::Impl {
     r.status = status;
     r.iterations = iterations;
     return r;
+  }
+
+  // ---- marker centring (marker.hpp) --------------------------------------------------------
+  marker::MarkerModel marker_model;
+  bool marker_mode = false;
+  double markerWindowPx() const {
+    return std::max(kMarkerWindowShare * s * 2.0 * std::max(a0, b0),
+                    kMarkerWindowSpreads * marker_model.spread_px);
+  }
+  /// Centres on the marker from the box centre (x, y); returns the fix in box-centre terms.
+  marker::MarkerFix markerFrom(const ImageView& frame, double x, double y, double radius) const {
+    marker::MarkerFix f = marker::centre(frame, marker_model, x - s * marker_model.offset_x,
+                                         y - s * marker_model.offset_y, radius);
+    f.x += s * marker_model.offset_x;
+    f.y += s * marker_model.offset_y;
+    return f;
+  }
+  marker::MarkerFix markerSearch(const ImageView& frame, double x, double y, double radius) const {
+    marker::MarkerFix f = marker::search(frame, marker_model, x - s * marker_model.offset_x,
+                                         y - s * marker_model.offset_y, radius);
+    f.x += s * marker_model.offset_x;
+    f.y += s * marker_model.offset_y;
+    return f;
   }
 
   TrackResult track(const ImageView& frame);
@@ -602,7 +637,13 @@ void AsmsTracker::init(const ImageView& frame, const Box& box) {
   if (!m.usesTemplate() || !m.sampleAt(m.plane, &frame, m.cx, m.cy, 1.0, m.tmpl)) {
     m.tmpl.clear();  // box touches the border: rank by the histogram alone
   }
-  m.detectTip(frame, box.width, box.height);
+  m.marker_model = m.params.marker_centring
+                       ? marker::detect(frame, Box{m.cx, m.cy, box.width, box.height},
+                                        m.params.background_margin)
+                       : marker::MarkerModel{};
+  m.marker_mode = m.marker_model.present;
+  // A marker is the tip: no walk along the wire is needed where one is seen.
+  if (!m.marker_mode) m.detectTip(frame, box.width, box.height);
   m.prev_plane.swap(m.plane);
   m.has_prev = true;
   m.initialised = true;
@@ -678,7 +719,7 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   // Steps 5-6: scale blending with the forward-backward check. In tip mode the scale is kept:
   // the wire runs on out of the box, so the target always looks larger than its box to the
   // scale estimate, which would grow the box along the shaft and fail the check every frame.
-  double h = best.ok && !tip_mode ? best.h : 1.0;
+  double h = best.ok && !tip_mode && !marker_mode ? best.h : 1.0;
   bool scale_inconsistent = false;
   double s_new = (1.0 - params.gamma) * s_prev + params.gamma * h * s_prev;
   if (best.ok && std::abs(std::log(h)) > params.theta_s && has_prev) {
@@ -698,6 +739,33 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   clampInside(cx, cy);
   if (tip_mode) followTip(frame);
   if (params.template_refine) refineByTemplate(frame, cx, cy, s);
+  // Marker centring: from the mean-shift mode and from the constant-velocity prediction; when
+  // neither window holds the marker (it jumped), a wide search around the prediction.
+  marker::MarkerFix fix;
+  bool marker_jumped = false;
+  if (marker_mode) {
+    const double r = markerWindowPx();
+    fix = markerFrom(frame, cx, cy, r);
+    const marker::MarkerFix predicted = markerFrom(frame, x_prev + vx, y_prev + vy, r);
+    if (predicted.found && (!fix.found || predicted.strength > fix.strength + kMarkerStartGain)) {
+      fix = predicted;
+    }
+    if ((!fix.found || fix.strength < kMarkerLowStrength) && params.reacquire) {
+      const marker::MarkerFix wide =
+          markerSearch(frame, x_prev + vx, y_prev + vy,
+                       params.reacquire_radius * s * 2.0 * std::max(a0, b0));
+      if (wide.found && wide.strength >= kMarkerJumpStrength &&
+          (!fix.found || wide.strength > fix.strength + kMarkerStartGain)) {
+        fix = wide;
+        marker_jumped = true;
+      }
+    }
+    if (fix.found) {
+      cx = fix.x;
+      cy = fix.y;
+      clampInside(cx, cy);
+    }
+  }
 
   const Score final_score = score(plane, frame, cx, cy, s);
   const double w = s * 2.0 * a0, hh = s * 2.0 * b0;
@@ -707,10 +775,19 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   const bool leaving = vis < 1.0 && visibleFraction(cx + nvx, cy + nvy, w, hh, img_w, img_h) <
                                         params.min_visible_fraction;
   TrackStatus status = TrackStatus::kTracking;
-  if (!best.ok || final_score.similarity < params.lost_similarity ||
-      vis < params.min_visible_fraction || leaving) {
+  if (marker_mode) {
+    // The marker says where the tip is, and how sure that is: the histogram's similarity of a
+    // box mostly background is high wherever the background looks alike.
+    if (!fix.found || vis < params.min_visible_fraction || leaving) {
+      status = TrackStatus::kLost;
+    } else if (fix.strength < kMarkerLowStrength || marker_jumped) {
+      status = TrackStatus::kLowConfidence;
+    }
+  } else if (!best.ok || final_score.similarity < params.lost_similarity ||
+             vis < params.min_visible_fraction || leaving) {
     status = TrackStatus::kLost;
-  } else if (final_score.similarity < params.low_confidence_similarity || scale_inconsistent) {
+  } else if (final_score.similarity < params.low_confidence_similarity ||
+             (scale_inconsistent && !tip_mode)) {
     status = TrackStatus::kLowConfidence;
   }
 
@@ -742,6 +819,21 @@ TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
     return makeResult(score(plane, frame, cx, cy, s).similarity, TrackStatus::kLost, 0);
   }
   const double radius = std::min(params.reacquire_radius, 1.0 + frames_lost);
+  if (marker_mode) {
+    // The marker near the last trusted place, in a window growing each frame.
+    const marker::MarkerFix f = markerSearch(frame, cx, cy, radius * std::max(bw, bh));
+    if (!f.found || f.strength < kMarkerJumpStrength) {
+      ++frames_lost;
+      return makeResult(score(plane, frame, cx, cy, s).similarity, TrackStatus::kLost, 0);
+    }
+    lost = false;
+    frames_lost = 0;
+    cx = f.x;
+    cy = f.y;
+    clampInside(cx, cy);
+    vx = vy = 0.0;
+    return makeResult(score(plane, frame, cx, cy, s).similarity, TrackStatus::kTracking, 0);
+  }
   const double rx = radius * bw, ry = radius * bh;
   ensureRegion(plane, frame, cx, cy, s, std::max(rx, ry) + std::max(bw, bh));
   // Starts on a grid of one box size, clipped to the image.

@@ -98,7 +98,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
                    "background_weighting", "background_share", "background_margin", "background_update_rate",
                    "kernel_scale", "min_kernel_semi_axis_px", "min_scale", "max_scale",
                    "max_scale_step", "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
-                   "restart_ratio", "template_weight", "template_refine", "template_update_rate", "tip_search", "tip_search_length", "reacquire", "reacquire_radius", "reacquire_ratio"});
+                   "restart_ratio", "template_weight", "template_refine", "template_update_rate", "marker_centring", "tip_search", "tip_search_length", "reacquire", "reacquire_radius", "reacquire_ratio"});
   TrackerParams p;
   p.epsilon = t.getInRange("epsilon", 1e-6, 100.0);
   p.max_iter = t.getIntInRange("max_iter", 1, 100);
@@ -146,6 +146,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.restart_ratio = t.getInRange("restart_ratio", 0.0, 1.0);
   p.template_weight = t.getInRange("template_weight", 0.0, 10.0);
   p.template_refine = t.get<bool>("template_refine");
+  p.marker_centring = t.get<bool>("marker_centring");
   p.tip_search = t.get<bool>("tip_search");
   p.tip_search_length = t.getInRange("tip_search_length", 0.1, 10.0);
   p.template_update_rate = t.getInRange("template_update_rate", 0.0, 1.0);

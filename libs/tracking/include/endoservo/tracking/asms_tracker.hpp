@@ -123,6 +123,14 @@ struct TrackerParams {
   bool template_refine = false;
   /// Exponential update rate of the template on confidently tracked frames (0 = keep init's).
   double template_update_rate = 0.05;
+  /// Marker centring: when the init box holds a compact blob darker (or brighter) than
+  /// anything in the ring around it (a radio-opaque tip marker), centre on that blob each frame
+  /// instead of trusting the histogram mode (which, for a box much larger than the marker, is
+  /// pulled along the shaft and the vessel walls), search for it around the last position when
+  /// it is not where the motion puts it (a fast push), and take the status from how
+  /// marker-like the blob is. Decides from the init box: targets without such a blob (natural
+  /// scenes, a tip without a marker) are not affected.
+  bool marker_centring = true;
   /// Tip search (for a wire tip): when the init box holds the end of a line-like structure
   /// that leaves the box on the other side, walk along the line each frame to its end and keep
   /// the box at the init offset from it (a histogram cannot tell the tip from the shaft).
