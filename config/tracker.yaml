@@ -23,7 +23,7 @@ tracker:
   # (score = similarity + template_weight * template NCC; with the template off it is the
   #  similarity; its reference is a running mean over confidently tracked frames)
   background_weighting: true      # Vojir's background-ratio weights (target like background)
-  background_share: 1.0           # share of those weights; the rest is the paper's Eq. 14
+  background_share: 0.7           # share of those weights; the rest is the paper's Eq. 14 (ablation in README)
   background_margin: 0.5          # background ring = box grown by this share of its size per side
   background_update_rate: 0.05    # background histogram update per confident frame (0 = fixed)
   kernel_scale: 1.3               # kernel semi-axes relative to the target's (1 = the paper)

@@ -6,7 +6,8 @@ add_library(endoservo_tracking
   src/params.cpp
   src/asms_core.cpp
   src/asms_tracker.cpp
-  src/marker.cpp)
+  src/marker.cpp
+  src/wire_tip.cpp)
 add_library(endoservo::tracking ALIAS endoservo_tracking)
 target_include_directories(endoservo_tracking PUBLIC include)
 target_link_libraries(endoservo_tracking

@@ -10,6 +10,7 @@
 #include "endoservo/tracking/asms_core.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "marker.hpp"
+#include "wire_tip.hpp"
 
 namespace endoservo::tracking {
 
@@ -41,19 +42,6 @@ constexpr double kRefineGain = 0.01;
 // the target's edges (inside a uniform box, or across a 4 px wire, it has none), but more of
 // it would match the init frame's background rather than the target.
 constexpr double kTemplateMarginPx = 2.0;
-// Tip search: the line has ended after this many px below the threshold (gaps of noise
-// shorter than this are bridged); it needs this many target-like pixels in the box and a
-// principal axis this many times longer (in variance) than wide to count as a line.
-constexpr int kTipGapPx = 3;
-constexpr int kTipWindow = 3;
-// How much the walk's direction turns towards a sideways step (per px): follows bends of a
-// radius down to about 1 / kTipTurn px... softened by the 1 px lateral steps.
-constexpr double kTipTurn = 0.15;
-constexpr double kTipMinPixels = 6.0;
-constexpr double kTipElongation = 4.0;
-// A pixel counts for the line's axis when its bin is at least this much more frequent in the
-// target than in the background (q / (q + b)): 0.5 would let noise pixels blur the axis.
-constexpr double kTipLinePixelLikelihood = 0.7;
 // Update rate of the reference similarity (running mean over confidently tracked frames):
 // slow enough that a few bad frames do not lower the bar, fast enough to follow lighting.
 constexpr double kReferenceRate = 0.05;
@@ -65,6 +53,8 @@ constexpr double kMarkerWindowSpreads = 3.0;
 // A fix weaker than this (contrast share times pixel share, see marker.hpp) is low confidence:
 // a blurred, half-hidden or half-left marker; a jump found by the wide search needs more.
 constexpr double kMarkerLowStrength = 0.5;
+// Below this (or no blob at all) the marker is not in the window: search wide for it.
+constexpr double kMarkerWeakStrength = 0.25;
 constexpr double kMarkerJumpStrength = 0.6;
 // The predicted start replaces the mean-shift start only when its blob is this much stronger.
 constexpr double kMarkerStartGain = 0.1;
@@ -331,231 +321,44 @@ struct AsmsTracker::Impl {
     }
   }
 
-  // ---- tip search: the end of an open line-like target (a wire tip) ----------------------
-  // A histogram (and a mean-shift on it) is blind along a uniform wire: every place on the
-  // shaft scores like the tip. When the init box holds the end of a line-like structure that
-  // leaves the box on the other side, the tracker walks along the line to its end each frame
-  // and keeps the box at the offset from the end it had at init.
+  // ---- tip search (wire_tip.hpp): the free end of a wire without a marker ---------------
   bool tip_mode = false;
-  double tip_dx = 1.0, tip_dy = 0.0;  // unit direction from the shaft towards the tip
-  double tip_offset = 0.0;            // px at scale 1: box centre = end - tip_offset * dir
-  double tip_half_width = 1.5;        // px: half the cross-section averaged across the line
-  std::vector<double> likelihood;     // per bin: q / (q + b) at init, target-likeness in [0, 1]
-  double tip_threshold = 0.5;         // profile level halfway between the line and background
+  wire_tip::TipModel tip_model;
+  double shaft_dx = 0.0, shaft_dy = 0.0;  // unit vector from the tip towards the shaft side
+  double axis_dx = 0.0, axis_dy = 0.0;    // local wire direction at the tip, towards the shaft
 
-  void updateLikelihood() {
-    for (size_t u = 0; u < likelihood.size(); ++u) {
-      const double qu = q[static_cast<int>(u)], bu = background[static_cast<int>(u)];
-      likelihood[u] = qu + bu > 0.0 ? qu / (qu + bu) : 0.0;
-    }
-  }
-  double likelihoodAt(const asms::BinPlane& pl, double x, double y) const {
-    const int ix = static_cast<int>(std::floor(x)), iy = static_cast<int>(std::floor(y));
-    if (ix < pl.x0() || iy < pl.y0() || ix >= pl.x1() || iy >= pl.y1()) return -1.0;
-    return likelihood[pl.row(iy)[ix]];
-  }
-  /// Mean likelihood across the line at distance t from (x, y) along (dx, dy); -1 outside.
-  double profileAt(const asms::BinPlane& pl, double x, double y, double dx, double dy,
-                   double t) const {
-    double sum = 0.0;
-    int n = 0;
-    for (double o = -tip_half_width; o <= tip_half_width + 1e-9; o += 1.0) {
-      const double v = likelihoodAt(pl, x + t * dx - o * dy, y + t * dy + o * dx);
-      if (v < 0.0) return -1.0;
-      sum += v;
-      ++n;
-    }
-    return n > 0 ? sum / n : -1.0;
-  }
-  /// Walks from (x, y) along (dx, dy) to where the line ends (the profile stays under the
-  /// threshold for kTipGapPx), following the line's bends: after each 1 px step the walk moves
-  /// sideways to the best of the offsets -1, 0, +1 px, and its direction turns towards the
-  /// path it took. Returns false when the line does not end within max_t px (or the walk left
-  /// the mapped region); otherwise the end point and the path length to it. In both cases
-  /// end_x, end_y receive the farthest point found on the line.
-  bool findEnd(const asms::BinPlane& pl, double x, double y, double dx, double dy, double max_t,
-               double threshold, double& end_t, double* end_x = nullptr,
-               double* end_y = nullptr) const {
-    // On/off is decided on the mean of the last kTipWindow steps' best profile values: the
-    // best of three lateral offsets alone is biased upwards by noise and would walk on into
-    // the background.
-    std::array<double, kTipWindow> window{};
-    std::array<std::array<double, 2>, kTipWindow> points{};
-    int below = 0, filled = 0;
-    bool ended = false;
-    double last_on = -1.0, ex = x, ey = y;
-    double px = x, py = y;
-    for (double t = 0.0; t <= max_t; t += 1.0) {
-      double best = -1.0, best_o = 0.0;
-      for (double o = -1.0; o <= 1.0; o += 1.0) {
-        const double v = profileAt(pl, px - o * dy, py + o * dx, dx, dy, 0.0);
-        if (v > best + 1e-9 || (o == 0.0 && v >= best - 1e-9)) {
-          best = v;
-          best_o = o;
-        }
-      }
-      if (best < 0.0) break;  // left the image or the mapped region
-      const size_t slot = static_cast<size_t>(filled % kTipWindow);
-      window[slot] = best;
-      points[slot] = {px, py};
-      ++filled;
-      double mean = 0.0;
-      const int n = std::min(filled, kTipWindow);
-      for (int k = 0; k < n; ++k) mean += window[static_cast<size_t>(k)];
-      mean /= n;
-      if (mean >= threshold) {
-        below = 0;
-        // The window's middle step is the last one known to be on the line.
-        const int mid = std::max(0, filled - 1 - kTipWindow / 2);
-        last_on = static_cast<double>(mid);
-        ex = points[static_cast<size_t>(mid % kTipWindow)][0];
-        ey = points[static_cast<size_t>(mid % kTipWindow)][1];
-        // Follow the line sideways and turn the direction a little towards it.
-        px -= best_o * dy;
-        py += best_o * dx;
-        const double tx = dx - kTipTurn * best_o * dy, ty = dy + kTipTurn * best_o * dx;
-        const double nn = std::hypot(tx, ty);
-        dx = tx / nn;
-        dy = ty / nn;
-      } else if (++below >= kTipGapPx) {
-        ended = true;
-        break;
-      }
-      px += dx;
-      py += dy;
-    }
-    end_t = std::max(last_on, 0.0);
-    if (end_x != nullptr) *end_x = ex;
-    if (end_y != nullptr) *end_y = ey;
-    return ended && last_on >= 0.0;
-  }
-  /// Principal axis of the target-like pixels (likelihood > kTipLinePixelLikelihood) in the box at (x, y); false
-  /// when they are too few or not line-like.
-  bool lineAxis(const asms::BinPlane& pl, double x, double y, double w, double h, double& dx,
-                double& dy) const {
-    double n = 0, mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0;
-    for (int iy = static_cast<int>(std::floor(y - 0.5 * h)); iy < std::ceil(y + 0.5 * h); ++iy) {
-      for (int ix = static_cast<int>(std::floor(x - 0.5 * w)); ix < std::ceil(x + 0.5 * w);
-           ++ix) {
-        const double v = likelihoodAt(pl, ix + 0.5, iy + 0.5);
-        if (v <= kTipLinePixelLikelihood) continue;
-        n += 1;
-        mx += ix;
-        my += iy;
-        sxx += static_cast<double>(ix) * ix;
-        syy += static_cast<double>(iy) * iy;
-        sxy += static_cast<double>(ix) * iy;
-      }
-    }
-    if (n < kTipMinPixels) return false;
-    mx /= n;
-    my /= n;
-    const double cxx = sxx / n - mx * mx, cyy = syy / n - my * my, cxy = sxy / n - mx * my;
-    const double tr = cxx + cyy, det = cxx * cyy - cxy * cxy;
-    const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
-    const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
-    if (!(l1 > kTipElongation * std::max(l2, 0.25))) return false;
-    const double ang = 0.5 * std::atan2(2.0 * cxy, cxx - cyy);
-    dx = std::cos(ang);
-    dy = std::sin(ang);
-    return true;
-  }
-  double tipThreshold() const {
-    // Halfway between the background's mean likelihood and the model's.
-    double on = 0.0, off = 0.0;
-    for (int u : q.touched()) on += q[u] * likelihood[static_cast<size_t>(u)];
-    for (int u : background.touched()) off += background[u] * likelihood[static_cast<size_t>(u)];
-    return 0.5 * (on + off);
-  }
-
-  /// At init: is the box the end of an open line? Sets tip_mode, direction and offset.
+  /// At init: does the wire enter the box from one side and end inside it?
   void detectTip(const ImageView& frame, double bw, double bh) {
     tip_mode = false;
     if (!params.tip_search) return;
-    likelihood.assign(static_cast<size_t>(q.size()), 0.0);
-    updateLikelihood();
-    double dx = 0, dy = 0;
-    if (!lineAxis(plane, cx, cy, bw, bh, dx, dy)) return;
-    const double reach = params.tip_search_length * std::max(bw, bh);
-    plane.invalidate();
-    ensureRegion(plane, frame, cx, cy, 1.0, reach);
-    double thr = tipThreshold();
-    // Half extent of the box along the axis.
-    const double half = 0.5 * (std::abs(dx) * bw + std::abs(dy) * bh);
-    double e_plus = 0, e_minus = 0;
-    const bool end_plus = findEnd(plane, cx, cy, dx, dy, reach, thr, e_plus);
-    const bool end_minus = findEnd(plane, cx, cy, -dx, -dy, reach, thr, e_minus);
-    const bool inside_plus = end_plus && e_plus < half;
-    const bool inside_minus = end_minus && e_minus < half;
-    if (inside_plus == inside_minus) return;  // both ends in the box, or none: not a tip
-    // The other side must run out of the box (the shaft).
-    if (inside_plus && end_minus && e_minus < half) return;
-    if (inside_minus && end_plus && e_plus < half) return;
-    // Threshold from the line itself: the mean profile along the shaft inside the box versus
-    // the background's mean likelihood (the model's mean mixes line and background pixels).
-    double on = 0.0;
-    int n_on = 0;
-    const double shaft_len = std::min(inside_plus ? e_minus : e_plus, half);
-    for (double t = 0.0; t <= shaft_len; t += 1.0) {
-      const double v = profileAt(plane, cx, cy, inside_plus ? -dx : dx, inside_plus ? -dy : dy, t);
-      if (v >= 0.0) {
-        on += v;
-        ++n_on;
-      }
-    }
-    double off = 0.0;
-    for (int u : background.touched()) off += background[u] * likelihood[static_cast<size_t>(u)];
-    if (n_on == 0 || on / n_on <= off) return;
-    thr = 0.5 * (on / n_on + off);
-    // Ends again with the line's own threshold.
-    double e = 0.0;
-    if (!findEnd(plane, cx, cy, inside_plus ? dx : -dx, inside_plus ? dy : -dy, reach, thr, e) ||
-        e >= half) {
-      return;
-    }
-    tip_threshold = thr;
-    tip_mode = true;
-    tip_dx = inside_plus ? dx : -dx;
-    tip_dy = inside_plus ? dy : -dy;
-    tip_offset = e;
-    tip_half_width = std::clamp(0.15 * std::min(bw, bh), 1.0, 3.0);
+    tip_model = wire_tip::detect(frame, Box{cx, cy, bw, bh}, params.background_margin);
+    tip_mode = tip_model.present;
+    shaft_dx = tip_model.exit_dx;
+    shaft_dy = tip_model.exit_dy;
+    axis_dx = tip_model.axis_dx;
+    axis_dy = tip_model.axis_dy;
   }
-
-  /// Each frame in tip mode: re-estimate the line's direction near the box and move the box
-  /// to the same offset from the line's end as at init.
-  void followTip(const ImageView& frame) {
-    const double bw = 2.0 * s * a0, bh = 2.0 * s * b0;
-    const double reach = params.tip_search_length * std::max(bw, bh);
-    ensureRegion(plane, frame, cx, cy, s, reach);
-    double dx = 0, dy = 0;
-    if (lineAxis(plane, cx, cy, bw, bh, dx, dy)) {
-      if (dx * tip_dx + dy * tip_dy < 0.0) {
-        dx = -dx;
-        dy = -dy;
-      }
-      tip_dx = dx;
-      tip_dy = dy;
+  /// Each frame in tip mode: the free end around the box centre (x, y) predicted by the
+  /// motion, no farther than the motion allows; moves the box there when found.
+  wire_tip::TipFix followTip(const ImageView& frame, double x, double y) {
+    const double side = 2.0 * s * std::max(a0, b0);
+    const double jump = params.tip_search_length * side + std::hypot(vx, vy);
+    // The predicted tip: the box centre less the offset turned with last frame's wire axis.
+    double bx = 0.0, by = 0.0;
+    wire_tip::boxCentre(0.0, 0.0, axis_dx, axis_dy, tip_model.offset_along,
+                        tip_model.offset_across, s, bx, by);
+    const wire_tip::TipFix f = wire_tip::follow(frame, tip_model, x - bx, y - by, shaft_dx,
+                                                shaft_dy, 0.5 * side + jump, jump);
+    if (f.found) {
+      wire_tip::boxCentre(f.x, f.y, f.axis_dx, f.axis_dy, tip_model.offset_along,
+                          tip_model.offset_across, s, cx, cy);
+      clampInside(cx, cy);
+      shaft_dx = f.exit_dx;
+      shaft_dy = f.exit_dy;
+      axis_dx = f.axis_dx;
+      axis_dy = f.axis_dy;
     }
-    // Walk from a point on the shaft behind the expected tip, so that a tip that advanced
-    // past the box is still found, and one that retracted is found too.
-    const double back = tip_offset * s + 0.5 * std::max(bw, bh);
-    const double sx = cx - back * tip_dx, sy = cy - back * tip_dy;
-    // The walk must start on the line (else the box is not on the wire any more: leave it to
-    // the mean-shift and the status).
-    if (profileAt(plane, sx, sy, tip_dx, tip_dy, 0.0) < tip_threshold) return;
-    double end_t = 0.0, ex = 0.0, ey = 0.0;
-    // When the line runs on past the walk (a fast push), go as far as the walk got: the next
-    // frames walk on from there.
-    findEnd(plane, sx, sy, tip_dx, tip_dy, back + reach, tip_threshold, end_t, &ex, &ey);
-    if (end_t <= 0.0) return;  // not even the start is on the line
-    if (std::hypot(ex - tip_offset * s * tip_dx - cx, ey - tip_offset * s * tip_dy - cy) > reach) {
-      return;  // a jump longer than the search: not the same line
-    }
-    double nx = ex - tip_offset * s * tip_dx;
-    double ny = ey - tip_offset * s * tip_dy;
-    clampInside(nx, ny);
-    cx = nx;
-    cy = ny;
+    return f;
   }
 
   /// Blends the template at the current box into the model template (on confident frames).
@@ -737,7 +540,10 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     cy = best.cy;
   }
   clampInside(cx, cy);
-  if (tip_mode) followTip(frame);
+  // Tip search from the constant-velocity prediction: the mean-shift mode slides along the
+  // shaft, where every piece of wire scores like the tip.
+  wire_tip::TipFix tip_fix;
+  if (tip_mode) tip_fix = followTip(frame, x_prev + vx, y_prev + vy);
   if (params.template_refine) refineByTemplate(frame, cx, cy, s);
   // Marker centring: from the mean-shift mode and from the constant-velocity prediction; when
   // neither window holds the marker (it jumped), a wide search around the prediction.
@@ -746,11 +552,15 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   if (marker_mode) {
     const double r = markerWindowPx();
     fix = markerFrom(frame, cx, cy, r);
-    const marker::MarkerFix predicted = markerFrom(frame, x_prev + vx, y_prev + vy, r);
-    if (predicted.found && (!fix.found || predicted.strength > fix.strength + kMarkerStartGain)) {
-      fix = predicted;
+    // The predicted start is worth a second centring only where it is not the same window.
+    if (std::hypot(x_prev + vx - cx, y_prev + vy - cy) > kMinPredictionPx + 0.25 * r) {
+      const marker::MarkerFix predicted = markerFrom(frame, x_prev + vx, y_prev + vy, r);
+      if (predicted.found &&
+          (!fix.found || predicted.strength > fix.strength + kMarkerStartGain)) {
+        fix = predicted;
+      }
     }
-    if ((!fix.found || fix.strength < kMarkerLowStrength) && params.reacquire) {
+    if ((!fix.found || fix.strength < kMarkerWeakStrength) && params.reacquire) {
       const marker::MarkerFix wide =
           markerSearch(frame, x_prev + vx, y_prev + vy,
                        params.reacquire_radius * s * 2.0 * std::max(a0, b0));
@@ -781,6 +591,13 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     if (!fix.found || vis < params.min_visible_fraction || leaving) {
       status = TrackStatus::kLost;
     } else if (fix.strength < kMarkerLowStrength || marker_jumped) {
+      status = TrackStatus::kLowConfidence;
+    }
+  } else if (tip_mode && (!tip_fix.found || vis < params.min_visible_fraction || leaving)) {
+    status = TrackStatus::kLost;
+  } else if (tip_mode) {
+    if (tip_fix.clamped || tip_fix.strength < kMarkerLowStrength ||
+        final_score.similarity < params.low_confidence_similarity) {
       status = TrackStatus::kLowConfidence;
     }
   } else if (!best.ok || final_score.similarity < params.lost_similarity ||

@@ -4,9 +4,15 @@
 #include <cmath>
 #include <vector>
 
+#include "pixel_levels.hpp"
+
 namespace endoservo::tracking::marker {
 
 namespace {
+
+using levels::level;
+using levels::Window;
+using levels::windowAt;
 
 // A marker pixel is beyond the ring's 2nd percentile by at least this many grey levels: the
 // ring holds walls, shaft and noise, and the coil is darker than all of them.
@@ -26,53 +32,13 @@ constexpr double kMinPixelShare = 0.3;
 // Centroid iterations (each re-centres the window), and the shift that ends them (px).
 constexpr int kCentreIterations = 4;
 constexpr double kCentreStopPx = 0.25;
-
-double luminance(const ImageView& f, int x, int y) {
-  const uint8_t* p = f.data + static_cast<size_t>(y) * f.stride_bytes;
-  switch (f.format) {
-    case PixelFormat::kGrey8:
-      return p[x];
-    case PixelFormat::kRgb8:
-      p += 3 * x;
-      return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
-    case PixelFormat::kBgr8:
-      p += 3 * x;
-      return 0.299 * p[2] + 0.587 * p[1] + 0.114 * p[0];
-    case PixelFormat::kRgba8:
-      p += 4 * x;
-      return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
-    case PixelFormat::kBgra8:
-      p += 4 * x;
-      return 0.299 * p[2] + 0.587 * p[1] + 0.114 * p[0];
-  }
-  return 0.0;
-}
-
-struct Window {
-  int x0, y0, x1, y1;  // [x0, x1) x [y0, y1), clipped
-  bool empty() const { return x1 <= x0 || y1 <= y0; }
-  int area() const { return (x1 - x0) * (y1 - y0); }
-};
-
-Window windowAt(const ImageView& f, double x, double y, double hx, double hy) {
-  Window w{static_cast<int>(std::floor(x - hx)), static_cast<int>(std::floor(y - hy)),
-           static_cast<int>(std::ceil(x + hx)), static_cast<int>(std::ceil(y + hy))};
-  w.x0 = std::clamp(w.x0, 0, f.width);
-  w.x1 = std::clamp(w.x1, 0, f.width);
-  w.y0 = std::clamp(w.y0, 0, f.height);
-  w.y1 = std::clamp(w.y1, 0, f.height);
-  return w;
-}
-
-/// "Darkness" of a pixel: its luminance, mirrored for a bright marker, so that the marker is
-/// always the low end.
-double level(const ImageView& f, bool dark, int x, int y) {
-  const double v = luminance(f, x, y);
-  return dark ? v : 255.0 - v;
-}
+// The wide search prefers patches near where it was asked to look: a patch at the full
+// search radius must be darker by this share of the marker's contrast to win (a dark clip or
+// a bone edge farther away is not the tip that moved a little).
+constexpr double kSearchDistancePenalty = 0.5;
 
 /// Marker level now (mean of the darkest `k` levels) and the window's median.
-void levels(std::vector<double>& values, int k, double& marker_level, double& median) {
+void darkestAndMedian(std::vector<double>& values, int k, double& marker_level, double& median) {
   const size_t n = values.size();
   const size_t kk = std::clamp<size_t>(static_cast<size_t>(k), 1, std::max<size_t>(1, n / 4));
   std::nth_element(values.begin(), values.begin() + static_cast<long>(n / 2), values.end());
@@ -81,6 +47,19 @@ void levels(std::vector<double>& values, int k, double& marker_level, double& me
   double sum = 0.0;
   for (size_t i = 0; i < kk; ++i) sum += values[i];
   marker_level = sum / static_cast<double>(kk);
+}
+
+/// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
+/// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
+double smoothLevel(const ImageView& f, bool dark, int x, int y) {
+  double s = 0.0;
+  int n = 0;
+  for (int j = std::max(0, y - 1); j <= std::min(f.height - 1, y + 1); ++j)
+    for (int i = std::max(0, x - 1); i <= std::min(f.width - 1, x + 1); ++i) {
+      s += level(f, dark, i, j);
+      ++n;
+    }
+  return s / n;
 }
 
 }  // namespace
@@ -97,7 +76,7 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
     for (int y = outer.y0; y < outer.y1; ++y) {
       for (int x = outer.x0; x < outer.x1; ++x) {
         if (x >= inner.x0 && x < inner.x1 && y >= inner.y0 && y < inner.y1) continue;
-        ring.push_back(level(f, dark, x, y));
+        ring.push_back(smoothLevel(f, dark, x, y));
       }
     }
     if (ring.empty()) continue;
@@ -110,7 +89,7 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
     double n = 0, mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0, sum_level = 0;
     for (int y = inner.y0; y < inner.y1; ++y) {
       for (int x = inner.x0; x < inner.x1; ++x) {
-        const double v = level(f, dark, x, y);
+        const double v = smoothLevel(f, dark, x, y);
         if (v >= cut) continue;
         n += 1;
         sum_level += v;
@@ -153,27 +132,37 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
                  double radius_px) {
   MarkerFix fix;
   if (!m.present) return fix;
-  std::vector<double> values;
+  // Reused between calls (the tracker calls this a few times a frame): no allocation once grown.
+  thread_local std::vector<double> window_levels, sorted;
   double cx = x, cy = y;
   for (int it = 0; it < kCentreIterations; ++it) {
     const Window w = windowAt(f, cx, cy, radius_px, radius_px);
     if (w.area() < 4 * kMinMarkerPixels) return fix;
-    values.clear();
-    for (int yy = w.y0; yy < w.y1; ++yy)
-      for (int xx = w.x0; xx < w.x1; ++xx) values.push_back(level(f, m.dark, xx, yy));
+    window_levels.clear();
+    for (int yy = w.y0; yy < w.y1; ++yy) {
+      if (f.format == PixelFormat::kGrey8 && m.dark) {
+        const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
+        for (int xx = w.x0; xx < w.x1; ++xx) window_levels.push_back(row[xx]);
+      } else {
+        for (int xx = w.x0; xx < w.x1; ++xx) window_levels.push_back(level(f, m.dark, xx, yy));
+      }
+    }
+    sorted = window_levels;
     double marker_level = 0.0, median = 0.0;
-    levels(values, m.pixel_count, marker_level, median);
+    darkestAndMedian(sorted, m.pixel_count, marker_level, median);
     const double contrast = median - marker_level;
     if (contrast < kMinContrastShare * m.contrast) return fix;
     const double threshold = marker_level + m.threshold_share * contrast;
     double sw = 0, sx = 0, sy = 0;
     int count = 0;
+    const int ww = w.x1 - w.x0;
     for (int yy = w.y0; yy < w.y1; ++yy) {
-      for (int xx = w.x0; xx < w.x1; ++xx) {
-        const double d = threshold - level(f, m.dark, xx, yy);
+      const double* row = window_levels.data() + static_cast<size_t>(yy - w.y0) * ww;
+      for (int i = 0; i < ww; ++i) {
+        const double d = threshold - row[i];
         if (d <= 0.0) continue;
         sw += d;
-        sx += d * (xx + 0.5);
+        sx += d * (w.x0 + i + 0.5);
         sy += d * (yy + 0.5);
         ++count;
       }
@@ -207,11 +196,14 @@ MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
   const int step = std::max(1, patch / 2);
   double best_sum = 1e300;
   double bx = x, by = y;
+  const double area = static_cast<double>(patch) * patch;
   for (int py = w.y0; py + patch <= w.y1; py += step) {
     for (int px = w.x0; px + patch <= w.x1; px += step) {
       double s = 0.0;
       for (int yy = py; yy < py + patch; ++yy)
         for (int xx = px; xx < px + patch; ++xx) s += level(f, m.dark, xx, yy);
+      const double d = std::hypot(px + 0.5 * patch - x, py + 0.5 * patch - y);
+      s += area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
       if (s < best_sum) {
         best_sum = s;
         bx = px + 0.5 * patch;

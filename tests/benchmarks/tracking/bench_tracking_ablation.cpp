@@ -34,6 +34,8 @@ std::vector<Config> ablations() {
                  "multi_start=false", "tip_search=false", "reacquire=false",
                  "min_kernel_semi_axis_px=0.5", "max_scale_step=2.0", "scale_update=paper"}},
       {"-background", {"background_weighting=false"}},
+      {"share=1.0", {"background_share=1.0"}},
+      {"-marker", {"marker_centring=false"}},
       {"-prediction", {"motion_prediction=false"}},
       {"-multi_start", {"multi_start=false"}},
       {"-tip_search", {"tip_search=false"}},

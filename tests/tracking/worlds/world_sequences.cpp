@@ -105,6 +105,36 @@ std::vector<SimVariant> standardSimVariants() {
     s.seed = 22;
     v.push_back(s);
   }
+  // Tips without a marker (the J hook and a straight tip drawn like the shaft), from other
+  // sides, at low dose and at the bifurcation with the lead wire in view.
+  for (int q : {0, 2, 3}) {
+    SimVariant s;
+    s.name = "sim_no_marker_side" + std::to_string(q * 90);
+    s.marker_mm = 0.0;
+    s.rotate_quarter_turns = q;
+    s.mirror = q == 3;
+    s.seed = 31 + q;
+    v.push_back(s);
+  }
+  {
+    SimVariant s;
+    s.name = "sim_no_marker_straight_low_dose";
+    s.marker_mm = 0.0;
+    s.bend_deg = 0.0;
+    s.noise_scale = 2.0;
+    s.rotate_quarter_turns = 2;
+    s.seed = 35;
+    v.push_back(s);
+  }
+  {
+    SimVariant s;
+    s.name = "sim_no_marker_bifurcation";
+    s.marker_mm = 0.0;
+    s.start_mm = 130.0;
+    s.rotation_deg = 180.0;
+    s.seed = 36;
+    v.push_back(s);
+  }
   {
     SimVariant s;
     s.name = "sim_straight_tip";
