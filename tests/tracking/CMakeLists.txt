@@ -15,3 +15,11 @@ target_include_directories(endoservo_tracking_worlds PUBLIC worlds)
 target_link_libraries(endoservo_tracking_worlds
   PUBLIC endoservo::tracking endoservo::evaluation endoservo::sim endoservo::core endoservo::opencv
   PRIVATE endoservo::warnings)
+
+# The defaults on every world (issue 8): floors on shared/data, the simulator's variations, a
+# 1 px init shift, re-acquisition after a jump, the confidence flag.
+add_executable(test_tracking_worlds test_worlds.cpp)
+target_link_libraries(test_tracking_worlds PRIVATE endoservo_tracking_worlds GTest::gtest_main
+                      endoservo::warnings)
+target_compile_definitions(test_tracking_worlds PRIVATE ENDOSERVO_DATA_DIR="${ENDOSERVO_DATA_DIR}")
+gtest_discover_tests(test_tracking_worlds PROPERTIES TIMEOUT 300)

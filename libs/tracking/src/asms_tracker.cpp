@@ -51,11 +51,11 @@ constexpr double kReferenceRate = 0.05;
 constexpr double kMarkerWindowShare = 0.6;
 constexpr double kMarkerWindowSpreads = 3.0;
 // A fix weaker than this (contrast share times pixel share, see marker.hpp) is low confidence:
-// a blurred, half-hidden or half-left marker; a jump found by the wide search needs more.
+// a blurred, half-hidden or half-left marker. A jump found by the wide search needs a little
+// less than that (a fast push blurs the marker to about half its contrast) but is reported
+// low confidence for its frame.
 constexpr double kMarkerLowStrength = 0.5;
-// Below this (or no blob at all) the marker is not in the window: search wide for it.
-constexpr double kMarkerWeakStrength = 0.25;
-constexpr double kMarkerJumpStrength = 0.6;
+constexpr double kMarkerJumpStrength = 0.45;
 // The predicted start replaces the mean-shift start only when its blob is this much stronger.
 constexpr double kMarkerStartGain = 0.1;
 
@@ -255,7 +255,7 @@ struct AsmsTracker::Impl {
   }
   marker::MarkerFix markerSearch(const ImageView& frame, double x, double y, double radius) const {
     marker::MarkerFix f = marker::search(frame, marker_model, x - s * marker_model.offset_x,
-                                         y - s * marker_model.offset_y, radius);
+                                         y - s * marker_model.offset_y, radius, markerWindowPx());
     f.x += s * marker_model.offset_x;
     f.y += s * marker_model.offset_y;
     return f;
@@ -560,7 +560,7 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
         fix = predicted;
       }
     }
-    if ((!fix.found || fix.strength < kMarkerWeakStrength) && params.reacquire) {
+    if ((!fix.found || fix.strength < kMarkerLowStrength) && params.reacquire) {
       const marker::MarkerFix wide =
           markerSearch(frame, x_prev + vx, y_prev + vy,
                        params.reacquire_radius * s * 2.0 * std::max(a0, b0));

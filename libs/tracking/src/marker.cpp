@@ -10,6 +10,12 @@ namespace endoservo::tracking::marker {
 
 namespace {
 
+// Radio-opaque markers and wires are darker than their surroundings, in fluoroscopy and in a
+// camera's view of a phantom alike. A bright polarity was measured to lock onto specular
+// highlights of natural scenes (vot2015_ball1), so only dark structures are searched; the
+// level functions keep the polarity for an inverted display.
+constexpr bool kPolarities[] = {true};
+
 using levels::level;
 using levels::Window;
 using levels::windowAt;
@@ -20,11 +26,14 @@ constexpr double kRingPercentile = 0.02;
 constexpr double kMarkerMarginGrey = 8.0;
 // Fewer pixels than this is noise; more than this share of the box is not a compact marker.
 constexpr int kMinMarkerPixels = 8;
+// A radio-opaque coil stands out by at least this much from the ring's median (the shared
+// sequences' markers: 74-153 grey levels; a natural scene's dark spot less).
+constexpr double kMinMarkerContrastGrey = 32.0;
 constexpr double kMaxMarkerBoxShare = 0.5;
 // The marker's centroid lies within this share of the box size from the box centre (the
 // operator boxed the marker), and its spread within this share of the box's smaller side.
 constexpr double kMaxCentroidOffsetShare = 0.3;
-constexpr double kMaxSpreadShare = 0.4;
+constexpr double kMaxSpreadShare = 0.25;
 // Less contrast than this share of the init contrast is not the marker (it left the window,
 // or the window holds noise only); so is less than this share of its pixel count.
 constexpr double kMinContrastShare = 0.45;
@@ -36,18 +45,6 @@ constexpr double kCentreStopPx = 0.25;
 // search radius must be darker by this share of the marker's contrast to win (a dark clip or
 // a bone edge farther away is not the tip that moved a little).
 constexpr double kSearchDistancePenalty = 0.5;
-
-/// Marker level now (mean of the darkest `k` levels) and the window's median.
-void darkestAndMedian(std::vector<double>& values, int k, double& marker_level, double& median) {
-  const size_t n = values.size();
-  const size_t kk = std::clamp<size_t>(static_cast<size_t>(k), 1, std::max<size_t>(1, n / 4));
-  std::nth_element(values.begin(), values.begin() + static_cast<long>(n / 2), values.end());
-  median = values[n / 2];
-  std::nth_element(values.begin(), values.begin() + static_cast<long>(kk - 1), values.end());
-  double sum = 0.0;
-  for (size_t i = 0; i < kk; ++i) sum += values[i];
-  marker_level = sum / static_cast<double>(kk);
-}
 
 /// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
 /// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
@@ -71,7 +68,7 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
   const Window outer = windowAt(f, box.cx, box.cy, hx * (1.0 + 2.0 * ring_margin),
                                 hy * (1.0 + 2.0 * ring_margin));
   if (inner.empty() || outer.area() <= inner.area()) return best;
-  for (const bool dark : {true, false}) {
+  for (const bool dark : kPolarities) {
     std::vector<double> ring;
     for (int y = outer.y0; y < outer.y1; ++y) {
       for (int x = outer.x0; x < outer.x1; ++x) {
@@ -112,7 +109,7 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
     if (spread > kMaxSpreadShare * side) continue;
     const double marker_level = sum_level / n;
     const double contrast = ring_median - marker_level;
-    if (contrast <= 2.0 * kMarkerMarginGrey) continue;
+    if (contrast < kMinMarkerContrastGrey) continue;
     if (best.present && contrast <= best.contrast) continue;
     best.present = true;
     best.dark = dark;
@@ -132,37 +129,52 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
                  double radius_px) {
   MarkerFix fix;
   if (!m.present) return fix;
-  // Reused between calls (the tracker calls this a few times a frame): no allocation once grown.
-  thread_local std::vector<double> window_levels, sorted;
+  const bool direct = f.format == PixelFormat::kGrey8;
+  auto levelAt = [&](const uint8_t* row, int xx, int yy) -> int {
+    if (direct) return m.dark ? row[xx] : 255 - row[xx];
+    return static_cast<int>(std::lround(level(f, m.dark, xx, yy)));
+  };
   double cx = x, cy = y;
   for (int it = 0; it < kCentreIterations; ++it) {
     const Window w = windowAt(f, cx, cy, radius_px, radius_px);
     if (w.area() < 4 * kMinMarkerPixels) return fix;
-    window_levels.clear();
+    // The window's levels as a 256-bin histogram: the median and the mean of the darkest k
+    // from it in one pass over the pixels (no sort).
+    int hist[256] = {0};
     for (int yy = w.y0; yy < w.y1; ++yy) {
-      if (f.format == PixelFormat::kGrey8 && m.dark) {
-        const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
-        for (int xx = w.x0; xx < w.x1; ++xx) window_levels.push_back(row[xx]);
-      } else {
-        for (int xx = w.x0; xx < w.x1; ++xx) window_levels.push_back(level(f, m.dark, xx, yy));
+      const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
+      for (int xx = w.x0; xx < w.x1; ++xx) ++hist[levelAt(row, xx, yy)];
+    }
+    const int n = w.area();
+    const int k = std::clamp(m.pixel_count, 1, std::max(1, n / 4));
+    double dark_sum = 0.0;
+    int taken = 0, cum = 0, median = 255;
+    bool have_median = false;
+    for (int v = 0; v < 256; ++v) {
+      if (taken < k) {
+        const int use = std::min(hist[v], k - taken);
+        dark_sum += static_cast<double>(use) * v;
+        taken += use;
+      }
+      cum += hist[v];
+      if (!have_median && 2 * cum > n) {
+        median = v;
+        have_median = true;
       }
     }
-    sorted = window_levels;
-    double marker_level = 0.0, median = 0.0;
-    darkestAndMedian(sorted, m.pixel_count, marker_level, median);
+    const double marker_level = dark_sum / std::max(taken, 1);
     const double contrast = median - marker_level;
     if (contrast < kMinContrastShare * m.contrast) return fix;
     const double threshold = marker_level + m.threshold_share * contrast;
     double sw = 0, sx = 0, sy = 0;
     int count = 0;
-    const int ww = w.x1 - w.x0;
     for (int yy = w.y0; yy < w.y1; ++yy) {
-      const double* row = window_levels.data() + static_cast<size_t>(yy - w.y0) * ww;
-      for (int i = 0; i < ww; ++i) {
-        const double d = threshold - row[i];
+      const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
+      for (int xx = w.x0; xx < w.x1; ++xx) {
+        const double d = threshold - levelAt(row, xx, yy);
         if (d <= 0.0) continue;
         sw += d;
-        sx += d * (w.x0 + i + 0.5);
+        sx += d * (xx + 0.5);
         sy += d * (yy + 0.5);
         ++count;
       }
@@ -185,7 +197,7 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
 }
 
 MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
-                 double radius_px) {
+                 double radius_px, double centre_radius_px) {
   MarkerFix none;
   if (!m.present) return none;
   const Window w = windowAt(f, x, y, radius_px, radius_px);
@@ -194,25 +206,40 @@ MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
   // on a grid of half that size (the centring then finds the exact centroid).
   const int patch = std::max(3, static_cast<int>(std::lround(2.0 * m.spread_px)));
   const int step = std::max(1, patch / 2);
+  // Summed-area table of the window's levels: each patch sum in O(1).
+  const int ww = w.width(), hh = w.height();
+  thread_local std::vector<double> integral;
+  integral.assign(static_cast<size_t>(ww + 1) * (hh + 1), 0.0);
+  for (int yy = 0; yy < hh; ++yy) {
+    double row_sum = 0.0;
+    for (int xx = 0; xx < ww; ++xx) {
+      row_sum += level(f, m.dark, w.x0 + xx, w.y0 + yy);
+      integral[static_cast<size_t>(yy + 1) * (ww + 1) + xx + 1] =
+          integral[static_cast<size_t>(yy) * (ww + 1) + xx + 1] + row_sum;
+    }
+  }
+  auto patchSum = [&](int px, int py) {
+    const size_t s0 = static_cast<size_t>(py) * (ww + 1), s1 = static_cast<size_t>(py + patch) * (ww + 1);
+    return integral[s1 + px + patch] - integral[s1 + px] - integral[s0 + px + patch] +
+           integral[s0 + px];
+  };
   double best_sum = 1e300;
   double bx = x, by = y;
   const double area = static_cast<double>(patch) * patch;
-  for (int py = w.y0; py + patch <= w.y1; py += step) {
-    for (int px = w.x0; px + patch <= w.x1; px += step) {
-      double s = 0.0;
-      for (int yy = py; yy < py + patch; ++yy)
-        for (int xx = px; xx < px + patch; ++xx) s += level(f, m.dark, xx, yy);
-      const double d = std::hypot(px + 0.5 * patch - x, py + 0.5 * patch - y);
-      s += area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
+  for (int py = 0; py + patch <= hh; py += step) {
+    for (int px = 0; px + patch <= ww; px += step) {
+      const double d = std::hypot(w.x0 + px + 0.5 * patch - x, w.y0 + py + 0.5 * patch - y);
+      const double s = patchSum(px, py) +
+                       area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
       if (s < best_sum) {
         best_sum = s;
-        bx = px + 0.5 * patch;
-        by = py + 0.5 * patch;
+        bx = w.x0 + px + 0.5 * patch;
+        by = w.y0 + py + 0.5 * patch;
       }
     }
   }
   if (best_sum >= 1e300) return none;
-  return centre(f, m, bx, by, std::max(2.0 * m.spread_px, 6.0));
+  return centre(f, m, bx, by, centre_radius_px);
 }
 
 }  // namespace endoservo::tracking::marker

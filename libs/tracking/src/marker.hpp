@@ -45,8 +45,9 @@ MarkerFix centre(const ImageView& frame, const MarkerModel& model, double x, dou
                  double radius_px);
 
 /// Searches a square window of half side `radius_px` around (x, y) for the most marker-like
-/// blob (the darkest marker-sized patch), then centres on it.
+/// blob (the darkest marker-sized patch, nearer ones preferred), then centres on it with a
+/// window of half side `centre_radius_px` (as centre()).
 MarkerFix search(const ImageView& frame, const MarkerModel& model, double x, double y,
-                 double radius_px);
+                 double radius_px, double centre_radius_px);
 
 }  // namespace endoservo::tracking::marker

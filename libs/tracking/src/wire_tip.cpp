@@ -11,6 +11,12 @@ namespace endoservo::tracking::wire_tip {
 
 namespace {
 
+// Radio-opaque markers and wires are darker than their surroundings, in fluoroscopy and in a
+// camera's view of a phantom alike. A bright polarity was measured to lock onto specular
+// highlights of natural scenes (vot2015_ball1), so only dark structures are searched; the
+// level functions keep the polarity for an inverted display.
+constexpr bool kPolarities[] = {true};
+
 using levels::level;
 using levels::Window;
 using levels::windowAt;
@@ -254,7 +260,7 @@ TipModel detect(const ImageView& f, const Box& box, double ring_margin) {
                                 0.5 * box.height * (1.0 + 2.0 * ring_margin));
   if (inner.width() < 6 || inner.height() < 6) return best;
   const int ww = inner.width(), hh = inner.height();
-  for (const bool dark : {true, false}) {
+  for (const bool dark : kPolarities) {
     std::vector<double> ring;
     for (int y = outer.y0; y < outer.y1; ++y)
       for (int x = outer.x0; x < outer.x1; ++x)

@@ -83,7 +83,7 @@ struct TrackerParams {
   /// Share of the background-ratio weights in the weights actually used; the rest is the
   /// paper's Eq. 14. Measured on the shared sequences: 1 is best in colour and on the crossing
   /// pedestrian, 0.7 better on the grey car and ball (see README).
-  double background_share = 1.0;
+  double background_share = 0.7;
   /// Ring of the background histogram: the box grown by this share of its size on each side.
   double background_margin = 0.5;
   /// Exponential update rate of the background histogram while tracking confidently
