@@ -33,7 +33,7 @@ constexpr double kMaxMarkerBoxShare = 0.5;
 // The marker's centroid lies within this share of the box size from the box centre (the
 // operator boxed the marker), and its spread within this share of the box's smaller side.
 constexpr double kMaxCentroidOffsetShare = 0.3;
-constexpr double kMaxSpreadShare = 0.25;
+constexpr double kMaxSpreadShare = 0.4;
 // Less contrast than this share of the init contrast is not the marker (it left the window,
 // or the window holds noise only); so is less than this share of its pixel count.
 constexpr double kMinContrastShare = 0.45;
