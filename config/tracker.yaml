@@ -23,7 +23,8 @@ tracker:
   # (score = similarity + template_weight * template NCC; with the template off it is the
   #  similarity; its reference is a running mean over confidently tracked frames)
   background_weighting: true      # Vojir's background-ratio weights (target like background)
-  background_share: 0.7           # share of those weights; the rest is the paper's Eq. 14 (ablation in README)
+  background_share: 0.7           # share of those weights in grey; the rest is the paper's Eq. 14 (ablation in README)
+  background_share_colour: 1.0    # the same for colour frames tracked in colour (16^3 bins tell target from background)
   background_margin: 0.5          # background ring = box grown by this share of its size per side
   background_update_rate: 0.05    # background histogram update per confident frame (0 = fixed)
   kernel_scale: 1.3               # kernel semi-axes relative to the target's (1 = the paper)
@@ -32,8 +33,8 @@ tracker:
   max_scale: 10.0                 # upper bound (a target 10x its first size is a new target)
   max_scale_step: 1.1             # one frame's scale change h within [1/this, this] (no runaway)
   min_box_side_px: 2.0            # px: boxes never get thinner than this
-  motion_prediction: true         # also start at the constant-velocity prediction
-  multi_start: true               # restart around the position when the similarity drops
+  motion_prediction: false        # also start at the constant-velocity prediction (changes no world: off)
+  multi_start: false              # restart around the position when the similarity drops (changes no world: off)
   multi_start_radius: 1.0         # restart points at this many box sizes from the position
   restart_ratio: 0.85             # restart below this share of the running reference score
   template_weight: 0.0            # rank candidate modes by similarity + this * template NCC

@@ -117,6 +117,13 @@ struct AsmsTracker::Impl {
     double combined = 0;     // similarity + template_weight * correlation: ranks candidates
   };
 
+  /// The share of Vojir's background-ratio weights for the frames being tracked: a colour
+  /// histogram tells target from background on its own, a grey one less (see the README's
+  /// ablation).
+  double backgroundShare() const {
+    return mapper.binCount() > params.bins_per_channel ? params.background_share_colour
+                                                        : params.background_share;
+  }
   /// The template needs the luminance integral image; without it the planes skip building it.
   bool usesTemplate() const { return params.template_weight > 0.0 || params.template_refine; }
 
@@ -152,7 +159,7 @@ struct AsmsTracker::Impl {
       if (frame != nullptr) ensureRegion(pl, *frame, c.cx, c.cy, scale, 0.0);
       const asms::Ellipse e = kernelAt(c.cx, c.cy, scale);
       if (asms::kernelHistogram(pl, e, params.kernel, p) <= 0.0) break;  // Eq. 10-11
-      asms::binWeights(p, q, bg, weights, params.background_share);       // Eq. 14
+      asms::binWeights(p, q, bg, weights, backgroundShare());              // Eq. 14
       asms::StepSums sums =
           asms::stepSums(pl, e, scale * a0, scale * b0, params.kernel, weights);  // Eq. 15
       if (!(sums.G > 0.0) && bg != nullptr) {

@@ -63,6 +63,8 @@ void TrackerParams::validate() const {
           min_visible_fraction, "[0, 1]");
   require(background_share >= 0 && background_share <= 1, "background_share", background_share,
           "[0, 1]");
+  require(background_share_colour >= 0 && background_share_colour <= 1, "background_share_colour",
+          background_share_colour, "[0, 1]");
   require(background_margin > 0 && background_margin <= 4, "background_margin",
           background_margin, "(0, 4]");
   require(background_update_rate >= 0 && background_update_rate <= 1, "background_update_rate",
@@ -95,7 +97,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   t.checkOnlyKeys({"epsilon", "max_iter", "theta_s", "theta_c", "c1", "beta", "gamma",
                    "bins_per_channel", "kernel", "scale_update", "force_grey",
                    "low_confidence_similarity", "lost_similarity", "min_visible_fraction",
-                   "background_weighting", "background_share", "background_margin", "background_update_rate",
+                   "background_weighting", "background_share", "background_share_colour", "background_margin", "background_update_rate",
                    "kernel_scale", "min_kernel_semi_axis_px", "min_scale", "max_scale",
                    "max_scale_step", "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
                    "restart_ratio", "template_weight", "template_refine", "template_update_rate", "marker_centring", "tip_search", "tip_search_length", "reacquire", "reacquire_radius", "reacquire_ratio"});
@@ -130,6 +132,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.min_visible_fraction = t.getInRange("min_visible_fraction", 0.0, 1.0);
   p.background_weighting = t.get<bool>("background_weighting");
   p.background_share = t.getInRange("background_share", 0.0, 1.0);
+  p.background_share_colour = t.getInRange("background_share_colour", 0.0, 1.0);
   p.background_margin = t.getInRange("background_margin", 0.05, 4.0);
   p.background_update_rate = t.getInRange("background_update_rate", 0.0, 1.0);
   p.kernel_scale = t.getInRange("kernel_scale", 1.0, 3.0);

@@ -51,7 +51,8 @@ constexpr double kEndAveragePx = 2.0;
 /// pieces), row-major.
 void smoothedLevels(const ImageView& f, bool dark, const Window& w, std::vector<double>& out) {
   const int ww = w.width(), hh = w.height();
-  std::vector<double> raw(static_cast<size_t>(ww) * hh);
+  thread_local std::vector<double> raw;  // reused: no allocation per frame once grown
+  raw.resize(static_cast<size_t>(ww) * hh);
   for (int y = 0; y < hh; ++y)
     for (int x = 0; x < ww; ++x) raw[static_cast<size_t>(y) * ww + x] = level(f, dark, w.x0 + x, w.y0 + y);
   out.assign(raw.size(), 0.0);

@@ -31,16 +31,16 @@ std::vector<Config> ablations() {
   return {
       {"default", {}},
       {"paper", {"background_weighting=false", "kernel_scale=1.0", "motion_prediction=false",
-                 "multi_start=false", "tip_search=false", "reacquire=false",
+                 "multi_start=false", "tip_search=false", "marker_centring=false", "reacquire=false",
                  "min_kernel_semi_axis_px=0.5", "max_scale_step=2.0", "scale_update=paper"}},
       {"-background", {"background_weighting=false"}},
-      {"share=1.0", {"background_share=1.0"}},
+      {"grey share=1.0", {"background_share=1.0"}},
       {"-marker", {"marker_centring=false"}},
-      {"-prediction", {"motion_prediction=false"}},
-      {"-multi_start", {"multi_start=false"}},
+      {"+prediction", {"motion_prediction=true"}},
+      {"+multi_start", {"multi_start=true"}},
       {"-tip_search", {"tip_search=false"}},
       {"-reacquire", {"reacquire=false"}},
-      {"kernel_scale=1.3", {"kernel_scale=1.3"}},
+      {"kernel_scale=1.0", {"kernel_scale=1.0"}},
       {"+template", {"template_weight=0.3"}},
   };
 }

@@ -187,6 +187,17 @@ std::vector<SimVariant> standardSimVariants() {
     s.seed = 28;
     v.push_back(s);
   }
+  {
+    // Pulsed fluoroscopy at 3.75 fps during a fast push: the marker jumps 2-3 box sizes.
+    SimVariant s;
+    s.name = "sim_jumps_3fps";
+    s.push_mm_s = 60.0;
+    s.frame_step = 8;
+    s.frames = 24;
+    s.start_mm = 10.0;
+    s.seed = 41;
+    v.push_back(s);
+  }
   return v;
 }
 

@@ -81,9 +81,12 @@ struct TrackerParams {
   /// is a histogram of a ring around the target, so background-like grey levels get no weight.
   bool background_weighting = true;
   /// Share of the background-ratio weights in the weights actually used; the rest is the
-  /// paper's Eq. 14. Measured on the shared sequences: 1 is best in colour and on the crossing
-  /// pedestrian, 0.7 better on the grey car and ball (see README).
+  /// paper's Eq. 14, for grey frames (or colour ones tracked on their luminance). Measured on
+  /// every world: 0.7 in grey (the car, the ball and the pedestrian gain, nothing loses), 1 in
+  /// colour (see the README's ablation).
   double background_share = 0.7;
+  /// The same for colour frames tracked in colour (16^3 bins): measured best at 1 there.
+  double background_share_colour = 1.0;
   /// Ring of the background histogram: the box grown by this share of its size on each side.
   double background_margin = 0.5;
   /// Exponential update rate of the background histogram while tracking confidently
@@ -106,12 +109,12 @@ struct TrackerParams {
   /// Box sides never shorter than this (px).
   double min_box_side_px = 2.0;
   /// Also start the search at the constant-velocity prediction and keep the better one.
-  bool motion_prediction = true;
+  bool motion_prediction = false;
   /// When the score (see template_weight) falls below restart_ratio times the reference score
   /// (a running mean of it on confidently tracked frames: colour histograms score lower than
   /// grey ones, so a fixed level would not fit both), restart from 8 points around the position
   /// at multi_start_radius box sizes, and keep the best-scoring mode.
-  bool multi_start = true;
+  bool multi_start = false;
   double multi_start_radius = 1.0;
   double restart_ratio = 0.85;
   /// Weight of the coarse grey template's normalised cross-correlation (asms_core.hpp) in the
