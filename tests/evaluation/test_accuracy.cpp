@@ -27,24 +27,24 @@ struct Floor {
   double auc;
 };
 
-// Measured on 2026-12-13 at 13:26 with the tracker of commit 2acb924 and the default
-// config/tracker.yaml (2-core machine; the metrics do not depend on its speed):
+// Measured on 2026-12-15 with the tracker of issue 8 (marker centring, wire-tip search,
+// background share 0.7 in grey and 1 in colour) and the default config/tracker.yaml:
 //   sequence       mode    p@5    p@20   s@0.5  auc
-//   otb_crossing   grey    0.733  1.000  1.000  0.676
+//   otb_crossing   grey    0.767  1.000  1.000  0.678
 //   otb_crossing   colour  0.758  1.000  0.967  0.683
-//   vot2014_car    grey    0.143  0.647  0.456  0.393
-//   vot2014_car    colour  0.560  0.710  0.671  0.548
-//   vot2015_ball1  grey    0.010  0.133  0.076  0.100
+//   vot2014_car    grey    0.234  0.663  0.520  0.447
+//   vot2014_car    colour  0.560  0.754  0.671  0.547
+//   vot2015_ball1  grey    0.067  0.295  0.190  0.196
 //   vot2015_ball1  colour  0.724  1.000  1.000  0.668
 // Each floor is about 0.03 below its measured value (a frame or two of slack on these
 // 105-252 frame sequences), so a real regression fails and a rounding difference does not.
 const Floor kFloors[] = {
     // sequence        grey   p@5   p@20  s@0.5  auc
-    {"otb_crossing",  true,  0.70, 0.97, 0.97, 0.64},
+    {"otb_crossing",  true,  0.73, 0.97, 0.97, 0.64},
     {"otb_crossing",  false, 0.72, 0.97, 0.93, 0.65},
-    {"vot2014_car",   true,  0.11, 0.61, 0.42, 0.36},
-    {"vot2014_car",   false, 0.53, 0.68, 0.64, 0.51},
-    {"vot2015_ball1", true,  0.00, 0.10, 0.04, 0.07},
+    {"vot2014_car",   true,  0.20, 0.63, 0.49, 0.41},
+    {"vot2014_car",   false, 0.53, 0.72, 0.64, 0.51},
+    {"vot2015_ball1", true,  0.04, 0.26, 0.16, 0.16},
     {"vot2015_ball1", false, 0.69, 0.97, 0.97, 0.63},
 };
 
