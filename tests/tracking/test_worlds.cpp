@@ -139,14 +139,7 @@ INSTANTIATE_TEST_SUITE_P(All, Worlds, ::testing::ValuesIn(allNames()), caseName)
 // marker several box sizes between frames. Every frame whose box is wrong (> 10 px) is
 // reported not tracking, and the tip is found again (< 5 px) within two frames.
 TEST(WorldsJump, MarkerThatJumpsSeveralBoxSizesIsReacquiredWithinTwoFrames) {
-  w::SimVariant v;
-  v.name = "jump";
-  v.push_mm_s = 60.0;
-  v.frame_step = 8;
-  v.frames = 24;
-  v.start_mm = 10.0;
-  v.seed = 41;
-  const w::Sequence s = w::renderSimVariant(v);
+  const w::Sequence& s = simulated("sim_jumps_3fps");
   double largest_jump_boxes = 0.0;
   for (size_t i = 1; i < s.truth.size(); ++i) {
     largest_jump_boxes = std::max(largest_jump_boxes,

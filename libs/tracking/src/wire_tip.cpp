@@ -85,30 +85,11 @@ double percentile(std::vector<double> v, double share) {
 }
 double medianOf(std::vector<double> v) { return percentile(std::move(v), 0.5); }
 
-/// 8-connected component of `mask` (row-major, ww x hh) containing `seed`; -1 distance
-/// outside it. Then geodesic distances (BFS, 1 per step) from `sources` over the component.
-std::vector<int> component(const std::vector<uint8_t>& mask, int ww, int hh, int seed) {
-  std::vector<int> label(mask.size(), 0);
-  std::deque<int> q{seed};
-  label[static_cast<size_t>(seed)] = 1;
-  while (!q.empty()) {
-    const int p = q.front();
-    q.pop_front();
-    const int x = p % ww, y = p / ww;
-    for (int j = -1; j <= 1; ++j)
-      for (int i = -1; i <= 1; ++i) {
-        const int nx = x + i, ny = y + j;
-        if (nx < 0 || ny < 0 || nx >= ww || ny >= hh) continue;
-        const int n = ny * ww + nx;
-        if (!mask[static_cast<size_t>(n)] || label[static_cast<size_t>(n)]) continue;
-        label[static_cast<size_t>(n)] = 1;
-        q.push_back(n);
-      }
-  }
-  return label;
-}
-
-std::vector<int> geodesic(const std::vector<int>& member, int ww, int hh,
+/// Geodesic distances (8-connected BFS, 1 per step) from `sources` over the pixels where
+/// `member` is non-zero (row-major, ww x hh); -1 elsewhere and where unreachable. From one
+/// seed over the mask, the pixels reached are the seed's connected component.
+template <typename Member>
+std::vector<int> geodesic(const std::vector<Member>& member, int ww, int hh,
                           const std::vector<int>& sources) {
   std::vector<int> dist(member.size(), -1);
   std::deque<int> q;
@@ -131,6 +112,13 @@ std::vector<int> geodesic(const std::vector<int>& member, int ww, int hh,
       }
   }
   return dist;
+}
+
+/// The connected component of `mask` holding `seed`: 1 inside it, 0 elsewhere.
+std::vector<int> component(const std::vector<uint8_t>& mask, int ww, int hh, int seed) {
+  std::vector<int> member = geodesic(mask, ww, hh, {seed});
+  for (int& m : member) m = m >= 0 ? 1 : 0;
+  return member;
 }
 
 /// Runs of component pixels on the window's outermost ring, walked around the perimeter;
