@@ -13,7 +13,7 @@
 #
 #   scripts/run-closed-loop.sh                       # upper branch (task A)
 #   ROUTE=task_b scripts/run-closed-loop.sh          # lower branch (task B)
-#   FAST=1 scripts/run-closed-loop.sh                # simulated time, kinematic axes: seconds
+#   FAST=1 scripts/run-closed-loop.sh                # simulated time (same CANopen stack): seconds
 #   scripts/run-closed-loop.sh --set servo.max_push_mm_s=4    # any config override
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,7 +26,7 @@ app="$build_dir/bin/endoservo-servo"
 [ -x "$app" ] || { echo "run-closed-loop: $app is missing: the build did not produce it" >&2; exit 1; }
 out=${OUT:-$PWD/closed-loop-run}
 args=(--sim --route "${ROUTE:-task_a}" --out "$out")
-if [ -n "${FAST:-}" ]; then args+=(--sim-time); else args+=(--axes canopen); fi
+if [ -n "${FAST:-}" ]; then args+=(--sim-time); fi
 # The log goes through LCM's file:// provider, so no multicast route is needed; --lcm (live
 # publishing as well) would need one: run it under scripts/netns-run.sh on a machine without.
 exec "$app" "${args[@]}" "$@"

@@ -4,4 +4,4 @@
 find_package(X11 REQUIRED)
 add_executable(endoservo-servo main.cpp servo_display.cpp)
 target_link_libraries(endoservo-servo PRIVATE
-  endoservo::control endoservo::visp X11::X11 CLI11::CLI11 spdlog::spdlog endoservo::warnings)
+  endoservo::control endoservo::harness endoservo::visp X11::X11 CLI11::CLI11 spdlog::spdlog endoservo::warnings)

@@ -20,7 +20,7 @@
 #include <opencv2/videoio.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "endoservo/control/closed_loop_run.hpp"
+#include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/axes/canopen_slave_axes.hpp"
@@ -28,17 +28,15 @@
 #include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
+#include "endoservo/core/realtime.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/tracking/image_view.hpp"
-#include "endoservo/vdrive/drive_runner.hpp"
-#include "endoservo/vdrive/virtual_drive.hpp"
-#include "endoservo/control/kinematic_axes.hpp"
 #include "endoservo/control/lcm_sink.hpp"
 #include "servo_display.hpp"
-#include "endoservo/control/virtual_slave.hpp"
+#include "endoservo/harness/virtual_slave.hpp"
 #include "endoservo/control/replay_axes.hpp"
 
 using namespace endoservo;
@@ -65,13 +63,13 @@ void applyOverride(Docs& d, const std::string& assignment) {
   target->applyOverride(assignment);
 }
 
-control::RunSettings runSettings(const Docs& d) {
+harness::RunSettings runSettings(const Docs& d) {
   const auto c = d.servo.section("closed_loop");
   c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
                    "settle_after_arrival_s", "end_after_stop_s", "operator_resumes",
                    "log_frames_every", "log_frame_encoding"});
   const auto s = d.sim.section("sim");
-  control::RunSettings r;
+  harness::RunSettings r;
   r.route = c.get<std::string>("route");
   r.target_before_end_mm = c.getInRange("target_before_end_mm", 0.0, 100.0);
   r.duration_s = c.getInRange("duration_s", 0.1, 3600.0);
@@ -83,10 +81,7 @@ control::RunSettings runSettings(const Docs& d) {
   const std::string enc = c.get<std::string>("log_frame_encoding");
   if (enc != "raw" && enc != "jpeg") c.fail("log_frame_encoding", "must be raw or jpeg, not '" + enc + "'");
   r.log_frames_raw = enc == "raw";
-  r.frame_rate_hz = s.getInRange("frame_rate_hz", 1.0, 1000.0);
-  r.physics_rate_hz = s.getInRange("physics_rate_hz", 10.0, 10000.0);
-  r.force_rate_hz = s.getInRange("force_rate_hz", 1.0, 10000.0);
-  r.master_rate_hz = s.getInRange("master_rate_hz", 1.0, 10000.0);
+  r.rates = harness::WorldRates::fromConfig(s);
   return r;
 }
 
@@ -107,8 +102,7 @@ sim::MasterScript autoScript(double duration_s) {
   return sim::MasterScript::fromConfig(doc.section("script"));
 }
 
-int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::string& out_dir,
-           bool live_lcm, bool display) {
+int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
   control::LcmSink sink(msg.channels);
   std::filesystem::create_directories(out_dir);
@@ -121,21 +115,22 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
     live = std::make_unique<messaging::Bus>(msg.lcm_url);
     sink.addBus(live.get());
   }
-  const control::RunSettings settings = runSettings(docs);
-  std::unique_ptr<control::KinematicSlaveAxes> kinematic;
-  std::unique_ptr<control::VirtualSlave> virtual_slave;
-  axes::SlaveAxes* axes = nullptr;
-  if (axes_kind == "kinematic") {
-    kinematic = std::make_unique<control::KinematicSlaveAxes>();
-    axes = kinematic.get();
+  const harness::RunSettings settings = runSettings(docs);
+  // The slave: virtual CiA 402 drives on an in-process CAN bus under the real CANopen master,
+  // in real time (the loop at real-time priority where allowed, the drives on their own
+  // threads above it) or in simulated time (the same stack, stepped by the simulated clock).
+  const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
+  std::unique_ptr<core::SimulatedClock> sim_clock;
+  std::unique_ptr<harness::VirtualSlave> slave;
+  if (sim_time) {
+    sim_clock = std::make_unique<core::SimulatedClock>(core::monotonicUtime(), core::wallUtime());
+    slave = std::make_unique<harness::VirtualSlave>(axes_cfg, *sim_clock);
   } else {
-    if (sim_time)
-      throw std::invalid_argument("--sim-time needs --axes kinematic: the CANopen master keeps a real clock");
-    virtual_slave = std::make_unique<control::VirtualSlave>(axes::AxesConfig::fromConfig(docs.axes));
-    axes = virtual_slave->slave.get();
+    core::enterRealtime("endoservo-servo loop", core::kTerminalLoopPriority);
+    slave = std::make_unique<harness::VirtualSlave>(axes_cfg);
   }
-  control::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
-                               autoScript(settings.duration_s), *axes, kinematic.get(), sink);
+  harness::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
+                             autoScript(settings.duration_s), slave->axes(), slave->clock(), sink);
   run.setInputLogger([&](const endoservo_lcm::frame_t* f, const endoservo_lcm::master_command_t* m,
                          const endoservo_lcm::force_reading_t* fr, const endoservo_lcm::tip_truth_t* t) {
     if (f) sink.publish(msg.channels.frame, *f);
@@ -164,19 +159,19 @@ int runSim(Docs& docs, const std::string& axes_kind, bool sim_time, const std::s
   std::unique_ptr<control::ServoDisplay> view;
   if (display) {
     view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
-    run.setHook([&](control::RunContext& ctx) {
+    run.setHook([&](harness::RunContext& ctx) {
       if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0)
         view->show(run.lastFrame(), run.loop(), &run.route());
     });
   }
-  spdlog::info("closed loop: route {}, axes {}, {} time; output in {}", settings.route, axes_kind,
+  spdlog::info("closed loop: route {}, CANopen on virtual drives, {} time; output in {}", settings.route,
                sim_time ? "simulated" : "real", out_dir);
-  const control::RunResult result = run.run(!sim_time, &g_stop);
+  const harness::RunResult result = run.run(&g_stop);
   run.loop().shutdown(run.nowUtime());
-  const std::string summary = control::summarize(result);
+  const std::string summary = harness::summarize(result);
   std::cout << summary << std::flush;
   std::ofstream(out_dir + "/summary.txt") << summary;
-  control::writePlots(run.loop().samples(), run.loop().supervisor().limits(), out_dir + "/plots.png");
+  harness::writePlots(run.loop().samples(), run.loop().supervisor().limits(), out_dir + "/plots.png");
   std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
   return result.arrived ? 0 : 1;
 }
@@ -192,6 +187,9 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   if (!bus_name.empty()) axes_cfg.bus_interface = bus_name;
   can::SocketCanBus can_bus(axes_cfg.bus_interface);
   axes::CanopenSlaveAxes axes(can_bus, axes_cfg);
+  // The loop must keep its period for the drives' heartbeat consumers and the supervisor's
+  // staleness checks: real-time priority, or a loud warning saying it could not have it.
+  core::enterRealtime("endoservo-servo loop", core::kTerminalLoopPriority);
   control::ControlLoop loop(
       control::LoopConfig::fromConfig(docs.servo.section("servo_app")),
       supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),
@@ -336,7 +334,7 @@ int main(int argc, char** argv) {
   std::string sim_cfg = core::defaultConfigPath("sim.yaml");
   std::vector<std::string> overrides;
   bool sim = false, sim_time = false, display = false, live_lcm = false;
-  std::string axes_kind = "canopen", out_dir = "closed-loop-run", bus_name, video, level = "info";
+  std::string out_dir = "closed-loop-run", bus_name, video, level = "info";
   std::string route;
   app.add_option("--config", servo_cfg, "servo and app config (config/servo.yaml)");
   app.add_option("--supervisor-config", sup_cfg, "supervisor limits (config/supervisor.yaml)");
@@ -346,10 +344,8 @@ int main(int argc, char** argv) {
   app.add_option("--sim-config", sim_cfg, "simulator (config/sim.yaml), with --sim");
   app.add_option("--set", overrides, "override any config value: section.key=value");
   app.add_flag("--sim", sim, "host the simulator in this process and run to the target (main job)");
-  app.add_flag("--sim-time", sim_time, "with --sim: simulated time (fast, repeatable; kinematic axes)");
-  app.add_option("--axes", axes_kind, "with --sim: canopen (virtual CiA 402 drives on an in-process "
-                                      "CAN bus, real time) or kinematic")
-      ->check(CLI::IsMember({"canopen", "kinematic"}));
+  app.add_flag("--sim-time", sim_time, "with --sim: simulated time (fast, repeatable; the same CANopen "
+                                       "stack on virtual drives stepped by the simulated clock)");
   app.add_option("--route", route, "with --sim: phantom route to the target (task_a, task_b, ...)");
   app.add_option("--out", out_dir, "with --sim: folder for summary.txt, plots.png, run.lcmlog");
   app.add_flag("--lcm", live_lcm, "with --sim: also publish live on LCM");
@@ -372,10 +368,7 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     if (!replay_prefix.empty()) return runReplay(docs, replay_prefix);
-    if (sim) {
-      if (sim_time) axes_kind = "kinematic";
-      return runSim(docs, axes_kind, sim_time, out_dir, live_lcm, display);
-    }
+    if (sim) return runSim(docs, sim_time, out_dir, live_lcm, display);
     return runTerminal(docs, bus_name, video, display);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

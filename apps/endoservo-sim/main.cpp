@@ -34,11 +34,12 @@
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
-#include "endoservo/sim/error.hpp"
+#include "endoservo/harness/error.hpp"
+#include "endoservo/harness/world_scheduler.hpp"
 #include "endoservo/sim/master_script.hpp"
-#include "endoservo/sim/simulated_slave.hpp"
+#include "endoservo/harness/simulated_slave.hpp"
 #include "endoservo/sim/simulator.hpp"
-#include "endoservo/sim/tip_truth_message.hpp"
+#include "endoservo/harness/tip_truth_message.hpp"
 #include "endoservo_lcm/force_reading_t.hpp"
 #include "endoservo_lcm/frame_t.hpp"
 #include "endoservo_lcm/master_command_t.hpp"
@@ -48,6 +49,7 @@ namespace {
 
 namespace core = endoservo::core;
 namespace sim = endoservo::sim;
+namespace harness = endoservo::harness;
 namespace msg = endoservo::messaging;
 namespace lcmt = endoservo_lcm;
 
@@ -80,7 +82,7 @@ void applyOverride(const std::string& assignment, core::ConfigDocument& sim_doc,
 
 struct AppSettings {
   std::string phantom, route, bus, scenario;
-  double frame_rate_hz = 30, physics_rate_hz = 200, force_rate_hz = 100, master_rate_hz = 100;
+  endoservo::harness::WorldRates rates;
   double duration_s = 0;
   bool publish_master = false;
 
@@ -94,12 +96,7 @@ struct AppSettings {
     a.route = s.get<std::string>("route");
     a.bus = s.get<std::string>("bus");
     a.scenario = s.get<std::string>("scenario");
-    // Rates: 1 Hz is a slideshow for debugging; beyond 1 kHz frames exceed any fluoroscope and
-    // force readings any load-cell amplifier we would use.
-    a.frame_rate_hz = s.getInRange("frame_rate_hz", 1.0, 1000.0);
-    a.physics_rate_hz = s.getInRange("physics_rate_hz", 10.0, 10000.0);
-    a.force_rate_hz = s.getInRange("force_rate_hz", 1.0, 10000.0);
-    a.master_rate_hz = s.getInRange("master_rate_hz", 1.0, 10000.0);
+    a.rates = endoservo::harness::WorldRates::fromConfig(s);
     a.duration_s = s.getInRange("duration_s", 0.0, 24.0 * 3600.0);
     a.publish_master = s.get<bool>("publish_master");
     if (a.publish_master && a.scenario == "none")
@@ -107,8 +104,6 @@ struct AppSettings {
     return a;
   }
 };
-
-int64_t periodUs(double hz) { return static_cast<int64_t>(std::llround(1e6 / hz)); }
 
 int run(const Options& o) {
   core::ConfigDocument sim_doc = core::ConfigDocument::load(o.config);
@@ -125,7 +120,7 @@ int run(const Options& o) {
   spdlog::info("phantom '{}' ({:.0f} mm of vessel), route '{}' {:.0f} mm, frames {}x{} at {} Hz",
                simulator.phantom().name(), simulator.phantom().totalLength(), route.name,
                route.centreline_mm.length(), simulator.mapping().width_px,
-               simulator.mapping().height_px, app.frame_rate_hz);
+               simulator.mapping().height_px, app.rates.frame_hz);
 
   std::optional<sim::MasterScript> script;
   if (app.scenario != "none") {
@@ -138,11 +133,11 @@ int run(const Options& o) {
 
   // The slave: virtual drives on a CAN interface, or (bus none) axes that integrate the
   // scripted master velocities themselves.
-  std::unique_ptr<sim::SimulatedSlave> slave;
+  std::unique_ptr<harness::SimulatedSlave> slave;
   if (app.bus != "none") {
     const auto axes_config = endoservo::axes::AxesConfig::fromConfig(axes_doc);
     try {
-      slave = std::make_unique<sim::SimulatedSlave>(sim::SimulatedSlave::socketCan(app.bus), axes_config);
+      slave = std::make_unique<harness::SimulatedSlave>(harness::SimulatedSlave::socketCan(app.bus), axes_config);
     } catch (const endoservo::can::CanUnsupportedError& e) {
       spdlog::error("cannot host the virtual drives on {}: this kernel has no SocketCAN ({}). Run "
                     "inside the qemu guest (scripts/vcan-guest.sh), or use --bus none (the "
@@ -162,78 +157,61 @@ int run(const Options& o) {
   spdlog::info("publishing on {}: {}, {}, {}{}", bus.url(), mcfg.channels.frame, mcfg.channels.tip_truth,
                mcfg.channels.force_reading, app.publish_master ? ", " + mcfg.channels.master_command : "");
 
-  const int64_t physics_us = periodUs(app.physics_rate_hz), frame_us = periodUs(app.frame_rate_hz);
-  const int64_t force_us = periodUs(app.force_rate_hz), master_us = periodUs(app.master_rate_hz);
   const int64_t start = core::monotonicUtime();
   const int64_t end = app.duration_s > 0 ? start + static_cast<int64_t>(std::llround(app.duration_s * 1e6)) : INT64_MAX;
-  int64_t next_physics = start, next_frame = start, next_force = start, next_master = start;
-  int64_t last_physics = start;
   int64_t frame_seq = 0, force_seq = 0, master_seq = 0;
   int last_segment = -2;
-  sim::AxisPositions direct;  // bus none: integrated scripted velocities
+  harness::AxisPositions direct;  // bus none: integrated scripted velocities
   cv::Mat image;
   lcmt::frame_t frame_msg;
   msg::FrameEncodeOptions enc;  // raw: what the tracker reads without a decode
   double max_force_n = 0.0;
   int64_t render_us_total = 0;
+  sim::ScriptedCommand cmd;
+  double t_s = 0.0;
 
-  while (!g_stop) {
-    const int64_t now = core::monotonicUtime();
-    if (now >= end) break;
-    const double t_s = (now - start) * 1e-6;
-    const sim::ScriptedCommand cmd = script ? script->at(t_s) : sim::ScriptedCommand{};
-    if (slave && !slave->runnerError().empty())
-      throw sim::SimError("a virtual drive stopped: " + slave->runnerError());
-
-    if (now >= next_physics) {
-      const double dt = std::max(1e-6, (now - last_physics) * 1e-6);
-      last_physics = now;
-      sim::AxisPositions p;
-      if (slave) {
-        p = slave->positions();
-      } else {
-        if (cmd.deadman_pressed && !cmd.estop_pressed) {
-          direct.push_pull_mm += cmd.push_pull_mm_s * dt;
-          direct.rotation_deg += cmd.rotation_deg_s * dt;
-        }
-        p = direct;
+  harness::WorldScheduler::Tasks tasks;
+  tasks.physics = [&](int64_t, double dt) {
+    harness::AxisPositions p;
+    if (slave) {
+      p = slave->positions();
+    } else {
+      if (cmd.deadman_pressed && !cmd.estop_pressed) {
+        direct.push_pull_mm += cmd.push_pull_mm_s * dt;
+        direct.rotation_deg += cmd.rotation_deg_s * dt;
       }
-      const sim::SimState& st = simulator.step(dt, p.push_pull_mm, p.rotation_deg);
-      max_force_n = std::max(max_force_n, std::abs(st.force.true_n));
-      next_physics += physics_us;
-      // Late by less than a period: keep the cadence; by more (a stall): resync, no burst.
-      if (next_physics <= now - physics_us) next_physics = now + physics_us;
+      p = direct;
     }
-    if (now >= next_force) {
-      const sim::SimState& st = simulator.state();
-      lcmt::force_reading_t f{};
-      f.utime = core::wallUtime();
-      f.sequence = force_seq++;
-      f.proximal_force_n = st.force.measured_n;
-      f.status = st.force.overrange ? lcmt::force_reading_t::STATUS_OVERRANGE : lcmt::force_reading_t::STATUS_OK;
-      bus.publish(mcfg.channels.force_reading, f);
-      next_force += force_us;
-      if (next_force <= now - force_us) next_force = now + force_us;
-    }
-    if (now >= next_frame) {
-      const int64_t r0 = core::monotonicUtime();
-      const sim::RenderTruth truth = simulator.render(image);
-      render_us_total += core::monotonicUtime() - r0;
-      const int64_t utime = core::wallUtime();
-      const int64_t seq = frame_seq++;
-      msg::encodeFrame(image, utime, seq, "endoservo-sim " + simulator.phantom().name(), enc, frame_msg);
-      bus.publish(mcfg.channels.frame, frame_msg);
-      const sim::SimState& st = simulator.state();
-      const lcmt::tip_truth_t tt = sim::tipTruthMessage(simulator, truth, utime, seq);
-      bus.publish(mcfg.channels.tip_truth, tt);
-      if (seq % static_cast<int64_t>(std::max(1.0, app.frame_rate_hz * 5)) == 0)
-        spdlog::info("t={:.1f} s inserted {:.1f} mm, tip in {} ({}), force {:.3f} N, tip at ({:.1f}, {:.1f}) px",
-                     t_s, st.wire.inserted_mm, tt.segment_name, sim::toString(st.wire.contact),
-                     st.force.true_n, tt.tip_x_px, tt.tip_y_px);
-      next_frame += frame_us;
-      if (next_frame <= now - frame_us) next_frame = now + frame_us;
-    }
-    if (app.publish_master && now >= next_master) {
+    const sim::SimState& st = simulator.step(dt, p.push_pull_mm, p.rotation_deg);
+    max_force_n = std::max(max_force_n, std::abs(st.force.true_n));
+  };
+  tasks.force = [&](int64_t) {
+    const sim::SimState& st = simulator.state();
+    lcmt::force_reading_t f{};
+    f.utime = core::wallUtime();
+    f.sequence = force_seq++;
+    f.proximal_force_n = st.force.measured_n;
+    f.status = st.force.overrange ? lcmt::force_reading_t::STATUS_OVERRANGE : lcmt::force_reading_t::STATUS_OK;
+    bus.publish(mcfg.channels.force_reading, f);
+  };
+  tasks.frame = [&](int64_t) {
+    const int64_t r0 = core::monotonicUtime();
+    const sim::RenderTruth truth = simulator.render(image);
+    render_us_total += core::monotonicUtime() - r0;
+    const int64_t utime = core::wallUtime();
+    const int64_t seq = frame_seq++;
+    msg::encodeFrame(image, utime, seq, "endoservo-sim " + simulator.phantom().name(), enc, frame_msg);
+    bus.publish(mcfg.channels.frame, frame_msg);
+    const sim::SimState& st = simulator.state();
+    const lcmt::tip_truth_t tt = harness::tipTruthMessage(simulator, truth, utime, seq);
+    bus.publish(mcfg.channels.tip_truth, tt);
+    if (seq % static_cast<int64_t>(std::max(1.0, app.rates.frame_hz * 5)) == 0)
+      spdlog::info("t={:.1f} s inserted {:.1f} mm, tip in {} ({}), force {:.3f} N, tip at ({:.1f}, {:.1f}) px",
+                   t_s, st.wire.inserted_mm, tt.segment_name, sim::toString(st.wire.contact),
+                   st.force.true_n, tt.tip_x_px, tt.tip_y_px);
+  };
+  if (app.publish_master) {
+    tasks.master = [&](int64_t) {
       lcmt::master_command_t m{};
       m.utime = core::wallUtime();
       m.sequence = master_seq++;
@@ -247,12 +225,20 @@ int run(const Options& o) {
         spdlog::info("master: segment {} asks for {}", cmd.segment, sim::toString(cmd.mode));
       last_segment = cmd.segment;
       bus.publish(mcfg.channels.master_command, m);
-      next_master += master_us;
-      if (next_master <= now - master_us) next_master = now + master_us;
-    }
-    int64_t next = std::min({next_physics, next_frame, next_force, end});
-    if (app.publish_master) next = std::min(next, next_master);
-    core::sleepUntilMonotonic(next);
+    };
+  }
+  harness::WorldScheduler world(app.rates, std::move(tasks));
+  world.start(start);
+  while (!g_stop) {
+    const int64_t now = core::monotonicUtime();
+    if (now >= end) break;
+    t_s = (now - start) * 1e-6;
+    cmd = script ? script->at(t_s) : sim::ScriptedCommand{};
+    if (slave && !slave->runnerError().empty())
+      throw harness::HarnessError("a virtual drive stopped: " + slave->runnerError());
+    world.runPhysics(now);
+    world.runEvents(now);
+    core::sleepUntilMonotonic(std::min(world.nextDueUtime(), end));
   }
   if (slave) slave->stop();
   const sim::SimState& st = simulator.state();

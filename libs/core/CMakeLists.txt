@@ -1,8 +1,10 @@
 # core: what every library shares: reading config files with errors that name the file, key
-# and line; clocks in microseconds; log set-up and rate-limited logging.
+# and line; clocks in microseconds (the steady clock and a simulated one, injected into what
+# runs in either time); real-time scheduling; log set-up and rate-limited logging.
 add_library(endoservo_core
   src/config.cpp
   src/clock.cpp
+  src/realtime.cpp
   src/log.cpp)
 add_library(endoservo::core ALIAS endoservo_core)
 target_include_directories(endoservo_core PUBLIC include)

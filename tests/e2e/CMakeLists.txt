@@ -1,6 +1,6 @@
 # End-to-end scenarios of the closed loop with the simulator (the servo app's own loop code).
 add_executable(test_e2e_sim test_e2e_sim.cpp)
-target_link_libraries(test_e2e_sim PRIVATE endoservo::control GTest::gtest_main endoservo::warnings)
+target_link_libraries(test_e2e_sim PRIVATE endoservo::harness GTest::gtest_main endoservo::warnings)
 target_compile_definitions(test_e2e_sim PRIVATE
   ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
 gtest_discover_tests(test_e2e_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -8,14 +8,14 @@ gtest_discover_tests(test_e2e_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 # The same loop over the real CANopen stack and virtual drives on an in-process bus, in real
 # time (a few seconds per scenario).
 add_executable(test_e2e_canopen test_e2e_canopen.cpp)
-target_link_libraries(test_e2e_canopen PRIVATE endoservo::control GTest::gtest_main endoservo::warnings)
+target_link_libraries(test_e2e_canopen PRIVATE endoservo::harness GTest::gtest_main endoservo::warnings)
 target_compile_definitions(test_e2e_canopen PRIVATE
   ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
 gtest_discover_tests(test_e2e_canopen DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # On the real SocketCAN bus (vcan0) inside the qemu guest.
 add_executable(test_e2e_vcan test_e2e_vcan.cpp)
-target_link_libraries(test_e2e_vcan PRIVATE endoservo::control GTest::gtest_main endoservo::warnings)
+target_link_libraries(test_e2e_vcan PRIVATE endoservo::harness GTest::gtest_main endoservo::warnings)
 target_compile_definitions(test_e2e_vcan PRIVATE
   ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
 endoservo_add_vcan_test(NAME e2e_vcan COMMAND $<TARGET_FILE:test_e2e_vcan> TIMEOUT 90)

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "endoservo/control/closed_loop_run.hpp"
+#include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/sim/master_script.hpp"
 
@@ -35,8 +35,8 @@ inline sim::MasterScript scenario(const std::string& name) {
   return sim::MasterScript::load(ENDOSERVO_E2E_SCENARIOS, name);
 }
 
-inline control::RunSettings settingsFor(const std::string& route, double duration_s) {
-  control::RunSettings s;
+inline harness::RunSettings settingsFor(const std::string& route, double duration_s) {
+  harness::RunSettings s;
   s.route = route;
   s.duration_s = duration_s;
   s.log_frames_every = 0;

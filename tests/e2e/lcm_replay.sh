@@ -11,8 +11,8 @@ rm -f "$work/live.lcmlog" "$work/replay.lcmlog"
 lcm-logger -q -f "$work/live.lcmlog" &
 logger=$!
 sleep 0.5
-# Real time (the logger must keep up), kinematic axes, small raw frames: an exact record.
-"$app" --sim --axes kinematic --lcm --out "$work/run" --log-level warn \
+# Real time (the logger must keep up), small raw frames: an exact record.
+"$app" --sim --lcm --out "$work/run" --log-level warn \
   --set sim.width_px=256 --set sim.height_px=256 --set closed_loop.log_frames_every=1 \
   --set closed_loop.log_frame_encoding=raw --set closed_loop.duration_s=5 >"$work/record.txt" 2>&1 || true
 sleep 0.5

@@ -9,11 +9,11 @@
 
 #include "e2e_support.hpp"
 #include "endoservo/core/clock.hpp"
-#include "endoservo/control/virtual_slave.hpp"
+#include "endoservo/harness/virtual_slave.hpp"
 
 using namespace endoservo;
 using namespace endoservo::e2e;
-using control::RunContext;
+using harness::RunContext;
 using supervisor::Reason;
 using supervisor::State;
 
@@ -28,12 +28,12 @@ void faultScenario(Cause cause, Reason expected) {
   cfg.sim.applyOverride("sim.width_px=512");
   cfg.sim.applyOverride("sim.height_px=512");
   auto axes_doc = Configs::load("axes.yaml");
-  control::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
+  harness::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));  // real time
   RecordingSink sink;
   const double cause_s = 4.0;
-  control::RunSettings s = settingsFor("task_a", cause_s + 1.5);
-  control::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s, scenario("auto"),
-                               *slave.slave, nullptr, sink);
+  harness::RunSettings s = settingsFor("task_a", cause_s + 1.5);
+  harness::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s, scenario("auto"),
+                             slave.axes(), slave.clock(), sink);
   bool injected = false, moving_before = false;
   size_t commands_at_cause = 0;
   run.setHook([&](RunContext& ctx) {
@@ -44,26 +44,30 @@ void faultScenario(Cause cause, Reason expected) {
       injected = true;
       commands_at_cause = sink.commands.size();
       switch (cause) {
-        case Cause::kOvercurrent: slave.drives[0]->inject(vdrive::InjectedFault::kOvercurrent, core::monotonicUtime()); break;
-        case Cause::kSilent: slave.drives[1]->inject(vdrive::InjectedFault::kSilent, core::monotonicUtime()); break;
+        case Cause::kOvercurrent:
+          slave.drive(axes::AxisId::kPushPull).inject(vdrive::InjectedFault::kOvercurrent, core::monotonicUtime());
+          break;
+        case Cause::kSilent:
+          slave.drive(axes::AxisId::kRotation).inject(vdrive::InjectedFault::kSilent, core::monotonicUtime());
+          break;
         case Cause::kBusOff: {
           can::Frame err;
           err.error = true;
           err.id = 0x040;  // CAN_ERR_BUSOFF
           err.dlc = 8;
-          slave.bus.inject(err);
+          slave.bus().inject(err);
           break;
         }
       }
     }
   });
-  const control::RunResult r = run.run(true);
+  const harness::RunResult r = run.run();
   run.loop().shutdown(run.nowUtime());
-  EXPECT_TRUE(moving_before) << control::summarize(r);
-  ASSERT_FALSE(r.stops.empty()) << control::summarize(r);
+  EXPECT_TRUE(moving_before) << harness::summarize(r);
+  ASSERT_FALSE(r.stops.empty()) << harness::summarize(r);
   const auto& first = r.stops.front().transition;
-  EXPECT_EQ(first.to, State::kFault) << control::summarize(r);
-  EXPECT_EQ(first.reason, expected) << control::summarize(r);
+  EXPECT_EQ(first.to, State::kFault) << harness::summarize(r);
+  EXPECT_EQ(first.reason, expected) << harness::summarize(r);
   EXPECT_EQ(r.final_state, State::kFault);
   // From the stop on, every command is zero (quick stop, then nothing).
   const int64_t stop_wall = run.wallUtime() - (run.nowUtime() - r.stops.front().utime);

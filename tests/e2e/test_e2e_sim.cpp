@@ -1,20 +1,21 @@
 // End-to-end scenarios in simulated time: the simulator renders frames and force from the axis
-// positions, the app's own control loop (tracker -> servo -> supervisor -> kinematic axes)
-// closes the loop, and each scenario asserts its outcome: where the tip ended, which state the
-// supervisor is in and why, what was commanded in the period that saw the cause.
+// positions, the app's own control loop (tracker -> servo -> supervisor -> the CANopen axes on
+// two virtual CiA 402 drives, all on the simulated clock) closes the loop, and each scenario
+// asserts its outcome: where the tip ended, which state the supervisor is in and why, what was
+// commanded in the period that saw the cause. Faults are the drives' own (EMCY, silence) and
+// the bus's (a bus-off error frame), as in test_e2e_canopen in real time.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
 #include "e2e_support.hpp"
-#include "endoservo/control/kinematic_axes.hpp"
+#include "endoservo/harness/virtual_slave.hpp"
 
 using namespace endoservo;
 using namespace endoservo::e2e;
-using control::ClosedLoopRun;
-using control::KinematicSlaveAxes;
-using control::RunContext;
+using harness::ClosedLoopRun;
+using harness::RunContext;
 using supervisor::Reason;
 using supervisor::State;
 
@@ -28,24 +29,26 @@ constexpr double kTrueTipAllowancePx = 3.0;
 struct Rig {
   Configs cfg;
   RecordingSink sink;
-  KinematicSlaveAxes axes;
+  core::SimulatedClock clock{1'000'000'000, 1'700'000'000'000'000};
+  harness::VirtualSlave slave{axes::AxesConfig::fromConfig(Configs::load("axes.yaml")), clock};
   std::unique_ptr<ClosedLoopRun> run;
-  Rig(const std::string& script, control::RunSettings s) {
+  Rig(const std::string& script, harness::RunSettings s) {
     run = std::make_unique<ClosedLoopRun>(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s,
-                                          scenario(script), axes, &axes, sink);
+                                          scenario(script), slave.axes(), clock, sink);
   }
   const supervisor::Limits& limits() { return run->loop().supervisor().limits(); }
+  const axes::AxesConfig& axesConfig() { return slave.axes().config(); }
 };
 
 void reachInBranch(const std::string& route, const std::string& branch) {
-  control::RunSettings s = settingsFor(route, 120.0);
+  harness::RunSettings s = settingsFor(route, 120.0);
   s.operator_resumes = 20;
   Rig rig("auto", s);
-  const control::RunResult r = rig.run->run(false);
-  ASSERT_TRUE(r.arrived) << control::summarize(r);
-  EXPECT_EQ(r.final_branch, branch) << control::summarize(r);
-  EXPECT_LE(r.final_tracked_error_px, kTrackedArrivalPx) << control::summarize(r);
-  EXPECT_LE(r.final_error_px, kTrueTipAllowancePx) << control::summarize(r);
+  const harness::RunResult r = rig.run->run();
+  ASSERT_TRUE(r.arrived) << harness::summarize(r);
+  EXPECT_EQ(r.final_branch, branch) << harness::summarize(r);
+  EXPECT_LE(r.final_tracked_error_px, kTrackedArrivalPx) << harness::summarize(r);
+  EXPECT_LE(r.final_error_px, kTrueTipAllowancePx) << harness::summarize(r);
   EXPECT_EQ(r.final_state, State::kHold);
   EXPECT_EQ(rig.run->loop().supervisor().lastReason(), Reason::kArrived);
   // Nothing moves in hold: the last commands are zero.
@@ -61,7 +64,7 @@ TEST(E2eSim, ReachesTargetInLowerBranch) { reachInBranch("task_b", "lower"); }
 /// Runs the auto scenario and applies `cause` from `at_s` on; returns the result and checks
 /// that the step which first saw the cause already commanded zero.
 struct StopCheck {
-  control::RunResult result;
+  harness::RunResult result;
   double cause_s = 0.0;
   double stop_s = -1.0;
   double command_at_stop_push = 1.0;
@@ -71,7 +74,7 @@ struct StopCheck {
 
 StopCheck stopScenario(double at_s, const std::function<void(Rig&, RunContext&)>& cause,
                        const std::function<void(double, cv::Mat&)>& frame_hook = nullptr) {
-  control::RunSettings s = settingsFor("task_a", at_s + 2.0);
+  harness::RunSettings s = settingsFor("task_a", at_s + 2.0);
   Rig rig("auto", s);
   StopCheck c;
   c.cause_s = at_s;
@@ -95,16 +98,16 @@ StopCheck stopScenario(double at_s, const std::function<void(Rig&, RunContext&)>
     if (ctx.t_s >= at_s) cause(rig, ctx);
   });
   if (frame_hook) rig.run->setFrameHook(frame_hook);
-  c.result = rig.run->run(false);
+  c.result = rig.run->run();
   EXPECT_TRUE(moving_before) << "the tip was not advancing in auto before the cause";
   return c;
 }
 
 void expectStop(const StopCheck& c, State state, std::initializer_list<Reason> reasons, double within_s) {
-  ASSERT_GE(c.stop_s, 0.0) << "no stop: " << control::summarize(c.result);
+  ASSERT_GE(c.stop_s, 0.0) << "no stop: " << harness::summarize(c.result);
   ASSERT_FALSE(c.result.stops.empty());
   const auto& t = c.result.stops.front().transition;
-  EXPECT_EQ(t.to, state) << control::summarize(c.result);
+  EXPECT_EQ(t.to, state) << harness::summarize(c.result);
   EXPECT_NE(std::find(reasons.begin(), reasons.end(), t.reason), reasons.end())
       << "reason: " << supervisor::toString(t.reason) << " (" << t.text << ")";
   EXPECT_LE(c.stop_s - c.cause_s, within_s);
@@ -152,24 +155,39 @@ TEST(E2eSim, TrackerLossStopsAuto) {
 
 TEST(E2eSim, DriveFaultQuickStopsAndLatches) {
   const StopCheck c = stopScenario(4.0, [](Rig& rig, RunContext& ctx) {
-    if (ctx.t_s < 4.0 + kPeriodS) rig.axes.inject(KinematicSlaveAxes::Fault::kOvercurrent, "EMCY 0x2310 overcurrent");
+    if (ctx.t_s < 4.0 + kPeriodS)
+      rig.slave.drive(axes::AxisId::kPushPull).inject(vdrive::InjectedFault::kOvercurrent, rig.clock.monotonicUtime());
   });
+  // The EMCY is on the bus at the drive's next 1 ms tick, the master reads it in the next period.
   expectStop(c, State::kFault, {Reason::kDriveFault}, 2 * kPeriodS);
   EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
   EXPECT_NE(c.result.stops.front().transition.text.find("0x2310"), std::string::npos);
 }
 
 TEST(E2eSim, DriveLostQuickStops) {
-  const StopCheck c = stopScenario(4.0, [](Rig& rig, RunContext& ctx) {
-    if (ctx.t_s < 4.0 + kPeriodS) rig.axes.inject(KinematicSlaveAxes::Fault::kLost, "heartbeat missed");
+  double lost_after_s = 0.0;
+  const StopCheck c = stopScenario(4.0, [&](Rig& rig, RunContext& ctx) {
+    if (ctx.t_s < 4.0 + kPeriodS) {
+      rig.slave.drive(axes::AxisId::kRotation).inject(vdrive::InjectedFault::kSilent, rig.clock.monotonicUtime());
+      const canopen::MasterParams& m = rig.axesConfig().master;
+      lost_after_s = std::min(m.driveLostAfterMs(), m.tpdoStaleAfterMs()) * 1e-3;
+    }
   });
-  expectStop(c, State::kFault, {Reason::kDriveLost}, 2 * kPeriodS);
+  // Silence is seen when the master's heartbeat or TPDO watch runs out, then in that period.
+  ASSERT_GT(lost_after_s, 0.0);
+  expectStop(c, State::kFault, {Reason::kDriveLost}, lost_after_s + 2 * kPeriodS);
   EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
 }
 
 TEST(E2eSim, BusOffQuickStops) {
   const StopCheck c = stopScenario(4.0, [](Rig& rig, RunContext& ctx) {
-    if (ctx.t_s < 4.0 + kPeriodS) rig.axes.inject(KinematicSlaveAxes::Fault::kBusOff, "bus-off");
+    if (ctx.t_s < 4.0 + kPeriodS) {
+      can::Frame err;
+      err.error = true;
+      err.id = 0x040;  // CAN_ERR_BUSOFF
+      err.dlc = 8;
+      rig.slave.bus().inject(err);
+    }
   });
   expectStop(c, State::kFault, {Reason::kBusError}, 2 * kPeriodS);
   EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
@@ -177,10 +195,10 @@ TEST(E2eSim, BusOffQuickStops) {
 
 TEST(E2eSim, WallContactStopsBeforeTheHardLimitIsPassedByMoreThanOnePeriodsRise) {
   Rig rig("push_into_dead_end", settingsFor("task_a", 40.0));
-  const control::RunResult r = rig.run->run(false);
+  const harness::RunResult r = rig.run->run();
   const double hard = rig.limits().force_hard_limit_n;
-  ASSERT_FALSE(r.stops.empty()) << control::summarize(r);
-  EXPECT_EQ(r.stops.front().transition.reason, Reason::kForceHardLimit) << control::summarize(r);
+  ASSERT_FALSE(r.stops.empty()) << harness::summarize(r);
+  EXPECT_EQ(r.stops.front().transition.reason, Reason::kForceHardLimit) << harness::summarize(r);
   EXPECT_EQ(r.final_state, State::kFault);
   // The force that tripped the stop and the largest one after it: within one control
   // period's rise (taken from the samples just before the trip) of the hard limit.
@@ -216,7 +234,7 @@ TEST(E2eSim, TeleopFollowsTheMasterWithScalingAndLimits) {
       EXPECT_NEAR(cmd.rotation_deg_s, 20.0 * limits.teleop_rotation_scale, 1e-9);
       ++scaled;
     }
-    if (ctx.t_s > 3.0 && measured_push_at_3s == 0.0) measured_push_at_3s = rig.axes.state().push_pull.velocity;
+    if (ctx.t_s > 3.0 && measured_push_at_3s == 0.0) measured_push_at_3s = rig.slave.axes().state().push_pull.velocity;
     if (ctx.t_s > 4.0 && ctx.t_s < 5.4) {
       EXPECT_NEAR(cmd.push_mm_s, limits.max_push_mm_s, 1e-9);
       EXPECT_NEAR(cmd.rotation_deg_s, -limits.max_rotation_deg_s, 1e-9);
@@ -224,12 +242,12 @@ TEST(E2eSim, TeleopFollowsTheMasterWithScalingAndLimits) {
       ++limited;
     }
   });
-  const control::RunResult r = rig.run->run(false);
+  const harness::RunResult r = rig.run->run();
   EXPECT_GT(scaled, 100);
   EXPECT_GT(limited, 100);
   // The axes followed the scaled command.
   EXPECT_NEAR(measured_push_at_3s, 4.0 * limits.teleop_push_scale, 0.05);
-  EXPECT_TRUE(r.stops.empty()) << control::summarize(r);
+  EXPECT_TRUE(r.stops.empty()) << harness::summarize(r);
 }
 
 }  // namespace

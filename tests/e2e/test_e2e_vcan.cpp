@@ -53,29 +53,29 @@ TEST(E2eVcan, TeleopAdvancesThenDriveFaultQuickStops) {
   }
   auto axes = std::make_unique<axes::CanopenSlaveAxes>(*master_bus, axes_cfg);
   RecordingSink sink;
-  control::RunSettings s = settingsFor("task_a", 4.0);
-  s.frame_rate_hz = 10.0;
-  control::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s,
-                               scenario("teleop_scaling"), *axes, nullptr, sink);
+  harness::RunSettings s = settingsFor("task_a", 4.0);
+  s.rates.frame_hz = 10.0;
+  harness::ClosedLoopRun run(cfg.sim, cfg.servo, cfg.supervisor, cfg.tracker, s,
+                               scenario("teleop_scaling"), *axes, core::steadyClock(), sink);
   const double fault_s = 3.2;
   double push_at_fault_mm = 0.0;
   bool injected = false;
-  run.setHook([&](control::RunContext& ctx) {
+  run.setHook([&](harness::RunContext& ctx) {
     if (ctx.t_s >= fault_s && !injected) {
       injected = true;
       push_at_fault_mm = axes->state().push_pull.position;
       drives[0]->inject(vdrive::InjectedFault::kOvercurrent, core::monotonicUtime());
     }
   });
-  const control::RunResult r = run.run(true);
+  const harness::RunResult r = run.run();
   run.loop().shutdown(run.nowUtime());
   axes.reset();
   for (auto& runner : runners) runner->stop();
   // 4 mm/s at the master, scaled by 0.5, for ~2.5 s after the drives came up.
-  EXPECT_GT(push_at_fault_mm, 2.0) << control::summarize(r);
-  ASSERT_FALSE(r.stops.empty()) << control::summarize(r);
-  EXPECT_EQ(r.stops.front().transition.to, State::kFault) << control::summarize(r);
-  EXPECT_EQ(r.stops.front().transition.reason, Reason::kDriveFault) << control::summarize(r);
+  EXPECT_GT(push_at_fault_mm, 2.0) << harness::summarize(r);
+  ASSERT_FALSE(r.stops.empty()) << harness::summarize(r);
+  EXPECT_EQ(r.stops.front().transition.to, State::kFault) << harness::summarize(r);
+  EXPECT_EQ(r.stops.front().transition.reason, Reason::kDriveFault) << harness::summarize(r);
   EXPECT_NE(r.stops.front().transition.text.find("0x2310"), std::string::npos)
       << r.stops.front().transition.text;
   EXPECT_EQ(r.final_state, State::kFault);

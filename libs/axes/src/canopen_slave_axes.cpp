@@ -16,7 +16,7 @@ using canopen::cia402::DriveState;
 using canopen::cia402::Goal;
 using std::chrono::milliseconds;
 
-canopen::Master makeMaster(can::Bus& bus, const AxesConfig& c) {
+canopen::Master makeMaster(can::Bus& bus, const AxesConfig& c, core::Clock& clock) {
   if (c.push_pull.node_id == c.rotation.node_id) {
     throw AxesError("axes: push_pull and rotation have the same node id " +
                     std::to_string(c.push_pull.node_id));
@@ -28,7 +28,7 @@ canopen::Master makeMaster(can::Bus& bus, const AxesConfig& c) {
   c.push_pull.limits.validate("push_pull");
   c.rotation.limits.validate("rotation");
   try {
-    return canopen::Master(bus, c.master, {c.push_pull.node_id, c.rotation.node_id});
+    return canopen::Master(bus, c.master, {c.push_pull.node_id, c.rotation.node_id}, clock);
   } catch (const std::invalid_argument& e) {
     throw AxesError(std::string("axes: ") + e.what());
   }
@@ -38,8 +38,8 @@ const char* unitOf(AxisId a) { return a == AxisId::kPushPull ? "mm" : "deg"; }
 
 }  // namespace
 
-CanopenSlaveAxes::CanopenSlaveAxes(can::Bus& bus, AxesConfig config)
-    : config_(std::move(config)), master_(makeMaster(bus, config_)) {}
+CanopenSlaveAxes::CanopenSlaveAxes(can::Bus& bus, AxesConfig config, core::Clock& clock)
+    : config_(std::move(config)), master_(makeMaster(bus, config_, clock)) {}
 
 void CanopenSlaveAxes::rethrow(const std::string& action) const {
   try {
@@ -108,7 +108,7 @@ void CanopenSlaveAxes::enable() {
       throw AxesError(e.what() + states);
     }
   }
-  last_command_utime_ = core::monotonicUtime();
+  last_command_utime_ = master_.clock().monotonicUtime();
   spdlog::info("axes: both drives operation enabled");
 }
 
@@ -153,7 +153,7 @@ void CanopenSlaveAxes::disable() {
 }
 
 CommandResult CanopenSlaveAxes::setVelocity(double push_pull_mm_s, double rotation_deg_s) {
-  const int64_t now = core::monotonicUtime();
+  const int64_t now = master_.clock().monotonicUtime();
   const double dt_s =
       std::clamp((now - last_command_utime_) * 1e-6, 0.0, config_.max_command_interval_s);
   last_command_utime_ = now;

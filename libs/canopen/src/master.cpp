@@ -55,8 +55,8 @@ void MasterParams::validate() const {
   check(terminalTimeoutMs() <= 0xFFFF, "terminal heartbeat timeout exceeds 65535 ms (0x1016)");
 }
 
-Master::Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes)
-    : bus_(bus), params_(params), node_ids_(std::move(nodes)) {
+Master::Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes, core::Clock& clock)
+    : bus_(bus), clock_(clock), params_(params), node_ids_(std::move(nodes)) {
   params_.validate();
   if (node_ids_.empty()) throw std::invalid_argument("canopen master: no drive nodes given");
   for (NodeId id : node_ids_) {
@@ -73,7 +73,7 @@ Master::Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes)
     }
     status_[id].node = id;
   }
-  next_heartbeat_utime_ = core::monotonicUtime();
+  next_heartbeat_utime_ = clock_.monotonicUtime();
 }
 
 const NodeStatus& Master::node(NodeId node) const {
@@ -146,7 +146,7 @@ void Master::receiveFor(microseconds wait) {
       return;
     }
     if (!frame) return;
-    handleFrame(*frame, core::monotonicUtime());
+    handleFrame(*frame, clock_.monotonicUtime());
   }
 }
 
@@ -382,18 +382,18 @@ void Master::setHalt(NodeId node, bool halt) {
 
 void Master::poll() {
   receiveFor(microseconds(0));
-  const int64_t now = core::monotonicUtime();
+  const int64_t now = clock_.monotonicUtime();
   sendHeartbeatIfDue(now);
   checkLiveness(now);
 }
 
 void Master::waitUntil(const std::function<bool()>& done, milliseconds timeout,
                        const std::string& what) {
-  const int64_t deadline = core::monotonicUtime() + timeout.count() * 1000;
+  const int64_t deadline = clock_.monotonicUtime() + timeout.count() * 1000;
   for (;;) {
     poll();
     if (done()) return;
-    const int64_t now = core::monotonicUtime();
+    const int64_t now = clock_.monotonicUtime();
     if (now >= deadline) {
       throw TimeoutError(0, what + ": not done within " + std::to_string(timeout.count()) + " ms");
     }
@@ -415,7 +415,7 @@ SdoResponse Master::sdoTransfer(const can::Frame& request, NodeId node, uint16_t
     ~Clear() { p.reset(); }
   } clear{pending_sdo_};
   sendOrThrow(request, what);
-  const int64_t deadline = core::monotonicUtime() + int64_t{params_.sdo_timeout_ms} * 1000;
+  const int64_t deadline = clock_.monotonicUtime() + int64_t{params_.sdo_timeout_ms} * 1000;
   for (;;) {
     if (pending_sdo_->response) {
       const SdoResponse r = *pending_sdo_->response;
@@ -429,7 +429,7 @@ SdoResponse Master::sdoTransfer(const can::Frame& request, NodeId node, uint16_t
                    nodeName(node), objectName(r.index, r.subindex), objectName(index, subindex));
       pending_sdo_->response.reset();
     }
-    const int64_t now = core::monotonicUtime();
+    const int64_t now = clock_.monotonicUtime();
     if (now >= deadline) break;
     sendHeartbeatIfDue(now);
     checkLiveness(now);
@@ -537,7 +537,7 @@ void Master::startNodes() {
   for (NodeId id : node_ids_) sendNmt(NmtCommand::kStart, id);
   // Wait for each drive's heartbeat to say operational before watching, so a heartbeat sent
   // just before the start is not taken for a fall back to pre-operational.
-  const int64_t start = core::monotonicUtime();
+  const int64_t start = clock_.monotonicUtime();
   waitUntil(
       [&] {
         for (auto& [id, n] : status_) {
@@ -547,7 +547,7 @@ void Master::startNodes() {
       },
       milliseconds(params_.driveLostAfterMs() + params_.sdo_timeout_ms),
       "operational heartbeat after NMT start");
-  const int64_t now = core::monotonicUtime();
+  const int64_t now = clock_.monotonicUtime();
   for (auto& [id, n] : status_) {
     n.last_tpdo_utime = now;
     handleStatusword(n, static_cast<uint16_t>(sdoUpload(id, od::kStatusword, 0)));
@@ -565,11 +565,11 @@ void Master::restartNode(NodeId node) {
   try {
     configureNode(node, it->second.acceleration, it->second.quick_stop);
     sendNmt(NmtCommand::kStart, node);
-    const int64_t start = core::monotonicUtime();
+    const int64_t start = clock_.monotonicUtime();
     waitUntil([&] { return n.nmt == NmtState::kOperational && n.last_heartbeat_utime > start; },
               milliseconds(params_.driveLostAfterMs() + params_.sdo_timeout_ms),
               nodeName(node) + ": operational heartbeat after NMT start");
-    n.last_tpdo_utime = core::monotonicUtime();
+    n.last_tpdo_utime = clock_.monotonicUtime();
     handleStatusword(n, static_cast<uint16_t>(sdoUpload(node, od::kStatusword, 0)));
   } catch (...) {
     watching_ = was_watching;
@@ -580,7 +580,7 @@ void Master::restartNode(NodeId node) {
 
 void Master::resetFaults(NodeId node, milliseconds timeout) {
   NodeStatus& n = mutableNode(node);
-  const int64_t now = core::monotonicUtime();
+  const int64_t now = clock_.monotonicUtime();
   if (n.lost) {
     if (now - n.last_heartbeat_utime > int64_t{params_.driveLostAfterMs()} * 1000) {
       throw NodeLostError(node, nodeName(node) + " is still silent: " + n.lost_reason);

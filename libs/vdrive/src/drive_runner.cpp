@@ -3,13 +3,17 @@
 #include "endoservo/can/error.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/core/realtime.hpp"
 #include "endoservo/vdrive/error.hpp"
 
 namespace endoservo::vdrive {
 
-DriveRunner::DriveRunner(VirtualDrive& drive, std::chrono::microseconds tick)
-    : drive_(drive), tick_(tick) {
+DriveRunner::DriveRunner(VirtualDrive& drive, std::chrono::microseconds tick, int realtime_priority)
+    : drive_(drive), tick_(tick), realtime_priority_(realtime_priority) {
   if (tick.count() <= 0) throw VdriveError("DriveRunner: tick must be > 0 us");
+  if (realtime_priority < 0 || realtime_priority > 99)
+    throw VdriveError("DriveRunner: real-time priority " + std::to_string(realtime_priority) +
+                      " outside 0..99");
   drive_.powerOn(core::monotonicUtime());
   running_ = true;
   thread_ = std::thread([this] { run(); });
@@ -46,6 +50,8 @@ void DriveRunner::drainWaitingFrames(core::RateLimitedCounter& receive_errors) {
 }
 
 void DriveRunner::run() {
+  if (realtime_priority_ > 0)
+    core::enterRealtime("vdrive node " + std::to_string(drive_.nodeId()), realtime_priority_);
   core::RateLimitedCounter receive_errors;
   const int64_t tick_us = tick_.count();
   int64_t next_tick = core::monotonicUtime();

@@ -16,14 +16,14 @@
 #include <thread>
 #include <vector>
 
-#include "endoservo/control/closed_loop_run.hpp"
+#include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/control/control_loop.hpp"
-#include "endoservo/control/kinematic_axes.hpp"
+#include "endoservo/control/replay_axes.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/tracking/image_view.hpp"
-#include "endoservo/control/virtual_slave.hpp"
+#include "endoservo/harness/virtual_slave.hpp"
 
 using namespace endoservo;
 
@@ -47,10 +47,10 @@ struct NullSink : control::OutputSink {};
 void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const cv::Rect2d& init_box,
            const servo::Route& route, core::ConfigDocument& servo_doc, core::ConfigDocument& sup_doc,
            core::ConfigDocument& tracker_doc, core::ConfigDocument& axes_doc) {
-  control::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
+  harness::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
   const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(axes_doc);
   const uint32_t rpdo1 = 0x200 + axes_cfg.push_pull.node_id;
-  auto sniffer = slave.bus.connect("sniffer");
+  auto sniffer = slave.connect("sniffer");
   std::atomic<bool> stop{false};
   std::mutex mutex;
   std::vector<int64_t> rpdo_times;
@@ -69,7 +69,7 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
                               supervisor::Limits::fromConfig(sup_doc.section("supervisor")),
                               servo::ServoParams::fromConfig(servo_doc.section("servo")),
                               tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")),
-                              *slave.slave, sink, [] { return core::wallUtime(); });
+                              slave.axes(), sink, [] { return core::wallUtime(); });
   loop.keepSamples(false);
   loop.initTracker(tracking::viewOf(frames.front()),
                    tracking::Box::fromCorner(init_box.x, init_box.y, init_box.width, init_box.height));
@@ -176,13 +176,15 @@ int main(int argc, char** argv) {
     sim_doc.applyOverride("sim.height_px=1024");
     // Frames of a tip advancing at 3 mm/s, rendered beforehand (30 fps worth of motion).
     NullSink null_sink;
-    control::KinematicSlaveAxes unused;
-    control::RunSettings settings;
-    control::ClosedLoopRun scene(sim_doc, servo_doc, sup_doc, tracker_doc, settings,
+    // The scene only renders the frames and gives the route: its axes never move.
+    control::ReplayAxes unused;
+    core::SimulatedClock scene_clock(0, core::wallUtime());
+    harness::RunSettings settings;
+    harness::ClosedLoopRun scene(sim_doc, servo_doc, sup_doc, tracker_doc, settings,
                                    sim::MasterScript::fromConfig(core::ConfigDocument::parse(
                                        "s:\n  segments:\n    - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}\n",
                                        "<bench>").section("s")),
-                                   unused, &unused, null_sink);
+                                   unused, scene_clock, null_sink);
     sim::Simulator& sim = scene.simulator();
     std::vector<cv::Mat> frames;
     cv::Rect2d init_box;

@@ -26,9 +26,10 @@ namespace endoservo::axes {
 
 class CanopenSlaveAxes : public SlaveAxes {
  public:
-  /// `bus` must outlive this object. Throws AxesError on an inconsistent config (same node
-  /// for both axes, clamp on a node that is not an axis).
-  CanopenSlaveAxes(can::Bus& bus, AxesConfig config);
+  /// `bus` and `clock` must outlive this object; every time of the axes and their master is
+  /// `clock`'s (real, or simulated in the harness). Throws AxesError on an inconsistent config
+  /// (same node for both axes, clamp on a node that is not an axis).
+  CanopenSlaveAxes(can::Bus& bus, AxesConfig config, core::Clock& clock = core::steadyClock());
 
   /// NMT reset communication, boot-up of both drives, their SDO setup (heartbeats, PDO
   /// mapping, profile velocity mode, ramps from the limits), NMT start. enable() does it on

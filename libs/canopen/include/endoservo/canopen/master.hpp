@@ -26,6 +26,7 @@
 
 #include "endoservo/can/bus.hpp"
 #include "endoservo/canopen/cia402.hpp"
+#include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/canopen/emcy.hpp"
 #include "endoservo/canopen/error.hpp"
@@ -62,7 +63,7 @@ struct NodeStatus {
   bool heard = false;                    ///< any heartbeat or boot-up since bring-up
   uint32_t boot_ups = 0;                 ///< boot-up messages received
   NmtState nmt = NmtState::kBootUp;
-  int64_t last_heartbeat_utime = 0;      ///< monotonic
+  int64_t last_heartbeat_utime = 0;      ///< monotonic (the master's clock)
   bool lost = false;                     ///< latched until resetFaults()
   std::string lost_reason;
   // CiA 402
@@ -70,7 +71,7 @@ struct NodeStatus {
   cia402::DriveState drive_state = cia402::DriveState::kUnknown;
   cia402::Goal goal = cia402::Goal::kSwitchOnDisabled;
   bool goal_reached = false;
-  int64_t last_tpdo_utime = 0;           ///< monotonic time of the last TPDO1 or TPDO2
+  int64_t last_tpdo_utime = 0;           ///< monotonic time (the master's clock) of the last TPDO1 or TPDO2
   int32_t position_counts = 0;           ///< 0x6064
   int32_t velocity_counts_s = 0;         ///< 0x606C
   // commands
@@ -97,7 +98,11 @@ struct MasterCounters {
 class Master {
  public:
   /// `nodes`: the drives (valid, distinct, not the terminal's id); throws std::invalid_argument.
-  Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes);
+  /// `clock` (must outlive the master) gives every time the master uses: heartbeat periods,
+  /// liveness, SDO and wait timeouts. With a core::SimulatedClock the bus's waits must pass in
+  /// that time too (the harness's SimulatedTimeBus does).
+  Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes,
+         core::Clock& clock = core::steadyClock());
 
   // ---- NMT and bring-up ----
   void sendNmt(NmtCommand command, NodeId node = kNmtAllNodes);
@@ -151,6 +156,7 @@ class Master {
   const MasterCounters& counters() const { return counters_; }
   const MasterParams& params() const { return params_; }
   can::Bus& bus() { return bus_; }
+  core::Clock& clock() { return clock_; }
 
  private:
   NodeStatus& mutableNode(NodeId node);
@@ -175,6 +181,7 @@ class Master {
                           uint8_t subindex, const char* what);
 
   can::Bus& bus_;
+  core::Clock& clock_;
   MasterParams params_;
   std::vector<NodeId> node_ids_;
   std::map<NodeId, NodeStatus> status_;

@@ -20,8 +20,12 @@ constexpr std::chrono::microseconds kDefaultDriveTick{1000};
 
 class DriveRunner {
  public:
-  /// Powers the drive on (if not yet) and starts the thread.
-  explicit DriveRunner(VirtualDrive& drive, std::chrono::microseconds tick = kDefaultDriveTick);
+  /// Powers the drive on (if not yet) and starts the thread. `realtime_priority` > 0: the
+  /// thread asks for SCHED_FIFO at that priority (core::enterRealtime; a refusal is logged
+  /// loudly and the drive runs at normal priority), so that a busy machine cannot starve it
+  /// past the master's liveness limits as it could never starve a real drive; 0: normal.
+  explicit DriveRunner(VirtualDrive& drive, std::chrono::microseconds tick = kDefaultDriveTick,
+                       int realtime_priority = 0);
   ~DriveRunner();
   DriveRunner(const DriveRunner&) = delete;
   DriveRunner& operator=(const DriveRunner&) = delete;
@@ -38,6 +42,7 @@ class DriveRunner {
   void drainWaitingFrames(core::RateLimitedCounter& receive_errors);
   VirtualDrive& drive_;
   const std::chrono::microseconds tick_;
+  const int realtime_priority_;
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> running_{false};
   mutable std::mutex error_mutex_;

@@ -1,12 +1,15 @@
 #pragma once
-// The simulator and the servo loop together in one process: the phantom renders frames and
-// force readings from the axis positions, a master script plays the operator (dead-man, mode
-// requests, handle velocities), and the ControlLoop closes the loop. Used by the app's --sim
-// run (the main job) and by the end-to-end tests, with hooks to inject faults.
+// The simulated world and the terminal's servo loop together in one process: the phantom
+// renders frames and force readings from the axis positions, a master script plays the
+// operator (dead-man, mode requests, handle velocities), and the ControlLoop closes the loop.
+// Used by the app's --sim run (the main job), the end-to-end tests and the benchmarks, with
+// hooks to inject faults.
 //
-// Time: in simulated time (the default) every control period advances a simulated clock, so a
-// 60 s run takes a few seconds of CPU and is exactly repeatable; the axes are then the
-// kinematic model. In real time the axes may be the CANopen stack on virtual drives.
+// Time is the injected clock's: the steady clock (real time; the axes are then the CANopen
+// stack on drives running on their own threads), or a core::SimulatedClock (every control
+// period advances it, the same CANopen stack on drives stepped by the clock's ticks: a 60 s
+// run takes a few seconds of CPU and is exactly repeatable). The world's physics, master,
+// force and frames run on the one WorldScheduler.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -17,11 +20,13 @@
 #include <opencv2/core.hpp>
 
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
+#include "endoservo/harness/world_scheduler.hpp"
 #include "endoservo/sim/master_script.hpp"
 #include "endoservo/sim/simulator.hpp"
 
-namespace endoservo::control {
+namespace endoservo::harness {
 
 /// The settings of a closed-loop run (section `servo_app.run` of config/servo.yaml, and the
 /// `sim` section of config/sim.yaml for rates and size).
@@ -29,10 +34,7 @@ struct RunSettings {
   std::string route = "task_a";       ///< the phantom's route (branch) to the target
   double target_before_end_mm = 8.0;  ///< the target sits this far before the branch end
   double duration_s = 120.0;          ///< give up after this long
-  double frame_rate_hz = 30.0;
-  double physics_rate_hz = 200.0;
-  double force_rate_hz = 100.0;
-  double master_rate_hz = 100.0;
+  WorldRates rates;                   ///< physics, frames, force, master
   bool breathing = false;             ///< keep the renderer's breathing motion
   bool stop_at_arrival = true;        ///< end the run once the supervisor holds at the target
   double settle_after_arrival_s = 0.5;
@@ -55,9 +57,11 @@ struct RunResult {
   double duration_s = 0.0;
   std::string final_branch;           ///< segment the true tip ended in
   supervisor::State final_state = supervisor::State::kIdle;
-  std::vector<Event> events;
+  std::vector<control::Event> events;
   /// The stops (transitions into hold, fault or e-stop other than arrival), in order.
-  std::vector<Event> stops;
+  std::vector<control::Event> stops;
+  /// Holds other than arrival (the operator's dead-man release and resume is not one).
+  int holds = 0;
 };
 
 class ClosedLoopRun;
@@ -79,12 +83,12 @@ class ClosedLoopRun {
   using FrameHook = std::function<void(double t_s, cv::Mat& frame)>;
 
   /// `sim_doc`: config/sim.yaml; `servo_doc`: config/servo.yaml; `supervisor_doc`,
-  /// `tracker_doc` likewise. `axes` must outlive the run; `kinematic` is non-null when the axes
-  /// are the kinematic model (then it is advanced in simulated time).
+  /// `tracker_doc` likewise. `axes` and `clock` must outlive the run; the axes' own time must
+  /// be `clock` (VirtualSlave sees to that).
   ClosedLoopRun(const core::ConfigDocument& sim_doc, const core::ConfigDocument& servo_doc,
                 const core::ConfigDocument& supervisor_doc, const core::ConfigDocument& tracker_doc,
                 RunSettings settings, sim::MasterScript script, axes::SlaveAxes& axes,
-                class KinematicSlaveAxes* kinematic, OutputSink& sink);
+                core::Clock& clock, control::OutputSink& sink);
   ~ClosedLoopRun();
 
   void setHook(Hook h) { hook_ = std::move(h); }
@@ -96,14 +100,14 @@ class ClosedLoopRun {
     input_logger_ = std::move(f);
   }
 
-  /// Runs to the end (arrival + settle, the script's end, or duration). `real_time`: paces
-  /// periods against the monotonic clock (for the CANopen axes); `stop_flag` ends it early.
-  RunResult run(bool real_time, const volatile bool* stop_flag = nullptr);
+  /// Runs to the end (arrival + settle, the script's end, or duration), one control period
+  /// after the other on the clock; `stop_flag` ends it early.
+  RunResult run(const volatile bool* stop_flag = nullptr);
 
   /// Where the operator's tracker init goes besides the loop (the LCM log).
   void setInitLogger(std::function<void(const endoservo_lcm::tracker_init_t&)> f) { init_logger_ = std::move(f); }
 
-  ControlLoop& loop() { return *loop_; }
+  control::ControlLoop& loop() { return *loop_; }
   sim::Simulator& simulator() { return *sim_; }
   const servo::Route& route() const { return route_; }
   const RunSettings& settings() const { return settings_; }
@@ -111,7 +115,8 @@ class ClosedLoopRun {
   int64_t startUtime() const { return start_utime_; }
   int64_t nowUtime() const { return now_utime_; }
   /// Wall-clock utime for message stamps (start wall time + elapsed loop time).
-  int64_t wallUtime() const { return wall_start_utime_ + (now_utime_ - start_utime_); }
+  int64_t wallUtime() const { return clock_.wallUtime(); }
+  core::Clock& clock() { return clock_; }
   const cv::Mat& lastFrame() const { return frame_; }
   const sim::RenderTruth& lastTruth() const { return truth_; }
   servo::PointPx targetPx() const { return route_.target(); }
@@ -119,14 +124,16 @@ class ClosedLoopRun {
  private:
   void buildRoute(double tolerance_px);
   void renderAndDeliver(double t_s, bool deliver);
+  void sendMaster(double t_s);
+  void sendForce(RunResult& result);
 
   RunSettings settings_;
   sim::MasterScript script_;
   axes::SlaveAxes& axes_;
-  KinematicSlaveAxes* kinematic_;
-  OutputSink& sink_;
+  core::Clock& clock_;
+  control::OutputSink& sink_;
   std::unique_ptr<sim::Simulator> sim_;
-  std::unique_ptr<ControlLoop> loop_;
+  std::unique_ptr<control::ControlLoop> loop_;
   servo::Route route_;
   Hook hook_;
   FrameHook frame_hook_;
@@ -137,7 +144,7 @@ class ClosedLoopRun {
   sim::RenderTruth truth_;
   int64_t start_utime_ = 0;
   int64_t now_utime_ = 0;
-  int64_t wall_start_utime_ = 0;
+  RunContext* context_ = nullptr;  ///< the current period's, while the world's tasks run
   int64_t frame_count_ = 0;
   int64_t master_sequence_ = 0;
   int64_t force_sequence_ = 0;
@@ -152,7 +159,7 @@ class ClosedLoopRun {
 std::string summarize(const RunResult& r);
 /// Writes the plots of a run (tip error, force with its limits, axis velocities over time) as
 /// one PNG drawn with OpenCV; throws std::runtime_error naming the file if it cannot be written.
-void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& limits,
+void writePlots(const std::vector<control::Sample>& samples, const supervisor::Limits& limits,
                 const std::string& png_path);
 
-}  // namespace endoservo::control
+}  // namespace endoservo::harness

@@ -1,10 +1,10 @@
-#include "endoservo/sim/tip_truth_message.hpp"
+#include "endoservo/harness/tip_truth_message.hpp"
 
-namespace endoservo::sim {
+namespace endoservo::harness {
 
-endoservo_lcm::tip_truth_t tipTruthMessage(const Simulator& simulator, const RenderTruth& truth,
+endoservo_lcm::tip_truth_t tipTruthMessage(const sim::Simulator& simulator, const sim::RenderTruth& truth,
                                            int64_t utime, int64_t frame_sequence) {
-  const SimState& st = simulator.state();
+  const sim::SimState& st = simulator.state();
   endoservo_lcm::tip_truth_t tt{};
   tt.utime = utime;
   tt.frame_utime = utime;
@@ -27,4 +27,4 @@ endoservo_lcm::tip_truth_t tipTruthMessage(const Simulator& simulator, const Ren
   return tt;
 }
 
-}  // namespace endoservo::sim
+}  // namespace endoservo::harness

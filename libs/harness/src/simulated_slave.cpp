@@ -1,9 +1,10 @@
-#include "endoservo/sim/simulated_slave.hpp"
+#include "endoservo/harness/simulated_slave.hpp"
 
 #include "endoservo/can/socketcan_bus.hpp"
-#include "endoservo/sim/error.hpp"
+#include "endoservo/core/realtime.hpp"
+#include "endoservo/harness/error.hpp"
 
-namespace endoservo::sim {
+namespace endoservo::harness {
 namespace {
 
 double toUnits(const axes::AxisScale& scale, double position_inc) {
@@ -36,14 +37,18 @@ SimulatedSlave::BusFactory SimulatedSlave::socketCan(const std::string& interfac
 SimulatedSlave::SimulatedSlave(const BusFactory& buses, const axes::AxesConfig& axes, Timing timing)
     : axes_(axes), timing_(timing) {
   if (axes_.push_pull.node_id == axes_.rotation.node_id)
-    throw SimError("simulated slave: both axes have node id " + std::to_string(axes_.push_pull.node_id));
+    throw HarnessError("simulated slave: both axes have node id " + std::to_string(axes_.push_pull.node_id));
   push_pull_bus_ = buses("sim-drive-" + std::to_string(axes_.push_pull.node_id));
   rotation_bus_ = buses("sim-drive-" + std::to_string(axes_.rotation.node_id));
   push_pull_ = std::make_unique<vdrive::VirtualDrive>(*push_pull_bus_, driveConfig(axes_.push_pull.node_id));
   rotation_ = std::make_unique<vdrive::VirtualDrive>(*rotation_bus_, driveConfig(axes_.rotation.node_id));
   if (timing_ == Timing::kRealTime) {
-    push_pull_runner_ = std::make_unique<vdrive::DriveRunner>(*push_pull_);
-    rotation_runner_ = std::make_unique<vdrive::DriveRunner>(*rotation_);
+    // At real-time priority: the terminal (or a busy machine) must not starve the stand-ins of
+    // drives that, being hardware, it could never starve.
+    push_pull_runner_ = std::make_unique<vdrive::DriveRunner>(*push_pull_, vdrive::kDefaultDriveTick,
+                                                              core::kSimulatedDrivePriority);
+    rotation_runner_ = std::make_unique<vdrive::DriveRunner>(*rotation_, vdrive::kDefaultDriveTick,
+                                                             core::kSimulatedDrivePriority);
   }
 }
 
@@ -62,7 +67,7 @@ std::string SimulatedSlave::runnerError() const {
 }
 
 void SimulatedSlave::poll(int64_t now_utime) {
-  if (timing_ != Timing::kStepped) throw SimError("simulated slave: poll() is for the stepped timing only");
+  if (timing_ != Timing::kStepped) throw HarnessError("simulated slave: poll() is for the stepped timing only");
   push_pull_->poll(now_utime);
   rotation_->poll(now_utime);
 }
@@ -84,4 +89,4 @@ vdrive::VirtualDrive& SimulatedSlave::drive(axes::AxisId axis) {
   return axis == axes::AxisId::kPushPull ? *push_pull_ : *rotation_;
 }
 
-}  // namespace endoservo::sim
+}  // namespace endoservo::harness

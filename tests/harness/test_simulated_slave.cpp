@@ -8,13 +8,16 @@
 
 #include "endoservo/axes/canopen_slave_axes.hpp"
 #include "endoservo/core/clock.hpp"
-#include "endoservo/sim/error.hpp"
-#include "endoservo/sim/simulated_slave.hpp"
+#include "endoservo/harness/error.hpp"
+#include "endoservo/harness/simulated_slave.hpp"
 #include "endoservo/sim/simulator.hpp"
 #include "sim_test_support.hpp"
 
-namespace endoservo::sim {
+namespace endoservo::harness {
 namespace {
+
+using sim::Simulator;
+namespace test = sim::test;
 
 axes::AxesConfig axesConfig() {
   auto c = axes::AxesConfig::fromConfig(core::ConfigDocument::load(core::defaultConfigPath("axes.yaml")));
@@ -86,7 +89,7 @@ TEST(SimulatedSlave, SteppedDrivesStayStillWithoutCommands) {
     SimulatedSlave real_time(SimulatedSlave::inProcess(bus), axesConfig());
     real_time.poll(0);
   };
-  EXPECT_THROW(poll_real_time(), SimError);
+  EXPECT_THROW(poll_real_time(), HarnessError);
 }
 
 TEST(SimulatedSlave, SameNodeForBothAxesIsAnError) {
@@ -94,8 +97,8 @@ TEST(SimulatedSlave, SameNodeForBothAxesIsAnError) {
   axes::AxesConfig c = axesConfig();
   c.rotation.node_id = c.push_pull.node_id;
   auto make = [&] { SimulatedSlave slave(SimulatedSlave::inProcess(bus), c); };
-  EXPECT_THROW(make(), SimError);
+  EXPECT_THROW(make(), HarnessError);
 }
 
 }  // namespace
-}  // namespace endoservo::sim
+}  // namespace endoservo::harness

@@ -21,7 +21,7 @@
 #include "endoservo/vdrive/drive_runner.hpp"
 #include "endoservo/vdrive/virtual_drive.hpp"
 
-namespace endoservo::sim {
+namespace endoservo::harness {
 
 struct AxisPositions {
   double push_pull_mm = 0.0;
@@ -33,7 +33,8 @@ class SimulatedSlave {
   /// Makes one bus connection per drive (each drive is its own node with its own controller).
   using BusFactory = std::function<std::unique_ptr<can::Bus>(const std::string& endpoint_name)>;
   /// kRealTime: each drive runs on its own thread (vdrive::DriveRunner) on the monotonic
-  /// clock. kStepped: nothing runs until poll(now) is called (deterministic tests).
+  /// clock, at real-time priority where allowed. kStepped: nothing runs until poll(now) is
+  /// called (simulated time: VirtualSlave polls at every tick of the clock).
   enum class Timing { kRealTime, kStepped };
 
   /// Endpoints of an in-process bus (the bus must outlive the slave).
@@ -71,4 +72,4 @@ class SimulatedSlave {
   std::unique_ptr<vdrive::DriveRunner> push_pull_runner_, rotation_runner_;
 };
 
-}  // namespace endoservo::sim
+}  // namespace endoservo::harness

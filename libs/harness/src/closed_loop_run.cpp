@@ -1,4 +1,4 @@
-#include "endoservo/control/closed_loop_run.hpp"
+#include "endoservo/harness/closed_loop_run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,11 +12,10 @@
 #include "endoservo/core/log.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/sim/error.hpp"
-#include "endoservo/sim/tip_truth_message.hpp"
+#include "endoservo/harness/tip_truth_message.hpp"
 #include "endoservo/tracking/image_view.hpp"
-#include "endoservo/control/kinematic_axes.hpp"
 
-namespace endoservo::control {
+namespace endoservo::harness {
 
 using supervisor::Reason;
 using supervisor::State;
@@ -26,11 +25,11 @@ ClosedLoopRun::ClosedLoopRun(const core::ConfigDocument& sim_doc,
                              const core::ConfigDocument& supervisor_doc,
                              const core::ConfigDocument& tracker_doc, RunSettings settings,
                              sim::MasterScript script, axes::SlaveAxes& axes,
-                             KinematicSlaveAxes* kinematic, OutputSink& sink)
+                             core::Clock& clock, control::OutputSink& sink)
     : settings_(std::move(settings)),
       script_(std::move(script)),
       axes_(axes),
-      kinematic_(kinematic),
+      clock_(clock),
       sink_(sink) {
   const auto sim_section = sim_doc.section("sim");
   sim::SimulatorParams params = sim::SimulatorParams::fromConfig(sim_doc);
@@ -43,8 +42,8 @@ ClosedLoopRun::ClosedLoopRun(const core::ConfigDocument& sim_doc,
   auto phantom = sim::VesselPhantom::load(
       sim::VesselPhantom::resolvePath(sim_section.get<std::string>("phantom")));
   sim_ = std::make_unique<sim::Simulator>(std::move(phantom), params);
-  const LoopConfig loop_config = LoopConfig::fromConfig(servo_doc.section("servo_app"));
-  loop_ = std::make_unique<ControlLoop>(
+  const control::LoopConfig loop_config = control::LoopConfig::fromConfig(servo_doc.section("servo_app"));
+  loop_ = std::make_unique<control::ControlLoop>(
       loop_config, supervisor::Limits::fromConfig(supervisor_doc.section("supervisor")),
       servo::ServoParams::fromConfig(servo_doc.section("servo")),
       tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")), axes_, sink_,
@@ -108,7 +107,7 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   }
   if (deliver) loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
   if (input_logger_) {
-    const endoservo_lcm::tip_truth_t tt = sim::tipTruthMessage(*sim_, truth_, wallUtime(), seq);
+    const endoservo_lcm::tip_truth_t tt = tipTruthMessage(*sim_, truth_, wallUtime(), seq);
     if (deliver && settings_.log_frames_every > 0 && seq % settings_.log_frames_every == 0) {
       endoservo_lcm::frame_t f;
       messaging::FrameEncodeOptions opt;
@@ -122,54 +121,90 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   }
 }
 
-RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
+void ClosedLoopRun::sendMaster(double t_s) {
+  endoservo_lcm::master_command_t mc{};
+  if (context_->master_override) {
+    mc = *context_->master_override;
+  } else {
+    const sim::ScriptedCommand sc = script_.at(t_s);
+    mc.push_pull_velocity_mm_s = sc.push_pull_mm_s;
+    mc.rotation_velocity_deg_s = sc.rotation_deg_s;
+    mc.deadman_pressed = sc.deadman_pressed;
+    mc.estop_pressed = sc.estop_pressed;
+    // A segment's mode request goes out once, when the segment starts.
+    mc.mode_request = sc.segment != last_segment_ ? static_cast<int8_t>(sc.mode)
+                                                  : endoservo_lcm::master_command_t::MODE_NO_CHANGE;
+    last_segment_ = sc.segment;
+  }
+  mc.utime = wallUtime();
+  mc.sequence = master_sequence_++;
+  if (context_->deliver_master) {
+    loop_->onMasterCommand(mc, now_utime_);
+    if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
+  }
+}
+
+void ClosedLoopRun::sendForce(RunResult& result) {
+  const sim::ForceSample& fs = sim_->state().force;
+  endoservo_lcm::force_reading_t fr{};
+  fr.utime = wallUtime();
+  fr.sequence = force_sequence_++;
+  fr.proximal_force_n = fs.measured_n;
+  fr.status = fs.overrange ? endoservo_lcm::force_reading_t::STATUS_OVERRANGE
+                           : endoservo_lcm::force_reading_t::STATUS_OK;
+  if (context_->deliver_force) {
+    loop_->onForce(fr, now_utime_);
+    if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);
+    result.max_force_n = std::max(result.max_force_n, fr.proximal_force_n);
+  }
+}
+
+RunResult ClosedLoopRun::run(const volatile bool* stop_flag) {
   RunResult result;
   const int64_t period = loop_->config().control_period_us;
-  start_utime_ = real_time ? core::monotonicUtime() : 1'000'000'000;
+  start_utime_ = clock_.monotonicUtime();
   now_utime_ = start_utime_;
-  wall_start_utime_ = core::wallUtime();
-  const auto us = [](double hz) { return static_cast<int64_t>(std::llround(1e6 / hz)); };
-  const int64_t frame_period = us(settings_.frame_rate_hz);
-  const int64_t physics_period = us(settings_.physics_rate_hz);
-  const int64_t force_period = us(settings_.force_rate_hz);
-  const int64_t master_period = us(settings_.master_rate_hz);
-  int64_t next_frame = start_utime_, next_physics = start_utime_ + physics_period,
-          next_force = start_utime_, next_master = start_utime_;
+  axes::SlaveState axes_state = axes_.state();
+  // The drives report their position by TPDO every few ms; between two reports the wire
+  // keeps moving at the reported velocity (else the physics would see it stop and start,
+  // and the velocity-dependent friction would flicker).
+  auto position_at = [](const axes::AxisState& a, int64_t t) {
+    if (a.update_utime <= 0 || t <= a.update_utime) return a.position;
+    return a.position + a.velocity * std::min<int64_t>(t - a.update_utime, 50'000) * 1e-6;
+  };
+  WorldScheduler::Tasks tasks;
+  tasks.physics = [&](int64_t end_utime, double dt_s) {
+    sim_->step(dt_s, position_at(axes_state.push_pull, end_utime), position_at(axes_state.rotation, end_utime));
+  };
+  tasks.master = [&](int64_t) { sendMaster((now_utime_ - start_utime_) * 1e-6); };
+  tasks.force = [&](int64_t) { sendForce(result); };
+  tasks.frame = [&](int64_t) {
+    renderAndDeliver((now_utime_ - start_utime_) * 1e-6, context_->deliver_frames);
+  };
+  WorldScheduler world(settings_.rates, std::move(tasks));
   const double end_s = std::min(settings_.duration_s, script_.duration_s() > 0 ? script_.duration_s()
                                                                                : settings_.duration_s);
-  if (kinematic_) kinematic_->advance(now_utime_);
   // The operator marks the tip on the first frame (as in the paper, by dragging a box): the
   // box goes in as a tracker init, so that a recorded run holds it too.
   loop_->setRoute(route_);
   init_pending_ = true;
   renderAndDeliver(0.0, true);
-  next_frame = start_utime_ + frame_period;
+  world.start(start_utime_, /*frame_done=*/true);
   double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
   size_t events_seen = 0;
-  for (int64_t k = 0;; ++k) {
+  int64_t next_period = start_utime_;
+  for (;;) {
     if (stop_flag && *stop_flag) break;
-    if (real_time) {
-      core::sleepUntilMonotonic(start_utime_ + k * period);
-      now_utime_ = core::monotonicUtime();
-    } else {
-      now_utime_ = start_utime_ + k * period;
-    }
+    // The next period on the clock; a period the axes' own waits (bring-up) overran is not
+    // made up in a burst.
+    clock_.sleepUntil(next_period);
+    now_utime_ = clock_.monotonicUtime();
+    next_period += period;
+    if (next_period <= now_utime_) next_period = now_utime_ + period;
     const double t_s = (now_utime_ - start_utime_) * 1e-6;
     if (t_s > end_s) break;
-    if (kinematic_) kinematic_->advance(now_utime_);
-    const axes::SlaveState axes_state = axes_.state();
-    // The drives report their position by TPDO every few ms; between two reports the wire
-    // keeps moving at the reported velocity (else the physics would see it stop and start,
-    // and the velocity-dependent friction would flicker).
-    auto position_at = [&](const axes::AxisState& a, int64_t t) {
-      if (!real_time || a.update_utime <= 0 || t <= a.update_utime) return a.position;
-      return a.position + a.velocity * std::min<int64_t>(t - a.update_utime, 50'000) * 1e-6;
-    };
-    while (next_physics <= now_utime_) {
-      sim_->step(physics_period * 1e-6, position_at(axes_state.push_pull, next_physics),
-                 position_at(axes_state.rotation, next_physics));
-      next_physics += physics_period;
-    }
+    axes_state = axes_.state();
+    world.runPhysics(now_utime_);
     RunContext ctx(t_s, *this);
     if (loop_->state() == State::kHold && release_until_s_ < 0 && resumes_done_ < settings_.operator_resumes) {
       const Reason r = loop_->supervisor().lastReason();
@@ -189,52 +224,13 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
       }
     }
     if (hook_) hook_(ctx);
-    if (next_master <= now_utime_) {
-      next_master += master_period;
-      endoservo_lcm::master_command_t mc{};
-      if (ctx.master_override) {
-        mc = *ctx.master_override;
-      } else {
-        const sim::ScriptedCommand sc = script_.at(t_s);
-        mc.push_pull_velocity_mm_s = sc.push_pull_mm_s;
-        mc.rotation_velocity_deg_s = sc.rotation_deg_s;
-        mc.deadman_pressed = sc.deadman_pressed;
-        mc.estop_pressed = sc.estop_pressed;
-        // A segment's mode request goes out once, when the segment starts.
-        mc.mode_request = sc.segment != last_segment_ ? static_cast<int8_t>(sc.mode)
-                                                      : endoservo_lcm::master_command_t::MODE_NO_CHANGE;
-        last_segment_ = sc.segment;
-      }
-      mc.utime = wallUtime();
-      mc.sequence = master_sequence_++;
-      if (ctx.deliver_master) {
-        loop_->onMasterCommand(mc, now_utime_);
-        if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
-      }
-    }
-    if (next_force <= now_utime_) {
-      next_force += force_period;
-      const sim::ForceSample& fs = sim_->state().force;
-      endoservo_lcm::force_reading_t fr{};
-      fr.utime = wallUtime();
-      fr.sequence = force_sequence_++;
-      fr.proximal_force_n = fs.measured_n;
-      fr.status = fs.overrange ? endoservo_lcm::force_reading_t::STATUS_OVERRANGE
-                               : endoservo_lcm::force_reading_t::STATUS_OK;
-      if (ctx.deliver_force) {
-        loop_->onForce(fr, now_utime_);
-        if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);
-        result.max_force_n = std::max(result.max_force_n, fr.proximal_force_n);
-      }
-    }
-    if (next_frame <= now_utime_) {
-      next_frame += frame_period;
-      renderAndDeliver(t_s, ctx.deliver_frames);
-    }
+    context_ = &ctx;
+    world.runEvents(now_utime_);
+    context_ = nullptr;
     loop_->step(now_utime_);
     const auto& events = loop_->events();
     for (; events_seen < events.size(); ++events_seen) {
-      const Event& e = events[events_seen];
+      const control::Event& e = events[events_seen];
       if (e.transition.to == State::kAuto && auto_since_s < 0) auto_since_s = t_s;
       if (e.transition.reason == Reason::kArrived && arrived_at_s < 0) arrived_at_s = t_s;
     }
@@ -261,11 +257,12 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
   result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
   result.final_state = loop_->state();
   result.events = loop_->events();
-  for (const Event& e : result.events) {
+  for (const control::Event& e : result.events) {
     const State to = e.transition.to;
     if ((to == State::kHold || to == State::kFault || to == State::kEStop) &&
         e.transition.reason != Reason::kArrived)
       result.stops.push_back(e);
+    if (to == State::kHold && e.transition.reason != Reason::kArrived) ++result.holds;
   }
   return result;
 }
@@ -282,8 +279,9 @@ std::string summarize(const RunResult& r) {
   os << "final_branch: " << r.final_branch << "\n";
   os << "final_state: " << supervisor::toString(r.final_state) << "\n";
   os << "run_s: " << r.duration_s << "\n";
+  os << "holds: " << r.holds << "\n";
   if (r.stops.empty()) os << "stops: none\n";
-  for (const Event& e : r.stops)
+  for (const control::Event& e : r.stops)
     os << "stop: " << supervisor::toString(e.transition.from) << " -> "
        << supervisor::toString(e.transition.to) << ": " << supervisor::toString(e.transition.reason)
        << " (" << e.transition.text << ")\n";
@@ -328,7 +326,7 @@ void drawPanel(cv::Mat& img, const Panel& p, double t0, double t1,
 
 }  // namespace
 
-void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& limits,
+void writePlots(const std::vector<control::Sample>& samples, const supervisor::Limits& limits,
                 const std::string& png_path) {
   const int w = 1000, panel_h = 200, margin = 50;
   cv::Mat img(margin + 3 * (panel_h + margin), w, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -336,7 +334,7 @@ void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& li
   const double t0 = 0.0, t1 = (samples.back().utime - samples.front().utime) * 1e-6;
   std::vector<cv::Point2d> err, force, push, rot;
   double err_max = 1.0, force_max = limits.force_hard_limit_n * 1.1, v_max = 1.0, r_max = 1.0;
-  for (const Sample& s : samples) {
+  for (const control::Sample& s : samples) {
     const double t = (s.utime - samples.front().utime) * 1e-6;
     if (s.target_error_px >= 0) {
       err.emplace_back(t, s.target_error_px);
@@ -370,4 +368,4 @@ void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& li
   if (!cv::imwrite(png_path, img)) throw std::runtime_error("plots: cannot write " + png_path);
 }
 
-}  // namespace endoservo::control
+}  // namespace endoservo::harness
