@@ -21,6 +21,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "endoservo/harness/closed_loop_run.hpp"
+#include "endoservo/harness/main_job.hpp"
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/axes/canopen_slave_axes.hpp"
@@ -63,45 +64,6 @@ void applyOverride(Docs& d, const std::string& assignment) {
   target->applyOverride(assignment);
 }
 
-harness::RunSettings runSettings(const Docs& d) {
-  const auto c = d.servo.section("closed_loop");
-  c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
-                   "settle_after_arrival_s", "end_after_stop_s", "operator_resumes",
-                   "log_frames_every", "log_frame_encoding"});
-  const auto s = d.sim.section("sim");
-  harness::RunSettings r;
-  r.route = c.get<std::string>("route");
-  r.target_before_end_mm = c.getInRange("target_before_end_mm", 0.0, 100.0);
-  r.duration_s = c.getInRange("duration_s", 0.1, 3600.0);
-  r.breathing = c.get<bool>("breathing");
-  r.settle_after_arrival_s = c.getInRange("settle_after_arrival_s", 0.0, 60.0);
-  r.end_after_stop_s = c.getInRange("end_after_stop_s", -1.0, 3600.0);
-  r.operator_resumes = c.getIntInRange("operator_resumes", 0, 1000);
-  r.log_frames_every = c.getIntInRange("log_frames_every", 0, 1000);
-  const std::string enc = c.get<std::string>("log_frame_encoding");
-  if (enc != "raw" && enc != "jpeg") c.fail("log_frame_encoding", "must be raw or jpeg, not '" + enc + "'");
-  r.log_frames_raw = enc == "raw";
-  r.rates = harness::WorldRates::fromConfig(s);
-  return r;
-}
-
-/// The main job's operator: presses the dead-man after half a second and asks for auto, holds
-/// it for the rest of the run (the supervisor stops at arrival).
-sim::MasterScript autoScript(double duration_s) {
-  const std::string yaml =
-      "segments:\n"
-      "  - {duration_s: 0.5, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}\n"
-      "  - {duration_s: " + std::to_string(duration_s) +
-      ", push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: true, mode: auto}\n";
-  const auto doc = core::ConfigDocument::parse("script:\n" + [&] {
-    std::string indented;
-    std::istringstream in(yaml);
-    for (std::string line; std::getline(in, line);) indented += "  " + line + "\n";
-    return indented;
-  }(), "<built-in auto script>");
-  return sim::MasterScript::fromConfig(doc.section("script"));
-}
-
 int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
   control::LcmSink sink(msg.channels);
@@ -115,7 +77,7 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     live = std::make_unique<messaging::Bus>(msg.lcm_url);
     sink.addBus(live.get());
   }
-  const harness::RunSettings settings = runSettings(docs);
+  const harness::RunSettings settings = harness::runSettingsFromConfig(docs.servo, docs.sim);
   // The slave: virtual CiA 402 drives on an in-process CAN bus under the real CANopen master,
   // in real time (the loop at real-time priority where allowed, the drives on their own
   // threads above it) or in simulated time (the same stack, stepped by the simulated clock).
@@ -130,7 +92,7 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     slave = std::make_unique<harness::VirtualSlave>(axes_cfg);
   }
   harness::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
-                             autoScript(settings.duration_s), slave->axes(), slave->clock(), sink);
+                             harness::mainJobScript(settings.duration_s), slave->axes(), slave->clock(), sink);
   run.setInputLogger([&](const endoservo_lcm::frame_t* f, const endoservo_lcm::master_command_t* m,
                          const endoservo_lcm::force_reading_t* fr, const endoservo_lcm::tip_truth_t* t) {
     if (f) sink.publish(msg.channels.frame, *f);

@@ -9,7 +9,8 @@ add_library(endoservo_harness
   src/tip_truth_message.cpp
   src/virtual_slave.cpp
   src/world_scheduler.cpp
-  src/closed_loop_run.cpp)
+  src/closed_loop_run.cpp
+  src/main_job.cpp)
 add_library(endoservo::harness ALIAS endoservo_harness)
 target_include_directories(endoservo_harness PUBLIC include)
 target_link_libraries(endoservo_harness

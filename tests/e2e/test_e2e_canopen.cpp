@@ -9,6 +9,7 @@
 
 #include "e2e_support.hpp"
 #include "endoservo/core/clock.hpp"
+#include "endoservo/core/realtime.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
 
 using namespace endoservo;
@@ -28,6 +29,9 @@ void faultScenario(Cause cause, Reason expected) {
   cfg.sim.applyOverride("sim.width_px=512");
   cfg.sim.applyOverride("sim.height_px=512");
   auto axes_doc = Configs::load("axes.yaml");
+  // As endoservo-servo runs its loop: at real-time priority where allowed (else a loud
+  // warning), so that a loaded machine does not starve the terminal's heartbeat.
+  core::enterRealtime("e2e loop", core::kTerminalLoopPriority);
   harness::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));  // real time
   RecordingSink sink;
   const double cause_s = 4.0;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -42,13 +43,19 @@ TEST(E2eReplay, LoggedRunReplayedReproducesTheCommands) {
   ASSERT_GT(recorded.size(), 500u) << "the recorded run is too short";
   // One replayed command per recorded period (the logger may lose none on loopback).
   EXPECT_GE(replayed.size(), recorded.size() * 95 / 100);
+  // Matched by period: the replayed loop stamps each command with the recorded axis state's
+  // time it stepped on, which is the recorded command's own stamp (a message the logger or
+  // the replayer lost then costs one comparison, not the alignment of all that follow).
+  std::map<int64_t, const endoservo_lcm::axis_command_t*> by_utime;
+  for (const auto& a : recorded) by_utime[a.utime] = &a;
   size_t moving = 0, equal = 0, compared = 0;
-  const size_t n = std::min(recorded.size(), replayed.size());
-  for (size_t i = 0; i < n; ++i) {
-    const auto& a = recorded[i];
-    const auto& b = replayed[i];
-    ++compared;
+  for (const auto& a : recorded)
     if (std::fabs(a.push_pull_velocity_mm_s) > 0.1) ++moving;
+  for (const auto& b : replayed) {
+    const auto it = by_utime.find(b.utime);
+    if (it == by_utime.end()) continue;
+    const auto& a = *it->second;
+    ++compared;
     if (std::fabs(a.push_pull_velocity_mm_s - b.push_pull_velocity_mm_s) < 1e-6 &&
         std::fabs(a.rotation_velocity_deg_s - b.rotation_velocity_deg_s) < 1e-6 && a.source == b.source)
       ++equal;
@@ -56,6 +63,7 @@ TEST(E2eReplay, LoggedRunReplayedReproducesTheCommands) {
   std::printf("recorded %zu commands (%zu moving), replayed %zu, equal %zu of %zu compared\n",
               recorded.size(), moving, replayed.size(), equal, compared);
   EXPECT_GT(moving, 100u) << "the recorded run hardly moved: nothing to reproduce";
+  EXPECT_GE(compared, replayed.size() * 95 / 100) << "replayed commands of no recorded period";
   EXPECT_GE(equal, compared * 99 / 100) << equal << " of " << compared << " commands equal";
 }
 

@@ -193,7 +193,7 @@ TEST(E2eSim, BusOffQuickStops) {
   EXPECT_EQ(c.action_at_stop, supervisor::AxesAction::kQuickStop);
 }
 
-TEST(E2eSim, WallContactStopsBeforeTheHardLimitIsPassedByMoreThanOnePeriodsRise) {
+TEST(E2eSim, WallContactStopsWithinOnePeriodsRiseAndTheDrivesBrakingOfTheHardLimit) {
   Rig rig("push_into_dead_end", settingsFor("task_a", 40.0));
   const harness::RunResult r = rig.run->run();
   const double hard = rig.limits().force_hard_limit_n;
@@ -212,7 +212,13 @@ TEST(E2eSim, WallContactStopsBeforeTheHardLimitIsPassedByMoreThanOnePeriodsRise)
   double peak = 0.0;
   for (size_t i = i_trip; i < samples.size(); ++i) peak = std::max(peak, samples[i].force_n);
   EXPECT_GT(rise, 0.0);
-  EXPECT_LE(peak, hard + rise) << "peak " << peak << " N, hard limit " << hard << " N, rise " << rise;
+  // The drive's quick stop is a ramp (its 0x6085 deceleration), not a wall: the force goes on
+  // rising while it brakes from the speed it had at the trip, for v / decel seconds.
+  const double v_trip_mm_s = std::fabs(samples[i_trip - 1].push_mm_s);
+  const double braking_s = v_trip_mm_s / rig.axesConfig().push_pull.quick_stop_deceleration;
+  const double allowed = hard + rise * (1.0 + braking_s / kPeriodS);
+  EXPECT_LE(peak, allowed) << "peak " << peak << " N, hard limit " << hard << " N, rise " << rise
+                           << " N per period, braking " << braking_s << " s from " << v_trip_mm_s << " mm/s";
   // The retract unloaded the wall: the force ends below the warning level.
   EXPECT_LT(samples.back().force_n, rig.limits().force_warning_n);
   // The master's brake saw the rise: saturated or near its cap at the peak.

@@ -164,6 +164,7 @@ RunResult ClosedLoopRun::run(const volatile bool* stop_flag) {
   const int64_t period = loop_->config().control_period_us;
   start_utime_ = clock_.monotonicUtime();
   now_utime_ = start_utime_;
+  wall_start_utime_ = clock_.wallUtime();
   axes::SlaveState axes_state = axes_.state();
   // The drives report their position by TPDO every few ms; between two reports the wire
   // keeps moving at the reported velocity (else the physics would see it stop and start,
@@ -190,6 +191,8 @@ RunResult ClosedLoopRun::run(const volatile bool* stop_flag) {
   init_pending_ = true;
   renderAndDeliver(0.0, true);
   world.start(start_utime_, /*frame_done=*/true);
+  result.route_to_target_mm =
+      (route_.length() - route_.project(truth_.tip_px, 0.0, route_.length(), nullptr)) * sim_->mapping().mm_per_px;
   double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
   size_t events_seen = 0;
   int64_t next_period = start_utime_;

@@ -60,8 +60,11 @@ struct RunResult {
   std::vector<control::Event> events;
   /// The stops (transitions into hold, fault or e-stop other than arrival), in order.
   std::vector<control::Event> stops;
-  /// Holds other than arrival (the operator's dead-man release and resume is not one).
+  /// Transitions into hold other than arrival.
   int holds = 0;
+  /// Route length from the true tip at the start to the target, mm: with the servo's push
+  /// speed cap it gives the least time the advance can take.
+  double route_to_target_mm = 0.0;
 };
 
 class ClosedLoopRun;
@@ -115,7 +118,10 @@ class ClosedLoopRun {
   int64_t startUtime() const { return start_utime_; }
   int64_t nowUtime() const { return now_utime_; }
   /// Wall-clock utime for message stamps (start wall time + elapsed loop time).
-  int64_t wallUtime() const { return clock_.wallUtime(); }
+  /// Wall-clock utime for message stamps: the clock's wall time at the start plus the elapsed
+  /// loop time, so that the stamps' differences are the loop's own periods (a replay of the
+  /// log then steps the loop with exactly the periods it had).
+  int64_t wallUtime() const { return wall_start_utime_ + (now_utime_ - start_utime_); }
   core::Clock& clock() { return clock_; }
   const cv::Mat& lastFrame() const { return frame_; }
   const sim::RenderTruth& lastTruth() const { return truth_; }
@@ -144,6 +150,7 @@ class ClosedLoopRun {
   sim::RenderTruth truth_;
   int64_t start_utime_ = 0;
   int64_t now_utime_ = 0;
+  int64_t wall_start_utime_ = 0;
   RunContext* context_ = nullptr;  ///< the current period's, while the world's tasks run
   int64_t frame_count_ = 0;
   int64_t master_sequence_ = 0;
