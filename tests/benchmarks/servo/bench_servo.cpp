@@ -7,10 +7,13 @@
 // renderer is not part of the app) and delivered at the given rate; each one is tracked and
 // followed at once by a control step, whose RPDO1 to the push-pull drive ends the latency.
 // CPU: the loop thread's CPU time (CLOCK_THREAD_CPUTIME_ID) over the wall time of the run;
-// the virtual drives' threads (the robot) are not counted.
+// the virtual drives' threads (the robot) are not counted. The share of control periods in
+// auto says whether the figures are those of a loop in auto (and not of one in hold); a pass in
+// which no frame was tracked in auto is an error (exit status 1), not a figure.
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <mutex>
 #include <thread>
@@ -22,6 +25,7 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/core/realtime.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
 
@@ -44,7 +48,9 @@ double percentile(std::vector<double> v, double p) {
 
 struct NullSink : control::OutputSink {};
 
-void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const cv::Rect2d& init_box,
+/// One pass; false (after saying why on stderr) when it measured nothing: no frame was tracked
+/// in auto, so there is no latency of a loop in auto to report.
+bool runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const cv::Rect2d& init_box,
            const servo::Route& route, core::ConfigDocument& servo_doc, core::ConfigDocument& sup_doc,
            core::ConfigDocument& tracker_doc, core::ConfigDocument& axes_doc) {
   harness::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));
@@ -85,7 +91,7 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
   size_t frame_index = 0;
   int direction = 1;
   std::vector<double> latencies_ms, send_latencies_ms;
-  int64_t release_until = 0;
+  int64_t release_until = 0, pressed_until = 0;
   int64_t auto_steps = 0, steps = 0;
   int64_t cpu_start = -1, wall_start = -1;
   const int64_t end = start + 1'000'000 + static_cast<int64_t>(seconds * 1e6);
@@ -93,7 +99,12 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
     const int64_t now = core::monotonicUtime();
     // The operator holds the dead-man; after a stop (the replayed frames are open loop, the
     // tracker may lose confidence where they turn back) a short release and press resumes auto.
-    if (loop.state() == supervisor::State::kHold && release_until < now) release_until = now + 20'000;
+    // A release of 20 ms, then the dead-man held for at least 300 ms (as the harness's operator
+    // does): releasing again at once would cut every resume short.
+    if (loop.state() == supervisor::State::kHold && now >= pressed_until) {
+      release_until = now + 20'000;
+      pressed_until = release_until + 300'000;
+    }
     mc.deadman_pressed = now > start + 200'000 && now >= release_until;
     mc.mode_request = endoservo_lcm::master_command_t::MODE_AUTO;
     loop.onMasterCommand(mc, now);
@@ -151,6 +162,13 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
   loop.shutdown(core::monotonicUtime());
   stop = true;
   listen.join();
+  if (latencies_ms.empty() || cpu_start < 0 || steps == 0) {
+    std::fprintf(stderr,
+                 "bench_servo: the %.0f fps pass measured nothing: %s (%zu RPDOs timed); state at end %s\n",
+                 fps, cpu_start < 0 ? "the loop never tracked a frame in auto" : "no RPDO followed a frame in auto",
+                 latencies_ms.size(), state_at_end.c_str());
+    return false;
+  }
   std::printf("servo_loop fps=%.0f size=1024x1024 grey frames=%zu\n"
               "  latency frame arrival -> RPDO received by another bus node: median=%.3f ms p99=%.3f ms max=%.3f ms\n"
               "  latency frame arrival -> RPDO handed to the bus (step done): median=%.3f ms p99=%.3f ms max=%.3f ms\n"
@@ -158,15 +176,16 @@ void runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
               fps, latencies_ms.size(), percentile(latencies_ms, 0.5), percentile(latencies_ms, 0.99),
               percentile(latencies_ms, 1.0), percentile(send_latencies_ms, 0.5), percentile(send_latencies_ms, 0.99),
               percentile(send_latencies_ms, 1.0),
-              cpu_start >= 0 ? 100.0 * cpu_us / std::max<int64_t>(1, wall_us) : -1.0,
+              100.0 * cpu_us / std::max<int64_t>(1, wall_us),
               steps > 0 ? 100.0 * auto_steps / steps : 0.0, state_at_end.c_str());
+  return true;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    core::setupLogging("bench_servo", "warn");
+    core::setupLogging("bench_servo", std::getenv("BENCH_LOG") ? std::getenv("BENCH_LOG") : "warn");
     const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
     auto load = [](const char* n) { return core::ConfigDocument::load(core::defaultConfigPath(n)); };
     core::ConfigDocument sim_doc = load("sim.yaml"), servo_doc = load("servo.yaml"),
@@ -188,6 +207,10 @@ int main(int argc, char** argv) {
     sim::Simulator& sim = scene.simulator();
     std::vector<cv::Mat> frames;
     cv::Rect2d init_box;
+    // The wire is first brought to 20 mm and left there: the jump from 0 would blur the first
+    // frame (motion blur follows the tip's speed), and a tracker initialised on a smeared tip
+    // loses confidence on the sharp frames that follow.
+    for (int i = 0; i < 10; ++i) sim.step(1.0 / 30.0, 20.0, 0.0);
     for (int i = 0; i < 120; ++i) {
       sim.step(1.0 / 30.0, 20.0 + i * 0.1, 0.0);
       cv::Mat f;
@@ -195,9 +218,31 @@ int main(int argc, char** argv) {
       if (i == 0) init_box = t.tip_box_px;
       frames.push_back(f.clone());
     }
+    {
+      // The tracker alone on the bench's frames (ping-pong, twice): how many it would hold on.
+      tracking::AsmsTracker t(tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")));
+      t.init(tracking::viewOf(frames.front()),
+             tracking::Box::fromCorner(init_box.x, init_box.y, init_box.width, init_box.height));
+      int low = 0, lost = 0, n = 0;
+      for (int pass = 0; pass < 4; ++pass)
+        for (size_t k = 1; k < frames.size(); ++k) {
+          const size_t i = pass % 2 == 0 ? k : frames.size() - 1 - k;
+          const tracking::TrackResult r = t.update(tracking::viewOf(frames[i]));
+          ++n;
+          if (r.status == tracking::TrackStatus::kLowConfidence) ++low;
+          if (r.status == tracking::TrackStatus::kLost) ++lost;
+          if (r.status != tracking::TrackStatus::kTracking && std::getenv("BENCH_LOG"))
+            std::printf("frame %zu pass %d: %s similarity %.3f box (%.1f, %.1f)\n", i, pass,
+                        tracking::toString(r.status), r.similarity, r.box.cx, r.box.cy);
+        }
+      std::printf("tracker alone on the bench's frames: %d of %d low confidence, %d lost\n", low, n, lost);
+    }
+    // As endoservo-servo runs its loop: real-time priority where allowed (else a loud warning).
+    core::enterRealtime("bench_servo loop", core::kTerminalLoopPriority);
+    bool ok = true;
     for (double fps : {30.0, 120.0})
-      runAt(fps, seconds, frames, init_box, scene.route(), servo_doc, sup_doc, tracker_doc, axes_doc);
-    return 0;
+      ok = runAt(fps, seconds, frames, init_box, scene.route(), servo_doc, sup_doc, tracker_doc, axes_doc) && ok;
+    return ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_servo: %s\n", e.what());
     return 2;
