@@ -236,6 +236,13 @@ RunResult ClosedLoopRun::run(const volatile bool* stop_flag) {
       const control::Event& e = events[events_seen];
       if (e.transition.to == State::kAuto && auto_since_s < 0) auto_since_s = t_s;
       if (e.transition.reason == Reason::kArrived && arrived_at_s < 0) arrived_at_s = t_s;
+      const bool tracker_hold = e.transition.to == State::kHold &&
+                                (e.transition.reason == Reason::kTrackLowConfidence ||
+                                 e.transition.reason == Reason::kTrackLost);
+      if (const auto tr = loop_->lastTrack(); tracker_hold && tr &&
+          std::fabs(truth_.tip_px.x() - tr->box.cx) <= 0.5 * tr->box.width &&
+          std::fabs(truth_.tip_px.y() - tr->box.cy) <= 0.5 * tr->box.height)
+        ++result.holds_box_right;
     }
     if (arrived_at_s >= 0 && settings_.stop_at_arrival && t_s >= arrived_at_s + settings_.settle_after_arrival_s)
       break;
@@ -283,6 +290,7 @@ std::string summarize(const RunResult& r) {
   os << "final_state: " << supervisor::toString(r.final_state) << "\n";
   os << "run_s: " << r.duration_s << "\n";
   os << "holds: " << r.holds << "\n";
+  os << "holds_with_box_on_tip: " << r.holds_box_right << "\n";
   if (r.stops.empty()) os << "stops: none\n";
   for (const control::Event& e : r.stops)
     os << "stop: " << supervisor::toString(e.transition.from) << " -> "

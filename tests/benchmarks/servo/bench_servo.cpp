@@ -12,6 +12,7 @@
 // which no frame was tracked in auto is an error (exit status 1), not a figure.
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -90,6 +91,8 @@ bool runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
   int64_t next_step = start;
   size_t frame_index = 0;
   int direction = 1;
+  const int repeat = std::max(1, static_cast<int>(std::lround(fps / 30.0)));
+  int repeats_shown = 0;
   std::vector<double> latencies_ms, send_latencies_ms;
   int64_t release_until = 0, pressed_until = 0;
   int64_t auto_steps = 0, steps = 0;
@@ -139,10 +142,16 @@ bool runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
         }
         std::this_thread::yield();
       }
-      // Ping-pong through the recorded motion so the tip moves smoothly.
-      if (frame_index + 1 >= frames.size()) direction = -1;
-      if (frame_index == 0) direction = 1;
-      frame_index += direction;
+      // Ping-pong through the recorded motion so the tip moves smoothly, at the speed it was
+      // rendered with (30 fps worth of motion: above 30 fps a frame is shown several times), so
+      // that the servo sees the same motion at every rate and does not pull back onto the
+      // travel limit after the fast turns.
+      if (++repeats_shown >= repeat) {
+        repeats_shown = 0;
+        if (frame_index + 1 >= frames.size()) direction = -1;
+        if (frame_index == 0) direction = 1;
+        frame_index += direction;
+      }
     }
     if (core::monotonicUtime() >= next_step) {
       loop.step(core::monotonicUtime());
@@ -207,12 +216,13 @@ int main(int argc, char** argv) {
     sim::Simulator& sim = scene.simulator();
     std::vector<cv::Mat> frames;
     cv::Rect2d init_box;
-    // The wire is first brought to 20 mm and left there: the jump from 0 would blur the first
+    // 10 mm into the trunk, the wire first left still there: a jump to it would blur the first
     // frame (motion blur follows the tip's speed), and a tracker initialised on a smeared tip
-    // loses confidence on the sharp frames that follow.
-    for (int i = 0; i < 10; ++i) sim.step(1.0 / 30.0, 20.0, 0.0);
+    // holds on the sharp frames after it (the bench spent 93-99 % of its periods in hold so).
+    const double start_mm = 10.0;
+    for (int i = 0; i < 10; ++i) sim.step(1.0 / 30.0, start_mm, 0.0);
     for (int i = 0; i < 120; ++i) {
-      sim.step(1.0 / 30.0, 20.0 + i * 0.1, 0.0);
+      sim.step(1.0 / 30.0, start_mm + i * 0.1, 0.0);
       cv::Mat f;
       const sim::RenderTruth t = sim.render(f);
       if (i == 0) init_box = t.tip_box_px;

@@ -62,6 +62,9 @@ struct RunResult {
   std::vector<control::Event> stops;
   /// Transitions into hold other than arrival.
   int holds = 0;
+  /// Of those, the holds for the tracker (low confidence or lost) while its box held the true
+  /// tip: the box was right, the hold was not needed.
+  int holds_box_right = 0;
   /// Route length from the true tip at the start to the target, mm: with the servo's push
   /// speed cap it gives the least time the advance can take.
   double route_to_target_mm = 0.0;
