@@ -33,8 +33,10 @@ servo:
   probe_min_motion_px: 0.5
   probe_max_attempts: 3
   # Broyden update of the Jacobian from every measured (axis motion, tip motion) pair: the rate
-  # trades tracking the change along the vessel against noise of the tracked position.
-  broyden_rate: 0.3
+  # trades tracking the change along the vessel against noise of the tracked position: 0.5
+  # follows the new direction after the bifurcation within a few frames (0.3 left the push at
+  # 60-80 % of its cap for about 2 s there).
+  broyden_rate: 0.5
   # Axis motions smaller than these between two frames are below the noise of the tip position.
   broyden_min_push_mm: 0.05
   broyden_min_rotation_deg: 3.0
@@ -53,22 +55,26 @@ servo:
   # while the tip was turned by at least branch_sweep_deg: "on the side" = at least
   # branch_side_fraction of the half range towards it (0.85: within ~30 deg, well clear of the
   # |cos| < 0.3 where a J tip goes straight on into the carina); a range under
-  # branch_gate_offset_px px is noise, not a J tip.
+  # branch_gate_offset_px px is noise, not a J tip. 160 deg (was 200) takes 1.8 s at the search
+  # speed; bench_arrival checks both routes over 50 seeds with it.
   branch_gate_px: 12.0
   branch_gate_offset_px: 1.5
   branch_side_fraction: 0.85
-  branch_sweep_deg: 200.0
+  branch_sweep_deg: 160.0
   # A tip farther than this from the route has entered the wrong branch: pull it back.
   off_route_px: 25.0
   # Turning speed while looking for the chosen side at a bifurcation (the J tip's sideways
-  # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side).
-  branch_search_deg_s: 60.0
-  # Final approach: within 60 px (~10 mm) of the target, past the bifurcations, turn the J tip
-  # (at 30 deg/s, reversing when the offset grows) until the tip sits within 1 px of the
-  # centreline the target lies on; the bent tip otherwise sits beside it.
-  final_approach_px: 60.0
+  # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side): the
+  # servo's rotation cap, 3 deg per frame at 30 fps, since the tip stands still meanwhile.
+  branch_search_deg_s: 90.0
+  # Final approach: within 150 px (~25 mm) of the target, past the bifurcations, turn the J tip
+  # (at 90 deg/s, reversing when the offset grows) until the tip sits within 1 px of the
+  # centreline the target lies on; the bent tip otherwise sits beside it. Starting 25 mm out
+  # at the rotation cap centres it while it still advances at full speed (from 10 mm out at
+  # 30 deg/s the tip waited 5-6 s at the target for its J tip).
+  final_approach_px: 150.0
   final_lateral_tolerance_px: 1.0
-  final_search_deg_s: 30.0
+  final_search_deg_s: 90.0
 
 # The servo app's control loop (apps/endoservo-servo).
 servo_app:

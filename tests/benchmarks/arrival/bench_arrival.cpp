@@ -17,6 +17,8 @@
 // every run arrived, 1 otherwise, 2 on an error.
 #include <CLI/CLI.hpp>
 
+#include <sched.h>
+#include <sys/prctl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -77,6 +79,13 @@ class CpuHogs {
       const pid_t pid = fork();
       if (pid < 0) throw std::runtime_error("cpu hog: fork failed");
       if (pid == 0) {
+        // A hog at normal priority, whatever its parent runs at (a fork inherits SCHED_FIFO,
+        // and a real-time busy loop would starve the machine, not load it).
+        sched_param normal{};
+        normal.sched_priority = 0;
+        sched_setscheduler(0, SCHED_OTHER, &normal);
+        prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the benchmark
+        if (getppid() == 1) _exit(0);
         volatile unsigned long x = 0;
         for (;;) x = x + 1;
       }
@@ -196,10 +205,11 @@ int main(int argc, char** argv) {
     if (rt_runs > 0) {
       // As endoservo-servo --sim runs it: the loop at real-time priority where allowed (the
       // drives' threads ask for theirs themselves).
+      CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
       const core::RealtimeStatus rt = core::enterRealtime("bench_arrival loop", core::kTerminalLoopPriority);
-      std::printf("real time: loop %s, memory %s, %d cpu hog(s)\n", rt.fifo ? "SCHED_FIFO" : "normal priority",
-                  rt.memory_locked ? "locked" : "not locked", hogs);
-      CpuHogs hog(hogs);
+      std::printf("real time: loop %s, memory %s, %d cpu hog(s) at normal priority\n",
+                  rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
+      std::fflush(stdout);
       for (int i = 0; i < rt_runs; ++i) {
         runs.push_back(runOnce(docs, "real-time", docs.servo.section("closed_loop").get<std::string>("route"),
                                1, docs.sim.section("render").get<double>("noise_sd_grey"), 0.5));
