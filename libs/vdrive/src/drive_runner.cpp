@@ -50,8 +50,11 @@ void DriveRunner::drainWaitingFrames(core::RateLimitedCounter& receive_errors) {
 }
 
 void DriveRunner::run() {
+  // Priority only: locking the process's memory is its owner's decision (the app's loop does
+  // it once), and an mlockall of every current page from each new drive thread is slow.
   if (realtime_priority_ > 0)
-    core::enterRealtime("vdrive node " + std::to_string(drive_.nodeId()), realtime_priority_);
+    core::enterRealtime("vdrive node " + std::to_string(drive_.nodeId()), realtime_priority_,
+                        /*lock_memory=*/false);
   core::RateLimitedCounter receive_errors;
   const int64_t tick_us = tick_.count();
   int64_t next_tick = core::monotonicUtime();
