@@ -18,11 +18,19 @@ sleep 0.5
 sleep 0.5
 kill -INT "$logger"
 wait "$logger" || true
-"$app" --replay REPLAY_ --log-level warn >"$work/replay.txt" 2>&1 &
+"$app" --replay REPLAY_ --log-level info >"$work/replay.txt" 2>&1 &
 replayer=$!
 lcm-logger -q -c 'REPLAY_AXIS_COMMAND' -f "$work/replay.lcmlog" &
 logger=$!
-sleep 1
+# The replayer must be subscribed before the first message plays (the operator's target and
+# tracker box are sent once): wait for it to say so, on a loaded machine that takes a while.
+for _ in $(seq 100); do
+  grep -q "waiting for a recorded session" "$work/replay.txt" 2>/dev/null && break
+  sleep 0.1
+done
+grep -q "waiting for a recorded session" "$work/replay.txt" ||
+  { echo "lcm_replay: the replaying servo app did not start within 10 s:" >&2; cat "$work/replay.txt" >&2; exit 1; }
+sleep 0.5
 lcm-logplayer -s 1 "$work/live.lcmlog"
 sleep 1
 kill -INT "$replayer" "$logger"
