@@ -11,18 +11,26 @@ rm -f "$work/live.lcmlog" "$work/replay.lcmlog"
 lcm-logger -q -f "$work/live.lcmlog" &
 logger=$!
 sleep 0.5
-# Real time (the logger must keep up), kinematic axes, small raw frames: an exact record.
-"$app" --sim --axes kinematic --lcm --out "$work/run" --log-level warn \
+# Real time (the logger must keep up), small raw frames: an exact record.
+"$app" --sim --lcm --out "$work/run" --log-level warn \
   --set sim.width_px=256 --set sim.height_px=256 --set closed_loop.log_frames_every=1 \
   --set closed_loop.log_frame_encoding=raw --set closed_loop.duration_s=5 >"$work/record.txt" 2>&1 || true
 sleep 0.5
 kill -INT "$logger"
 wait "$logger" || true
-"$app" --replay REPLAY_ --log-level warn >"$work/replay.txt" 2>&1 &
+"$app" --replay REPLAY_ --log-level info >"$work/replay.txt" 2>&1 &
 replayer=$!
 lcm-logger -q -c 'REPLAY_AXIS_COMMAND' -f "$work/replay.lcmlog" &
 logger=$!
-sleep 1
+# The replayer must be subscribed before the first message plays (the operator's target and
+# tracker box are sent once): wait for it to say so, on a loaded machine that takes a while.
+for _ in $(seq 100); do
+  grep -q "waiting for a recorded session" "$work/replay.txt" 2>/dev/null && break
+  sleep 0.1
+done
+grep -q "waiting for a recorded session" "$work/replay.txt" ||
+  { echo "lcm_replay: the replaying servo app did not start within 10 s:" >&2; cat "$work/replay.txt" >&2; exit 1; }
+sleep 0.5
 lcm-logplayer -s 1 "$work/live.lcmlog"
 sleep 1
 kill -INT "$replayer" "$logger"
