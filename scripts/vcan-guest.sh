@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs a command inside a small qemu guest whose kernel has SocketCAN, with vcan0 and vcan1 up:
 # the real-bus tests' way onto a CAN bus on machines whose own kernel has no CAN (see
-# /work/shared/notes/socketcan.md, and libs/can/CMakeLists.txt for endoservo_add_vcan_test).
+# ../shared/notes/socketcan.md, and libs/can/CMakeLists.txt for endoservo_add_vcan_test).
 #
 #   scripts/vcan-guest.sh [--cwd DIR] [--share DIR]... [--timeout S] [--console] -- CMD [ARG]...
 #   scripts/vcan-guest.sh --prepare

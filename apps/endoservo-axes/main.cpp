@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   axes::AxesConfig config;
   try {
     auto doc = core::ConfigDocument::load(config_path);
-    for (const auto& o : overrides) doc.applyOverride(o);
+    core::applyOverrides({&doc}, overrides);
     config = axes::AxesConfig::fromConfig(doc);
   } catch (const std::exception& e) {
     spdlog::error("config: {}", e.what());

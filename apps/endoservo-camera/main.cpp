@@ -26,6 +26,7 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/evaluation/box_io.hpp"
 #include "endoservo/evaluation/errors.hpp"
 #include "endoservo/evaluation/sequence.hpp"
@@ -96,7 +97,7 @@ struct Options {
 
 int run(const Options& o) {
   ConfigDocument doc = ConfigDocument::load(o.config);
-  for (const auto& s : o.overrides) doc.applyOverride(s);
+  endoservo::core::applyOverrides({&doc}, o.overrides);
   const auto mcfg = msg::MessagingConfig::fromConfig(doc.section("messaging"));
   const auto cam = doc.section("camera");
   cam.checkOnlyKeys({"rate_fps", "encoding", "jpeg_quality", "colour", "loop"});
@@ -212,14 +213,8 @@ int run(const Options& o) {
     if (sequence == 0 && init_box) {
       // The operator's box on the first frame, as the display would send it.
       const endoservo::tracking::Box& box = *init_box;
-      endoservo_lcm::tracker_init_t init{};
-      init.utime = endoservo::core::wallUtime();
-      init.frame_utime = utime;
-      init.frame_sequence = 0;
-      init.box_left_px = box.left();
-      init.box_top_px = box.top();
-      init.box_width_px = box.width;
-      init.box_height_px = box.height;
+      const endoservo_lcm::tracker_init_t init =
+          endoservo::lcm_convert::toTrackerInit(box, endoservo::core::wallUtime(), utime, 0);
       bus.publish(mcfg.channels.tracker_init, init);
     }
     ++sequence;

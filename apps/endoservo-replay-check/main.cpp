@@ -101,7 +101,7 @@ struct Options {
 int run(const Options& o) {
   core::ConfigDocument mdoc = core::ConfigDocument::load(o.config);
   core::ConfigDocument tdoc = core::ConfigDocument::load(o.tracker_config);
-  for (const auto& s : o.overrides) (s.rfind("tracker.", 0) == 0 ? tdoc : mdoc).applyOverride(s);
+  endoservo::core::applyOverrides({&tdoc, &mdoc}, o.overrides);
   const auto mcfg = messaging::MessagingConfig::fromConfig(mdoc.section("messaging"));
 
   const Tracks expected = recordedTracks(o.expected, mcfg.channels.tip_track);

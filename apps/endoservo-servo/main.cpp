@@ -29,6 +29,7 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
@@ -45,25 +46,13 @@ using namespace endoservo;
 
 namespace {
 
-volatile bool g_stop = false;
+std::atomic<bool> g_stop{false};  // lock-free, so the signal handler may set it
 int64_t loop_now_utime = 0;  ///< --replay: the recorded time of the message being handled
 void onSignal(int) { g_stop = true; }
 
 struct Docs {
   core::ConfigDocument servo, supervisor, tracker, messaging, axes, sim;
 };
-
-/// Applies "section.key=value" to the document that has that section.
-void applyOverride(Docs& d, const std::string& assignment) {
-  const std::string section = assignment.substr(0, assignment.find('.'));
-  core::ConfigDocument* target = nullptr;
-  for (core::ConfigDocument* doc : {&d.servo, &d.supervisor, &d.tracker, &d.messaging, &d.axes, &d.sim})
-    if (doc->root().has(section)) target = doc;
-  if (!target)
-    throw core::ConfigError("", assignment, 0,
-                            "override names a section that no config file of this app has");
-  target->applyOverride(assignment);
-}
 
 control::RunSettings runSettings(const Docs& d) {
   const auto c = d.servo.section("closed_loop");
@@ -230,7 +219,7 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   });
   bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) { loop.onTarget(m); });
   bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
-    loop.onTrackerInit(tracking::Box::fromCorner(m.box_left_px, m.box_top_px, m.box_width_px, m.box_height_px));
+    loop.onTrackerInit(lcm_convert::boxFromLcm(m));
   });
   cv::VideoCapture capture;
   if (!video.empty()) {
@@ -294,7 +283,7 @@ int runReplay(Docs& docs, const std::string& prefix) {
   loop.keepSamples(false);
   bool route_set = false;
   bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
-    loop.onTrackerInit(tracking::Box::fromCorner(m.box_left_px, m.box_top_px, m.box_width_px, m.box_height_px));
+    loop.onTrackerInit(lcm_convert::boxFromLcm(m));
   });
   bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) {
     loop.onTarget(m);
@@ -368,7 +357,8 @@ int main(int argc, char** argv) {
               core::ConfigDocument::load(tracker_cfg),   core::ConfigDocument::load(msg_cfg),
               core::ConfigDocument::load(axes_cfg),      core::ConfigDocument::load(sim_cfg)};
     if (!route.empty()) docs.servo.applyOverride("closed_loop.route=" + route);
-    for (const auto& o : overrides) applyOverride(docs, o);
+    core::applyOverrides({&docs.servo, &docs.supervisor, &docs.tracker, &docs.messaging, &docs.axes, &docs.sim},
+                         overrides);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     if (!replay_prefix.empty()) return runReplay(docs, replay_prefix);

@@ -31,6 +31,7 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
@@ -63,20 +64,6 @@ struct Options {
   std::string log_level = "info";
 };
 
-/// Sends an override to the document that has its first section.
-void applyOverride(const std::string& assignment, core::ConfigDocument& sim_doc,
-                   core::ConfigDocument& messaging_doc, core::ConfigDocument& axes_doc) {
-  const std::string section = assignment.substr(0, assignment.find('.'));
-  for (core::ConfigDocument* d : {&sim_doc, &messaging_doc, &axes_doc}) {
-    if (d->root().has(section)) {
-      d->applyOverride(assignment);
-      return;
-    }
-  }
-  throw core::ConfigError("", assignment, 0,
-                          "override names a section that none of sim.yaml, messaging.yaml, "
-                          "axes.yaml has");
-}
 
 struct AppSettings {
   std::string phantom, route, bus, scenario;
@@ -114,7 +101,7 @@ int run(const Options& o) {
   core::ConfigDocument sim_doc = core::ConfigDocument::load(o.config);
   core::ConfigDocument messaging_doc = core::ConfigDocument::load(o.messaging_config);
   core::ConfigDocument axes_doc = core::ConfigDocument::load(o.axes_config);
-  for (const auto& a : o.overrides) applyOverride(a, sim_doc, messaging_doc, axes_doc);
+  core::applyOverrides({&sim_doc, &messaging_doc, &axes_doc}, o.overrides);
   sim_doc.root().checkOnlyKeys({"sim", "wire", "force", "render", "scenarios"});
   const AppSettings app = AppSettings::fromConfig(sim_doc);
   const auto mcfg = msg::MessagingConfig::fromConfig(messaging_doc.section("messaging"));
@@ -242,9 +229,10 @@ int run(const Options& o) {
       m.deadman_pressed = cmd.deadman_pressed;
       m.estop_pressed = cmd.estop_pressed;
       // A segment's mode request goes out once, when the segment starts.
-      m.mode_request = cmd.segment != last_segment ? static_cast<int8_t>(cmd.mode) : 0;
-      if (cmd.segment != last_segment && cmd.mode != sim::ModeRequest::kNoChange)
-        spdlog::info("master: segment {} asks for {}", cmd.segment, sim::toString(cmd.mode));
+      m.mode_request = cmd.segment != last_segment ? endoservo::lcm_convert::toLcm(cmd.mode)
+                                                   : lcmt::master_command_t::MODE_NO_CHANGE;
+      if (cmd.segment != last_segment && cmd.mode != endoservo::supervisor::ModeRequest::kNone)
+        spdlog::info("master: segment {} asks for {}", cmd.segment, endoservo::supervisor::toString(cmd.mode));
       last_segment = cmd.segment;
       bus.publish(mcfg.channels.master_command, m);
       next_master += master_us;

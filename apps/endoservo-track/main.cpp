@@ -122,14 +122,16 @@ ev::BoxOrigin origin(const Options& o) {
 endoservo::tracking::TrackerParams trackerParams(const Options& o) {
   const std::string path = o.config.empty() ? endoservo::core::defaultConfigPath("tracker.yaml") : o.config;
   auto doc = endoservo::core::ConfigDocument::load(path);
+  std::vector<std::string> assignments;
   for (std::string assignment : o.overrides) {
     // "epsilon=0.2" is short for "tracker.epsilon=0.2".
     const auto eq = assignment.find('=');
     if (eq != std::string::npos && assignment.substr(0, eq).find('.') == std::string::npos) {
       assignment = "tracker." + assignment;
     }
-    doc.applyOverride(assignment);
+    assignments.push_back(assignment);
   }
+  endoservo::core::applyOverrides({&doc}, assignments);
   auto params = endoservo::tracking::TrackerParams::fromConfig(doc.section("tracker"));
   if (o.grey) params.force_grey = true;
   params.validate();

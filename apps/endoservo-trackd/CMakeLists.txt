@@ -3,7 +3,7 @@
 add_library(endoservo_trackd_service STATIC tracker_service.cpp)
 target_include_directories(endoservo_trackd_service PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(endoservo_trackd_service
-  PUBLIC endoservo::messaging endoservo::tracking
+  PUBLIC endoservo::messaging endoservo::tracking endoservo::lcm_convert
   PRIVATE endoservo::warnings)
 
 add_executable(endoservo-trackd main.cpp)

@@ -45,7 +45,7 @@ int run(const Options& o) {
   using namespace endoservo;
   core::ConfigDocument mdoc = core::ConfigDocument::load(o.config);
   core::ConfigDocument tdoc = core::ConfigDocument::load(o.tracker_config);
-  for (const auto& s : o.overrides) (s.rfind("tracker.", 0) == 0 ? tdoc : mdoc).applyOverride(s);
+  endoservo::core::applyOverrides({&tdoc, &mdoc}, o.overrides);
   const auto mcfg = messaging::MessagingConfig::fromConfig(mdoc.section("messaging"));
   auto options = trackd::ServiceOptions::fromConfig(mdoc.section("trackd"));
   const auto params = tracking::TrackerParams::fromConfig(tdoc.section("tracker"));

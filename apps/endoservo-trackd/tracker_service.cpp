@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 
 namespace endoservo::trackd {
@@ -118,8 +119,7 @@ void TrackerService::onInit(const endoservo_lcm::tracker_init_t& init) {
 }
 
 bool TrackerService::applyInit(const endoservo_lcm::tracker_init_t& init) {
-  const tracking::Box box = tracking::Box::fromCorner(init.box_left_px, init.box_top_px,
-                                                      init.box_width_px, init.box_height_px);
+  const tracking::Box box = lcm_convert::boxFromLcm(init);
   if (frames_.empty()) {
     refuseInit(init, "no frame received yet");
     return true;
@@ -176,24 +176,9 @@ bool TrackerService::initialiseAt(size_t index, const tracking::Box& box,
 }
 
 void TrackerService::publishTrack(const StoredFrame& f, const tracking::TrackResult* r) {
-  tip_track_t t{};
-  t.utime = core::wallUtime();
-  t.frame_utime = f.utime;
-  t.frame_sequence = f.sequence;
-  if (r == nullptr) {
-    t.status = tip_track_t::STATUS_NOT_INITIALISED;
-  } else {
-    t.centre_x_px = r->box.cx;
-    t.centre_y_px = r->box.cy;
-    t.box_left_px = r->box.left();
-    t.box_top_px = r->box.top();
-    t.box_width_px = r->box.width;
-    t.box_height_px = r->box.height;
-    t.scale = r->scale;
-    t.similarity = std::min(1.0, std::max(0.0, r->similarity));
-    t.iterations = r->iterations;
-    t.status = static_cast<int8_t>(r->status);  // same numbering (tests/messaging checks it)
-  }
+  const int64_t now = core::wallUtime();
+  const tip_track_t t = r == nullptr ? lcm_convert::notInitialisedTipTrack(now, f.utime, f.sequence)
+                                     : lcm_convert::toTipTrack(*r, now, f.utime, f.sequence);
   output_.publish(channels_.tip_track, t);
   ++stats_.tracks;
 }

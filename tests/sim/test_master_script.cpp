@@ -32,7 +32,7 @@ TEST(MasterScript, SegmentsFollowEachOtherInTime) {
   EXPECT_TRUE(b.deadman_pressed);
   EXPECT_DOUBLE_EQ(b.push_pull_mm_s, 7.5);
   EXPECT_DOUBLE_EQ(b.rotation_deg_s, -30.0);
-  EXPECT_EQ(b.mode, ModeRequest::kNoChange);
+  EXPECT_EQ(b.mode, ModeRequest::kNone);
   EXPECT_EQ(b.segment, 1);
   EXPECT_FALSE(b.estop_pressed);
   // After the end, and before the start: released and still.

@@ -16,9 +16,16 @@ namespace {
 
 constexpr int64_t kPeriodUs = 5'000;
 
+/// The limits the robot ships with (config/supervisor.yaml): the tests run on them.
+Limits shippedLimits() {
+  static const Limits limits = Limits::fromConfig(
+      ConfigDocument::load(endoservo::core::defaultConfigPath("supervisor.yaml")).section("supervisor"));
+  return limits;
+}
+
 class SupervisorTest : public ::testing::Test {
  protected:
-  SupervisorTest() : sup(Limits{}) {
+  SupervisorTest() : sup(shippedLimits()) {
     in.has_master = true;
     in.has_force = true;
     in.force_n = 0.1;
@@ -146,7 +153,7 @@ TEST_F(SupervisorTest, TeleopNeedsDeadMan) {
 TEST_F(SupervisorTest, TeleopScalesMasterVelocity) {
   toMode(ModeRequest::kTeleop);
   Command c = step();
-  const Limits l;
+  const Limits l = shippedLimits();
   EXPECT_DOUBLE_EQ(c.push_mm_s, 4.0 * l.teleop_push_scale);
   EXPECT_DOUBLE_EQ(c.rotation_deg_s, 20.0 * l.teleop_rotation_scale);
   EXPECT_FALSE(c.limited);
@@ -157,7 +164,7 @@ TEST_F(SupervisorTest, TeleopLimitsSpeedAndSaysSo) {
   in.master_push_mm_s = 1000.0;
   in.master_rotation_deg_s = -5000.0;
   Command c = step();
-  const Limits l;
+  const Limits l = shippedLimits();
   EXPECT_DOUBLE_EQ(c.push_mm_s, l.max_push_mm_s);
   EXPECT_DOUBLE_EQ(c.rotation_deg_s, -l.max_rotation_deg_s);
   EXPECT_TRUE(c.limited);
@@ -218,25 +225,25 @@ TEST_F(SupervisorTest, HeldDeadManDoesNotResumeAfterTrackerRecovers) {
 
 TEST_F(SupervisorTest, StaleMasterStops) {
   toMode(ModeRequest::kTeleop);
-  in.master_age_us = Limits{}.master_timeout_us + 1;
+  in.master_age_us = shippedLimits().master_timeout_us + 1;
   expectStopped(step(), State::kHold, Reason::kMasterStale);
 }
 
 TEST_F(SupervisorTest, MasterAtTimeoutIsStillFresh) {
   toMode(ModeRequest::kTeleop);
-  in.master_age_us = Limits{}.master_timeout_us;
+  in.master_age_us = shippedLimits().master_timeout_us;
   EXPECT_EQ(step().state, State::kTeleop);
 }
 
 TEST_F(SupervisorTest, StaleFramesStopAuto) {
   toMode(ModeRequest::kAuto);
-  in.frame_age_us = Limits{}.frame_timeout_us + 1;
+  in.frame_age_us = shippedLimits().frame_timeout_us + 1;
   expectStopped(step(), State::kHold, Reason::kFrameStale);
 }
 
 TEST_F(SupervisorTest, StaleFramesDoNotStopTeleop) {
   toMode(ModeRequest::kTeleop);
-  in.frame_age_us = 10 * Limits{}.frame_timeout_us;
+  in.frame_age_us = 10 * shippedLimits().frame_timeout_us;
   in.has_track = false;
   Command c = step();
   EXPECT_EQ(c.state, State::kTeleop);
@@ -245,7 +252,7 @@ TEST_F(SupervisorTest, StaleFramesDoNotStopTeleop) {
 
 TEST_F(SupervisorTest, StaleTracksStopAuto) {
   toMode(ModeRequest::kAuto);
-  in.track_age_us = Limits{}.track_timeout_us + 1;
+  in.track_age_us = shippedLimits().track_timeout_us + 1;
   expectStopped(step(), State::kHold, Reason::kTrackStale);
 }
 
@@ -286,7 +293,7 @@ TEST_F(SupervisorTest, ArrivalHolds) {
 
 TEST_F(SupervisorTest, ForceWarningScalesAdvanceNotRetraction) {
   toMode(ModeRequest::kTeleop);
-  const Limits l;
+  const Limits l = shippedLimits();
   in.force_n = 0.5 * (l.force_warning_n + l.force_hard_limit_n);
   Command c = step();
   const double expected_scale = 1.0 - (1.0 - l.force_min_speed_scale) * 0.5;
@@ -300,14 +307,14 @@ TEST_F(SupervisorTest, ForceWarningScalesAdvanceNotRetraction) {
 
 TEST_F(SupervisorTest, ForceBelowWarningIsNotScaled) {
   toMode(ModeRequest::kTeleop);
-  in.force_n = Limits{}.force_warning_n;
+  in.force_n = shippedLimits().force_warning_n;
   Command c = step();
   EXPECT_DOUBLE_EQ(c.speed_scale, 1.0);
 }
 
 TEST_F(SupervisorTest, ForceHardLimitLatchesFaultThenRetracts) {
   toMode(ModeRequest::kAuto);
-  const Limits l;
+  const Limits l = shippedLimits();
   in.force_n = l.force_hard_limit_n;
   Command c = step();
   expectStopped(c, State::kFault, Reason::kForceHardLimit);
@@ -331,12 +338,12 @@ TEST_F(SupervisorTest, ForceHardLimitLatchesFaultThenRetracts) {
 
 TEST_F(SupervisorTest, NegativeOverForceAlsoTrips) {
   toMode(ModeRequest::kTeleop);
-  in.force_n = -Limits{}.force_hard_limit_n - 0.1;
+  in.force_n = -shippedLimits().force_hard_limit_n - 0.1;
   expectStopped(step(), State::kFault, Reason::kForceHardLimit);
 }
 
 TEST_F(SupervisorTest, RetractDisabledMeansZero) {
-  Limits l;
+  Limits l = shippedLimits();
   l.retract_enabled = false;
   sup = Supervisor(l);
   toMode(ModeRequest::kTeleop);
@@ -355,7 +362,7 @@ TEST_F(SupervisorTest, RetractStopsAtTravelMinimum) {
   in.force_n = 5.0;
   step();
   in.force_n = 0.1;
-  in.push_position_mm = Limits{}.travel_push_min_mm;
+  in.push_position_mm = shippedLimits().travel_push_min_mm;
   Command c = step();
   EXPECT_EQ(c.push_mm_s, 0.0);
   EXPECT_FALSE(c.retracting);
@@ -363,7 +370,7 @@ TEST_F(SupervisorTest, RetractStopsAtTravelMinimum) {
 
 TEST_F(SupervisorTest, StaleForceStops) {
   toMode(ModeRequest::kTeleop);
-  in.force_age_us = Limits{}.force_timeout_us + 1;
+  in.force_age_us = shippedLimits().force_timeout_us + 1;
   expectStopped(step(), State::kHold, Reason::kForceStale);
 }
 
@@ -393,13 +400,13 @@ TEST_F(SupervisorTest, NanForceStops) {
 
 TEST_F(SupervisorTest, TravelLimitInAutoHolds) {
   toMode(ModeRequest::kAuto);
-  in.push_position_mm = Limits{}.travel_push_max_mm;
+  in.push_position_mm = shippedLimits().travel_push_max_mm;
   expectStopped(step(), State::kHold, Reason::kTravelLimit);
 }
 
 TEST_F(SupervisorTest, TravelLimitInTeleopCutsOnlyOutwardMotion) {
   toMode(ModeRequest::kTeleop);
-  in.push_position_mm = Limits{}.travel_push_max_mm + 0.5;
+  in.push_position_mm = shippedLimits().travel_push_max_mm + 0.5;
   Command c = step();
   EXPECT_EQ(c.state, State::kTeleop);
   EXPECT_EQ(c.push_mm_s, 0.0);
@@ -408,7 +415,7 @@ TEST_F(SupervisorTest, TravelLimitInTeleopCutsOnlyOutwardMotion) {
   in.master_push_mm_s = -2.0;
   c = step();
   EXPECT_LT(c.push_mm_s, 0.0);
-  in.rotation_position_deg = Limits{}.travel_rotation_min_deg;
+  in.rotation_position_deg = shippedLimits().travel_rotation_min_deg;
   in.master_rotation_deg_s = -10.0;
   c = step();
   EXPECT_EQ(c.rotation_deg_s, 0.0);
@@ -487,7 +494,7 @@ TEST_F(SupervisorTest, ResetRefusedWhileOverForce) {
 TEST_F(SupervisorTest, EStopFromEveryStateLatches) {
   for (ModeRequest m : {ModeRequest::kNone, ModeRequest::kArm, ModeRequest::kTeleop,
                         ModeRequest::kAuto}) {
-    sup = Supervisor(Limits{});
+    sup = Supervisor(shippedLimits());
     in.estop = false;
     in.dead_man = false;
     in.mode_request = ModeRequest::kNone;
@@ -546,13 +553,15 @@ TEST_F(SupervisorTest, EveryTransitionHasAReasonText) {
 }
 
 TEST(SupervisorLimits, InconsistentLimitsThrow) {
-  Limits l;
+  Limits l = shippedLimits();
   l.force_warning_n = 2.0;
   l.force_hard_limit_n = 1.0;
   EXPECT_THROW(Supervisor{l}, SupervisorError);
-  l = Limits{};
+  l = shippedLimits();
   l.travel_push_min_mm = 300;
   EXPECT_THROW(l.validate(), SupervisorError);
+  // No in-code defaults: a value-initialised Limits is zeros, which nobody may run on.
+  EXPECT_THROW(Limits{}.validate(), SupervisorError);
 }
 
 TEST(SupervisorLimits, ShippedConfigLoads) {

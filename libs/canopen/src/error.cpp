@@ -7,7 +7,7 @@
 namespace endoservo::canopen {
 
 Error::Error(uint8_t node_id, const std::string& message)
-    : std::runtime_error(message), node_id_(node_id) {}
+    : core::Error(message), node_id_(node_id) {}
 
 namespace {
 std::string abortMessage(uint8_t node, uint16_t index, uint8_t sub, uint32_t code) {

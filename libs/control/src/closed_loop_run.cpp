@@ -10,6 +10,7 @@
 
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/sim/error.hpp"
 #include "endoservo/sim/tip_truth_message.hpp"
@@ -93,16 +94,10 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   if (init_pending_) {
     init_pending_ = false;
     const cv::Rect2d b = truth_.tip_box_px;
-    loop_->onTrackerInit(tracking::Box::fromCorner(b.x, b.y, b.width, b.height));
+    const tracking::Box box = tracking::Box::fromCorner(b.x, b.y, b.width, b.height);
+    loop_->onTrackerInit(box);
     if (init_logger_) {
-      endoservo_lcm::tracker_init_t ti{};
-      ti.utime = wallUtime();
-      ti.frame_utime = wallUtime();
-      ti.frame_sequence = seq;
-      ti.box_left_px = b.x;
-      ti.box_top_px = b.y;
-      ti.box_width_px = b.width;
-      ti.box_height_px = b.height;
+      const endoservo_lcm::tracker_init_t ti = lcm_convert::toTrackerInit(box, wallUtime(), wallUtime(), seq);
       init_logger_(ti);
     }
   }
@@ -122,7 +117,7 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   }
 }
 
-RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
+RunResult ClosedLoopRun::run(bool real_time, const std::atomic<bool>* stop_flag) {
   RunResult result;
   const int64_t period = loop_->config().control_period_us;
   start_utime_ = real_time ? core::monotonicUtime() : 1'000'000'000;
@@ -201,7 +196,7 @@ RunResult ClosedLoopRun::run(bool real_time, const volatile bool* stop_flag) {
         mc.deadman_pressed = sc.deadman_pressed;
         mc.estop_pressed = sc.estop_pressed;
         // A segment's mode request goes out once, when the segment starts.
-        mc.mode_request = sc.segment != last_segment_ ? static_cast<int8_t>(sc.mode)
+        mc.mode_request = sc.segment != last_segment_ ? lcm_convert::toLcm(sc.mode)
                                                       : endoservo_lcm::master_command_t::MODE_NO_CHANGE;
         last_segment_ = sc.segment;
       }

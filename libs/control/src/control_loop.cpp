@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "endoservo/core/log.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 
 namespace endoservo::control {
 
@@ -14,7 +15,7 @@ using supervisor::State;
 LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"control_period_ms", "target_tolerance_px", "feedback_min_level",
                    "feedback_max_level", "feedback_force_at_max_n", "status_every_periods"});
-  LoopConfig c;
+  LoopConfig c{};
   c.control_period_us =
       static_cast<int64_t>(std::llround(s.getInRange("control_period_ms", 0.5, 100) * 1000.0));
   c.target_tolerance_px = s.getInRange("target_tolerance_px", 0.1, 100);
@@ -25,54 +26,6 @@ LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   if (c.feedback_min_level > c.feedback_max_level)
     s.fail("feedback_min_level", "must not exceed feedback_max_level");
   return c;
-}
-
-int8_t toLcmState(State s) {
-  using M = endoservo_lcm::servo_status_t;
-  switch (s) {
-    case State::kIdle: return M::STATE_IDLE;
-    case State::kArmed: return M::STATE_ARMED;
-    case State::kTeleop: return M::STATE_TELEOP;
-    case State::kAuto: return M::STATE_AUTO;
-    case State::kHold: return M::STATE_HOLD;
-    case State::kFault: return M::STATE_FAULT;
-    case State::kEStop: return M::STATE_ESTOP;
-  }
-  return M::STATE_FAULT;
-}
-
-int8_t toLcmReason(Reason r) {
-  using M = endoservo_lcm::servo_status_t;
-  switch (r) {
-    case Reason::kNone: return M::REASON_NONE;
-    case Reason::kArmRequested:
-    case Reason::kDisarmRequested:
-    case Reason::kTeleopRequested:
-    case Reason::kAutoRequested:
-    case Reason::kHoldRequested:
-    case Reason::kModeSwitch: return M::REASON_OPERATOR_REQUEST;
-    case Reason::kResetRequested: return M::REASON_RESET;
-    case Reason::kArrived: return M::REASON_ARRIVED;
-    case Reason::kDeadManReleased:
-    case Reason::kDeadManHeld: return M::REASON_DEADMAN_RELEASED;
-    case Reason::kMasterStale: return M::REASON_MASTER_STALE;
-    case Reason::kFrameStale: return M::REASON_FRAMES_STALE;
-    case Reason::kTrackStale: return M::REASON_TRACK_STALE;
-    case Reason::kTrackLowConfidence: return M::REASON_TRACKER_LOW_CONFIDENCE;
-    case Reason::kTrackLost: return M::REASON_TRACKER_LOST;
-    case Reason::kNoTarget: return M::REASON_OPERATOR_REQUEST;
-    case Reason::kForceStale:
-    case Reason::kForceSensorFault: return M::REASON_FORCE_SENSOR;
-    case Reason::kForceHardLimit: return M::REASON_FORCE_LIMIT;
-    case Reason::kTravelLimit: return M::REASON_TRAVEL_LIMIT;
-    case Reason::kDriveFault:
-    case Reason::kDrivesNotReady: return M::REASON_DRIVE_FAULT;
-    case Reason::kDriveLost: return M::REASON_DRIVE_LOST;
-    case Reason::kBusError: return M::REASON_BUS_ERROR;
-    case Reason::kEStopPressed: return M::REASON_ESTOP;
-    case Reason::kBadInput: return M::REASON_MASTER_STALE;
-  }
-  return M::REASON_NONE;
 }
 
 ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& limits,
@@ -125,20 +78,7 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   }
   track_ = r;
   track_arrival_utime_ = now_utime;
-  endoservo_lcm::tip_track_t t{};
-  t.utime = wall_clock_();
-  t.frame_utime = frame_utime;
-  t.frame_sequence = sequence;
-  t.centre_x_px = r.box.cx;
-  t.centre_y_px = r.box.cy;
-  t.box_left_px = r.box.left();
-  t.box_top_px = r.box.top();
-  t.box_width_px = r.box.width;
-  t.box_height_px = r.box.height;
-  t.scale = r.scale;
-  t.similarity = r.similarity;
-  t.iterations = r.iterations;
-  t.status = static_cast<int8_t>(r.status);
+  const endoservo_lcm::tip_track_t t = lcm_convert::toTipTrack(r, wall_clock_(), frame_utime, sequence);
   sink_.tipTrack(t);
 }
 
@@ -236,13 +176,12 @@ void ControlLoop::step(int64_t now_utime) {
     in.master_rotation_deg_s = master_->rotation_velocity_deg_s;
     in.dead_man = master_->deadman_pressed;
     in.estop = master_->estop_pressed;
-    using M = endoservo_lcm::master_command_t;
-    switch (master_->mode_request) {
-      case M::MODE_TELEOP: in.mode_request = supervisor::ModeRequest::kTeleop; break;
-      case M::MODE_AUTO: in.mode_request = supervisor::ModeRequest::kAuto; break;
-      case M::MODE_HOLD: in.mode_request = supervisor::ModeRequest::kHold; break;
-      case M::MODE_RESET: in.mode_request = supervisor::ModeRequest::kReset; break;
-      default: in.mode_request = supervisor::ModeRequest::kNone; break;
+    try {
+      in.mode_request = lcm_convert::modeRequestFromLcm(master_->mode_request);
+    } catch (const lcm_convert::ConversionError& e) {
+      // messaging::Bus drops such a message before it gets here: a request nobody can read
+      // asks for nothing.
+      spdlog::error("master command: {}", e.what());
     }
   }
   if (force_) {
@@ -257,7 +196,7 @@ void ControlLoop::step(int64_t now_utime) {
   if (track_ && tracker_.initialised() && track_arrival_utime_ > 0) {
     in.has_track = true;
     in.track_age_us = now_utime - track_arrival_utime_;
-    in.track = static_cast<supervisor::TrackQuality>(track_->status);
+    in.track = lcm_convert::trackQuality(track_->status);
   }
   auto health = [](const axes::AxisState& a) {
     supervisor::DriveHealth h;
@@ -362,25 +301,7 @@ void ControlLoop::step(int64_t now_utime) {
 }
 
 void ControlLoop::publishAxisState(const axes::SlaveState& s) {
-  endoservo_lcm::axis_state_t m{};
-  m.utime = wall_clock_();
-  m.push_pull_position_mm = s.push_pull.position;
-  m.push_pull_velocity_mm_s = s.push_pull.velocity;
-  m.push_pull_commanded_velocity_mm_s = s.push_pull.commanded_velocity;
-  m.push_pull_limited = s.push_pull.limited;
-  m.push_pull_status = static_cast<int8_t>(s.push_pull.status);
-  m.push_pull_fault_code = s.push_pull.fault_code;
-  m.push_pull_fault_text = s.push_pull.fault_text;
-  m.rotation_position_deg = s.rotation.position;
-  m.rotation_velocity_deg_s = s.rotation.velocity;
-  m.rotation_commanded_velocity_deg_s = s.rotation.commanded_velocity;
-  m.rotation_limited = s.rotation.limited;
-  m.rotation_status = static_cast<int8_t>(s.rotation.status);
-  m.rotation_fault_code = s.rotation.fault_code;
-  m.rotation_fault_text = s.rotation.fault_text;
-  m.clamp_closed = s.clamp_closed;
-  m.bus_ok = s.bus_ok;
-  m.bus_error = s.bus_error;
+  const endoservo_lcm::axis_state_t m = lcm_convert::toAxisState(s, wall_clock_());
   sink_.axisState(m);
 }
 
@@ -389,11 +310,11 @@ void ControlLoop::publishStatus(int64_t now_utime, bool force) {
   if (!force && period_count_ % config_.status_every_periods != 0) return;
   endoservo_lcm::servo_status_t m{};
   m.utime = wall_clock_();
-  m.state = toLcmState(supervisor_.state());
-  m.previous_state = toLcmState(last_transition_.from);
+  m.state = lcm_convert::toLcm(supervisor_.state());
+  m.previous_state = lcm_convert::toLcm(last_transition_.from);
   m.transition_utime = last_transition_.utime;
   m.reason_code = shutting_down_ ? endoservo_lcm::servo_status_t::REASON_SHUTDOWN
-                                  : toLcmReason(last_transition_.reason);
+                                  : lcm_convert::toLcm(last_transition_.reason);
   m.reason = std::string(supervisor::toString(last_transition_.reason)) +
              (last_transition_.text.empty() ? "" : ": " + last_transition_.text);
   m.has_target = servo_.hasRoute();

@@ -1,5 +1,6 @@
 #include "endoservo/core/config.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -19,7 +20,7 @@ std::string describe(const std::string& file, const std::string& key, int line,
 }  // namespace
 
 ConfigError::ConfigError(std::string file, std::string key, int line, const std::string& message)
-    : std::runtime_error(describe(file, key, line, message)),
+    : Error(describe(file, key, line, message)),
       file_(std::move(file)),
       key_(std::move(key)),
       line_(line) {}
@@ -155,6 +156,23 @@ void ConfigDocument::applyOverride(const std::string& assignment) {
   if (!chain.back().IsScalar() || !parsed.IsScalar())
     throw ConfigError(file_, key, 0, "only scalar settings can be overridden");
   chain.back() = parsed;
+}
+
+void applyOverrides(const std::vector<ConfigDocument*>& docs,
+                    const std::vector<std::string>& assignments) {
+  for (const std::string& assignment : assignments) {
+    const std::string section = assignment.substr(0, std::min(assignment.find('.'), assignment.find('=')));
+    ConfigDocument* target = nullptr;
+    std::string files;
+    for (ConfigDocument* d : docs) {
+      files += (files.empty() ? "" : ", ") + d->file();
+      if (!target && !section.empty() && d->root().has(section)) target = d;
+    }
+    if (!target)
+      throw ConfigError(files, assignment, 0, "override names a section '" + section +
+                                                  "' that none of these config files has");
+    target->applyOverride(assignment);
+  }
 }
 
 std::string defaultConfigDir() {

@@ -11,7 +11,7 @@ std::string located(const std::string& file, int line, const std::string& messag
 }  // namespace
 
 EvaluationError::EvaluationError(std::string file, int line, const std::string& message)
-    : std::runtime_error(located(file, line, message)),
+    : core::Error(located(file, line, message)),
       file_(std::move(file)),
       line_(line),
       message_(message) {}

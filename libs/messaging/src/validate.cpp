@@ -174,7 +174,7 @@ std::string problemWith(const endoservo_lcm::master_command_t& m) {
   return Checker("master_command_t")
       .finite({{"push_pull_velocity_mm_s", m.push_pull_velocity_mm_s},
                {"rotation_velocity_deg_s", m.rotation_velocity_deg_s}})
-      .enumValue("mode_request", m.mode_request, T::MODE_NO_CHANGE, T::MODE_RESET)
+      .enumValue("mode_request", m.mode_request, T::MODE_NO_CHANGE, T::MODE_ARM)
       .result();
 }
 
@@ -253,7 +253,7 @@ std::string problemWith(const endoservo_lcm::servo_status_t& m) {
   return Checker("servo_status_t")
       .enumValue("state", m.state, T::STATE_IDLE, T::STATE_ESTOP)
       .enumValue("previous_state", m.previous_state, T::STATE_IDLE, T::STATE_ESTOP)
-      .enumValue("reason_code", m.reason_code, T::REASON_NONE, T::REASON_SHUTDOWN)
+      .enumValue("reason_code", m.reason_code, T::REASON_NONE, T::REASON_DRIVES_NOT_READY)
       .finite({{"error_x_px", m.error_x_px}, {"error_y_px", m.error_y_px},
                {"distance_to_target_px", m.distance_to_target_px}})
       .inRange("speed_scale", m.speed_scale, 0.0, 1.0)

@@ -65,7 +65,7 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
                    "branch_gate_offset_px", "off_route_px", "branch_search_deg_s",
                    "final_approach_px", "final_lateral_tolerance_px", "final_search_deg_s",
                    "branch_side_fraction", "branch_sweep_deg"});
-  ServoParams p;
+  ServoParams p{};
   p.gain_at_zero = s.getInRange("gain_at_zero", 0.001, 100);
   p.gain_at_infinity = s.getInRange("gain_at_infinity", 0.001, 100);
   p.gain_slope_at_zero = s.getInRange("gain_slope_at_zero", 0.0001, 1000);

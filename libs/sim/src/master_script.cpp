@@ -11,17 +11,6 @@ constexpr double kMaxScriptedPushMmS = 50.0;
 constexpr double kMaxScriptedRotateDegS = 720.0;
 }  // namespace
 
-const char* toString(ModeRequest m) {
-  switch (m) {
-    case ModeRequest::kNoChange: return "no_change";
-    case ModeRequest::kTeleop: return "teleop";
-    case ModeRequest::kAuto: return "auto";
-    case ModeRequest::kHold: return "hold";
-    case ModeRequest::kReset: return "reset";
-  }
-  return "?";
-}
-
 MasterScript MasterScript::fromConfig(const core::ConfigNode& scenario) {
   scenario.checkOnlyKeys({"description", "segments"});
   MasterScript s;
@@ -42,12 +31,14 @@ MasterScript MasterScript::fromConfig(const core::ConfigNode& scenario) {
     // Absent estop means "not pressed", absent mode means "no change": the documented meaning.
     seg.command.estop_pressed = n.getOr<bool>("estop", false);
     const std::string mode = n.getOr<std::string>("mode", "no_change");
-    if (mode == "no_change") seg.command.mode = ModeRequest::kNoChange;
+    if (mode == "no_change") seg.command.mode = ModeRequest::kNone;
+    else if (mode == "arm") seg.command.mode = ModeRequest::kArm;
+    else if (mode == "disarm") seg.command.mode = ModeRequest::kIdle;
     else if (mode == "teleop") seg.command.mode = ModeRequest::kTeleop;
     else if (mode == "auto") seg.command.mode = ModeRequest::kAuto;
     else if (mode == "hold") seg.command.mode = ModeRequest::kHold;
     else if (mode == "reset") seg.command.mode = ModeRequest::kReset;
-    else n.fail("mode", "must be no_change, teleop, auto, hold or reset, not '" + mode + "'");
+    else n.fail("mode", "must be no_change, arm, disarm, teleop, auto, hold or reset, not '" + mode + "'");
     seg.command.segment = static_cast<int>(i);
     s.duration_s_ += seg.duration_s;
     s.segments_.push_back(seg);

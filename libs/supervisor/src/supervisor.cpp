@@ -130,7 +130,7 @@ Limits Limits::fromConfig(const core::ConfigNode& s) {
   auto ms = [&](const char* key) {
     return static_cast<int64_t>(std::llround(s.getInRange(key, 1, 10'000) * 1000.0));
   };
-  Limits l;
+  Limits l{};
   l.master_timeout_us = ms("master_timeout_ms");
   l.frame_timeout_us = ms("frame_timeout_ms");
   l.track_timeout_us = ms("track_timeout_ms");

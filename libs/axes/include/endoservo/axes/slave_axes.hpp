@@ -6,12 +6,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::axes {
 
 /// Root of the axes library's errors.
-class AxesError : public std::runtime_error {
+class AxesError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 enum class AxisId : uint8_t { kPushPull = 0, kRotation = 1 };

@@ -5,13 +5,15 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::can {
 
-class Error : public std::runtime_error {
+class Error : public core::Error {
  public:
   /// `what` is the whole message; build it with describe() so that every error reads alike.
   Error(const std::string& what, std::string interface_name, int errno_value)
-      : std::runtime_error(what), interface_name_(std::move(interface_name)), errno_(errno_value) {}
+      : core::Error(what), interface_name_(std::move(interface_name)), errno_(errno_value) {}
   /// "vcan0", "inproc", or "" when the error is not about an interface (a parse error).
   const std::string& interfaceName() const noexcept { return interface_name_; }
   /// errno of the failed system call, 0 when none.

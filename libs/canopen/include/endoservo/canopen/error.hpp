@@ -5,10 +5,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::canopen {
 
 /// Root of the CANopen library's errors. node_id() is 0 when no single node is concerned.
-class Error : public std::runtime_error {
+class Error : public core::Error {
  public:
   Error(uint8_t node_id, const std::string& message);
   uint8_t nodeId() const { return node_id_; }

@@ -7,6 +7,7 @@
 // Time: in simulated time (the default) every control period advances a simulated clock, so a
 // 60 s run takes a few seconds of CPU and is exactly repeatable; the axes are then the
 // kinematic model. In real time the axes may be the CANopen stack on virtual drives.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -98,7 +99,7 @@ class ClosedLoopRun {
 
   /// Runs to the end (arrival + settle, the script's end, or duration). `real_time`: paces
   /// periods against the monotonic clock (for the CANopen axes); `stop_flag` ends it early.
-  RunResult run(bool real_time, const volatile bool* stop_flag = nullptr);
+  RunResult run(bool real_time, const std::atomic<bool>* stop_flag = nullptr);
 
   /// Where the operator's tracker init goes besides the loop (the LCM log).
   void setInitLogger(std::function<void(const endoservo_lcm::tracker_init_t&)> f) { init_logger_ = std::move(f); }

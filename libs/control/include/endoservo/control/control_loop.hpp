@@ -23,13 +23,14 @@ namespace endoservo::control {
 
 /// Settings of the loop (section `servo_app` of config/servo.yaml).
 struct LoopConfig {
-  int64_t control_period_us = 5'000;
-  double target_tolerance_px = 2.0;
+  // No in-code defaults: section servo_app of config/servo.yaml is the one truth (fromConfig).
+  int64_t control_period_us;
+  double target_tolerance_px;
   // Force feedback for the master's MR brake.
-  double feedback_min_level = 0.05;
-  double feedback_max_level = 0.8;
-  double feedback_force_at_max_n = 2.0;
-  int status_every_periods = 10;  ///< servo_status this often (and on every transition)
+  double feedback_min_level;
+  double feedback_max_level;
+  double feedback_force_at_max_n;
+  int status_every_periods;  ///< servo_status this often (and on every transition)
 
   static LoopConfig fromConfig(const core::ConfigNode& section);
 };
@@ -140,9 +141,5 @@ class ControlLoop {
   std::vector<Sample> samples_;
   std::vector<Event> events_;
 };
-
-/// The state/reason codes of servo_status_t for the supervisor's enums.
-int8_t toLcmState(supervisor::State s);
-int8_t toLcmReason(supervisor::Reason r);
 
 }  // namespace endoservo::control

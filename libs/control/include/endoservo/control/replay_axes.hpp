@@ -4,31 +4,14 @@
 // unless enabled on a healthy bus). With it, --replay runs the loop on a recorded session and
 // publishes the commands it would have sent, to compare with those that were sent.
 #include "endoservo/axes/slave_axes.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/lcm_types.hpp"
 
 namespace endoservo::control {
 
 class ReplayAxes : public axes::SlaveAxes {
  public:
-  void setRecorded(const endoservo_lcm::axis_state_t& m) {
-    auto axis = [](axes::AxisState& a, double pos, double vel, double cmd, bool lim, int8_t st, int32_t code,
-                   const std::string& text) {
-      a.position = pos;
-      a.velocity = vel;
-      a.commanded_velocity = cmd;
-      a.limited = lim;
-      a.status = static_cast<axes::AxisStatus>(st);
-      a.fault_code = static_cast<uint16_t>(code);
-      a.fault_text = text;
-    };
-    axis(state_.push_pull, m.push_pull_position_mm, m.push_pull_velocity_mm_s, m.push_pull_commanded_velocity_mm_s,
-         m.push_pull_limited, m.push_pull_status, m.push_pull_fault_code, m.push_pull_fault_text);
-    axis(state_.rotation, m.rotation_position_deg, m.rotation_velocity_deg_s, m.rotation_commanded_velocity_deg_s,
-         m.rotation_limited, m.rotation_status, m.rotation_fault_code, m.rotation_fault_text);
-    state_.clamp_closed = m.clamp_closed;
-    state_.bus_ok = m.bus_ok;
-    state_.bus_error = m.bus_error;
-  }
+  void setRecorded(const endoservo_lcm::axis_state_t& m) { state_ = lcm_convert::slaveStateFromLcm(m); }
   void enable() override {}
   void stop() override {}
   void quickStop() override {}

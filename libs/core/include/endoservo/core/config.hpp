@@ -15,10 +15,12 @@
 #include <string>
 #include <vector>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::core {
 
 /// Root of this library's errors. what() names the file, the key path and the line.
-class ConfigError : public std::runtime_error {
+class ConfigError : public core::Error {
  public:
   ConfigError(std::string file, std::string key, int line, const std::string& message);
   const std::string& file() const { return file_; }
@@ -107,6 +109,13 @@ class ConfigDocument {
   YAML::Node root_;
   std::string file_;
 };
+
+/// The one --set mechanism of every app: each "section.key=value" goes to the first of `docs`
+/// whose top level has `section` (apps load one document per config file). Throws ConfigError
+/// naming the assignment and the files searched when none has it, and whatever
+/// ConfigDocument::applyOverride throws (unknown key, bad value).
+void applyOverrides(const std::vector<ConfigDocument*>& docs,
+                    const std::vector<std::string>& assignments);
 
 /// The folder of the project's default config files (the source tree's config/ at build time,
 /// overridable with the ENDOSERVO_CONFIG_DIR environment variable).

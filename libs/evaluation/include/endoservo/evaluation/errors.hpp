@@ -4,11 +4,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::evaluation {
 
 /// Root of this library's errors. what() reads "<file>:<line>: <message>" (or "<file>: ..."
 /// when no line applies).
-class EvaluationError : public std::runtime_error {
+class EvaluationError : public core::Error {
  public:
   EvaluationError(std::string file, int line, const std::string& message);
   const std::string& file() const { return file_; }

@@ -4,12 +4,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::messaging {
 
 /// Root of the messaging library's errors.
-class MessagingError : public std::runtime_error {
+class MessagingError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 /// LCM could not be set up (bad URL, no multicast route, socket error) or its handle() failed.

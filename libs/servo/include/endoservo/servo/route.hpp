@@ -7,12 +7,14 @@
 
 #include <Eigen/Core>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::servo {
 
 /// Root of this library's errors.
-class ServoError : public std::runtime_error {
+class ServoError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 using PointPx = Eigen::Vector2d;

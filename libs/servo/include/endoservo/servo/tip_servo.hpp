@@ -30,56 +30,57 @@ class vpGenericFeature;
 namespace endoservo::servo {
 
 struct ServoParams {
+  // No in-code defaults: section servo of config/servo.yaml is the one truth (fromConfig).
   // control law
-  double gain_at_zero = 1.5;        ///< 1/s, lambda for small errors (final approach)
-  double gain_at_infinity = 0.6;    ///< 1/s, lambda for large errors
-  double gain_slope_at_zero = 0.5;  ///< d lambda / d|e| at 0, 1/(s px)
-  double damping_push_px_mm = 0.5;      ///< damping row for push (px/mm)
-  double damping_rotation_px_deg = 0.02;  ///< damping row for rotation (px/deg)
+  double gain_at_zero;        ///< 1/s, lambda for small errors (final approach)
+  double gain_at_infinity;    ///< 1/s, lambda for large errors
+  double gain_slope_at_zero;  ///< d lambda / d|e| at 0, 1/(s px)
+  double damping_push_px_mm;      ///< damping row for push (px/mm)
+  double damping_rotation_px_deg;  ///< damping row for rotation (px/deg)
   // limits
-  double max_push_mm_s = 4.0;
-  double max_rotation_deg_s = 90.0;
-  double max_push_accel_mm_s2 = 20.0;
-  double max_rotation_accel_deg_s2 = 600.0;
+  double max_push_mm_s;
+  double max_rotation_deg_s;
+  double max_push_accel_mm_s2;
+  double max_rotation_accel_deg_s2;
   // route
-  double lookahead_px = 25.0;
-  double arrival_dwell_us = 300'000;
+  double lookahead_px;
+  double arrival_dwell_us;
   // probing
-  double probe_push_mm_s = 1.0;
-  double probe_rotation_deg_s = 45.0;
-  int64_t probe_duration_us = 400'000;
-  double probe_min_motion_px = 0.5;  ///< less tip motion than this: the probe is repeated
-  int probe_max_attempts = 3;
+  double probe_push_mm_s;
+  double probe_rotation_deg_s;
+  int64_t probe_duration_us;
+  double probe_min_motion_px;  ///< less tip motion than this: the probe is repeated
+  int probe_max_attempts;
   // Broyden
-  double broyden_rate = 0.3;            ///< 0..1, fraction of the rank-one correction applied
-  double broyden_min_push_mm = 0.05;    ///< smaller axis motion is noise: no update
-  double broyden_min_rotation_deg = 3.0;
-  double broyden_max_rotation_column_px_deg = 2.0;  ///< a sane bound on |J rotation column|
-  double broyden_max_push_column_px_mm = 50.0;
+  double broyden_rate;            ///< 0..1, fraction of the rank-one correction applied
+  double broyden_min_push_mm;    ///< smaller axis motion is noise: no update
+  double broyden_min_rotation_deg;
+  double broyden_max_rotation_column_px_deg;  ///< a sane bound on |J rotation column|
+  double broyden_max_push_column_px_mm;
   // bifurcation
-  double branch_lateral_px = 4.0;      ///< wanted sideways offset towards the chosen branch
-  double branch_approach_px = 60.0;    ///< start biasing this far before the bifurcation
-  double branch_pass_px = 30.0;        ///< keep biasing this far after it
-  double branch_gate_px = 12.0;        ///< no advance within this distance until on the right side
-  double branch_gate_offset_px = 1.5;  ///< smallest offset range that shows the J tip's side
+  double branch_lateral_px;      ///< wanted sideways offset towards the chosen branch
+  double branch_approach_px;    ///< start biasing this far before the bifurcation
+  double branch_pass_px;        ///< keep biasing this far after it
+  double branch_gate_px;        ///< no advance within this distance until on the right side
+  double branch_gate_offset_px;  ///< smallest offset range that shows the J tip's side
   /// The J tip counts as "on the chosen side" when its offset, relative to the middle of the
   /// range seen while turning, is at least this fraction of the half range towards that side
   /// (0.6 = within ~50 deg of pointing squarely at it). The range is trusted once the tip was
   /// turned by at least branch_sweep_deg near the bifurcation.
-  double branch_side_fraction = 0.6;
-  double branch_sweep_deg = 200.0;
-  double off_route_px = 25.0;          ///< farther from the route: pull back to it
+  double branch_side_fraction;
+  double branch_sweep_deg;
+  double off_route_px;          ///< farther from the route: pull back to it
   /// Rotation speed while turning the J tip towards the chosen branch. The tip's sideways
   /// offset goes with cos(rotation), so its gradient vanishes where the tip points squarely to
   /// one side: a gradient step cannot leave that side, a constant-speed turn can.
-  double branch_search_deg_s = 45.0;
+  double branch_search_deg_s;
   // final approach
   /// Within this distance of the target (along the route, past every bifurcation) the J tip's
   /// sideways offset is nulled by turning it: the target lies on the centreline, the bent tip
   /// sits beside it unless it points out of the image plane.
-  double final_approach_px = 60.0;
-  double final_lateral_tolerance_px = 1.0;  ///< sideways offset small enough: stop turning
-  double final_search_deg_s = 30.0;         ///< turning speed while nulling it
+  double final_approach_px;
+  double final_lateral_tolerance_px;  ///< sideways offset small enough: stop turning
+  double final_search_deg_s;         ///< turning speed while nulling it
 
   void validate() const;
   /// Reads the `servo` section of config/servo.yaml (every key required, unknown rejected).

@@ -5,11 +5,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::sim {
 
-class SimError : public std::runtime_error {
+class SimError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 }  // namespace endoservo::sim

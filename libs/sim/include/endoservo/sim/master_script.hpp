@@ -5,6 +5,8 @@
 //
 //   segments:
 //     - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+//
+// mode: no_change (default), arm, disarm, teleop, auto, hold or reset.
 //     - {duration_s: 20.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
 //
 // After the last segment the script says: dead-man released, zero velocity.
@@ -13,19 +15,19 @@
 #include <vector>
 
 #include "endoservo/core/config.hpp"
+#include "endoservo/supervisor/supervisor.hpp"
 
 namespace endoservo::sim {
 
-/// Mode requests, numbered as master_command_t's MODE_* constants.
-enum class ModeRequest : int8_t { kNoChange = 0, kTeleop = 1, kAuto = 2, kHold = 3, kReset = 4 };
-const char* toString(ModeRequest m);
+/// The operator's mode requests are the supervisor's (one enum; lcm_convert maps it to the wire).
+using ModeRequest = supervisor::ModeRequest;
 
 struct ScriptedCommand {
   double push_pull_mm_s = 0.0;
   double rotation_deg_s = 0.0;
   bool deadman_pressed = false;
   bool estop_pressed = false;
-  ModeRequest mode = ModeRequest::kNoChange;
+  ModeRequest mode = ModeRequest::kNone;
   int segment = -1;  ///< index of the segment in force, -1 after the end
 };
 

@@ -21,8 +21,8 @@ struct SimulatorParams {
   WireParams wire;
   ForceParams force;
   RenderParams render;
-  int width_px = 640;
-  int height_px = 480;
+  int width_px = 1024;  // as config/sim.yaml (tests/config checks it)
+  int height_px = 1024;
   uint64_t seed = 1;
 
   /// From a config document with sections `wire`, `force`, `render` and, in `sim`, the keys

@@ -22,13 +22,14 @@
 #include <string>
 
 #include "endoservo/core/config.hpp"
+#include "endoservo/core/error.hpp"
 
 namespace endoservo::supervisor {
 
 /// Root of this library's errors (bad limits).
-class SupervisorError : public std::runtime_error {
+class SupervisorError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 enum class State : uint8_t {
@@ -101,24 +102,26 @@ const char* toString(AxesAction a);
 
 /// Limits; each is documented (value and why) in config/supervisor.yaml.
 struct Limits {
-  int64_t master_timeout_us = 100'000;
-  int64_t frame_timeout_us = 150'000;
-  int64_t track_timeout_us = 150'000;
-  int64_t force_timeout_us = 100'000;
-  double force_warning_n = 1.0;
-  double force_hard_limit_n = 1.5;
-  double force_min_speed_scale = 0.2;
-  bool retract_enabled = true;
-  double retract_speed_mm_s = 2.0;
-  int64_t retract_duration_us = 300'000;
-  double max_push_mm_s = 10.0;
-  double max_rotation_deg_s = 120.0;
-  double travel_push_min_mm = 0.0;
-  double travel_push_max_mm = 250.0;
-  double travel_rotation_min_deg = -1080.0;
-  double travel_rotation_max_deg = 1080.0;
-  double teleop_push_scale = 0.5;
-  double teleop_rotation_scale = 1.0;
+  // No in-code defaults: config/supervisor.yaml is the one truth (fromConfig), so nothing can
+  // run on values nobody ships. Limits{} is all zeros and fails validate().
+  int64_t master_timeout_us;
+  int64_t frame_timeout_us;
+  int64_t track_timeout_us;
+  int64_t force_timeout_us;
+  double force_warning_n;
+  double force_hard_limit_n;
+  double force_min_speed_scale;
+  bool retract_enabled;
+  double retract_speed_mm_s;
+  int64_t retract_duration_us;
+  double max_push_mm_s;
+  double max_rotation_deg_s;
+  double travel_push_min_mm;
+  double travel_push_max_mm;
+  double travel_rotation_min_deg;
+  double travel_rotation_max_deg;
+  double teleop_push_scale;
+  double teleop_rotation_scale;
 
   /// Throws SupervisorError naming the first inconsistent value.
   void validate() const;

@@ -7,12 +7,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "endoservo/core/error.hpp"
+
 namespace endoservo::tracking {
 
 /// Root of the tracking library's errors.
-class TrackingError : public std::runtime_error {
+class TrackingError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 /// A box or image that cannot be tracked (zero size, outside the image, NaN).
 class InvalidInput : public TrackingError {
