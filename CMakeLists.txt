@@ -29,6 +29,23 @@ endif()
 
 option(ENDOSERVO_BUILD_TESTS "Build the tests and benchmarks" ON)
 
+# Hardening builds (README "Hardening: fuzzing, sanitizers"), each in a folder of its own:
+#   ENDOSERVO_SANITIZE=address,undefined (or thread): everything built with those sanitizers,
+#     for `SANITIZE=... scripts/run-tests.sh` (build-asan / build-tsan).
+#   ENDOSERVO_FUZZ=ON (clang): libraries instrumented for libFuzzer, tests/fuzz builds the
+#     fuzz_* targets (scripts/fuzz.sh, build-fuzz).
+set(ENDOSERVO_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
+option(ENDOSERVO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
+if(ENDOSERVO_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+elseif(ENDOSERVO_SANITIZE)
+  # -fno-sanitize-recover: a UBSan finding fails the test instead of scrolling by.
+  add_compile_options(-fsanitize=${ENDOSERVO_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${ENDOSERVO_SANITIZE})
+endif()
+
 # Warnings on for our own targets only (third-party headers are included as SYSTEM).
 add_library(endoservo_warnings INTERFACE)
 target_compile_options(endoservo_warnings INTERFACE -Wall -Wextra -Wpedantic)

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   can-utils iproute2 qemu-system-x86 busybox-static xz-utils
   xvfb
+  clang libclang-rt-14-dev libomp-dev  # scripts/fuzz.sh: libFuzzer with ASan/UBSan (ViSP adds -fopenmp)
 )
 missing=()
 for p in "${packages[@]}"; do

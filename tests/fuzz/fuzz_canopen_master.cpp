@@ -1,0 +1,80 @@
+// The master's side of CANopen: every decoder the master runs on what drives send (SDO
+// responses, TPDO1/TPDO2, EMCY, heartbeats and boot-ups, NMT, COB-ID classes), then the same
+// frames, error frames among them, through a canopen::Master on an in-process bus (its poll
+// reads and handles them). Wrong frames throw canopen::Error from the decoders and never crash
+// or wedge the master.
+#include "endoservo/can/error.hpp"
+#include "endoservo/can/in_process_bus.hpp"
+#include "endoservo/canopen/cob_id.hpp"
+#include "endoservo/canopen/emcy.hpp"
+#include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/master.hpp"
+#include "endoservo/canopen/nmt.hpp"
+#include "endoservo/canopen/pdo.hpp"
+#include "endoservo/canopen/sdo.hpp"
+#include "endoservo/core/log.hpp"
+#include "fuzz_input.hpp"
+
+namespace {
+namespace can = endoservo::can;
+namespace co = endoservo::canopen;
+
+template <typename F>
+void decode(F f) {
+  try {
+    f();
+  } catch (const co::Error&) {
+  }
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static const bool quiet = [] {
+    spdlog::set_level(spdlog::level::off);  // the master logs every fault it sees
+    return true;
+  }();
+  (void)quiet;
+  endoservo::fuzz::Input in(data, size);
+  std::vector<can::Frame> frames;
+  while (!in.empty() && frames.size() < 64) {
+    can::Frame f = in.takeFrame();
+    // A few error frames (bus-off, controller, protocol classes) among them.
+    if ((f.id & 0x700) == 0x700 && f.dlc == 8 && f.data[7] == 0xEE) {
+      f.error = true;
+      f.id = f.data[0] & 0x7F;
+    }
+    frames.push_back(f);
+  }
+  for (const can::Frame& f : frames) {
+    (void)co::classifyCobId(f.id, f.extended);
+    decode([&] { (void)co::decodeSdoResponse(f); });
+    decode([&] { (void)co::decodeTpdo1(f); });
+    decode([&] { (void)co::decodeTpdo2(f); });
+    decode([&] { (void)co::emcyCodeName(co::decodeEmcy(f).error_code); });
+    decode([&] { (void)co::decodeHeartbeat(f); });
+    decode([&] { (void)co::decodeNmt(f); });
+    if (f.dlc >= 8) (void)co::sdoAbortName(uint32_t{f.data[4]} | uint32_t{f.data[5]} << 8 |
+                                           uint32_t{f.data[6]} << 16 | uint32_t{f.data[7]} << 24);
+  }
+  can::InProcessBus bus("fuzz");
+  auto drives = bus.connect("drives");
+  auto terminal = bus.connect("master");
+  co::Master master(*terminal, co::MasterParams{}, {1, 2});
+  for (const can::Frame& f : frames) {
+    try {
+      if (f.error) bus.inject(f);
+      else drives->send(f, std::chrono::microseconds(0));
+    } catch (const can::Error&) {
+      break;  // queue full: enough for this input
+    }
+  }
+  try {
+    master.poll();
+    master.setGoal(1, co::cia402::Goal::kOperationEnabled);
+    (void)master.setTargetVelocity(1, 1000);
+    master.poll();
+  } catch (const endoservo::core::Error&) {
+    // a send into a full queue, a latched bus fault: named errors
+  }
+  return 0;
+}
