@@ -59,7 +59,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   can::InProcessBus bus("fuzz");
   auto drives = bus.connect("drives");
   auto terminal = bus.connect("master");
-  co::Master master(*terminal, co::MasterParams{}, {1, 2});
+  // The shortest waits the master accepts: nothing answers its SDOs here, and a fuzzer that
+  // waits 200 ms per input learns nothing.
+  co::MasterParams params;
+  params.sdo_timeout_ms = 1;
+  params.boot_timeout_ms = 1;
+  params.send_timeout_ms = 0;
+  co::Master master(*terminal, params, {1, 2});
   for (const can::Frame& f : frames) {
     try {
       if (f.error) bus.inject(f);
