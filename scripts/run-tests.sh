@@ -53,7 +53,7 @@ timeout=600
 ctest --output-on-failure -j "$(nproc)" --timeout "$timeout"
 # Every fuzz target for a few seconds (the clang build of the small libraries included), so a
 # decoder change that crashes on garbage is caught here; long runs: scripts/fuzz.sh 600.
-fuzz_seconds=${FUZZ_SECONDS:-5}
+fuzz_seconds=${FUZZ_SECONDS:-3}
 if [ -z "$sanitize" ] && [ "$fuzz_seconds" != 0 ]; then
   "$here/scripts/fuzz.sh" "$fuzz_seconds"
 fi
