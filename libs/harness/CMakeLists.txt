@@ -14,6 +14,6 @@ add_library(endoservo_harness
 add_library(endoservo::harness ALIAS endoservo_harness)
 target_include_directories(endoservo_harness PUBLIC include)
 target_link_libraries(endoservo_harness
-  PUBLIC endoservo::control endoservo::sim endoservo::vdrive endoservo::axes endoservo::can
+  PUBLIC endoservo::control endoservo::sim endoservo::vdrive endoservo::axes endoservo::can endoservo::lcm_convert
          endoservo::messaging endoservo::lcm_types endoservo::opencv endoservo::core
   PRIVATE endoservo::warnings)

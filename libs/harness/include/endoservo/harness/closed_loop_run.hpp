@@ -10,6 +10,7 @@
 // period advances it, the same CANopen stack on drives stepped by the clock's ticks: a 60 s
 // run takes a few seconds of CPU and is exactly repeatable). The world's physics, master,
 // force and frames run on the one WorldScheduler.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -108,7 +109,7 @@ class ClosedLoopRun {
 
   /// Runs to the end (arrival + settle, the script's end, or duration), one control period
   /// after the other on the clock; `stop_flag` ends it early.
-  RunResult run(const volatile bool* stop_flag = nullptr);
+  RunResult run(const std::atomic<bool>* stop_flag = nullptr);
 
   /// Where the operator's tracker init goes besides the loop (the LCM log).
   void setInitLogger(std::function<void(const endoservo_lcm::tracker_init_t&)> f) { init_logger_ = std::move(f); }
