@@ -13,6 +13,6 @@ add_library(endoservo_sim
 add_library(endoservo::sim ALIAS endoservo_sim)
 target_include_directories(endoservo_sim PUBLIC include)
 target_link_libraries(endoservo_sim
-  PUBLIC endoservo::core endoservo::opencv Eigen3::Eigen
+  PUBLIC endoservo::core endoservo::opencv Eigen3::Eigen endoservo::supervisor
   PRIVATE endoservo::warnings)
 
