@@ -9,7 +9,9 @@ add_library(endoservo_canopen
   src/pdo.cpp
   src/emcy.cpp
   src/cia402.cpp
-  src/master.cpp)
+  src/master.cpp
+  src/io_profiles.cpp
+  src/sdo_client.cpp)
 add_library(endoservo::canopen ALIAS endoservo_canopen)
 target_include_directories(endoservo_canopen PUBLIC include)
 target_link_libraries(endoservo_canopen

@@ -8,7 +8,8 @@ add_library(endoservo_vdrive
   src/object_dictionary.cpp
   src/virtual_drive.cpp
   src/drive_runner.cpp
-  src/fault_schedule.cpp)
+  src/fault_schedule.cpp
+  src/virtual_node.cpp)
 add_library(endoservo::vdrive ALIAS endoservo_vdrive)
 target_include_directories(endoservo_vdrive PUBLIC include)
 target_link_libraries(endoservo_vdrive

@@ -242,6 +242,7 @@ void ControlLoop::step(int64_t now_utime) {
       case M::MODE_AUTO: in.mode_request = supervisor::ModeRequest::kAuto; break;
       case M::MODE_HOLD: in.mode_request = supervisor::ModeRequest::kHold; break;
       case M::MODE_RESET: in.mode_request = supervisor::ModeRequest::kReset; break;
+      case M::MODE_ARM: in.mode_request = supervisor::ModeRequest::kArm; break;
       default: in.mode_request = supervisor::ModeRequest::kNone; break;
     }
   }

@@ -174,7 +174,14 @@ std::string problemWith(const endoservo_lcm::master_command_t& m) {
   return Checker("master_command_t")
       .finite({{"push_pull_velocity_mm_s", m.push_pull_velocity_mm_s},
                {"rotation_velocity_deg_s", m.rotation_velocity_deg_s}})
-      .enumValue("mode_request", m.mode_request, T::MODE_NO_CHANGE, T::MODE_RESET)
+      .enumValue("mode_request", m.mode_request, T::MODE_NO_CHANGE, T::MODE_ARM)
+      .enumValue("status", m.status, T::STATUS_OK, T::STATUS_CALIBRATING)
+      // A console that is not OK must not command motion: whoever sent it broke the rule.
+      .require(m.status == T::STATUS_OK ||
+                   (!m.deadman_pressed && m.push_pull_velocity_mm_s == 0.0 &&
+                    m.rotation_velocity_deg_s == 0.0),
+               "status " + std::to_string(m.status) +
+                   " (not OK) with the dead-man pressed or a velocity commanded")
       .result();
 }
 

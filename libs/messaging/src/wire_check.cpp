@@ -12,8 +12,8 @@ namespace {
 using F = WireField;
 constexpr F kFrame[] = {F::kInt64, F::kInt64, F::kString, F::kInt32, F::kInt32, F::kInt32,
                         F::kInt8,  F::kInt8,  F::kCount,  F::kByteArray};
-constexpr F kMasterCommand[] = {F::kInt64,  F::kInt64, F::kDouble, F::kDouble,
-                                F::kInt8,   F::kInt8,  F::kInt8};
+constexpr F kMasterCommand[] = {F::kInt64, F::kInt64, F::kDouble, F::kDouble, F::kInt8,
+                                F::kInt8,  F::kInt8,  F::kInt8,   F::kString};
 constexpr F kForceReading[] = {F::kInt64, F::kInt64, F::kDouble, F::kInt8};
 constexpr F kTipTrack[] = {F::kInt64,  F::kInt64,  F::kInt64,  F::kDouble, F::kDouble,
                            F::kDouble, F::kDouble, F::kDouble, F::kDouble, F::kDouble,

@@ -1,0 +1,150 @@
+// endoservo-loadcell: reads the slave's load cell through its CANopen amplifier and publishes
+// force_reading_t, one per sample (>= 500 Hz), with status ok / overrange / fault; a silent
+// amplifier is published as STATUS_DISCONNECTED at the sample rate, never as a zero force.
+//
+//   endoservo-loadcell [--config config/loadcell.yaml] [--set loadcell.key=value] [--bus vcan0]
+//   kill -USR1 <pid>     # tare now (nothing must touch the wire)
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <iostream>
+#include <numeric>
+
+#include "endoservo/can/socketcan_bus.hpp"
+#include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/sdo_client.hpp"
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/log.hpp"
+#include "endoservo/loadcell/loadcell.hpp"
+#include "endoservo/messaging/bus.hpp"
+#include "endoservo/messaging/config.hpp"
+
+using namespace endoservo;
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+volatile std::sig_atomic_t g_tare = 0;
+void onSignal(int) { g_stop = 1; }
+void onTare(int) { g_tare = 1; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"endoservo-loadcell: CANopen load-cell amplifier -> force_reading_t"};
+  std::string config_path = core::defaultConfigPath("loadcell.yaml");
+  std::string msg_path = core::defaultConfigPath("messaging.yaml");
+  std::vector<std::string> overrides;
+  std::string bus_name, level = "info";
+  app.add_option("--config", config_path, "load cell config (config/loadcell.yaml)");
+  app.add_option("--messaging-config", msg_path, "LCM URL and channels (config/messaging.yaml)");
+  app.add_option("--set", overrides, "override a config value: section.key=value");
+  app.add_option("--bus", bus_name, "SocketCAN interface (default: loadcell.bus)");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    core::setupLogging("endoservo-loadcell", level);
+    auto doc = core::ConfigDocument::load(config_path);
+    auto msg_doc = core::ConfigDocument::load(msg_path);
+    for (const auto& o : overrides) (doc.root().has(o.substr(0, o.find('.'))) ? doc : msg_doc).applyOverride(o);
+    loadcell::LoadCellConfig cfg = loadcell::LoadCellConfig::fromConfig(doc.section("loadcell"));
+    if (!bus_name.empty()) cfg.bus_interface = bus_name;
+    const auto msg = messaging::MessagingConfig::fromConfig(msg_doc.section("messaging"));
+    messaging::Bus lcm(msg.lcm_url);
+    can::SocketCanOptions options;
+    options.interface_name = cfg.bus_interface;
+    can::SocketCanBus can_bus(options);
+    canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
+
+    int64_t sequence = 0;
+    auto publish = [&](const loadcell::Sample& s) {
+      endoservo_lcm::force_reading_t r{};
+      r.utime = core::wallUtime();
+      r.sequence = sequence++;
+      r.proximal_force_n = s.force_n;
+      r.status = s.status;
+      lcm.publish(msg.channels.force_reading, r);
+    };
+    loadcell::SilenceWatch silence(cfg.silence_timeout_us);
+    double zero_counts = 0.0;  // cia401: the terminal's zero
+    std::vector<int16_t> tare_samples;
+    bool taring_cia401 = false;
+    int8_t last_status = -1;
+    auto onFrame = [&](const can::Frame& f) {
+      if (f.error || f.extended) return;
+      const int64_t now = core::monotonicUtime();
+      loadcell::Sample s;
+      try {
+        if (cfg.source == loadcell::Source::kCia404 && f.id == canopen::cob::tpdo1(cfg.node)) {
+          s = loadcell::fromProcessValue(canopen::cia404::decodeProcessValue(f), cfg);
+        } else if (cfg.source == loadcell::Source::kCia401 && f.id == canopen::cob::tpdo2(cfg.node)) {
+          const auto in = canopen::cia401::decodeAnalogueInputs(f);
+          if (in.size() < static_cast<size_t>(cfg.channel)) return;
+          const int16_t raw = in[static_cast<size_t>(cfg.channel - 1)];
+          if (taring_cia401) tare_samples.push_back(raw);
+          s = loadcell::fromAnalogueInput(raw, zero_counts, cfg);
+        } else {
+          return;
+        }
+      } catch (const canopen::FrameError& e) {
+        static core::RateLimitedCounter reports;
+        if (uint64_t n = reports.countAndCheck(now)) spdlog::error("bad load-cell frame ({}x): {}", n, e.what());
+        s.status = endoservo_lcm::force_reading_t::STATUS_FAULT;
+      }
+      silence.onSample(s, now);
+      publish(s);
+      if (s.status != last_status) spdlog::info("load cell status {} ({:.3f} N)", static_cast<int>(s.status), s.force_n);
+      last_status = s.status;
+    };
+    sdo.setOtherFrameHandler(onFrame);
+    auto tare = [&] {
+      if (auto w = loadcell::tareWrite(cfg)) {
+        sdo.download(cfg.node, w->index, w->subindex, w->value, w->size);
+        spdlog::info("tare: amplifier autozero done");
+      } else {
+        taring_cia401 = true;
+        tare_samples.clear();
+        const int64_t until = core::monotonicUtime() + 200'000;  // 200 ms of samples
+        while (core::monotonicUtime() < until)
+          if (auto f = can_bus.receive(std::chrono::milliseconds(5))) onFrame(*f);
+        taring_cia401 = false;
+        if (tare_samples.empty()) throw std::runtime_error("tare: no analogue input sample within 200 ms");
+        zero_counts = std::accumulate(tare_samples.begin(), tare_samples.end(), 0.0) / tare_samples.size();
+        spdlog::info("tare: zero at {:.1f} counts ({} samples)", zero_counts, tare_samples.size());
+      }
+    };
+    for (const auto& w : loadcell::setupWrites(cfg)) sdo.download(cfg.node, w.index, w.subindex, w.value, w.size);
+    sdo.nmt(canopen::NmtCommand::kStart, cfg.node);
+    if (cfg.tare_at_start) tare();
+    spdlog::info("load cell on {} node {} ({}), silence limit {} ms", cfg.bus_interface, cfg.node,
+                 cfg.source == loadcell::Source::kCia404 ? "CiA 404" : "CiA 401 analogue input",
+                 cfg.silence_timeout_us / 1000);
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    std::signal(SIGUSR1, onTare);
+    const int64_t period = int64_t{cfg.tpdo_period_ms} * 1000;
+    int64_t next_silent_publish = core::monotonicUtime() + cfg.silence_timeout_us;
+    while (!g_stop) {
+      if (g_tare) {
+        g_tare = 0;
+        try {
+          tare();
+        } catch (const std::exception& e) {
+          spdlog::error("tare failed: {}", e.what());
+        }
+      }
+      std::optional<can::Frame> f = can_bus.receive(std::chrono::microseconds(period));
+      if (f) onFrame(*f);
+      const int64_t now = core::monotonicUtime();
+      if (auto s = silence.silentAt(now); s && now >= next_silent_publish) {
+        publish(*s);
+        if (s->status != last_status) spdlog::warn("load cell silent for more than {} ms", cfg.silence_timeout_us / 1000);
+        last_status = s->status;
+        next_silent_publish = now + period;
+      }
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    std::cerr << "endoservo-loadcell: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,60 @@
+#include "endoservo/canopen/sdo_client.hpp"
+
+#include <cstdio>
+
+#include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/sdo.hpp"
+#include "endoservo/core/clock.hpp"
+
+namespace endoservo::canopen {
+
+void SdoClient::nmt(NmtCommand command, NodeId node) {
+  try {
+    bus_.send(encodeNmt(command, node), timeout_);
+  } catch (const can::Error& e) {
+    throw BusError(node, std::string("NMT ") + toString(command) + ": " + e.what());
+  }
+}
+
+can::Frame SdoClient::transfer(NodeId node, const can::Frame& request, uint16_t index, uint8_t subindex) {
+  try {
+    bus_.send(request, timeout_);
+  } catch (const can::Error& e) {
+    throw BusError(node, "SDO request " + can::toString(request) + ": " + e.what());
+  }
+  const int64_t deadline = core::monotonicUtime() + std::chrono::duration_cast<std::chrono::microseconds>(timeout_).count();
+  for (;;) {
+    const int64_t left = deadline - core::monotonicUtime();
+    if (left <= 0) break;
+    std::optional<can::Frame> f = bus_.receive(std::chrono::microseconds(left));
+    if (!f) continue;
+    if (!f->error && !f->extended && f->id == cob::sdoResponse(node)) {
+      const SdoResponse r = decodeSdoResponse(*f);
+      if (r.index != index || r.subindex != subindex) continue;  // a late answer to another request
+      if (r.kind == SdoResponse::Kind::kAbort) throw SdoAbortError(node, index, subindex, r.abort_code);
+      return *f;
+    }
+    if (other_) other_(*f);
+  }
+  char what[96];
+  std::snprintf(what, sizeof what, "no SDO answer for 0x%04X sub %u within %lld ms", index, subindex,
+                static_cast<long long>(timeout_.count()));
+  throw TimeoutError(node, what);
+}
+
+void SdoClient::download(NodeId node, uint16_t index, uint8_t subindex, uint32_t value, uint8_t size) {
+  const can::Frame f = transfer(node, encodeSdoDownloadRequest(node, index, subindex, value, size), index, subindex);
+  const SdoResponse r = decodeSdoResponse(f);
+  if (r.kind != SdoResponse::Kind::kDownloadAck)
+    throw FrameError(node, "SDO download 0x" + std::to_string(index) + ": answer is not a download ack: " + can::toString(f));
+}
+
+uint32_t SdoClient::upload(NodeId node, uint16_t index, uint8_t subindex) {
+  const can::Frame f = transfer(node, encodeSdoUploadRequest(node, index, subindex), index, subindex);
+  const SdoResponse r = decodeSdoResponse(f);
+  if (r.kind != SdoResponse::Kind::kUploadExpedited)
+    throw FrameError(node, "SDO upload: answer is not an expedited upload: " + can::toString(f));
+  return r.value;
+}
+
+}  // namespace endoservo::canopen
