@@ -2,9 +2,10 @@
 // I/O module that drives the master's MR brake and the CiA 404 load-cell amplifier.
 //
 //   endoservo-vinstruments --bus vcan0 --io-module 4 --loadcell 3 --load 0.2@0 --load 2.0@5
-//   endoservo-vinstruments --bus vcan0 --loadcell 3 --on-sigusr1 silent --on-sigusr2 load=2.0
+//   endoservo-vinstruments --bus vcan0 --loadcell 3 --step load=1.2 --step silent --step clear-silent
 //
-// ACTION (timetable --at ACTION@SECONDS, or at a signal): load=NEWTONS, silent, overrange,
+// ACTION (timetable --at ACTION@SECONDS; or --step: each SIGUSR1 applies the next step, so a
+// test picks every moment): load=NEWTONS, silent, overrange,
 // fault, clear-silent, clear-overrange, clear-fault. SIGINT/SIGTERM end the run; --status-file
 // is rewritten every 100 ms and at exit (key=value, one line).
 #include <CLI/CLI.hpp>
@@ -56,7 +57,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Virtual CANopen instruments: CiA 401 I/O module, CiA 404 load-cell amplifier"};
   std::string bus_name, status_file, level = "info";
   int io_node = 0, loadcell_node = 0, tick_us = 1000;
-  std::vector<std::string> timed, on_usr1, on_usr2;
+  std::vector<std::string> timed, steps;
   double counts_per_n = 1000, range_n = 5, initial_load = 0;
   app.add_option("--bus", bus_name, "SocketCAN interface (vcan0)")->required();
   app.add_option("--io-module", io_node, "node id of a CiA 401 I/O module")->check(CLI::Range(1, 127));
@@ -65,8 +66,7 @@ int main(int argc, char** argv) {
   app.add_option("--counts-per-n", counts_per_n, "process value resolution (1000 = mN)");
   app.add_option("--range-n", range_n, "the cell's measuring range, N");
   app.add_option("--at", timed, "ACTION@SECONDS, repeatable");
-  app.add_option("--on-sigusr1", on_usr1, "ACTION at each SIGUSR1, repeatable");
-  app.add_option("--on-sigusr2", on_usr2, "ACTION at each SIGUSR2, repeatable");
+  app.add_option("--step", steps, "ACTION applied at the next SIGUSR1, in order; repeatable");
   app.add_option("--tick-us", tick_us, "period of the nodes' time-driven work")->check(CLI::Range(100, 100000));
   app.add_option("--status-file", status_file, "key=value status, rewritten every 100 ms");
   app.add_option("--log-level", level, "trace, debug, info, warn, error");
@@ -75,16 +75,16 @@ int main(int argc, char** argv) {
     core::setupLogging("endoservo-vinstruments", level);
     if (!io_node && !loadcell_node) throw vdrive::VdriveError("give --io-module and/or --loadcell");
     if (io_node && io_node == loadcell_node) throw vdrive::VdriveError("--io-module and --loadcell need two node ids");
-    std::vector<Action> schedule, usr1, usr2;
+    std::vector<Action> schedule, step_actions;
     for (const auto& t : timed) schedule.push_back(parseAction(t, true));
-    for (const auto& t : on_usr1) usr1.push_back(parseAction(t, false));
-    for (const auto& t : on_usr2) usr2.push_back(parseAction(t, false));
-    if (!loadcell_node && (!schedule.empty() || !usr1.empty() || !usr2.empty()))
+    for (const auto& t : steps) step_actions.push_back(parseAction(t, false));
+    size_t next_step = 0;
+    if (!loadcell_node && (!schedule.empty() || !step_actions.empty()))
       throw vdrive::VdriveError("actions need --loadcell");
 
     sigset_t signals;
     sigemptyset(&signals);
-    for (int s : {SIGINT, SIGTERM, SIGUSR1, SIGUSR2}) sigaddset(&signals, s);
+    for (int s : {SIGINT, SIGTERM, SIGUSR1}) sigaddset(&signals, s);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
     auto openBus = [&] {
@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
       if (io)
         out << "io_output_1=" << io->analogueOutput(1) << " io_writes=" << io->outputWrites()
             << " io_heartbeat_lost=" << (io->heartbeatLost() ? 1 : 0) << " ";
-      if (cell) out << "loadcell_tpdos=" << cell->tpdosSent();
+      if (cell) out << "loadcell_tpdos=" << cell->tpdosSent() << " steps_done=" << next_step;
       out << "\n";
       out.close();
       std::rename((status_file + ".tmp").c_str(), status_file.c_str());
@@ -146,8 +146,10 @@ int main(int argc, char** argv) {
       writeStatus();
       timespec timeout{0, 100'000'000};
       const int sig = sigtimedwait(&signals, nullptr, &timeout);
-      if (sig == SIGUSR1) for (const auto& a : usr1) apply(a, "SIGUSR1");
-      if (sig == SIGUSR2) for (const auto& a : usr2) apply(a, "SIGUSR2");
+      if (sig == SIGUSR1) {
+        if (next_step < step_actions.size()) apply(step_actions[next_step++], "SIGUSR1 step");
+        else spdlog::warn("SIGUSR1: no step left");
+      }
       if (sig == SIGINT || sig == SIGTERM) break;
     }
     for (auto& r : runners) r->stop();
