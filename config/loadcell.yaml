@@ -22,7 +22,8 @@ loadcell:
   # Zero the cell (amplifier autozero) at start, with nothing touching the wire.
   tare_at_start: true
   # The amplifier's sample period (TPDO1 event timer): 1 ms = 1 kHz, twice the 500 Hz the
-  # supervisor's force checks want.
+  # supervisor's force checks want (the robot needs 1 or 2; up to 10 is accepted for the
+  # emulated test guest).
   tpdo_period_ms: 1
   # Named limit: no sample for 20 ms (20 periods) is a silent amplifier: STATUS_DISCONNECTED,
   # published at the sample rate, never a zero force. Far under the supervisor's 100 ms.

@@ -10,9 +10,11 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <cstdio>
 #include <iostream>
 
 #include "endoservo/brake/brake.hpp"
+#include "endoservo/can/filter.hpp"
 #include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/canopen/io_profiles.hpp"
 #include "endoservo/canopen/sdo_client.hpp"
@@ -49,7 +51,14 @@ int main(int argc, char** argv) {
     if (!bus_name.empty()) cfg.bus_interface = bus_name;
     const auto msg = messaging::MessagingConfig::fromConfig(msg_doc.section("messaging"));
     messaging::Bus lcm(msg.lcm_url);
-    can::SocketCanBus can_bus(cfg.bus_interface);
+    can::SocketCanOptions options;
+    options.interface_name = cfg.bus_interface;
+    {
+      char filters[32];  // only the module's SDO answers
+      std::snprintf(filters, sizeof filters, "%03X:7FF", canopen::cob::sdoResponse(cfg.module_node));
+      options.filters = can::parseFilterList(filters);
+    }
+    can::SocketCanBus can_bus(options);
     canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
     for (const auto& w : brake::moduleSetupWrites(cfg)) sdo.download(cfg.module_node, w.index, w.subindex, w.value, w.size);
     sdo.nmt(canopen::NmtCommand::kStart, cfg.module_node);

@@ -7,9 +7,11 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <cstdio>
 #include <iostream>
 #include <numeric>
 
+#include "endoservo/can/filter.hpp"
 #include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/sdo_client.hpp"
@@ -51,6 +53,15 @@ int main(int argc, char** argv) {
     messaging::Bus lcm(msg.lcm_url);
     can::SocketCanOptions options;
     options.interface_name = cfg.bus_interface;
+    // Only our node's process data and SDO answers (and error frames): the drives' 1 kHz of
+    // traffic is not this process's business.
+    {
+      char filters[64];
+      std::snprintf(filters, sizeof filters, "%03X:7FF,%03X:7FF",
+                    cfg.source == loadcell::Source::kCia404 ? canopen::cob::tpdo1(cfg.node) : canopen::cob::tpdo2(cfg.node),
+                    canopen::cob::sdoResponse(cfg.node));
+      options.filters = can::parseFilterList(filters);
+    }
     can::SocketCanBus can_bus(options);
     canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
 
@@ -112,8 +123,12 @@ int main(int argc, char** argv) {
       }
     };
     for (const auto& w : loadcell::setupWrites(cfg)) sdo.download(cfg.node, w.index, w.subindex, w.value, w.size);
+    // A CiA 404 amplifier zeroes in pre-operational, before its TPDOs fill the bus; the
+    // terminal's own zero (cia401) needs samples, so after the start.
+    const bool tare_first = cfg.tare_at_start && cfg.source == loadcell::Source::kCia404;
+    if (tare_first) tare();
     sdo.nmt(canopen::NmtCommand::kStart, cfg.node);
-    if (cfg.tare_at_start) tare();
+    if (cfg.tare_at_start && !tare_first) tare();
     spdlog::info("load cell on {} node {} ({}), silence limit {} ms", cfg.bus_interface, cfg.node,
                  cfg.source == loadcell::Source::kCia404 ? "CiA 404" : "CiA 401 analogue input",
                  cfg.silence_timeout_us / 1000);

@@ -242,12 +242,18 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   const int64_t start = core::monotonicUtime();
   cv::Mat grabbed, grey;
   for (int64_t k = 0; !g_stop; ++k) {
+    // Fell behind (a starved process): skip the missed periods rather than stepping in a burst
+    // that never reads its messages.
+    if (start + (k + 1) * period <= core::monotonicUtime()) k = (core::monotonicUtime() - start) / period;
     const int64_t deadline = start + (k + 1) * period;
     // Messages until the period ends; then one control step.
     while (core::monotonicUtime() < deadline - 200) {
       const int left_ms = static_cast<int>((deadline - core::monotonicUtime()) / 1000);
       bus.handle(std::max(0, left_ms));
       if (left_ms <= 0) break;
+    }
+    // What is still waiting (bounded: a flood must not keep the loop from its step).
+    for (int i = 0; i < 64 && bus.handle(0) == messaging::Bus::HandleResult::kHandled; ++i) {
     }
     if (capture.isOpened() && capture.grab() && capture.retrieve(grabbed)) {
       cv::cvtColor(grabbed, grey, cv::COLOR_BGR2GRAY);

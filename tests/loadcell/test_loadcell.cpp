@@ -64,7 +64,7 @@ TEST(LoadCellSilence, ASilentAmplifierIsDisconnectedWithItsLastForceNeverZero) {
 }
 
 TEST(LoadCellConfig, BadValuesAreErrors) {
-  for (const char* o : {"loadcell.source=cia402", "loadcell.tpdo_period_ms=5", "loadcell.silence_timeout_ms=1",
+  for (const char* o : {"loadcell.source=cia402", "loadcell.tpdo_period_ms=11", "loadcell.silence_timeout_ms=1",
                         "loadcell.sign=0", "loadcell.node_id=0"}) {
     auto doc = defaults();
     doc.applyOverride(o);

@@ -153,6 +153,10 @@ TEST(MasterConsole, UnpluggedSensorReleasesTheDeadmanWithAStatus) {
   const M back = r.run(1, 0);
   EXPECT_EQ(back.status, M::STATUS_OK);
   EXPECT_EQ(back.push_pull_velocity_mm_s, 0.0);
+  EXPECT_FALSE(back.deadman_pressed) << "the pedal held through the unplug counts after a release";
+  r.console.onKey(Device::kSwitches, r.cfg.codes.deadman, false, r.t);
+  r.pressDeadman();
+  EXPECT_TRUE(r.run(1, 0).deadman_pressed);
 }
 
 TEST(MasterConsole, APedalHeldThroughAReplugCountsOnlyAfterARelease) {

@@ -11,6 +11,9 @@ void setupLogging(const std::string& process_name, const std::string& level) {
                                 "' (use trace, debug, info, warn, error, critical or off)");
   spdlog::set_level(lvl);
   spdlog::set_pattern("[%H:%M:%S.%e] [" + process_name + "] [%^%l%$] %v");
+  // Under systemd (journal) or with the output in a file, stdout is not a terminal and would
+  // hold lines back until exit: every info line is written at once.
+  spdlog::flush_on(spdlog::level::info);
 }
 
 uint64_t RateLimitedCounter::countAndCheck(int64_t now_us) {

@@ -24,7 +24,8 @@ LoadCellConfig LoadCellConfig::fromConfig(const core::ConfigNode& s) {
   c.sign = sign;
   c.range_n = s.getInRange("range_n", 0.01, 1000.0);
   c.tare_at_start = s.get<bool>("tare_at_start");
-  c.tpdo_period_ms = s.getIntInRange("tpdo_period_ms", 1, 2);  // 500 Hz or more
+  // The robot needs 500 Hz or more (1 or 2 ms); up to 10 ms for an emulated test machine.
+  c.tpdo_period_ms = s.getIntInRange("tpdo_period_ms", 1, 10);
   c.silence_timeout_us = std::llround(s.getInRange("silence_timeout_ms", 2.0, 1000.0) * 1000.0);
   if (c.silence_timeout_us <= int64_t{c.tpdo_period_ms} * 1000)
     s.fail("silence_timeout_ms", "must exceed tpdo_period_ms");

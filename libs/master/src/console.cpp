@@ -104,6 +104,9 @@ void Console::onDeviceLost(Device which, const std::string& why) {
   if (which == Device::kSensor) {
     sensor_present_ = false;
     sensor_why_ = why;
+    // The supervisor saw the dead-man released meanwhile; a pedal still held when the sensor
+    // comes back would look like a fresh press and resume motion: it must be released first.
+    deadman_valid_ = false;
     push_counts_ = rotation_counts_ = 0;
     push_filter_.reset();
     rotation_filter_.reset();

@@ -14,8 +14,9 @@
 //     key keeps asking for mode_request_hold_us so that a consumer sampling the latest command
 //     sees it, then the request returns to "no change" (the supervisor acts on a change).
 //   - A device that is gone (unplugged, never found) makes the command "dead-man released,
-//     zero velocity" with a status naming it. After a device comes back the dead-man counts
-//     only after it has been seen released: a pedal held through a replug never restarts motion.
+//     zero velocity" with a status naming it. After a device (sensor or switches) comes back the
+//     dead-man counts only after it has been seen released: a pedal held through a replug never
+//     restarts motion.
 //   - Calibration: counting only (never commanding), status STATUS_CALIBRATING.
 #include <cstdint>
 #include <string>

@@ -1,0 +1,84 @@
+#pragma once
+// Support of the hardware tests in the qemu guest (real kernel interfaces: /dev/uinput, evdev,
+// vcan0, LCM over UDP multicast): uinput devices that play the master's sensor and foot
+// switch, an LCM recorder, the programs under test as child processes.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../realbus/child_process.hpp"
+#include "endoservo/lcm_types.hpp"
+#include "endoservo/messaging/bus.hpp"
+
+struct libevdev;
+struct libevdev_uinput;
+
+namespace endoservo::hardware {
+
+using realbus::ChildProcess;
+
+/// A virtual input device through /dev/uinput: created = plugged in, destroyed = unplugged.
+class UinputDevice {
+ public:
+  enum class Kind {
+    kMouse,       ///< REL_X, REL_Y, BTN_LEFT, BTN_RIGHT: the master's motion sensor
+    kFootSwitch,  ///< keys: the dead-man pedal (KEY_B), e-stop (KEY_ESC), the mode keys
+  };
+  /// Throws std::runtime_error naming /dev/uinput when it cannot be created.
+  UinputDevice(const std::string& name, Kind kind);
+  ~UinputDevice();
+  UinputDevice(const UinputDevice&) = delete;
+  UinputDevice& operator=(const UinputDevice&) = delete;
+  void move(int dx, int dy);
+  void key(int code, bool down);
+  void tap(int code);
+  std::string devnode() const;
+
+ private:
+  ::libevdev* dev_ = nullptr;
+  ::libevdev_uinput* uidev_ = nullptr;
+};
+
+/// Everything the terminal's processes publish, as received (one thread handles the bus).
+struct Recorded {
+  std::vector<endoservo_lcm::master_command_t> master;
+  std::vector<endoservo_lcm::force_reading_t> force;
+  std::vector<endoservo_lcm::servo_status_t> status;
+  std::vector<endoservo_lcm::axis_state_t> axis_state;
+  std::vector<endoservo_lcm::axis_command_t> axis_command;
+  std::vector<endoservo_lcm::force_feedback_t> feedback;
+};
+
+class LcmRecorder {
+ public:
+  LcmRecorder();
+  ~LcmRecorder();
+  /// Waits until pred(recorded) is true (checked on every message) or `limit` passes.
+  bool waitUntil(const std::function<bool(const Recorded&)>& pred, std::chrono::milliseconds limit);
+  template <typename F>
+  auto with(F f) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f(rec_);
+  }
+  messaging::Bus& bus() { return bus_; }
+
+ private:
+  messaging::Bus bus_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  Recorded rec_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+/// A folder for the children's logs (under TMPDIR or /tmp).
+std::string logDir();
+/// The last lines of a child's log, for failure messages.
+std::string tailOf(const ChildProcess& p);
+
+}  // namespace endoservo::hardware
