@@ -9,7 +9,7 @@ packages=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   can-utils iproute2 qemu-system-x86 busybox-static xz-utils
-  xvfb
+  xvfb xdotool x11-apps libevdev-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -264,6 +264,10 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
     loop.step(core::monotonicUtime());
     if (view && !last_frame.empty() && k % 6 == 0) {
       const auto ev = view->show(last_frame, loop, &loop.servo().route());
+      if (ev.estop) {
+        spdlog::warn("live view: e-stop key");
+        loop.requestEStop();
+      }
       if (ev.box) loop.onTrackerInit(*ev.box);
       if (ev.target) {
         endoservo_lcm::target_t t{};

@@ -2,23 +2,63 @@
 
 #include <X11/Xlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <sstream>
 
+#include <opencv2/imgproc.hpp>
 #include <visp3/core/vpDisplay.h>
 #include <visp3/core/vpImage.h>
-#include <visp3/core/vpImageConvert.h>
 #include <visp3/gui/vpDisplayX.h>
 
 namespace endoservo::control {
+
+namespace {
+constexpr int kPanelWidth = 330;     ///< px: room for "reason: ..." lines of ~45 characters
+constexpr int kPanelMinHeight = 300; ///< px: every line of the panel fits
+constexpr int kLine = 18;            ///< px per text line
+constexpr int kMargin = 12;
+
+vpColor colour(const unsigned char (&c)[3]) { return vpColor(c[0], c[1], c[2]); }
+
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+int PanelLayout::barX(double force_n) const {
+  const double f = std::clamp(std::fabs(force_n) / bar_full_scale_n, 0.0, 1.0);
+  return bar_left + static_cast<int>(std::lround(f * (bar_width - 1)));
+}
+
+PanelLayout panelLayout(int frame_width, int frame_height, const supervisor::Limits& limits) {
+  PanelLayout p;
+  p.panel_left = frame_width;
+  p.width = frame_width + kPanelWidth;
+  p.height = std::max(frame_height, kPanelMinHeight);
+  p.bar_left = p.panel_left + kMargin;
+  p.bar_top = kMargin + 3 * kLine;
+  p.bar_width = kPanelWidth - 2 * kMargin;
+  p.bar_height = 16;
+  // The hard limit at 3/4 of the bar: the reading above it stays visible.
+  p.bar_full_scale_n = limits.force_hard_limit_n / 0.75;
+  p.warning_x = p.barX(limits.force_warning_n);
+  p.hard_limit_x = p.barX(limits.force_hard_limit_n);
+  return p;
+}
 
 struct ServoDisplay::Impl {
   std::string title;
   vpImage<unsigned char> image;
   vpDisplayX display;
   bool open = false;
-  std::optional<vpImagePoint> press;  ///< where the left button went down
+  std::optional<vpImagePoint> press;  ///< where the left button went down (frame pixels)
 };
 
 ServoDisplay::ServoDisplay(std::string title) : impl_(std::make_unique<Impl>()) {
@@ -39,65 +79,107 @@ ServoDisplay::~ServoDisplay() {
 DisplayEvents ServoDisplay::show(const cv::Mat& frame, const ControlLoop& loop, const servo::Route* route) {
   DisplayEvents events;
   Impl& d = *impl_;
-  if (frame.channels() == 1) {
-    vpImageConvert::convert(frame, d.image);
-  } else {
-    cv::Mat grey;
-    cv::Mat channels[3];
-    cv::split(frame, channels);
-    vpImageConvert::convert(channels[1], d.image);
-  }
+  const supervisor::Limits& limits = loop.supervisor().limits();
+  const PanelLayout lay = panelLayout(frame.cols, frame.rows, limits);
+  if (!d.open) d.image.resize(static_cast<unsigned>(lay.height), static_cast<unsigned>(lay.width), 40);
+  // The frame at the top left (grey; the green channel of a colour frame), the panel dark.
+  cv::Mat canvas(lay.height, lay.width, CV_8UC1, d.image.bitmap);
+  canvas.setTo(40);
+  cv::Mat grey;
+  if (frame.channels() == 1) grey = frame;
+  else cv::extractChannel(frame, grey, 1);
+  grey.copyTo(canvas(cv::Rect(0, 0, frame.cols, frame.rows)));
   if (!d.open) {
     d.display.init(d.image, 0, 0, d.title);
     d.open = true;
   }
   vpDisplay::display(d.image);
+
+  // ---- on the frame ----
   if (route && !route->empty()) {
     const auto& pts = route->points();
     for (size_t i = 1; i < pts.size(); ++i)
-      vpDisplay::displayLine(d.image, vpImagePoint(pts[i - 1].y(), pts[i - 1].x()),
-                             vpImagePoint(pts[i].y(), pts[i].x()), vpColor::cyan, 1);
+      vpDisplay::displayLine(d.image, vpImagePoint(pts[i - 1].y(), pts[i - 1].x()), vpImagePoint(pts[i].y(), pts[i].x()),
+                             colour(view_colour::kRoute), 1);
     vpDisplay::displayCross(d.image, vpImagePoint(route->target().y(), route->target().x()), 15,
-                            vpColor::red, 2);
+                            colour(view_colour::kTarget), 2);
   }
   if (auto t = loop.lastTrack()) {
-    const vpColor c = t->status == tracking::TrackStatus::kTracking ? vpColor::green : vpColor::orange;
-    vpDisplay::displayRectangle(d.image, vpImagePoint(t->box.top(), t->box.left()), t->box.width,
-                                t->box.height, c, false, 2);
+    const vpColor c = t->status == tracking::TrackStatus::kTracking ? colour(view_colour::kTracked) : vpColor::orange;
+    vpDisplay::displayRectangle(d.image, vpImagePoint(t->box.top(), t->box.left()), t->box.width, t->box.height, c,
+                                false, 2);
   }
   const auto& out = loop.lastServoOutput();
-  vpDisplay::displayCross(d.image, vpImagePoint(out.next_point_px.y(), out.next_point_px.x()), 8,
-                          vpColor::yellow, 1);
-  std::ostringstream os;
-  os.precision(3);
-  os << "state " << supervisor::toString(loop.state()) << " (" << supervisor::toString(loop.supervisor().lastReason())
-     << ")  servo " << servo::toString(out.phase) << "  error " << out.target_error_px << " px";
-  vpDisplay::displayText(d.image, 20, 10, os.str(), vpColor::red);
-  std::ostringstream os2;
-  os2.precision(3);
-  os2 << "push " << loop.lastCommand().push_mm_s << " mm/s  rot " << loop.lastCommand().rotation_deg_s
-      << " deg/s  speed scale " << loop.lastCommand().speed_scale;
-  vpDisplay::displayText(d.image, 40, 10, os2.str(), vpColor::red);
-  if (!loop.samples().empty()) {
-    std::ostringstream os3;
-    os3.precision(3);
-    os3 << "force " << loop.samples().back().force_n << " N";
-    vpDisplay::displayText(d.image, 60, 10, os3.str(), vpColor::red);
-  }
-  vpDisplay::displayText(d.image, 80, 10, "drag: mark the tip   click: set the target", vpColor::blue);
+  if (route && !route->empty())
+    vpDisplay::displayCross(d.image, vpImagePoint(out.next_point_px.y(), out.next_point_px.x()), 8, vpColor::yellow, 1);
+
+  // ---- the panel ----
+  const int x = lay.panel_left + kMargin;
+  int row = kMargin + 10;
+  auto line = [&](const std::string& text, const vpColor& c) {
+    vpDisplay::displayText(d.image, row, x, text, c);
+    row += kLine;
+  };
+  const bool stopped = loop.state() == supervisor::State::kFault || loop.state() == supervisor::State::kEStop;
+  line(std::string("state: ") + supervisor::toString(loop.state()), stopped ? vpColor::red : vpColor::green);
+  std::string reason = std::string(supervisor::toString(loop.supervisor().lastReason()));
+  if (!loop.supervisor().lastReasonText().empty()) reason += ": " + loop.supervisor().lastReasonText();
+  if (reason.size() > 44) reason = reason.substr(0, 41) + "...";
+  line("reason: " + reason, vpColor::white);
+  // Force bar: outline, fill up to |force|, the two marks.
+  const auto& force = loop.lastForce();
+  const double f = force ? force->proximal_force_n : 0.0;
+  const bool force_ok = force && force->status == endoservo_lcm::force_reading_t::STATUS_OK;
+  const vpColor fill = !force_ok ? vpColor::gray
+                       : std::fabs(f) >= limits.force_hard_limit_n ? vpColor::red
+                       : std::fabs(f) >= limits.force_warning_n    ? vpColor::orange
+                                                                   : vpColor::green;
+  const int fill_w = lay.barX(f) - lay.bar_left;
+  if (force && fill_w > 0)
+    vpDisplay::displayRectangle(d.image, vpImagePoint(lay.bar_top + 2, lay.bar_left), fill_w, lay.bar_height - 4, fill, true);
+  vpDisplay::displayRectangle(d.image, vpImagePoint(lay.bar_top, lay.bar_left), lay.bar_width, lay.bar_height,
+                              vpColor::white, false, 1);
+  for (const auto& [mx, c] : {std::make_pair(lay.warning_x, colour(view_colour::kWarningMark)),
+                              std::make_pair(lay.hard_limit_x, colour(view_colour::kHardLimitMark))})
+    vpDisplay::displayLine(d.image, vpImagePoint(lay.bar_top - 4, mx), vpImagePoint(lay.bar_top + lay.bar_height + 4, mx), c, 2);
+  row = lay.bar_top + lay.bar_height + 8 + kLine;
+  line("force " + (force ? fixed(f, 2) + " N" + (force_ok ? "" : " (sensor not ok)") : std::string("-- (no reading)")) +
+           "  warn " + fixed(limits.force_warning_n, 1) + "  limit " + fixed(limits.force_hard_limit_n, 1),
+       vpColor::white);
+  const axes::SlaveState& s = loop.lastSlaveState();
+  line("push " + fixed(s.push_pull.position, 2) + " mm  " + fixed(s.push_pull.velocity, 2) + " mm/s", vpColor::white);
+  line("  commanded " + fixed(loop.lastCommand().push_mm_s, 2) + " mm/s", vpColor::white);
+  line("rot " + fixed(s.rotation.position, 1) + " deg  " + fixed(s.rotation.velocity, 1) + " deg/s", vpColor::white);
+  line("  commanded " + fixed(loop.lastCommand().rotation_deg_s, 1) + " deg/s", vpColor::white);
+  line("speed scale " + fixed(loop.lastCommand().speed_scale, 2), vpColor::white);
+  line(std::string("servo ") + servo::toString(out.phase) + "  error " + fixed(out.target_error_px, 1) + " px",
+       vpColor::white);
+  row += kLine / 2;
+  line("drag: mark the tip", vpColor::cyan);
+  line("click: set the target", vpColor::cyan);
+  line("e or space: E-STOP", vpColor::red);
+
+  // ---- the operator ----
   vpImagePoint ip;
   vpMouseButton::vpMouseButtonType button;
-  if (vpDisplay::getClick(d.image, ip, button, false) && button == vpMouseButton::button1) d.press = ip;
+  auto inFrame = [&](const vpImagePoint& p) {
+    return p.get_u() >= 0 && p.get_u() < frame.cols && p.get_v() >= 0 && p.get_v() < frame.rows;
+  };
+  if (vpDisplay::getClick(d.image, ip, button, false) && button == vpMouseButton::button1 && inFrame(ip)) d.press = ip;
   if (d.press && vpDisplay::getClickUp(d.image, ip, button, false) && button == vpMouseButton::button1) {
     const vpImagePoint a = *d.press;
     d.press.reset();
-    const double w = std::fabs(ip.get_u() - a.get_u()), h = std::fabs(ip.get_v() - a.get_v());
+    const double u = std::clamp(ip.get_u(), 0.0, frame.cols - 1.0), v = std::clamp(ip.get_v(), 0.0, frame.rows - 1.0);
+    const double w = std::fabs(u - a.get_u()), h = std::fabs(v - a.get_v());
     if (w >= 3 && h >= 3) {
-      events.box = tracking::Box::fromCorner(std::min(a.get_u(), ip.get_u()), std::min(a.get_v(), ip.get_v()), w, h);
+      events.box = tracking::Box::fromCorner(std::min(a.get_u(), u), std::min(a.get_v(), v), w, h);
     } else {
-      events.target = servo::PointPx(ip.get_u(), ip.get_v());
+      events.target = servo::PointPx(u, v);
     }
   }
+  std::string key;
+  while (vpDisplay::getKeyboardEvent(d.image, key, false))
+    if (key == "e" || key == "E" || key == " ") events.estop = true;
   vpDisplay::flush(d.image);
   return events;
 }

@@ -1,8 +1,9 @@
 #pragma once
 // The live view of the servo app (ViSP X11 display): the frame with the tracked box, the
-// route and its target, the force and the supervisor's state. As in the paper, the operator
-// marks the tip by dragging a box (initialises or re-initialises the tracker); a click (no
-// drag) sets the target.
+// route and its target, and beside it a status panel: the supervisor's state and last reason,
+// a force bar with the warning and hard-limit marks, the axes' positions and speeds. As in the
+// paper, the operator marks the tip by dragging a box (initialises or re-initialises the
+// tracker); a click (no drag) sets the target; the key 'e' (or space) is an e-stop.
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -22,7 +23,29 @@ class DisplayUnavailable : public std::runtime_error {
 struct DisplayEvents {
   std::optional<tracking::Box> box;        ///< a box the operator dragged
   std::optional<servo::PointPx> target;    ///< a point the operator clicked
+  bool estop = false;                      ///< the e-stop key was pressed
 };
+
+/// Where the panel's parts are drawn, in window pixels (for the screenshot tests).
+struct PanelLayout {
+  int panel_left = 0;        ///< the panel starts right of the frame
+  int width = 0, height = 0; ///< the whole window
+  int bar_left = 0, bar_top = 0, bar_width = 0, bar_height = 0;  ///< force bar, 0 N at bar_left
+  double bar_full_scale_n = 0;  ///< the force at the bar's right end
+  int warning_x = 0;         ///< the warning mark (supervisor force_warning_n)
+  int hard_limit_x = 0;      ///< the hard-limit mark (supervisor force_hard_limit_n)
+  int barX(double force_n) const;
+};
+PanelLayout panelLayout(int frame_width, int frame_height, const supervisor::Limits& limits);
+
+/// Colours of the view (RGB), named for what they show.
+namespace view_colour {
+constexpr unsigned char kRoute[3] = {0, 255, 255};       ///< cyan
+constexpr unsigned char kTarget[3] = {255, 0, 0};        ///< red
+constexpr unsigned char kTracked[3] = {0, 255, 0};       ///< green (tracking)
+constexpr unsigned char kWarningMark[3] = {255, 255, 0}; ///< yellow
+constexpr unsigned char kHardLimitMark[3] = {255, 0, 0}; ///< red
+}  // namespace view_colour
 
 class ServoDisplay {
  public:

@@ -252,6 +252,10 @@ void ControlLoop::step(int64_t now_utime) {
     in.force_n = force_->proximal_force_n;
     in.force_sensor_ok = force_->status == endoservo_lcm::force_reading_t::STATUS_OK;
   }
+  if (estop_requested_) {
+    in.estop = true;  // one period is enough: the supervisor latches it
+    estop_requested_ = false;
+  }
   in.has_frame = has_frame_;
   in.frame_age_us = now_utime - frame_arrival_utime_;
   const bool tracking_ok = track_ && track_->status == tracking::TrackStatus::kTracking;

@@ -84,6 +84,12 @@ class ControlLoop {
   void setRoute(const servo::Route& route);
   /// (Re)initialises the tracker on the next frame with this box (or on `frame` now).
   void onTrackerInit(const tracking::Box& box);
+  /// An e-stop from the terminal itself (the live view's e-stop key): the next step() sees
+  /// the e-stop pressed, which latches e-stop in the supervisor until an operator reset.
+  void requestEStop() { estop_requested_ = true; }
+  /// The latest force reading received (for the live view), if any.
+  const std::optional<endoservo_lcm::force_reading_t>& lastForce() const { return force_; }
+  const axes::SlaveState& lastSlaveState() const { return slave_; }
   void initTracker(const tracking::ImageView& frame, const tracking::Box& box);
 
   /// One control period at loop time `now_utime`.
@@ -135,6 +141,7 @@ class ControlLoop {
   int64_t period_count_ = 0;
   supervisor::Transition last_transition_;
   bool keep_samples_ = true;
+  bool estop_requested_ = false;
   bool shutting_down_ = false;
   int64_t last_logged_tip_utime_ = -1;
   std::vector<Sample> samples_;
