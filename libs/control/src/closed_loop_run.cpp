@@ -314,16 +314,41 @@ void drawPanel(cv::Mat& img, const Panel& p, double t0, double t1,
     for (size_t i = 1; i < pts.size(); ++i)
       cv::line(img, map(pts[i - 1].x, pts[i - 1].y), map(pts[i].x, pts[i].y), colour, 1, cv::LINE_AA);
   }
-  cv::putText(img, p.title, cv::Point(p.area.x + 6, p.area.y + 18), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+  // Labels outside the plot area, so that no curve is hidden: the title above it, the value
+  // range to its left, time ticks (a 1-2-5 step giving 5 to 12 ticks) and their labels below.
+  cv::putText(img, p.title, cv::Point(p.area.x, p.area.y - 8), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  std::ostringstream lo, hi;
-  lo.precision(3);
-  hi.precision(3);
-  lo << p.y_lo;
-  hi << p.y_hi;
-  cv::putText(img, hi.str(), cv::Point(4, p.area.y + 12), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
-  cv::putText(img, lo.str(), cv::Point(4, p.area.y + p.area.height), cv::FONT_HERSHEY_SIMPLEX, 0.4,
-              cv::Scalar(0, 0, 0), 1);
+  auto valueLabel = [&](double v, int y) {
+    std::ostringstream os;
+    os.precision(3);
+    os << v;
+    int base = 0;
+    const cv::Size sz = cv::getTextSize(os.str(), cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, &base);
+    cv::putText(img, os.str(), cv::Point(p.area.x - 6 - sz.width, y), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  };
+  valueLabel(p.y_hi, p.area.y + 10);
+  valueLabel(p.y_lo, p.area.y + p.area.height);
+  const double span = std::max(1e-9, t1 - t0);
+  double step = 1e-3;
+  for (double m = 1e-3; m < 1e6; m *= 10) {
+    for (double f : {1.0, 2.0, 5.0}) {
+      step = m * f;
+      if (span / step <= 12) break;
+    }
+    if (span / step <= 12) break;
+  }
+  for (double t = 0.0; t <= span + 1e-9; t += step) {
+    const int x = map(t0 + t, p.y_lo).x;
+    const int yb = p.area.y + p.area.height;
+    cv::line(img, cv::Point(x, yb), cv::Point(x, yb + 4), cv::Scalar(0, 0, 0), 1);
+    std::ostringstream os;
+    os << t;
+    int base = 0;
+    const cv::Size sz = cv::getTextSize(os.str(), cv::FONT_HERSHEY_SIMPLEX, 0.35, 1, &base);
+    cv::putText(img, os.str(), cv::Point(x - sz.width / 2, yb + 16), cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
 }
 
 }  // namespace
@@ -364,7 +389,7 @@ void writePlots(const std::vector<Sample>& samples, const supervisor::Limits& li
   for (const auto& p : rot) rotn.emplace_back(p.x, p.y / r_max);
   drawPanel(img, pv, t0, t1, {{pushn, cv::Scalar(200, 60, 0)}, {rotn, cv::Scalar(0, 150, 0)}}, {});
   std::ostringstream xlabel;
-  xlabel << "time (s), 0 .. " << t1;
+  xlabel << "time (s), 0 .. " << t1 << " s";
   cv::putText(img, xlabel.str(), cv::Point(x0, img.rows - 12), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   if (!cv::imwrite(png_path, img)) throw std::runtime_error("plots: cannot write " + png_path);
