@@ -20,6 +20,7 @@
 #include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/core/overrides.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 
@@ -46,7 +47,7 @@ int main(int argc, char** argv) {
     core::setupLogging("endoservo-brake", level);
     auto doc = core::ConfigDocument::load(config_path);
     auto msg_doc = core::ConfigDocument::load(msg_path);
-    for (const auto& o : overrides) (doc.root().has(o.substr(0, o.find('.'))) ? doc : msg_doc).applyOverride(o);
+    core::applyOverrides({&doc, &msg_doc}, overrides);
     brake::BrakeConfig cfg = brake::BrakeConfig::fromConfig(doc.section("brake"));
     if (!bus_name.empty()) cfg.bus_interface = bus_name;
     const auto msg = messaging::MessagingConfig::fromConfig(msg_doc.section("messaging"));

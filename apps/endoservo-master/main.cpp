@@ -18,6 +18,7 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/core/overrides.hpp"
 #include "endoservo/master/console.hpp"
 #include "endoservo/master/evdev_device.hpp"
 #include "endoservo/messaging/bus.hpp"
@@ -56,12 +57,7 @@ int main(int argc, char** argv) {
     core::setupLogging("endoservo-master", level);
     auto doc = core::ConfigDocument::load(config_path);
     auto msg_doc = core::ConfigDocument::load(msg_path);
-    for (const auto& o : overrides) {
-      const std::string section = o.substr(0, o.find('.'));
-      if (doc.root().has(section)) doc.applyOverride(o);
-      else if (msg_doc.root().has(section)) msg_doc.applyOverride(o);
-      else throw core::ConfigError("", o, 0, "override names a section that no config file of this app has");
-    }
+    core::applyOverrides({&doc, &msg_doc}, overrides);
     if (!calibrate.empty() && !(length_mm > 0))
       throw std::invalid_argument("--calibrate needs --length-mm > 0");
     const master::ConsoleConfig cfg = master::ConsoleConfig::fromConfig(doc.section("master"));

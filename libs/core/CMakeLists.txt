@@ -3,7 +3,8 @@
 add_library(endoservo_core
   src/config.cpp
   src/clock.cpp
-  src/log.cpp)
+  src/log.cpp
+  src/overrides.cpp)
 add_library(endoservo::core ALIAS endoservo_core)
 target_include_directories(endoservo_core PUBLIC include)
 target_link_libraries(endoservo_core
