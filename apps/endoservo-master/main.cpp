@@ -84,8 +84,11 @@ int main(int argc, char** argv) {
     std::vector<master::InputEvent> events;
     spdlog::info("publishing {} on {} at {:.0f} Hz", "master_command_t", msg.channels.master_command, cfg.publish_rate_hz);
     for (int64_t k = 1; !g_stop; ++k) {
-      const int64_t deadline = start + k * period;
       int64_t now = core::monotonicUtime();
+      // Fell behind (a starved process): skip the missed periods. Running them back to back
+      // would sample counts over microseconds, i.e. glitch rates that the clip would cut.
+      if (start + k * period <= now) k = (now - start) / period + 1;
+      const int64_t deadline = start + k * period;
       for (Source& s : sources) {
         if (s.device->isOpen() || now < s.next_try_us) continue;
         s.next_try_us = now + cfg.reopen_interval_us;
