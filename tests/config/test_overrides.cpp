@@ -33,3 +33,22 @@ TEST(Overrides, UnknownSectionOrKeyIsNamed) {
 
 }  // namespace
 }  // namespace endoservo::core
+
+namespace endoservo::core {
+namespace {
+
+// Found by fuzz_config: a list or map as a key escaped as YAML::TypedBadConversion.
+TEST(ConfigKeys, AListOrMapAsKeyIsAConfigErrorWithItsLine) {
+  const ConfigDocument doc = ConfigDocument::parse("supervisor:\n  master_timeout_ms: 100\n  [a, b]: 1\n", "k.yaml");
+  try {
+    doc.section("supervisor").checkOnlyKeys({"master_timeout_ms"});
+    FAIL() << "no throw";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file(), "k.yaml");
+    EXPECT_EQ(e.line(), 3);
+  }
+  EXPECT_THROW(doc.section("supervisor").keys(), ConfigError);
+}
+
+}  // namespace
+}  // namespace endoservo::core

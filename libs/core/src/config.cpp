@@ -80,17 +80,29 @@ int ConfigNode::getIntInRange(const std::string& key, int lo, int hi) const {
   return v;
 }
 
+namespace {
+/// A map key as text. YAML allows a sequence or a map as a key ("[a, b]: 1"); as<std::string>()
+/// would throw YAML::TypedBadConversion past every handler that expects a ConfigError (found
+/// by fuzzing).
+std::string keyText(const YAML::Node& key, const std::string& file, const std::string& path) {
+  if (!key.IsScalar())
+    throw ConfigError(file, path.empty() ? "(key)" : path + ".(key)", key.Mark().line + 1,
+                      "a key must be a plain name, not a list or a map");
+  return key.Scalar();
+}
+}  // namespace
+
 std::vector<std::string> ConfigNode::keys() const {
   std::vector<std::string> out;
   if (!node_.IsMap()) return out;
-  for (const auto& kv : node_) out.push_back(kv.first.as<std::string>());
+  for (const auto& kv : node_) out.push_back(keyText(kv.first, file_, path_));
   return out;
 }
 
 void ConfigNode::checkOnlyKeys(const std::vector<std::string>& allowed) const {
   if (!node_.IsMap()) fail("", "expected a map");
   for (const auto& kv : node_) {
-    const std::string k = kv.first.as<std::string>();
+    const std::string k = keyText(kv.first, file_, path_);
     bool ok = false;
     for (const auto& a : allowed) ok = ok || (a == k);
     if (!ok) {
