@@ -18,7 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "endoservo/control/control_loop.hpp"
-#include "endoservo/control/kinematic_axes.hpp"
+#include "endoservo/control/replay_axes.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "servo_display.hpp"
@@ -187,7 +187,7 @@ class LiveViewTest : public ::testing::Test {
 
   std::unique_ptr<Xvfb> xvfb_;
   supervisor::Limits limits_;
-  control::KinematicSlaveAxes axes_;
+  control::ReplayAxes axes_;  // the view needs a slave, not motion: its state stays as recorded (none)
   NullSink sink_;
   std::unique_ptr<control::ControlLoop> loop_;
   std::unique_ptr<control::ServoDisplay> view_;

@@ -11,9 +11,10 @@ rm -f "$work/live.lcmlog" "$work/replay.lcmlog"
 lcm-logger -q -f "$work/live.lcmlog" &
 logger=$!
 sleep 0.5
-# Real time (the logger must keep up), small raw frames: an exact record.
+# Real time (the logger must keep up), small raw frames: an exact record. 384 px: at 256 px the
+# 2.5 mm tip marker is 2 x 4 px and the tracker holds on it; at 512 px UDP drops raw frames.
 "$app" --sim --lcm --out "$work/run" --log-level warn \
-  --set sim.width_px=256 --set sim.height_px=256 --set closed_loop.log_frames_every=1 \
+  --set sim.width_px=384 --set sim.height_px=384 --set closed_loop.log_frames_every=1 \
   --set closed_loop.log_frame_encoding=raw --set closed_loop.duration_s=5 >"$work/record.txt" 2>&1 || true
 sleep 0.5
 kill -INT "$logger"
