@@ -1,0 +1,67 @@
+#pragma once
+// The anatomy's motion (breathing, patient shift) between the roadmap and a live frame,
+// estimated on the background: ECC (enhanced correlation coefficient, OpenCV) on downsampled,
+// smoothed images, with the vessels of the roadmap (where the roadmap's contrast and the
+// live frame's wire differ) masked out. The model is translation + isotropic scale (what
+// breathing does to a projection); p_live = scale * p_roadmap + t.
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "endoservo/core/config.hpp"
+#include "endoservo/roadmap/planner.hpp"
+
+namespace endoservo::roadmap {
+
+struct MotionParams {
+  bool enabled = true;
+  int downsample = 4;          ///< the images are compared at 1/downsample of their size
+  double smoothing_px = 1.5;   ///< Gaussian sigma at the compared size
+  double mask_dilate_px = 24;  ///< roadmap vessels grown by this (full px) before masking
+  int max_iterations = 30;
+  double epsilon = 1e-4;
+  double max_shift_px = 80.0;  ///< a larger estimate is a failure (kept previous)
+  double max_scale_change = 0.05;
+  int every_frames = 1;        ///< estimate on every n-th live frame
+
+  void validate() const;
+  static MotionParams fromConfig(const core::ConfigNode& section);
+};
+
+/// p_live = scale * p_roadmap + shift.
+struct Motion {
+  double scale = 1.0;
+  Eigen::Vector2d shift_px = Eigen::Vector2d::Zero();
+  PointPx toLive(const PointPx& roadmap_px) const { return scale * roadmap_px + shift_px; }
+  PointPx toRoadmap(const PointPx& live_px) const { return (live_px - shift_px) / scale; }
+};
+
+class MotionEstimator {
+ public:
+  explicit MotionEstimator(const MotionParams& params);
+  /// A new roadmap and its vessel mask (full size, 255 = vessel; may be empty): the motion
+  /// is reset to none.
+  void setRoadmap(const cv::Mat& roadmap, const cv::Mat& vessel_mask);
+  bool hasRoadmap() const { return !reference_.empty(); }
+  /// Estimates the motion of `live` (same size as the roadmap; grey or BGR) relative to the
+  /// roadmap, warm-started from the last estimate. Returns false (estimate unchanged, `why`
+  /// set) when it did not converge or gave an implausible motion.
+  bool update(const cv::Mat& live, std::string* why = nullptr);
+  const Motion& motion() const { return motion_; }
+  int failures() const { return failures_; }
+  int updates() const { return updates_; }
+
+ private:
+  MotionParams params_;
+  cv::Mat reference_;  ///< roadmap, downsampled, smoothed, CV_32F
+  cv::Mat mask_;       ///< CV_8U, downsampled: 255 where the background is compared
+  cv::Mat scratch_, live_small_;
+  Motion motion_;
+  int failures_ = 0;
+  int updates_ = 0;
+  int64_t frames_ = 0;
+};
+
+}  // namespace endoservo::roadmap
