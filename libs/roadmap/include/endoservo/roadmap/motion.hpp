@@ -2,8 +2,8 @@
 // The anatomy's motion (breathing, patient shift) between the roadmap and a live frame,
 // estimated on the background: ECC (enhanced correlation coefficient, OpenCV) on downsampled,
 // smoothed images, with the vessels of the roadmap (where the roadmap's contrast and the
-// live frame's wire differ) masked out. The model is translation + isotropic scale (what
-// breathing does to a projection); p_live = scale * p_roadmap + t.
+// live frame's wire differ) masked out. The model is affine, p_live = A p_roadmap + t
+// (breathing shifts and scales a projection; a patient may also turn a little).
 #include <cstdint>
 #include <string>
 
@@ -30,12 +30,14 @@ struct MotionParams {
   static MotionParams fromConfig(const core::ConfigNode& section);
 };
 
-/// p_live = scale * p_roadmap + shift.
+/// p_live = A p_roadmap + t, full-size px (pixel-corner coordinates).
 struct Motion {
-  double scale = 1.0;
-  Eigen::Vector2d shift_px = Eigen::Vector2d::Zero();
-  PointPx toLive(const PointPx& roadmap_px) const { return scale * roadmap_px + shift_px; }
-  PointPx toRoadmap(const PointPx& live_px) const { return (live_px - shift_px) / scale; }
+  Eigen::Matrix2d a = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d t_px = Eigen::Vector2d::Zero();
+  PointPx toLive(const PointPx& roadmap_px) const { return a * roadmap_px + t_px; }
+  PointPx toRoadmap(const PointPx& live_px) const { return a.inverse() * (live_px - t_px); }
+  /// Largest displacement of a point of a w x h image, px.
+  double largestShiftPx(double w, double h) const;
 };
 
 class MotionEstimator {

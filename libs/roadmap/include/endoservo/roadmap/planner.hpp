@@ -7,7 +7,8 @@
 //         --(threshold, largest parts)--> vessel mask
 //         --(thinning, junctions, end points, spur pruning)--> centreline graph
 //   tip, target, hints --(snap to the graph, Dijkstra)--> path along the centreline
-//         --(re-centred between the lumen's walls, junction corners rebuilt)--> PlannedRoute
+//         --(re-centred between the lumen's walls; at junctions one radius in from the plain
+//            wall)--> PlannedRoute
 //
 // The route starts at the tracked tip's point on the centreline and ends at the operator's
 // target snapped to the centreline; every bifurcation on the way is marked with the side of
@@ -79,12 +80,14 @@ struct PlannerParams {
   /// vesselness level (99.5th percentile of the vesselness, robust to a few bright spots).
   double threshold_fraction = 0.15;
   double min_part_area_px = 400.0;  ///< smaller vessel parts are noise (full-size px)
+  /// Holes in the vessel mask up to this area (full-size px^2) are filled: the vesselness is
+  /// low in the middle of a junction or an aneurysm (blob-like), and a hole would be a loop.
+  double max_hole_area_px = 3000.0;
   double spur_max_px = 30.0;        ///< end branches of the skeleton shorter than this are pruned
   double snap_max_px = 25.0;        ///< a target or hint farther from a centreline is not in a vessel
   double tip_snap_max_px = 40.0;    ///< likewise for the tracked tip (it may sit on a wall)
   double step_px = 2.0;             ///< spacing of the route's points
   double smoothing_px = 4.0;        ///< Gaussian smoothing of the path along its arc length
-  double junction_clear_px = 1.2;   ///< junction zone radius, as a multiple of the local vessel radius
   double side_probe_px = 40.0;      ///< how far into a branch its side is judged
 
   void validate() const;  ///< throws RoadmapError naming the bad value
