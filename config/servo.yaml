@@ -105,18 +105,20 @@ roadmap:
   side_probe_px: 40.0
 
 # Motion of the anatomy (breathing) between the roadmap and each live frame, estimated on the
-# background with the vessels masked out (ECC, affine); the route and target move with it.
+# background with the vessels masked out (Gauss-Newton registration, shift + scale); the route
+# and target move with it.
 roadmap_motion:
   enabled: true
-  # Compared at 1/8 size (128x128 of 1024): the background's shading and the clip and lead
-  # wire are coarse; ECC then costs about a millisecond.
+  # Compared at 1/8 size (128x128 of 1024): the background's shading, the clip and the lead
+  # wire are coarse; finer sizes converged less well from the last frame's estimate.
   downsample: 8
   smoothing_px: 1.0
   # Vessels grown by 24 px (4 mm: breathing moves them up to 2 mm) before masking them out.
   mask_dilate_px: 24.0
-  # ECC iterations and convergence threshold per estimate (warm-started from the last one).
-  max_iterations: 15
-  epsilon: 0.0001
+  # Gauss-Newton steps per estimate (warm-started from the last one) and the step, in compared
+  # px (0.01 = 0.08 px of the frame), below which it has converged.
+  max_iterations: 20
+  epsilon: 0.01
   # A shift beyond 80 px (13 mm) or a scale change beyond 5 % is not breathing: estimate kept.
   max_shift_px: 80.0
   max_scale_change: 0.05
@@ -146,8 +148,9 @@ closed_loop:
   target_before_end_mm: 8.0
   # Give up after this long (s): the route is ~200 mm at a few mm/s.
   duration_s: 150.0
-  # Keep the renderer's breathing motion: off, because the servo holds a fixed image target.
-  breathing: false
+  # Keep the renderer's breathing motion (config/sim.yaml render.breathing): the terminal
+  # measures the anatomy's motion against the roadmap and moves the route and target with it.
+  breathing: true
   # End the run this long after the arrival (s), to show the hold in the plots.
   settle_after_arrival_s: 0.5
   # End the run this long after any other stop (hold, fault, e-stop), when the operator does

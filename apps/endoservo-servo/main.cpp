@@ -138,30 +138,20 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     if (fr) sink.publish(msg.channels.force_reading, *fr);
     if (t) sink.publish(msg.channels.tip_truth, *t);
   });
-  {
-    // The route (from the phantom's vessel map) as the operator's target with waypoints, so
-    // that the log holds it (the bifurcations stay with the live servo).
-    endoservo_lcm::target_t t{};
-    t.utime = core::wallUtime();
-    t.action = endoservo_lcm::target_t::ACTION_SET;
-    const auto& pts = run.route().points();
-    t.x_px = pts.back().x();
-    t.y_px = pts.back().y();
-    t.tolerance_px = run.route().tolerancePx();
-    t.num_waypoints = static_cast<int32_t>(pts.size() - 1);
-    for (size_t i = 0; i + 1 < pts.size(); ++i) {
-      t.waypoint_x_px.push_back(pts[i].x());
-      t.waypoint_y_px.push_back(pts[i].y());
-    }
-    sink.publish(msg.channels.target, t);
-  }
+  // The roadmap acquired at the start and the operator's click on the target go into the log
+  // as the terminal received them (the route is planned by the loop on the roadmap).
+  run.setRoadmapLogger([&](const endoservo_lcm::roadmap_t& m) { sink.publish(msg.channels.roadmap, m); });
+  run.setTargetLogger([&](const endoservo_lcm::target_t& t) { sink.publish(msg.channels.target, t); });
   run.setInitLogger([&](const endoservo_lcm::tracker_init_t& t) { sink.publish(msg.channels.tracker_init, t); });
   std::unique_ptr<control::ServoDisplay> view;
   if (display) {
     view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
     run.setHook([&](harness::RunContext& ctx) {
       if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0)
-        view->show(run.lastFrame(), run.loop(), &run.route());
+      {
+        const servo::Route live_route = run.loop().routeInLiveFrame();
+        view->show(run.lastFrame(), run.loop(), &live_route);
+      }
     });
   }
   spdlog::info("closed loop: route {}, CANopen on virtual drives, {} time; output in {}", settings.route,
@@ -197,6 +187,8 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
       tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
       [] { return core::wallUtime(); });
   loop.keepSamples(false);
+  loop.setRoadmapConfig(control::RoadmapConfig::fromConfig(docs.servo.section("roadmap"),
+                                                           docs.servo.section("roadmap_motion")));
   std::unique_ptr<control::ServoDisplay> view;
   if (display) view = std::make_unique<control::ServoDisplay>("endoservo-servo");
   cv::Mat last_frame;
@@ -227,6 +219,15 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
     loop.onForce(m, core::monotonicUtime());
   });
   bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) { loop.onTarget(m); });
+  // The latest roadmap: the next target (a click in the live view, or a target message) is
+  // planned on it.
+  bus.subscribe<endoservo_lcm::roadmap_t>(msg.channels.roadmap, [&](const endoservo_lcm::roadmap_t& m, const auto&) {
+    try {
+      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime);
+    } catch (const messaging::InvalidMessage& e) {
+      spdlog::error("roadmap on {} dropped: {}", msg.channels.roadmap, e.what());
+    }
+  });
   bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
     loop.onTrackerInit(tracking::Box::fromCorner(m.box_left_px, m.box_top_px, m.box_width_px, m.box_height_px));
   });
@@ -255,7 +256,8 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
     core::sleepUntilMonotonic(deadline);
     loop.step(core::monotonicUtime());
     if (view && !last_frame.empty() && k % 6 == 0) {
-      const auto ev = view->show(last_frame, loop, &loop.servo().route());
+      const servo::Route live_route = loop.routeInLiveFrame();
+      const auto ev = view->show(last_frame, loop, &live_route);
       if (ev.box) loop.onTrackerInit(*ev.box);
       if (ev.target) {
         endoservo_lcm::target_t t{};
@@ -290,6 +292,15 @@ int runReplay(Docs& docs, const std::string& prefix) {
       tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
       [&] { return loop_now_utime; });
   loop.keepSamples(false);
+  loop.setRoadmapConfig(control::RoadmapConfig::fromConfig(docs.servo.section("roadmap"),
+                                                           docs.servo.section("roadmap_motion")));
+  bus.subscribe<endoservo_lcm::roadmap_t>(msg.channels.roadmap, [&](const endoservo_lcm::roadmap_t& m, const auto&) {
+    try {
+      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime);
+    } catch (const messaging::InvalidMessage& e) {
+      spdlog::error("roadmap on {} dropped: {}", msg.channels.roadmap, e.what());
+    }
+  });
   bool route_set = false;
   bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
     loop.onTrackerInit(tracking::Box::fromCorner(m.box_left_px, m.box_top_px, m.box_width_px, m.box_height_px));

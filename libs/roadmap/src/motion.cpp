@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include <Eigen/LU>
+#include <Eigen/Cholesky>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 namespace endoservo::roadmap {
 
@@ -63,6 +63,8 @@ void MotionEstimator::setRoadmap(const cv::Mat& roadmap, const cv::Mat& vessel_m
   if (!vessel_mask.empty() && (vessel_mask.size() != roadmap.size() || vessel_mask.type() != CV_8UC1))
     throw InvalidRoadmap("motion estimator: the vessel mask must be 8-bit and of the roadmap's size");
   toSmall(roadmap, params_, scratch_, reference_);
+  cv::Sobel(reference_, ref_gx_, CV_32F, 1, 0, 3, 0.125);
+  cv::Sobel(reference_, ref_gy_, CV_32F, 0, 1, 3, 0.125);
   cv::Mat keep(roadmap.size(), CV_8U, cv::Scalar(255));
   if (!vessel_mask.empty()) {
     cv::Mat grown;
@@ -98,32 +100,60 @@ bool MotionEstimator::update(const cv::Mat& live, std::string* why) {
                 " is not of the roadmap's size");
   if (frames_++ % params_.every_frames != 0) return true;
   toSmall(live, params_, scratch_, live_small_);
-  // ECC: template = live, input = roadmap (its mask follows the warp): finds W with
-  // roadmap(W(x)) ~ live(x), W in pixel-index coordinates of the small images.
+  // Gauss-Newton on the masked background: roadmap(W(x)) ~ live(x), W(u) = s u + t in the
+  // small images' corner coordinates (live -> roadmap), warm-started from the last estimate.
   const double d = params_.downsample;
-  // Current estimate (live -> roadmap), full-size corner coordinates: p_r = B p_l + c.
-  const Eigen::Matrix2d B = motion_.a.inverse();
-  const Eigen::Vector2d c = -B * motion_.t_px;
-  // Small corner coords u = p / d; index coords x = u - 0.5: x_r = B x_l + (c/d + 0.5 (B 1 - 1)).
-  const Eigen::Vector2d one(1, 1);
-  const Eigen::Vector2d c_idx = c / d + 0.5 * (B * one - one);
-  cv::Mat w = (cv::Mat_<float>(2, 3) << B(0, 0), B(0, 1), c_idx.x(), B(1, 0), B(1, 1), c_idx.y());
-  try {
-    cv::findTransformECC(live_small_, reference_, w, cv::MOTION_AFFINE,
-                         cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, params_.max_iterations,
-                                          params_.epsilon),
-                         mask_, 1);
-  } catch (const cv::Exception& e) {
-    return fail(std::string("ECC did not converge: ") + e.err);
+  double sc = 1.0 / motion_.a(0, 0);
+  Eigen::Vector2d t = -motion_.t_px / (motion_.a(0, 0) * d);
+  const int w = live_small_.cols, h = live_small_.rows;
+  cv::Mat mapx(h, w, CV_32F), mapy(h, w, CV_32F), rw, gxw, gyw, mw;
+  bool converged = false;
+  for (int it = 0; it < params_.max_iterations; ++it) {
+    for (int y = 0; y < h; ++y) {
+      float* mx = mapx.ptr<float>(y);
+      float* my = mapy.ptr<float>(y);
+      for (int x = 0; x < w; ++x) {
+        mx[x] = static_cast<float>(sc * (x + 0.5) + t.x() - 0.5);
+        my[x] = static_cast<float>(sc * (y + 0.5) + t.y() - 0.5);
+      }
+    }
+    cv::remap(reference_, rw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(ref_gx_, gxw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(ref_gy_, gyw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(mask_, mw, mapx, mapy, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (int y = 0; y < h; ++y) {
+      const float* r = rw.ptr<float>(y);
+      const float* l = live_small_.ptr<float>(y);
+      const float* gx = gxw.ptr<float>(y);
+      const float* gy = gyw.ptr<float>(y);
+      const uint8_t* m = mw.ptr<uint8_t>(y);
+      for (int x = 0; x < w; ++x) {
+        if (!m[x]) continue;
+        const double e = r[x] - l[x];
+        const Eigen::Vector3d j(gx[x] * (x + 0.5) + gy[x] * (y + 0.5), gx[x], gy[x]);
+        H += j * j.transpose();
+        g += j * e;
+        ++used;
+      }
+    }
+    if (used < w * h / 20) return fail("too little background to compare (" + std::to_string(used) + " px)");
+    const Eigen::Vector3d delta = -H.ldlt().solve(g);
+    if (!delta.allFinite()) return fail("singular estimate");
+    sc += delta(0);
+    t += delta.tail<2>();
+    if (std::abs(delta(0)) * w < params_.epsilon && delta.tail<2>().norm() < params_.epsilon) {
+      converged = true;
+      break;
+    }
   }
-  Eigen::Matrix2d nb;
-  nb << w.at<float>(0, 0), w.at<float>(0, 1), w.at<float>(1, 0), w.at<float>(1, 1);
-  const Eigen::Vector2d nc_idx(w.at<float>(0, 2), w.at<float>(1, 2));
-  const Eigen::Vector2d nc = d * (nc_idx - 0.5 * (nb * one - one));
-  if (!nb.allFinite() || !nc.allFinite() || std::abs(nb.determinant()) < 1e-6) return fail("singular estimate");
+  (void)converged;  // the last step is used either way: each is small once warm-started
+  if (!(sc > 0)) return fail("singular estimate");
   Motion m;
-  m.a = nb.inverse();
-  m.t_px = -m.a * nc;
+  m.a = Eigen::Matrix2d::Identity() / sc;
+  m.t_px = -d * t / sc;
   const double sx = m.a.col(0).norm(), sy = m.a.col(1).norm();
   if (std::abs(sx - 1) > params_.max_scale_change || std::abs(sy - 1) > params_.max_scale_change)
     return fail("implausible scale change");

@@ -1,13 +1,15 @@
 #pragma once
 // The anatomy's motion (breathing, patient shift) between the roadmap and a live frame,
-// estimated on the background: ECC (enhanced correlation coefficient, OpenCV) on downsampled,
-// smoothed images, with the vessels of the roadmap (where the roadmap's contrast and the
-// live frame's wire differ) masked out. The model is affine, p_live = A p_roadmap + t
-// (breathing shifts and scales a projection; a patient may also turn a little).
+// estimated on the background: Gauss-Newton image registration (least squares on the grey
+// levels) of downsampled, smoothed images, with the vessels of the roadmap (where the
+// roadmap's contrast and the live frame's wire differ) masked out. The model is a shift and
+// an isotropic scale (what breathing does to a projection): p_live = A p_roadmap + t with
+// A = a I. (OpenCV's ECC with a full affine model drifted on this mostly smooth background.)
 #include <cstdint>
 #include <string>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 #include <opencv2/core.hpp>
 
 #include "endoservo/core/config.hpp"
@@ -21,7 +23,7 @@ struct MotionParams {
   double smoothing_px = 1.5;   ///< Gaussian sigma at the compared size
   double mask_dilate_px = 24;  ///< roadmap vessels grown by this (full px) before masking
   int max_iterations = 30;
-  double epsilon = 1e-4;
+  double epsilon = 1e-3;   ///< converged when a step moves the image by less (small px)
   double max_shift_px = 80.0;  ///< a larger estimate is a failure (kept previous)
   double max_scale_change = 0.05;
   int every_frames = 1;        ///< estimate on every n-th live frame
@@ -58,6 +60,7 @@ class MotionEstimator {
  private:
   MotionParams params_;
   cv::Mat reference_;  ///< roadmap, downsampled, smoothed, CV_32F
+  cv::Mat ref_gx_, ref_gy_;  ///< its gradients, grey per small px
   cv::Mat mask_;       ///< CV_8U, downsampled: 255 where the background is compared
   cv::Mat scratch_, live_small_;
   Motion motion_;
