@@ -36,6 +36,7 @@ RenderedRoadmap renderRoadmap(const std::string& style, const std::string& route
     const double chosen = sim::cross(tan, child.centreline.pointAt(8.0) - bif);
     const double rest = sim::cross(tan, ph.segment(other_id).centreline.pointAt(8.0) - bif);
     r.true_sides.push_back(chosen > rest ? 1 : -1);
+    r.true_bifurcations_px.push_back(r.sim->renderer().toFramePx(bif, t));
   }
   return r;
 }

@@ -21,6 +21,7 @@ struct RenderedRoadmap {
   PointPx target_px = PointPx::Zero();  ///< on the true centreline, 8 mm before the branch end
   /// Side (+1 right, -1 left) of each bifurcation on the route, from the phantom's geometry.
   std::vector<int> true_sides;
+  std::vector<PointPx> true_bifurcations_px;  ///< where the parent's centreline ends
 };
 
 /// config/sim.yaml with the style ("fluoroscopy" or "camera"), noise sd and seed given.

@@ -68,8 +68,11 @@ TEST_P(PlannerAccuracy, RouteFollowsTheTrueCentreline) {
   EXPECT_LE((route.target_px - r.target_px).norm(), 3.0);
   // One bifurcation, on the side the phantom's geometry says.
   ASSERT_EQ(route.bifurcations.size(), r.true_sides.size());
-  for (size_t i = 0; i < route.bifurcations.size(); ++i)
+  for (size_t i = 0; i < route.bifurcations.size(); ++i) {
     EXPECT_EQ(route.bifurcations[i].side, r.true_sides[i]) << "bifurcation " << i;
+    // Where the parent's centreline meets the branch's (the servo turns the J tip before it).
+    EXPECT_LE((route.bifurcations[i].where_px - r.true_bifurcations_px[i]).norm(), 12.0) << "bifurcation " << i;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -850,14 +850,12 @@ PlannedRoute VesselMap::plan(const PointPx& tip_px, const PointPx& target_px,
     return v[v.size() / 2];
   };
   std::vector<bool> done(np, false);
-  std::vector<size_t> junction_index;
   cv::Mat gx, gy;
   cv::Sobel(grey_, gx, CV_32F, 1, 0, 3, 0.125);
   cv::Sobel(grey_, gy, CV_32F, 0, 1, 3, 0.125);
   for (const Passed& pj : passed) {
     const auto& node = g.nodes[static_cast<size_t>(pj.node)];
     const size_t jc = nearestPathIndex(raw[pj.raw_index]);
-    junction_index.push_back(jc);
     // The zone: three junction radii each way (the widening at a junction reaches about as far
     // as the branches' lumens overlap, and an apex aneurysm's neck a little farther).
     const double zone = std::max(3.0 * node.radius_px, 20.0);
@@ -964,28 +962,25 @@ PlannedRoute VesselMap::plan(const PointPx& tip_px, const PointPx& target_px,
   out.target_snap_px = (target_px - out.target_px).norm();
   out.length_px = polylineLength(final_pts);
 
-  // Each bifurcation sits at the route's sharpest turn near its junction (the corner where the
-  // parent's centreline meets the branch's; the skeleton's junction lies deeper in the widening).
+  // Each bifurcation sits at the corner where the parent's centreline meets the branch's: the
+  // skeleton's junction lies ahead of it in the widening, and the route point nearest to the
+  // junction is just past it; the corner is the route's sharpest turn before that point.
   std::vector<double> s_final(final_pts.size(), 0.0);
   for (size_t i = 1; i < final_pts.size(); ++i) s_final[i] = s_final[i - 1] + (final_pts[i] - final_pts[i - 1]).norm();
   for (size_t k = 0; k < passed.size(); ++k) {
     const auto& node = g.nodes[static_cast<size_t>(passed[k].node)];
-    const PointPx j = path[k < junction_index.size() ? junction_index[k] : 0];
-    const double zone = std::max(3.0 * node.radius_px, 20.0);
-    const int w = std::max(2, static_cast<int>(std::lround(8.0 / step)));
-    double best_turn = -1;
-    size_t best_i = 0;
-    for (size_t i = static_cast<size_t>(w); i + static_cast<size_t>(w) < final_pts.size(); ++i) {
-      if ((final_pts[i] - j).norm() > zone) continue;
-      const PointPx d0 = final_pts[i] - final_pts[i - static_cast<size_t>(w)];
-      const PointPx d1 = final_pts[i + static_cast<size_t>(w)] - final_pts[i];
-      const double turn = std::abs(std::atan2(d0.x() * d1.y() - d0.y() * d1.x(), d0.dot(d1)));
-      if (turn > best_turn) {
-        best_turn = turn;
-        best_i = i;
+    size_t near_i = 0;
+    double near_d = kInf;
+    for (size_t i = 0; i < final_pts.size(); ++i)
+      if ((final_pts[i] - node.p).norm() < near_d) {
+        near_d = (final_pts[i] - node.p).norm();
+        near_i = i;
       }
-    }
-    if (best_turn < 0) continue;
+    // The corner lies before that point: the junction sits in the crotch, about a junction
+    // radius (the largest disc inside the widening) beyond it. Erring early is the safe side:
+    // the servo then turns the J tip and gates its advance a little before the branches part.
+    size_t best_i = near_i;
+    while (best_i > 0 && s_final[best_i] > s_final[near_i] - 1.25 * node.radius_px) --best_i;
     if (s_final[best_i] <= 0 || s_final[best_i] >= s_final.back()) continue;
     out.bifurcations.push_back({s_final[best_i], final_pts[best_i], passed[k].side});
   }
