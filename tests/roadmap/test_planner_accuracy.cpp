@@ -71,7 +71,20 @@ TEST_P(PlannerAccuracy, RouteFollowsTheTrueCentreline) {
   for (size_t i = 0; i < route.bifurcations.size(); ++i) {
     EXPECT_EQ(route.bifurcations[i].side, r.true_sides[i]) << "bifurcation " << i;
     // Where the parent's centreline meets the branch's (the servo turns the J tip before it).
-    EXPECT_LE((route.bifurcations[i].where_px - r.true_bifurcations_px[i]).norm(), 12.0) << "bifurcation " << i;
+    // Along the route: a little early (the servo gates its advance before the mark), never late.
+    double s_true = 0.0, best = 1e18, s = 0.0;
+    for (size_t k = 0; k < route.points_px.size(); ++k) {
+      if (k > 0) s += (route.points_px[k] - route.points_px[k - 1]).norm();
+      const double d = (route.points_px[k] - r.true_bifurcations_px[i]).norm();
+      if (d < best) {
+        best = d;
+        s_true = s;
+      }
+    }
+    const double early_px = s_true - route.bifurcations[i].at_px;
+    std::printf("[ roadmap  ] bifurcation %zu marked %.1f px before the parent's centreline ends\n", i, early_px);
+    EXPECT_GE(early_px, -2.0) << "bifurcation " << i << " marked late";
+    EXPECT_LE(early_px, 22.0) << "bifurcation " << i << " marked too early";
   }
 }
 

@@ -18,6 +18,11 @@ namespace endoservo::roadmap {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A bifurcation is marked this much before the corner found: the servo gates its advance
+// 12 px before the mark until the J tip points to the branch, and a late mark lets the tip
+// reach the parting of the branches still pointing the wrong way (the corner's estimate
+// scatters by about +-6 px).
+constexpr double kBifurcationEarlyPx = 4.0;
 
 std::string fmt(const PointPx& p) {
   std::ostringstream os;
@@ -980,7 +985,7 @@ PlannedRoute VesselMap::plan(const PointPx& tip_px, const PointPx& target_px,
     // radius (the largest disc inside the widening) beyond it. Erring early is the safe side:
     // the servo then turns the J tip and gates its advance a little before the branches part.
     size_t best_i = near_i;
-    while (best_i > 0 && s_final[best_i] > s_final[near_i] - 1.25 * node.radius_px) --best_i;
+    while (best_i > 0 && s_final[best_i] > s_final[near_i] - 1.25 * node.radius_px - kBifurcationEarlyPx) --best_i;
     if (s_final[best_i] <= 0 || s_final[best_i] >= s_final.back()) continue;
     out.bifurcations.push_back({s_final[best_i], final_pts[best_i], passed[k].side});
   }
