@@ -103,6 +103,9 @@ roadmap:
   smoothing_px: 4.0
   # A branch's side is judged 40 px (~7 mm) into it, beyond the junction's widening.
   side_probe_px: 40.0
+  # The px sizes above (and in roadmap_motion) are for this pixel spacing (mm in the vessels'
+  # plane: the paper's phantom at 1024 px); a roadmap of another spacing scales them.
+  reference_pixel_spacing_mm: 0.166
 
 # Motion of the anatomy (breathing) between the roadmap and each live frame, estimated on the
 # background with the vessels masked out (Gauss-Newton registration, shift + scale); the route

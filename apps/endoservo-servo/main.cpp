@@ -223,7 +223,7 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   // planned on it.
   bus.subscribe<endoservo_lcm::roadmap_t>(msg.channels.roadmap, [&](const endoservo_lcm::roadmap_t& m, const auto&) {
     try {
-      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime);
+      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime, m.pixel_spacing_mm);
     } catch (const messaging::InvalidMessage& e) {
       spdlog::error("roadmap on {} dropped: {}", msg.channels.roadmap, e.what());
     }
@@ -296,7 +296,7 @@ int runReplay(Docs& docs, const std::string& prefix) {
                                                            docs.servo.section("roadmap_motion")));
   bus.subscribe<endoservo_lcm::roadmap_t>(msg.channels.roadmap, [&](const endoservo_lcm::roadmap_t& m, const auto&) {
     try {
-      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime);
+      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime, m.pixel_spacing_mm);
     } catch (const messaging::InvalidMessage& e) {
       spdlog::error("roadmap on {} dropped: {}", msg.channels.roadmap, e.what());
     }

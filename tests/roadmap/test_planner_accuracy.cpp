@@ -20,14 +20,16 @@ struct Case {
   const char* route;
   double noise_sd;
   uint64_t seed;
+  int size_px = 1024;
 };
 
 class PlannerAccuracy : public ::testing::TestWithParam<Case> {};
 
 TEST_P(PlannerAccuracy, RouteFollowsTheTrueCentreline) {
   const Case c = GetParam();
-  RenderedRoadmap r = renderRoadmap(c.style, c.route, c.noise_sd, c.seed);
-  const VesselMap map = VesselMap::analyse(r.image, defaultPlannerParams());
+  RenderedRoadmap r = renderRoadmap(c.style, c.route, c.noise_sd, c.seed, c.size_px);
+  // The px settings are for the 1024 px view; the roadmap's pixel spacing scales them.
+  const VesselMap map = VesselMap::analyse(r.image, defaultPlannerParams().scaledFor(r.sim->mapping().mm_per_px));
   const PlannedRoute route = map.plan(r.truth.tip_px, r.target_px);
   const RouteError e = judge(route.points_px, r.true_route_px);
   std::printf("[ roadmap  ] %-11s %s noise %4.1f seed %llu: %zu points, %zu bifurcation(s), mean %.2f px, "
@@ -93,10 +95,13 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"fluoroscopy", "task_a", 7.0, 1}, Case{"fluoroscopy", "task_b", 7.0, 1},
                       Case{"fluoroscopy", "task_a", 10.5, 2}, Case{"fluoroscopy", "task_b", 10.5, 2},
                       Case{"camera", "task_a", 7.0, 1}, Case{"camera", "task_b", 7.0, 1},
-                      Case{"camera", "task_a", 10.5, 2}, Case{"camera", "task_b", 10.5, 2}),
+                      Case{"camera", "task_a", 10.5, 2}, Case{"camera", "task_b", 10.5, 2},
+                      // Half the size: the same route, the limits in half-size px.
+                      Case{"fluoroscopy", "task_a", 7.0, 3, 512}, Case{"fluoroscopy", "task_b", 7.0, 3, 512}),
     [](const ::testing::TestParamInfo<Case>& i) {
       return std::string(i.param.style) + "_" + i.param.route + "_noise" +
-             std::to_string(static_cast<int>(i.param.noise_sd * 10)) + "_seed" + std::to_string(i.param.seed);
+             std::to_string(static_cast<int>(i.param.noise_sd * 10)) + "_seed" + std::to_string(i.param.seed) +
+             "_" + std::to_string(i.param.size_px) + "px";
     });
 
 }  // namespace

@@ -221,14 +221,16 @@ void ControlLoop::setRoadmapConfig(const RoadmapConfig& config) {
   roadmap_config_ = config;
 }
 
-bool ControlLoop::onRoadmap(const cv::Mat& image, int64_t utime) {
+bool ControlLoop::onRoadmap(const cv::Mat& image, int64_t utime, double pixel_spacing_mm) {
   if (!roadmap_config_) {
     spdlog::error("roadmap at utime {} rejected: the loop has no planner settings (config `roadmap`)", utime);
     return false;
   }
   try {
-    auto map = std::make_shared<roadmap::VesselMap>(roadmap::VesselMap::analyse(image, roadmap_config_->planner));
-    auto motion = std::make_unique<roadmap::MotionEstimator>(roadmap_config_->motion);
+    const roadmap::PlannerParams planner = roadmap_config_->planner.scaledFor(pixel_spacing_mm);
+    auto map = std::make_shared<roadmap::VesselMap>(roadmap::VesselMap::analyse(image, planner));
+    auto motion = std::make_unique<roadmap::MotionEstimator>(roadmap_config_->motion.scaledBy(
+        roadmap_config_->planner.reference_pixel_spacing_mm / pixel_spacing_mm));
     motion->setRoadmap(image, map->mask());
     spdlog::info("roadmap at utime {}: {}x{} px, {} centreline pieces, {} junction(s), {} end(s), analysed in {:.0f} ms",
                  utime, image.cols, image.rows, map->graph().edges.size(), map->graph().junctions(),

@@ -109,7 +109,7 @@ void ClosedLoopRun::acquireRoadmap() {
   m.vessel_polarity = endoservo_lcm::roadmap_t::POLARITY_DARK;
   if (roadmap_logger_) roadmap_logger_(m);
   const messaging::DecodedFrame d = messaging::decodeFrame(m.frame);
-  loop_->onRoadmap(d.mat(), m.utime);
+  loop_->onRoadmap(d.mat(), m.utime, m.pixel_spacing_mm);
 }
 
 void ClosedLoopRun::sendTarget() {

@@ -28,6 +28,15 @@ void MotionParams::validate() const {
   if (every_frames < 1) bad("every_frames must be >= 1");
 }
 
+MotionParams MotionParams::scaledBy(double factor) const {
+  MotionParams p = *this;
+  if (!(factor > 0) || !std::isfinite(factor)) throw RoadmapError("motion estimator: scale factor must be > 0");
+  p.downsample = std::clamp(static_cast<int>(std::lround(downsample * factor)), 1, 16);
+  p.mask_dilate_px = mask_dilate_px * factor;
+  p.max_shift_px = max_shift_px * factor;
+  return p;
+}
+
 MotionParams MotionParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"enabled", "downsample", "smoothing_px", "mask_dilate_px", "max_iterations", "epsilon",
                    "max_shift_px", "max_scale_change", "every_frames"});

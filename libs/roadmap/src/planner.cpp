@@ -208,10 +208,29 @@ void PlannerParams::validate() const {
   if (!(side_probe_px > 2)) bad("side_probe_px must be > 2");
 }
 
+PlannerParams PlannerParams::scaledFor(double pixel_spacing_mm) const {
+  if (!(pixel_spacing_mm > 0) || !std::isfinite(pixel_spacing_mm))
+    throw RoadmapError("roadmap planner: pixel spacing " + num(pixel_spacing_mm) + " mm must be > 0");
+  const double f = reference_pixel_spacing_mm / pixel_spacing_mm;  // px here per reference px
+  PlannerParams p = *this;
+  p.downsample = std::clamp(static_cast<int>(std::lround(downsample * f)), 1, 8);
+  for (double& s : p.scales_px) s = std::max(0.5, s * f);
+  p.min_part_area_px *= f * f;
+  p.max_hole_area_px *= f * f;
+  p.spur_max_px *= f;
+  p.snap_max_px *= f;
+  p.tip_snap_max_px *= f;
+  p.step_px = std::clamp(step_px * f, 0.25, 20.0);
+  p.smoothing_px *= f;
+  p.side_probe_px = std::max(2.5, side_probe_px * f);
+  p.reference_pixel_spacing_mm = pixel_spacing_mm;
+  return p;
+}
+
 PlannerParams PlannerParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"vessel_polarity", "downsample", "scales_px", "frangi_beta", "frangi_c_fraction",
                    "threshold_fraction", "min_part_area_px", "max_hole_area_px", "spur_max_px", "snap_max_px",
-                   "tip_snap_max_px", "step_px", "smoothing_px", "side_probe_px"});
+                   "tip_snap_max_px", "step_px", "smoothing_px", "side_probe_px", "reference_pixel_spacing_mm"});
   PlannerParams p;
   const std::string pol = s.get<std::string>("vessel_polarity");
   if (pol == "dark") p.polarity = VesselPolarity::kDark;
@@ -233,6 +252,7 @@ PlannerParams PlannerParams::fromConfig(const core::ConfigNode& s) {
   p.step_px = s.getInRange("step_px", 0.25, 20);
   p.smoothing_px = s.getInRange("smoothing_px", 0, 50);
   p.side_probe_px = s.getInRange("side_probe_px", 2.5, 1000);
+  p.reference_pixel_spacing_mm = s.getInRange("reference_pixel_spacing_mm", 0.001, 10);
   p.validate();
   return p;
 }

@@ -100,7 +100,8 @@ class ControlLoop {
   /// A roadmap (a frame taken with contrast, `utime` its acquisition time): analysed now; the
   /// next target is planned on it, and the anatomy's motion is measured against it from the
   /// next live frame on. Returns false (logged, the previous roadmap kept) if it is unusable.
-  bool onRoadmap(const cv::Mat& image, int64_t utime);
+  /// `pixel_spacing_mm` (the roadmap's geometry) scales the planner's px settings.
+  bool onRoadmap(const cv::Mat& image, int64_t utime, double pixel_spacing_mm);
   /// A route from a vessel map (centreline) to its last point.
   void setRoute(const servo::Route& route);
   /// (Re)initialises the tracker on the next frame with this box (or on `frame` now).

@@ -29,6 +29,9 @@ struct MotionParams {
   int every_frames = 1;        ///< estimate on every n-th live frame
 
   void validate() const;
+  /// For frames whose pixels are `factor` times the reference size (downsample and mask grow
+  /// inversely, never below 1 and 0).
+  MotionParams scaledBy(double factor) const;
   static MotionParams fromConfig(const core::ConfigNode& section);
 };
 

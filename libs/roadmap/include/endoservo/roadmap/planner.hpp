@@ -90,7 +90,13 @@ struct PlannerParams {
   double smoothing_px = 4.0;        ///< Gaussian smoothing of the path along its arc length
   double side_probe_px = 40.0;      ///< how far into a branch its side is judged
 
+  /// The px sizes above hold for this pixel spacing (mm in the vessels' plane); a roadmap with
+  /// another spacing uses them scaled (scaledFor).
+  double reference_pixel_spacing_mm = 0.166;
+
   void validate() const;  ///< throws RoadmapError naming the bad value
+  /// These settings for a roadmap of `pixel_spacing_mm` (sizes in px scale inversely).
+  PlannerParams scaledFor(double pixel_spacing_mm) const;
   static PlannerParams fromConfig(const core::ConfigNode& section);
 };
 
