@@ -10,11 +10,7 @@ namespace endoservo::tracking::marker {
 
 namespace {
 
-// Radio-opaque markers and wires are darker than their surroundings, in fluoroscopy and in a
-// camera's view of a phantom alike. A bright polarity was measured to lock onto specular
-// highlights of natural scenes (vot2015_ball1), so only dark structures are searched; the
-// level functions keep the polarity for an inverted display.
-constexpr bool kPolarities[] = {true};
+using levels::kPolarities;
 
 using levels::level;
 using levels::Window;

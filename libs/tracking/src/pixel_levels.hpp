@@ -10,6 +10,12 @@
 
 namespace endoservo::tracking::levels {
 
+// Radio-opaque markers and wires are darker than their surroundings, in fluoroscopy and in a
+// camera's view of a phantom alike. A bright polarity was measured to lock onto specular
+// highlights of natural scenes (vot2015_ball1), so only dark structures are searched; the
+// level functions keep the polarity for an inverted display.
+inline constexpr bool kPolarities[] = {true};
+
 inline double luminance(const ImageView& f, int x, int y) {
   const uint8_t* p = f.data + static_cast<size_t>(y) * f.stride_bytes;
   switch (f.format) {
