@@ -23,6 +23,7 @@ messaging:
     servo_status: SERVO_STATUS
     force_feedback: FORCE_FEEDBACK
     tip_truth: TIP_TRUTH
+    roadmap: ROADMAP
 
 # endoservo-camera: frames from an image folder, a video file or a V4L2 camera.
 camera:

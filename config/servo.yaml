@@ -76,6 +76,64 @@ servo:
   final_lateral_tolerance_px: 1.0
   final_search_deg_s: 90.0
 
+# Route planning on the roadmap (libs/roadmap): the route from the tracked tip to the
+# operator's target along the vessel centrelines, planned at each new target on the latest
+# roadmap. Sizes in px of a 1024x1024 frame of the paper's phantom (vessels 20-26 px wide).
+roadmap:
+  # X-ray contrast and dyed phantom lumens are darker than the background.
+  vessel_polarity: dark
+  # Vesselness at half size: 10 px wide vessels are still 5 px there, and it costs a quarter.
+  downsample: 2
+  # Hessian scales (Gaussian sigma, px): about a third of the widths from a 0.9 mm wire-sized
+  # vessel to the 4.4 mm trunk (Frangi's multi-scale rule).
+  scales_px: [3.0, 4.5, 6.0, 8.0, 10.0]
+  # Frangi's blob suppression beta and structure term c (a fraction of the strongest Hessian).
+  frangi_beta: 0.5
+  frangi_c_fraction: 0.5
+  # Vessel where the vesselness reaches this share of its 99.5th percentile.
+  threshold_fraction: 0.15
+  # Vessel parts smaller than this (px^2, ~ a 20 px long piece of a thin vessel) are noise.
+  min_part_area_px: 400.0
+  # Holes up to this area (px^2, a disc of 30 px radius) are filled: Frangi's vesselness is low
+  # in the blob-like middle of a junction or an aneurysm, and a hole would make a loop.
+  max_hole_area_px: 3000.0
+  # Skeleton end branches shorter than this (or than 1.5 junction radii) are spurs of a wall.
+  spur_max_px: 30.0
+  # A click farther than this from every centreline and outside the vessels is not a vessel
+  # target (about two lumen radii: a click on the wall still counts).
+  snap_max_px: 25.0
+  # The tracked tip may lie on the outer wall of a bend; farther than this it is not in a vessel.
+  tip_snap_max_px: 40.0
+  # Route points every 2 px (the servo's lookahead is 40 px); path smoothing sigma 4 px.
+  step_px: 2.0
+  smoothing_px: 4.0
+  # A branch's side is judged 40 px (~7 mm) into it, beyond the junction's widening.
+  side_probe_px: 40.0
+  # The px sizes above (and in roadmap_motion) are for this pixel spacing (mm in the vessels'
+  # plane: the paper's phantom at 1024 px); a roadmap of another spacing scales them.
+  reference_pixel_spacing_mm: 0.166
+
+# Motion of the anatomy (breathing) between the roadmap and each live frame, estimated on the
+# background with the vessels masked out (Gauss-Newton registration, shift + scale); the route
+# and target move with it.
+roadmap_motion:
+  enabled: true
+  # Compared at 1/8 size (128x128 of 1024): the background's shading, the clip and the lead
+  # wire are coarse; finer sizes converged less well from the last frame's estimate.
+  downsample: 8
+  smoothing_px: 1.0
+  # Vessels grown by 24 px (4 mm: breathing moves them up to 2 mm) before masking them out.
+  mask_dilate_px: 24.0
+  # Gauss-Newton steps per estimate (warm-started from the last one) and the step, in compared
+  # px (0.01 = 0.08 px of the frame), below which it has converged.
+  max_iterations: 20
+  epsilon: 0.01
+  # A shift beyond 80 px (13 mm) or a scale change beyond 5 % is not breathing: estimate kept.
+  max_shift_px: 80.0
+  max_scale_change: 0.05
+  # Estimate on every live frame (breathing moves 3 px per frame at most at 30 fps).
+  every_frames: 1
+
 # The servo app's control loop (apps/endoservo-servo).
 servo_app:
   # 200 Hz: the supervisor's stops take effect within 5 ms, well inside one 33 ms frame, and
@@ -99,8 +157,9 @@ closed_loop:
   target_before_end_mm: 8.0
   # Give up after this long (s): the route is ~200 mm at a few mm/s.
   duration_s: 150.0
-  # Keep the renderer's breathing motion: off, because the servo holds a fixed image target.
-  breathing: false
+  # Keep the renderer's breathing motion (config/sim.yaml render.breathing): the terminal
+  # measures the anatomy's motion against the roadmap and moves the route and target with it.
+  breathing: true
   # End the run this long after the arrival (s), to show the hold in the plots.
   settle_after_arrival_s: 0.5
   # End the run this long after any other stop (hold, fault, e-stop), when the operator does

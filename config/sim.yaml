@@ -40,7 +40,8 @@ force:
 
 render:
   style: fluoroscopy             # fluoroscopy (grey) or camera (colour, camera on the phantom)
-  contrast: filled               # filled (contrast agent in the lumen) or faint (washed out)
+  contrast: none                 # live frames: none (no contrast: vessels seen on the roadmap
+                                 # only, which is always filled), faint (washed out) or filled
   background_grey: 170.0
   background_variation_grey: 16.0
   vessel_filled_grey: 125.0

@@ -53,6 +53,18 @@ struct Docs {
   core::ConfigDocument servo, supervisor, tracker, messaging, axes, sim;
 };
 
+/// The latest roadmap on `channel` goes to the loop: the next target (a click in the live view,
+/// or a target message) is planned on it. A roadmap that does not decode is dropped with why.
+void planOnRoadmaps(messaging::Bus& bus, const std::string& channel, control::ControlLoop& loop) {
+  bus.subscribe<endoservo_lcm::roadmap_t>(channel, [&loop, channel](const endoservo_lcm::roadmap_t& m, const auto&) {
+    try {
+      loop.onRoadmap(messaging::decodeFrame(m.frame).mat(), m.utime, m.pixel_spacing_mm);
+    } catch (const messaging::InvalidMessage& e) {
+      spdlog::error("roadmap on {} dropped: {}", channel, e.what());
+    }
+  });
+}
+
 int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
   control::LcmSink sink(msg.channels);
@@ -89,30 +101,20 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     if (fr) sink.publish(msg.channels.force_reading, *fr);
     if (t) sink.publish(msg.channels.tip_truth, *t);
   });
-  {
-    // The route (from the phantom's vessel map) as the operator's target with waypoints, so
-    // that the log holds it (the bifurcations stay with the live servo).
-    endoservo_lcm::target_t t{};
-    t.utime = core::wallUtime();
-    t.action = endoservo_lcm::target_t::ACTION_SET;
-    const auto& pts = run.route().points();
-    t.x_px = pts.back().x();
-    t.y_px = pts.back().y();
-    t.tolerance_px = run.route().tolerancePx();
-    t.num_waypoints = static_cast<int32_t>(pts.size() - 1);
-    for (size_t i = 0; i + 1 < pts.size(); ++i) {
-      t.waypoint_x_px.push_back(pts[i].x());
-      t.waypoint_y_px.push_back(pts[i].y());
-    }
-    sink.publish(msg.channels.target, t);
-  }
+  // The roadmap acquired at the start and the operator's click on the target go into the log
+  // as the terminal received them (the route is planned by the loop on the roadmap).
+  run.setRoadmapLogger([&](const endoservo_lcm::roadmap_t& m) { sink.publish(msg.channels.roadmap, m); });
+  run.setTargetLogger([&](const endoservo_lcm::target_t& t) { sink.publish(msg.channels.target, t); });
   run.setInitLogger([&](const endoservo_lcm::tracker_init_t& t) { sink.publish(msg.channels.tracker_init, t); });
   std::unique_ptr<control::ServoDisplay> view;
   if (display) {
     view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
     run.setHook([&](harness::RunContext& ctx) {
       if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0)
-        view->show(run.lastFrame(), run.loop(), &run.route());
+      {
+        const servo::Route live_route = run.loop().routeInLiveFrame();
+        view->show(run.lastFrame(), run.loop(), &live_route);
+      }
     });
   }
   spdlog::info("closed loop: route {}, CANopen on virtual drives, {} time; output in {}", settings.route,
@@ -148,6 +150,8 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
       tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
       [] { return core::wallUtime(); });
   loop.keepSamples(false);
+  loop.setRoadmapConfig(control::RoadmapConfig::fromConfig(docs.servo.section("roadmap"),
+                                                           docs.servo.section("roadmap_motion")));
   std::unique_ptr<control::ServoDisplay> view;
   if (display) view = std::make_unique<control::ServoDisplay>("endoservo-servo");
   cv::Mat last_frame;
@@ -178,6 +182,7 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
     loop.onForce(m, core::monotonicUtime());
   });
   bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) { loop.onTarget(m); });
+  planOnRoadmaps(bus, msg.channels.roadmap, loop);
   bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
     loop.onTrackerInit(lcm_convert::boxFromLcm(m));
   });
@@ -212,7 +217,8 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
     core::sleepUntilMonotonic(deadline);
     loop.step(core::monotonicUtime());
     if (view && !last_frame.empty() && k % 6 == 0) {
-      const auto ev = view->show(last_frame, loop, &loop.servo().route());
+      const servo::Route live_route = loop.routeInLiveFrame();
+      const auto ev = view->show(last_frame, loop, &live_route);
       if (ev.estop) {
         spdlog::warn("live view: e-stop key");
         loop.requestEStop();
@@ -251,6 +257,9 @@ int runReplay(Docs& docs, const std::string& prefix) {
       tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
       [&] { return loop_now_utime; });
   loop.keepSamples(false);
+  loop.setRoadmapConfig(control::RoadmapConfig::fromConfig(docs.servo.section("roadmap"),
+                                                           docs.servo.section("roadmap_motion")));
+  planOnRoadmaps(bus, msg.channels.roadmap, loop);
   bool route_set = false;
   bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
     loop.onTrackerInit(lcm_convert::boxFromLcm(m));

@@ -8,7 +8,7 @@ add_library(endoservo_control
 add_library(endoservo::control ALIAS endoservo_control)
 target_include_directories(endoservo_control PUBLIC include)
 target_link_libraries(endoservo_control
-  PUBLIC endoservo::servo endoservo::supervisor endoservo::tracking endoservo::axes endoservo::lcm_convert
+  PUBLIC endoservo::servo endoservo::supervisor endoservo::tracking endoservo::axes endoservo::lcm_convert endoservo::roadmap
          endoservo::can endoservo::messaging endoservo::lcm_types endoservo::opencv endoservo::core
   PRIVATE endoservo::warnings)
 

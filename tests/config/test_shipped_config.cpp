@@ -8,6 +8,8 @@
 
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/core/config.hpp"
+#include "endoservo/roadmap/motion.hpp"
+#include "endoservo/roadmap/planner.hpp"
 #include "endoservo/sim/simulator.hpp"
 #include "endoservo/tracking/asms_tracker.hpp"
 #include "tracker_service.hpp"
@@ -129,6 +131,40 @@ TEST(ShippedConfig, TrackerServiceDefaultsAreTheShippedValues) {
   const trackd::ServiceOptions defaults;
   SAME(init_frame_history);
   SAME(max_init_box_area_fraction);
+}
+
+TEST(ShippedConfig, RoadmapDefaultsAreTheShippedValues) {
+  const core::ConfigDocument servo = load("servo.yaml");
+  {
+    const roadmap::PlannerParams shipped = roadmap::PlannerParams::fromConfig(servo.section("roadmap"));
+    const roadmap::PlannerParams defaults;
+    SAME(polarity);
+    SAME(downsample);
+    SAME(scales_px);
+    SAME(frangi_beta);
+    SAME(frangi_c_fraction);
+    SAME(threshold_fraction);
+    SAME(min_part_area_px);
+    SAME(max_hole_area_px);
+    SAME(spur_max_px);
+    SAME(snap_max_px);
+    SAME(tip_snap_max_px);
+    SAME(step_px);
+    SAME(smoothing_px);
+    SAME(side_probe_px);
+    SAME(reference_pixel_spacing_mm);
+  }
+  const roadmap::MotionParams shipped = roadmap::MotionParams::fromConfig(servo.section("roadmap_motion"));
+  const roadmap::MotionParams defaults;
+  SAME(enabled);
+  SAME(downsample);
+  SAME(smoothing_px);
+  SAME(mask_dilate_px);
+  SAME(max_iterations);
+  SAME(epsilon);
+  SAME(max_shift_px);
+  SAME(max_scale_change);
+  SAME(every_frames);
 }
 
 #undef SAME

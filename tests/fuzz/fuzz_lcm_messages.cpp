@@ -30,6 +30,7 @@ void useFrame(const t::frame_t& m) {
     // a JPEG that does not decode: refused by name
   }
 }
+void useRoadmap(const t::roadmap_t& m) { useFrame(m.frame); }
 void useMaster(const t::master_command_t& m) { (void)lc::modeRequestFromLcm(m.mode_request); }
 void useTrack(const t::tip_track_t& m) { (void)lc::trackResultFromLcm(m); }
 void useInit(const t::tracker_init_t& m) { (void)lc::boxFromLcm(m); }
@@ -48,7 +49,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   endoservo::fuzz::Input in(data, size);
   const uint8_t which = in.take<uint8_t>();
   const std::vector<uint8_t> bytes = in.rest();
-  switch (which % 11) {
+  switch (which % 12) {
     case 0: receive<t::frame_t>(bytes, useFrame); break;
     case 1: receive<t::master_command_t>(bytes, useMaster); break;
     case 2: receive<t::force_reading_t>(bytes, ignore<t::force_reading_t>); break;
@@ -60,6 +61,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case 8: receive<t::servo_status_t>(bytes, useStatus); break;
     case 9: receive<t::force_feedback_t>(bytes, ignore<t::force_feedback_t>); break;
     case 10: receive<t::tip_truth_t>(bytes, ignore<t::tip_truth_t>); break;
+    case 11: receive<t::roadmap_t>(bytes, useRoadmap); break;
   }
   return 0;
 }

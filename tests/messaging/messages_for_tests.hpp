@@ -151,6 +151,17 @@ inline endoservo_lcm::tip_truth_t sampleTipTruth() {
   return m;
 }
 
+inline endoservo_lcm::roadmap_t sampleRoadmap() {
+  endoservo_lcm::roadmap_t m{};
+  m.utime = 13;
+  m.sequence = 0;
+  m.frame = sampleFrame();
+  m.pixel_spacing_mm = 0.166;
+  m.modality = endoservo_lcm::roadmap_t::MODALITY_FLUOROSCOPY;
+  m.vessel_polarity = endoservo_lcm::roadmap_t::POLARITY_DARK;
+  return m;
+}
+
 template <typename T>
 std::vector<uint8_t> encoded(const T& m) {
   std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));

@@ -8,6 +8,7 @@
 #include "endoservo/messaging/error.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/messaging/validate.hpp"
+#include "messages_for_tests.hpp"
 
 namespace endoservo::messaging {
 namespace {
@@ -138,6 +139,30 @@ TEST(FrameCodec, EmptyImageOrBadQualityIsAnError) {
   EXPECT_THROW(encodeFrame(pattern(4, 4, CV_8UC1), 0, 0, "x", {FrameEncoding::kJpeg, 0}, f),
                InvalidMessage);
   EXPECT_THROW(frameEncodingFromString("png"), InvalidMessage);
+}
+
+}  // namespace
+}  // namespace endoservo::messaging
+
+namespace endoservo::messaging {
+namespace {
+
+TEST(RoadmapMessage, ValidatorNamesTheBadField) {
+  auto m = testing::sampleRoadmap();
+  EXPECT_EQ(problemWith(m), "");
+  auto bad = m;
+  bad.pixel_spacing_mm = 0.0;
+  EXPECT_NE(problemWith(bad).find("pixel_spacing_mm"), std::string::npos) << problemWith(bad);
+  bad = m;
+  bad.modality = 9;
+  EXPECT_NE(problemWith(bad).find("modality"), std::string::npos) << problemWith(bad);
+  bad = m;
+  bad.vessel_polarity = 0;
+  EXPECT_NE(problemWith(bad).find("vessel_polarity"), std::string::npos) << problemWith(bad);
+  // The frame inside is checked as any frame.
+  bad = m;
+  bad.frame.num_data_bytes = 3;
+  EXPECT_NE(problemWith(bad).find("frame: "), std::string::npos) << problemWith(bad);
 }
 
 }  // namespace

@@ -55,7 +55,7 @@ TEST(LcmTypes, EveryTypeHasADistinctFingerprint) {
       endoservo_lcm::target_t::getHash(),         endoservo_lcm::tracker_init_t::getHash(),
       endoservo_lcm::axis_command_t::getHash(),   endoservo_lcm::axis_state_t::getHash(),
       endoservo_lcm::servo_status_t::getHash(),   endoservo_lcm::force_feedback_t::getHash(),
-      endoservo_lcm::tip_truth_t::getHash()};
+      endoservo_lcm::tip_truth_t::getHash(),      endoservo_lcm::roadmap_t::getHash()};
   for (size_t i = 0; i < hashes.size(); ++i)
     for (size_t j = i + 1; j < hashes.size(); ++j) EXPECT_NE(hashes[i], hashes[j]) << i << " " << j;
 }

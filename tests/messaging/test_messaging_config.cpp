@@ -23,6 +23,7 @@ const char* kValid = R"(messaging:
     servo_status: SERVO_STATUS
     force_feedback: FORCE_FEEDBACK
     tip_truth: TIP_TRUTH
+    roadmap: ROADMAP
 )";
 
 TEST(MessagingConfig, ShippedFileLoads) {

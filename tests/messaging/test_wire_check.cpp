@@ -35,6 +35,7 @@ TEST(WireCheck, LayoutOfEveryTypeMatchesItsEncoding) {
   expectExactLayout(sampleServoStatus());
   expectExactLayout(sampleForceFeedback());
   expectExactLayout(sampleTipTruth());
+  expectExactLayout(sampleRoadmap());
 }
 
 TEST(WireCheck, AnotherTypesBytesAreRejectedByFingerprint) {

@@ -176,6 +176,7 @@ TEST(Renderer, FastMotionBlursTheTip) {
 TEST(Renderer, CameraStyleIsColour) {
   SimulatorParams p = test::quietParams(640, 480, true, false);
   p.render.style = RenderStyle::kCamera;
+  p.render.contrast = VesselContrast::kFilled;  // the dyed lumen (config/sim.yaml's live frames have none)
   Simulator s(test::builtInPhantom("paper_cerebral.yaml"), p);
   advance(s, 50.0, 0.0);
   cv::Mat frame;
@@ -187,6 +188,21 @@ TEST(Renderer, CameraStyleIsColour) {
   EXPECT_GT(px[2], px[0] + 60);
   const cv::Scalar tip = cv::mean(frame(around(t.tip_px, 1)));
   EXPECT_LT(tip[2], 100.0);  // the dark wire on the red lumen
+}
+
+TEST(Renderer, RoadmapShowsTheVesselsTheLiveFramesDoNot) {
+  SimulatorParams p = test::quietParams(640, 480, false, false);
+  p.render.contrast = VesselContrast::kNone;
+  Simulator s(test::builtInPhantom("paper_cerebral.yaml"), p);
+  cv::Mat live, roadmap;
+  s.render(live);
+  s.renderRoadmap(roadmap);
+  const Vec2 in = s.mapping().toPx(s.phantom().segment("trunk").centreline.pointAt(120.0));
+  const Vec2 out = in + Vec2(0, 40);  // 40 px beside the trunk
+  // In the lumen the roadmap is darker than the live frame (contrast); beside it they agree
+  // (the same background, shading and all).
+  EXPECT_LT(meanIn(roadmap, around(in, 2)), meanIn(live, around(in, 2)) - 25.0);
+  EXPECT_NEAR(meanIn(roadmap, around(out, 2)), meanIn(live, around(out, 2)), 2.0);
 }
 
 TEST(Renderer, DistractorsAreDrawn) {

@@ -137,9 +137,12 @@ INSTANTIATE_TEST_SUITE_P(All, Worlds, ::testing::ValuesIn(allNames()), caseName)
 
 // Re-finding a tip that jumped: pulsed fluoroscopy at 3.75 fps with a fast push moves the
 // marker several box sizes between frames. Every frame whose box is wrong (> 10 px) is
-// reported not tracking, and the tip is found again (< 5 px) within two frames.
-TEST(WorldsJump, MarkerThatJumpsSeveralBoxSizesIsReacquiredWithinTwoFrames) {
-  const w::Sequence& s = simulated("sim_jumps_3fps");
+// reported not tracking, and the tip is found again (< 5 px) within two frames; with the
+// lumen contrast-filled and without contrast (the wire alone on the background).
+class WorldsJump : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(WorldsJump, MarkerThatJumpsSeveralBoxSizesIsReacquiredWithinTwoFrames) {
+  const w::Sequence& s = simulated(GetParam());
   double largest_jump_boxes = 0.0;
   for (size_t i = 1; i < s.truth.size(); ++i) {
     largest_jump_boxes = std::max(largest_jump_boxes,
@@ -160,6 +163,9 @@ TEST(WorldsJump, MarkerThatJumpsSeveralBoxSizesIsReacquiredWithinTwoFrames) {
     EXPECT_LE(run_wrong, 2) << "frame " << i << ": not re-acquired within two frames";
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Jumps, WorldsJump, ::testing::Values("sim_jumps_3fps", "sim_jumps_3fps_no_contrast"),
+                         caseName);
 
 // The confidence means something: on every sequence where the box goes wrong (> 10 px) on
 // at least five frames, at least 0.8 of those frames are flagged (issue 8 aims at 0.9; the

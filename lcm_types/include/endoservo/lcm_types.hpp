@@ -12,6 +12,7 @@
 #include <endoservo_lcm/force_reading_t.hpp>
 #include <endoservo_lcm/frame_t.hpp>
 #include <endoservo_lcm/master_command_t.hpp>
+#include <endoservo_lcm/roadmap_t.hpp>
 #include <endoservo_lcm/servo_status_t.hpp>
 #include <endoservo_lcm/target_t.hpp>
 #include <endoservo_lcm/tip_track_t.hpp>

@@ -28,6 +28,14 @@ LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   return c;
 }
 
+RoadmapConfig RoadmapConfig::fromConfig(const core::ConfigNode& roadmap_section,
+                                        const core::ConfigNode& motion_section) {
+  RoadmapConfig c;
+  c.planner = roadmap::PlannerParams::fromConfig(roadmap_section);
+  c.motion = roadmap::MotionParams::fromConfig(motion_section);
+  return c;
+}
+
 ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& limits,
                          const servo::ServoParams& servo_params,
                          const tracking::TrackerParams& tracker_params, axes::SlaveAxes& axes,
@@ -54,6 +62,7 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
                           int64_t now_utime) {
   has_frame_ = true;
   frame_arrival_utime_ = now_utime;
+  updateMotion(frame, now_utime);
   bool just_initialised = false;
   if (pending_init_) {
     try {
@@ -78,6 +87,7 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   }
   track_ = r;
   track_arrival_utime_ = now_utime;
+  if (pending_target_) planPendingTarget();
   const endoservo_lcm::tip_track_t t = lcm_convert::toTipTrack(r, wall_clock_(), frame_utime, sequence);
   sink_.tipTrack(t);
 }
@@ -116,9 +126,21 @@ void ControlLoop::onForce(const endoservo_lcm::force_reading_t& f, int64_t now_u
 void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
   if (t.action == endoservo_lcm::target_t::ACTION_CLEAR) {
     servo_.clearRoute();
+    pending_target_.reset();
+    route_in_roadmap_ = false;
     spdlog::info("target cleared");
     return;
   }
+  if (vessel_map_) {
+    // Planned on the roadmap from where the tip is: now if it is tracked, else at the next track.
+    pending_target_ = t;
+    servo_.clearRoute();
+    route_in_roadmap_ = false;
+    if (track_ && tracker_.initialised()) planPendingTarget();
+    else spdlog::info("target ({:.1f}, {:.1f}) px: planned once the tip is tracked", t.x_px, t.y_px);
+    return;
+  }
+  route_in_roadmap_ = false;
   try {
     std::vector<servo::PointPx> points;
     for (int i = 0; i < t.num_waypoints; ++i)
@@ -133,7 +155,110 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
   }
 }
 
+void ControlLoop::setRoadmapConfig(const RoadmapConfig& config) {
+  config.planner.validate();
+  config.motion.validate();
+  roadmap_config_ = config;
+}
+
+bool ControlLoop::onRoadmap(const cv::Mat& image, int64_t utime, double pixel_spacing_mm) {
+  if (!roadmap_config_) {
+    spdlog::error("roadmap at utime {} rejected: the loop has no planner settings (config `roadmap`)", utime);
+    return false;
+  }
+  try {
+    const roadmap::PlannerParams planner = roadmap_config_->planner.scaledFor(pixel_spacing_mm);
+    auto map = std::make_shared<roadmap::VesselMap>(roadmap::VesselMap::analyse(image, planner));
+    auto motion = std::make_unique<roadmap::MotionEstimator>(roadmap_config_->motion.scaledBy(
+        roadmap_config_->planner.reference_pixel_spacing_mm / pixel_spacing_mm));
+    motion->setRoadmap(image, map->mask());
+    spdlog::info("roadmap at utime {}: {}x{} px, {} centreline pieces, {} junction(s), {} end(s), analysed in {:.0f} ms",
+                 utime, image.cols, image.rows, map->graph().edges.size(), map->graph().junctions(),
+                 map->graph().ends(), map->analyseMs());
+    vessel_map_ = std::move(map);
+    motion_ = std::move(motion);
+    return true;
+  } catch (const roadmap::RoadmapError& e) {
+    spdlog::error("roadmap at utime {} rejected: {}", utime, e.what());
+    return false;
+  }
+}
+
+roadmap::Motion ControlLoop::anatomyMotion() const {
+  return motion_ && roadmap_config_ && roadmap_config_->motion.enabled ? motion_->motion() : roadmap::Motion{};
+}
+
+servo::Route ControlLoop::routeInLiveFrame() const {
+  const servo::Route& r = servo_.route();
+  if (r.empty() || !route_in_roadmap_) return r;
+  const roadmap::Motion m = anatomyMotion();
+  std::vector<servo::PointPx> pts;
+  for (const auto& p : r.points()) pts.push_back(m.toLive(p));
+  // Breathing scales the image by a percent at most: arc lengths stay where they were.
+  return servo::Route::through(std::move(pts), r.tolerancePx(), r.bifurcations());
+}
+
+void ControlLoop::updateMotion(const tracking::ImageView& frame, int64_t now_utime) {
+  if (!motion_ || !roadmap_config_ || !roadmap_config_->motion.enabled) return;
+  int type = -1;
+  if (frame.format == tracking::PixelFormat::kGrey8) type = CV_8UC1;
+  else if (frame.format == tracking::PixelFormat::kBgr8 || frame.format == tracking::PixelFormat::kRgb8) type = CV_8UC3;
+  std::string why;
+  bool ok = false;
+  if (type >= 0 && frame.data) {
+    const cv::Mat live(frame.height, frame.width, type, const_cast<uint8_t*>(frame.data), frame.stride_bytes);
+    ok = motion_->update(live, &why);
+  } else {
+    why = std::string("frame format ") + tracking::toString(frame.format) + " is not grey or 3-channel";
+  }
+  if (!ok) {
+    // The last estimate is kept: breathing moves a few px per frame, one missed frame is harmless.
+    static core::RateLimitedCounter reports;
+    if (uint64_t n = reports.countAndCheck(now_utime)) spdlog::warn("anatomy motion not updated: {} ({}x)", why, n);
+  }
+}
+
+void ControlLoop::planPendingTarget() {
+  if (!pending_target_ || !vessel_map_ || !track_) return;
+  const endoservo_lcm::target_t t = *pending_target_;
+  pending_target_.reset();
+  const roadmap::Motion m = anatomyMotion();
+  // The operator clicked on a live frame and the tip is tracked in one: both into the roadmap.
+  const roadmap::PointPx tip = m.toRoadmap(roadmap::PointPx(track_->box.cx, track_->box.cy));
+  const roadmap::PointPx target = m.toRoadmap(roadmap::PointPx(t.x_px, t.y_px));
+  std::vector<roadmap::PointPx> hints;
+  for (int i = 0; i < t.num_waypoints; ++i)
+    hints.push_back(m.toRoadmap(roadmap::PointPx(t.waypoint_x_px[static_cast<size_t>(i)],
+                                                 t.waypoint_y_px[static_cast<size_t>(i)])));
+  const double tol = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
+  try {
+    roadmap::PlannedRoute p = vessel_map_->plan(tip, target, hints);
+    std::vector<servo::RouteBifurcation> bifs;
+    for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side});
+    servo_.setRoute(servo::Route::through(p.points_px, tol, std::move(bifs)));
+    route_in_roadmap_ = true;
+    plan_error_.clear();
+    spdlog::info("route planned on the roadmap: {} points ({:.0f} px) from the tip ({:.1f}, {:.1f}) to the target "
+                 "({:.1f}, {:.1f}) px (click moved {:.1f} px onto the centreline), {} bifurcation(s), {} hint(s)",
+                 p.points_px.size(), p.length_px, tip.x(), tip.y(), p.target_px.x(), p.target_px.y(),
+                 p.target_snap_px, p.bifurcations.size(), hints.size());
+    for (const auto& b : p.bifurcations)
+      spdlog::info("  bifurcation at {:.0f} px along the route ({:.1f}, {:.1f}): branch on the {}", b.at_px,
+                   b.where_px.x(), b.where_px.y(), b.side > 0 ? "right" : "left");
+    planned_ = std::move(p);
+  } catch (const roadmap::RoadmapError& e) {
+    // No route: the servo has nothing to follow and the supervisor will not enter auto.
+    plan_error_ = e.what();
+    planned_.reset();
+    servo_.clearRoute();
+    route_in_roadmap_ = false;
+    spdlog::error("target ({:.1f}, {:.1f}) px rejected: {}", t.x_px, t.y_px, e.what());
+  }
+}
+
 void ControlLoop::setRoute(const servo::Route& route) {
+  route_in_roadmap_ = false;
+  pending_target_.reset();
   servo_.setRoute(route);
   spdlog::info("route of {} points ({:.0f} px) to target ({:.1f}, {:.1f}), {} bifurcation(s)",
                route.points().size(), route.length(), route.target().x(), route.target().y(),
@@ -222,6 +347,9 @@ void ControlLoop::step(int64_t now_utime) {
   si.active = supervisor_.state() == State::kAuto;
   si.tip_valid = tracking_ok && in.has_track && in.track_age_us <= supervisor_.limits().track_timeout_us;
   if (track_) si.tip_px = servo::PointPx(track_->box.cx, track_->box.cy);
+  // A route planned on the roadmap lies where the anatomy was then: the tip goes back there
+  // (the same as moving the route and target with the anatomy into the live frame).
+  if (route_in_roadmap_) si.tip_px = anatomyMotion().toRoadmap(si.tip_px);
   si.tip_utime = track_arrival_utime_;
   si.push_position_mm = slave_.push_pull.position;
   si.rotation_position_deg = slave_.rotation.position;

@@ -35,8 +35,7 @@ ClosedLoopRun::ClosedLoopRun(const core::ConfigDocument& sim_doc,
   const auto sim_section = sim_doc.section("sim");
   sim::SimulatorParams params = sim::SimulatorParams::fromConfig(sim_doc);
   if (!settings_.breathing) {
-    // The servo holds a fixed image target; following a target that moves with the anatomy
-    // (breathing compensation) is not part of it, so runs that measure arrival switch it off.
+    // A still anatomy (a head phantom on a table): the run's breathing setting is off.
     params.render.breathing_amplitude_mm.setZero();
     params.render.breathing_scale = 0.0;
   }
@@ -49,6 +48,8 @@ ClosedLoopRun::ClosedLoopRun(const core::ConfigDocument& sim_doc,
       servo::ServoParams::fromConfig(servo_doc.section("servo")),
       tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")), axes_, sink_,
       [this] { return wallUtime(); });
+  loop_->setRoadmapConfig(control::RoadmapConfig::fromConfig(servo_doc.section("roadmap"),
+                                                             servo_doc.section("roadmap_motion")));
   buildRoute(loop_config.target_tolerance_px);
 }
 
@@ -65,6 +66,7 @@ void ClosedLoopRun::buildRoute(double tolerance_px) {
   std::vector<servo::PointPx> pts;
   for (double s = 0.0; s < target_s; s += 1.0) pts.push_back(m.toPx(r.centreline_mm.pointAt(s)));
   pts.push_back(m.toPx(r.centreline_mm.pointAt(target_s)));
+  target_mm_ = r.centreline_mm.pointAt(target_s);
   std::vector<servo::RouteBifurcation> bifs;
   for (size_t i = 1; i < r.segments.size(); ++i) {
     const sim::VesselSegment& parent = ph.segment(r.segments[i - 1]);
@@ -86,6 +88,80 @@ void ClosedLoopRun::buildRoute(double tolerance_px) {
   route_ = servo::Route::through(std::move(pts), tolerance_px, std::move(bifs));
 }
 
+servo::PointPx ClosedLoopRun::targetPx() const {
+  return sim_->renderer().toFramePx(target_mm_, sim_->state().time_s);
+}
+
+void ClosedLoopRun::acquireRoadmap() {
+  // A contrast injection at the start, as a real acquisition: the wire as it lies, the vessels
+  // filled. The terminal gets it as the roadmap_t message carries it (a frame and geometry).
+  sim_->renderRoadmap(roadmap_);
+  roadmap_time_s_ = sim_->state().time_s;
+  endoservo_lcm::roadmap_t m{};
+  m.utime = wallUtime();
+  m.sequence = 0;
+  messaging::FrameEncodeOptions opt;
+  opt.encoding = messaging::FrameEncoding::kRaw;
+  messaging::encodeFrame(roadmap_, wallUtime(), 0, "endoservo-servo --sim roadmap", opt, m.frame);
+  m.pixel_spacing_mm = sim_->mapping().mm_per_px;
+  m.modality = sim_->renderer().params().style == sim::RenderStyle::kCamera
+                   ? endoservo_lcm::roadmap_t::MODALITY_CAMERA
+                   : endoservo_lcm::roadmap_t::MODALITY_FLUOROSCOPY;
+  m.vessel_polarity = endoservo_lcm::roadmap_t::POLARITY_DARK;
+  if (roadmap_logger_) roadmap_logger_(m);
+  const messaging::DecodedFrame d = messaging::decodeFrame(m.frame);
+  loop_->onRoadmap(d.mat(), m.utime, m.pixel_spacing_mm);
+}
+
+void ClosedLoopRun::sendTarget() {
+  // The operator clicks on the target in the live view: the true target where it is now.
+  endoservo_lcm::target_t t{};
+  t.utime = wallUtime();
+  t.action = endoservo_lcm::target_t::ACTION_SET;
+  const servo::PointPx p = targetPx();
+  t.x_px = p.x();
+  t.y_px = p.y();
+  t.tolerance_px = loop_->config().target_tolerance_px;
+  t.num_waypoints = 0;
+  if (target_logger_) target_logger_(t);
+  loop_->onTarget(t);
+}
+
+void ClosedLoopRun::judgeRoute(RunResult& result) const {
+  result.breathing = settings_.breathing && sim_->renderer().params().breathing_amplitude_mm.norm() > 0;
+  result.breathing_amplitude_mm = result.breathing ? sim_->renderer().params().breathing_amplitude_mm.norm() : 0.0;
+  result.motion_max_error_px = motion_max_error_px_;
+  result.route_bifurcations_true = static_cast<int>(route_.bifurcations().size());
+  const auto& planned = loop_->plannedRoute();
+  if (!planned) {
+    result.route_error = loop_->hasRoadmap() ? loop_->lastPlanError() : "no roadmap";
+    return;
+  }
+  result.route_planned = true;
+  result.route_points = static_cast<int>(planned->points_px.size());
+  result.route_bifurcations = static_cast<int>(planned->bifurcations.size());
+  // The true centreline where it lay in the roadmap.
+  const sim::Route r = sim_->phantom().route(settings_.route);
+  std::vector<servo::PointPx> truth;
+  for (const sim::Vec2& p : r.centreline_mm.points()) truth.push_back(sim_->renderer().toFramePx(p, roadmap_time_s_));
+  double sum = 0, worst = 0;
+  for (const auto& p : planned->points_px) {
+    double best = 1e18;
+    for (size_t i = 1; i < truth.size(); ++i) {
+      const servo::PointPx a = truth[i - 1], ab = truth[i] - a;
+      const double f = std::clamp((p - a).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
+      best = std::min(best, (a + f * ab - p).norm());
+    }
+    sum += best;
+    worst = std::max(worst, best);
+  }
+  result.route_mean_px = planned->points_px.empty() ? -1.0 : sum / static_cast<double>(planned->points_px.size());
+  result.route_max_px = worst;
+  result.route_sides_right = result.route_bifurcations == result.route_bifurcations_true;
+  for (size_t i = 0; result.route_sides_right && i < planned->bifurcations.size(); ++i)
+    result.route_sides_right = planned->bifurcations[i].side == route_.bifurcations()[i].side;
+}
+
 void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
   truth_ = sim_->render(frame_);
   if (frame_hook_) frame_hook_(t_s, frame_);
@@ -101,7 +177,15 @@ void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
       init_logger_(ti);
     }
   }
-  if (deliver) loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
+  if (deliver) {
+    loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
+    if (settings_.breathing && loop_->hasRoadmap()) {
+      // How well the terminal follows the anatomy: its estimate of the target's place now.
+      const servo::PointPx roadmap_target = sim_->renderer().toFramePx(target_mm_, roadmap_time_s_);
+      const double e = (loop_->anatomyMotion().toLive(roadmap_target) - targetPx()).norm();
+      motion_max_error_px_ = std::max(motion_max_error_px_, e);
+    }
+  }
   if (input_logger_) {
     const endoservo_lcm::tip_truth_t tt = tipTruthMessage(*sim_, truth_, wallUtime(), seq);
     if (deliver && settings_.log_frames_every > 0 && seq % settings_.log_frames_every == 0) {
@@ -183,9 +267,11 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
                                                                                : settings_.duration_s);
   // The operator marks the tip on the first frame (as in the paper, by dragging a box): the
   // box goes in as a tracker init, so that a recorded run holds it too.
-  loop_->setRoute(route_);
+  acquireRoadmap();
   init_pending_ = true;
   renderAndDeliver(0.0, true);
+  // With the tip marked, the operator clicks the target: the terminal plans on the roadmap.
+  sendTarget();
   world.start(start_utime_, /*frame_done=*/true);
   result.route_to_target_mm =
       (route_.length() - route_.project(truth_.tip_px, 0.0, route_.length(), nullptr)) * sim_->mapping().mm_per_px;
@@ -257,9 +343,12 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
   if (result.arrived && auto_since_s >= 0) result.time_to_target_s = arrived_at_s - auto_since_s;
   // The true tip is what the simulator publishes as truth (the radiopaque marker's centre, the
   // part the operator marks and the tracker follows), not the wire's bare end behind it.
-  result.final_error_px = (truth_.tip_px - route_.target()).norm();
+  // The target where it is in the last frame (breathing moves it with the anatomy).
+  const servo::PointPx target_now = targetPx();
+  result.final_error_px = (truth_.tip_px - target_now).norm();
   if (auto tr = loop_->lastTrack()) result.final_tracked_error_px =
-      (servo::PointPx(tr->box.cx, tr->box.cy) - route_.target()).norm();
+      (servo::PointPx(tr->box.cx, tr->box.cy) - target_now).norm();
+  judgeRoute(result);
   result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
   result.final_state = loop_->state();
   result.events = loop_->events();
@@ -287,6 +376,20 @@ std::string summarize(const RunResult& r) {
   os << "run_s: " << r.duration_s << "\n";
   os << "holds: " << r.holds << "\n";
   os << "holds_with_box_on_tip: " << r.holds_box_right << "\n";
+  if (r.route_planned)
+    os << "route: planned from roadmap, " << r.route_points << " points, " << r.route_bifurcations
+       << " bifurcations, mean " << r.route_mean_px << " px / max " << r.route_max_px
+       << " px from the true centreline" << (r.route_sides_right ? "" : " (bifurcations differ from the phantom's)")
+       << "\n";
+  else
+    os << "route: not planned (" << r.route_error << ")\n";
+  if (r.breathing) {
+    os << "breathing: on (amplitude " << r.breathing_amplitude_mm << " mm";
+    if (r.motion_max_error_px >= 0) os << ", target followed within " << r.motion_max_error_px << " px";
+    os << ")\n";
+  } else {
+    os << "breathing: off\n";
+  }
   if (r.stops.empty()) os << "stops: none\n";
   for (const control::Event& e : r.stops)
     os << "stop: " << supervisor::toString(e.transition.from) << " -> "

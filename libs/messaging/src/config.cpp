@@ -36,7 +36,8 @@ MessagingConfig MessagingConfig::fromConfig(const core::ConfigNode& m) {
       {"axis_state", &cfg.channels.axis_state},
       {"servo_status", &cfg.channels.servo_status},
       {"force_feedback", &cfg.channels.force_feedback},
-      {"tip_truth", &cfg.channels.tip_truth}};
+      {"tip_truth", &cfg.channels.tip_truth},
+      {"roadmap", &cfg.channels.roadmap}};
   std::vector<std::string> keys;
   for (const auto& [key, slot] : slots) keys.emplace_back(key);
   ch.checkOnlyKeys(keys);

@@ -290,4 +290,16 @@ std::string problemWith(const endoservo_lcm::tip_truth_t& m) {
       .result();
 }
 
+std::string problemWith(const endoservo_lcm::roadmap_t& m) {
+  using T = endoservo_lcm::roadmap_t;
+  const std::string frame = problemWith(m.frame);
+  return Checker("roadmap_t")
+      .require(frame.empty(), "frame: " + frame)
+      .nonNegative("sequence", static_cast<double>(m.sequence))
+      .positive("pixel_spacing_mm", m.pixel_spacing_mm)
+      .enumValue("modality", m.modality, T::MODALITY_FLUOROSCOPY, T::MODALITY_CAMERA)
+      .enumValue("vessel_polarity", m.vessel_polarity, T::POLARITY_DARK, T::POLARITY_BRIGHT)
+      .result();
+}
+
 }  // namespace endoservo::messaging

@@ -36,6 +36,11 @@ constexpr F kForceFeedback[] = {F::kInt64,  F::kInt64,  F::kDouble, F::kDouble,
 constexpr F kTipTruth[] = {F::kInt64,  F::kInt64,  F::kInt64,  F::kDouble, F::kDouble,
                            F::kInt8,   F::kDouble, F::kDouble, F::kDouble, F::kDouble,
                            F::kDouble, F::kInt32,  F::kString, F::kDouble};
+// A nested struct goes on the wire without its fingerprint: the frame's fields inline.
+constexpr F kRoadmap[] = {F::kInt64, F::kInt64,
+                          F::kInt64, F::kInt64, F::kString, F::kInt32, F::kInt32, F::kInt32,  // frame
+                          F::kInt8,  F::kInt8,  F::kCount,  F::kByteArray,
+                          F::kDouble, F::kInt8, F::kInt8};
 
 size_t fixedSize(WireField f) {
   switch (f) {
@@ -86,6 +91,7 @@ ENDOSERVO_MESSAGING_LAYOUT(axis_state_t, kAxisState)
 ENDOSERVO_MESSAGING_LAYOUT(servo_status_t, kServoStatus)
 ENDOSERVO_MESSAGING_LAYOUT(force_feedback_t, kForceFeedback)
 ENDOSERVO_MESSAGING_LAYOUT(tip_truth_t, kTipTruth)
+ENDOSERVO_MESSAGING_LAYOUT(roadmap_t, kRoadmap)
 #undef ENDOSERVO_MESSAGING_LAYOUT
 
 std::string checkWire(const WireLayout& layout, int64_t hash, const void* data, size_t size) {

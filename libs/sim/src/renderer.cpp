@@ -129,7 +129,8 @@ RenderParams RenderParams::fromConfig(const core::ConfigNode& r) {
   const std::string contrast = r.get<std::string>("contrast");
   if (contrast == "filled") p.contrast = VesselContrast::kFilled;
   else if (contrast == "faint") p.contrast = VesselContrast::kFaint;
-  else r.fail("contrast", "must be filled or faint, not '" + contrast + "'");
+  else if (contrast == "none") p.contrast = VesselContrast::kNone;
+  else r.fail("contrast", "must be filled, faint or none, not '" + contrast + "'");
   p.background_grey = r.getInRange("background_grey", 0, 255);
   p.background_variation_grey = r.getInRange("background_variation_grey", 0, 100);
   p.vessel_filled_grey = r.getInRange("vessel_filled_grey", 0, 255);
@@ -176,8 +177,8 @@ RenderParams RenderParams::fromConfig(const core::ConfigNode& r) {
 Renderer::Renderer(const VesselPhantom& phantom, RenderParams params, int width_px, int height_px,
                    uint64_t seed)
     : phantom_(phantom), params_(std::move(params)), mapping_(phantom.mappingFor(width_px, height_px)),
-      rng_(seed ^ 0x5eedf00dULL) {
-  drawBackground(seed);
+      rng_(seed ^ 0x5eedf00dULL), seed_(seed) {
+  drawBackground(seed, params_.contrast, background_);
   cv::Mat field(height_px + kNoiseMargin, width_px + kNoiseMargin, CV_32F);
   cv::RNG cvrng(seed * 2654435761ULL + 1);
   cvrng.fill(field, cv::RNG::NORMAL, 0.0, kNoiseScale);
@@ -188,7 +189,7 @@ Renderer::Renderer(const VesselPhantom& phantom, RenderParams params, int width_
     noise_lut_[g] = static_cast<int>(std::lround(sd * std::sqrt(std::max(g, 1) / 128.0) * 256.0 / kNoiseScale));
 }
 
-void Renderer::drawBackground(uint64_t seed) {
+void Renderer::drawBackground(uint64_t seed, VesselContrast contrast, cv::Mat& bg_out) const {
   const int w = mapping_.width_px, h = mapping_.height_px;
   const double mmpp = mapping_.mm_per_px;
   cv::RNG rng(seed + 17);
@@ -217,8 +218,11 @@ void Renderer::drawBackground(uint64_t seed) {
 
   if (params_.style == RenderStyle::kFluoroscopy) {
     cv::Mat bg(h, w, CV_32F);
-    const double vessel = params_.contrast == VesselContrast::kFilled ? params_.vessel_filled_grey
-                                                                      : params_.vessel_faint_grey;
+    const double vessel = contrast == VesselContrast::kFilled ? params_.vessel_filled_grey
+                          : contrast == VesselContrast::kFaint ? params_.vessel_faint_grey
+                                                               : params_.background_grey;
+    // Without contrast the lumen is soft tissue like the rest: it takes the background's shading.
+    const double vessel_shading = contrast == VesselContrast::kNone ? 1.0 : 0.4;
     for (int y = 0; y < h; ++y) {
       const float* sh = shading.ptr<float>(y);
       const uint8_t* m = lumen.ptr<uint8_t>(y);
@@ -228,22 +232,23 @@ void Renderer::drawBackground(uint64_t seed) {
         const double vx = (x - 0.5 * w) / w;
         const double vignette = 1.0 - 0.25 * (vx * vx + vy * vy);  // darker towards the corners
         const double base = (params_.background_grey + params_.background_variation_grey * sh[x]) * vignette;
-        const double lum = (vessel + 0.4 * params_.background_variation_grey * sh[x]) * vignette;
+        const double lum = (vessel + vessel_shading * params_.background_variation_grey * sh[x]) * vignette;
         const double a = m[x] / 255.0;
         out[x] = static_cast<float>(base * (1 - a) + lum * a);
       }
     }
-    bg.convertTo(background_, CV_8U);
+    bg.convertTo(bg_out, CV_8U);
   } else {
     draw_tree(wall, kCameraWallMm);
     if (edge_px > 0.3) cv::GaussianBlur(wall, wall, cv::Size(0, 0), 0.5 * edge_px);
-    const cv::Scalar lum = params_.contrast == VesselContrast::kFilled ? kCameraLumenFilled : kCameraLumenFaint;
-    background_.create(h, w, CV_8UC3);
+    // The camera sees the silicone walls whatever the lumen holds; "none" is clear water, as faint.
+    const cv::Scalar lum = contrast == VesselContrast::kFilled ? kCameraLumenFilled : kCameraLumenFaint;
+    bg_out.create(h, w, CV_8UC3);
     for (int y = 0; y < h; ++y) {
       const float* sh = shading.ptr<float>(y);
       const uint8_t* ml = lumen.ptr<uint8_t>(y);
       const uint8_t* mw = wall.ptr<uint8_t>(y);
-      cv::Vec3b* out = background_.ptr<cv::Vec3b>(y);
+      cv::Vec3b* out = bg_out.ptr<cv::Vec3b>(y);
       for (int x = 0; x < w; ++x) {
         const double al = ml[x] / 255.0, aw = mw[x] / 255.0;
         const double shade = 0.5 * params_.background_variation_grey * sh[x];
@@ -267,7 +272,7 @@ void Renderer::drawBackground(uint64_t seed) {
       const Vec2 base = d.position_mm - 0.5 * d.length_mm * dir;
       for (double spread : {-0.12, 0.12}) {
         const Vec2 leg(std::cos(a + spread), std::sin(a + spread));
-        cv::line(background_, toCv(mapping_.toPx(base)), toCv(mapping_.toPx(base + d.length_mm * leg)),
+        cv::line(bg_out, toCv(mapping_.toPx(base)), toCv(mapping_.toPx(base + d.length_mm * leg)),
                  grey(camera ? 60 : std::max(0.0, params_.tip_grey - 15)),
                  thicknessPx(0.6, mmpp), cv::LINE_AA, kDrawShift);
       }
@@ -280,10 +285,10 @@ void Renderer::drawBackground(uint64_t seed) {
         const double turn = a + 0.5 * (s / d.length_mm);  // about 30 deg over its length
         pts.push_back(toCv(mapping_.toPx(d.position_mm + s * Vec2(std::cos(turn), std::sin(turn)))));
       }
-      cv::polylines(background_, pts, false, grey(camera ? 45 : params_.wire_grey),
+      cv::polylines(bg_out, pts, false, grey(camera ? 45 : params_.wire_grey),
                     thicknessPx(params_.wire_width_mm, mmpp), cv::LINE_AA, kDrawShift);
       const Vec2 electrode = d.position_mm + std::min(3.0, d.length_mm) * dir;
-      cv::line(background_, toCv(mapping_.toPx(d.position_mm)), toCv(mapping_.toPx(electrode)),
+      cv::line(bg_out, toCv(mapping_.toPx(d.position_mm)), toCv(mapping_.toPx(electrode)),
                grey(camera ? 30 : params_.tip_grey), thicknessPx(params_.tip_width_mm, mmpp), cv::LINE_AA,
                kDrawShift);
     }
@@ -323,14 +328,24 @@ void Renderer::addNoise(cv::Mat& out) {
 }
 
 RenderTruth Renderer::render(const WireShape& wire, double t, const Vec2& tip_velocity_px_s, cv::Mat& out) {
+  return renderOn(background_, wire, t, tip_velocity_px_s, out);
+}
+
+RenderTruth Renderer::renderRoadmap(const WireShape& wire, double t, cv::Mat& out) {
+  if (roadmap_background_.empty()) drawBackground(seed_, VesselContrast::kFilled, roadmap_background_);
+  return renderOn(roadmap_background_, wire, t, Vec2::Zero(), out);
+}
+
+RenderTruth Renderer::renderOn(const cv::Mat& background, const WireShape& wire, double t,
+                               const Vec2& tip_velocity_px_s, cv::Mat& out) {
   if (wire.tip_mm.size() < 2) throw SimError("renderer: the wire shape has no tip");
   out.create(mapping_.height_px, mapping_.width_px, cvType());
   const cv::Matx23d a = breathing(t);
   const bool moving = std::abs(a(0, 0) - 1.0) > 1e-12 || std::abs(a(0, 2)) > 1e-9 || std::abs(a(1, 2)) > 1e-9;
   if (moving) {
-    warpScaleTranslate(background_, out, a(0, 0), a(0, 2), a(1, 2));
+    warpScaleTranslate(background, out, a(0, 0), a(0, 2), a(1, 2));
   } else {
-    background_.copyTo(out);
+    background.copyTo(out);
   }
   auto frame_px = [&](const Vec2& mm) {
     const Vec2 p = mapping_.toPx(mm);

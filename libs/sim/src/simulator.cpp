@@ -60,4 +60,9 @@ RenderTruth Simulator::render(cv::Mat& out) {
   return renderer_->render(shape, state_.time_s, tip_velocity_px_s_, out);
 }
 
+RenderTruth Simulator::renderRoadmap(cv::Mat& out) {
+  const WireShape shape = wire_->shape(2.0 * renderer_->mapping().mm_per_px);
+  return renderer_->renderRoadmap(shape, state_.time_s, out);
+}
+
 }  // namespace endoservo::sim

@@ -58,6 +58,14 @@ constexpr double kMarkerLowStrength = 0.5;
 constexpr double kMarkerJumpStrength = 0.45;
 // The predicted start replaces the mean-shift start only when its blob is this much stronger.
 constexpr double kMarkerStartGain = 0.1;
+// A fix with less than this share of the marker's contrast is checked by the wide search: a
+// sharp marker keeps ~1, the shaft alone on a bare background has ~0.65 (config/sim.yaml's
+// wire 85 and coil 40 on 170), a blurred marker ~0.5.
+constexpr double kMarkerDoubtContrastShare = 0.9;
+// Two fixes closer than this many marker spreads are the same blob.
+constexpr double kMarkerSameBlobSpreads = 2.0;
+// A blob elsewhere with this much more contrast than a doubtful fix is the marker.
+constexpr double kMarkerDarkerGain = 1.15;
 
 std::string boxText(const Box& b) {
   return "(cx=" + std::to_string(b.cx) + ", cy=" + std::to_string(b.cy) +
@@ -567,12 +575,27 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
         fix = predicted;
       }
     }
-    if ((!fix.found || fix.strength < kMarkerLowStrength) && params.reacquire) {
+    // A fix well below the marker's contrast may be the shaft left behind after a jump (on a
+    // bare background the shaft alone has 2/3 of the marker's contrast): look wider too.
+    const bool weak = !fix.found || fix.strength < kMarkerLowStrength;
+    const bool doubtful = fix.found && fix.contrast < kMarkerDoubtContrastShare * marker_model.contrast;
+    if ((weak || doubtful) && params.reacquire) {
       const marker::MarkerFix wide =
           markerSearch(frame, x_prev + vx, y_prev + vy,
                        params.reacquire_radius * s * 2.0 * std::max(a0, b0));
       if (wide.found && wide.strength >= kMarkerJumpStrength &&
           (!fix.found || wide.strength > fix.strength + kMarkerStartGain)) {
+        // Found elsewhere: a jump, low confidence for this frame; the same blob centred
+        // better is not one.
+        marker_jumped = !fix.found || std::hypot(wide.x - fix.x, wide.y - fix.y) >
+                                          kMarkerSameBlobSpreads * marker_model.spread_px;
+        fix = wide;
+      } else if (doubtful && wide.found && wide.strength >= kMarkerJumpStrength &&
+                 std::hypot(wide.x - fix.x, wide.y - fix.y) >
+                     kMarkerSameBlobSpreads * marker_model.spread_px &&
+                 wide.contrast > kMarkerDarkerGain * fix.contrast) {
+        // A clearly darker blob elsewhere: the marker, and the doubtful fix was the shaft
+        // (whose many pixels give it a strength like a blurred marker's). A jump.
         fix = wide;
         marker_jumped = true;
       }

@@ -198,6 +198,36 @@ std::vector<SimVariant> standardSimVariants() {
     s.seed = 41;
     v.push_back(s);
   }
+  // Live frames without contrast, as real fluoroscopy between injections (the default of
+  // config/sim.yaml): the wire on the bare background, at 30 fps and in 3.75 fps jumps.
+  {
+    SimVariant s;
+    s.name = "sim_no_contrast";
+    s.contrast = sim::VesselContrast::kNone;
+    s.rotate_quarter_turns = 1;
+    s.seed = 42;
+    v.push_back(s);
+  }
+  {
+    SimVariant s;
+    s.name = "sim_no_contrast_no_marker";
+    s.contrast = sim::VesselContrast::kNone;
+    s.marker_mm = 0.0;
+    s.rotate_quarter_turns = 3;
+    s.seed = 43;
+    v.push_back(s);
+  }
+  {
+    SimVariant s;
+    s.name = "sim_jumps_3fps_no_contrast";
+    s.contrast = sim::VesselContrast::kNone;
+    s.push_mm_s = 60.0;
+    s.frame_step = 8;
+    s.frames = 24;
+    s.start_mm = 10.0;
+    s.seed = 44;
+    v.push_back(s);
+  }
   return v;
 }
 
@@ -219,6 +249,7 @@ Sequence renderSimVariant(const SimVariant& variant) {
   params.wire.tip_bend_deg = variant.bend_deg;
   params.render.tip_box_mm = variant.box_mm;
   if (!variant.clutter) params.render.distractors.clear();
+  params.render.contrast = variant.contrast;
   const auto phantom = sim::VesselPhantom::load(
       sim::VesselPhantom::resolvePath(doc.section("sim").get<std::string>("phantom")));
   sim::Simulator simulator(phantom, params);

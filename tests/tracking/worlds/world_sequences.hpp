@@ -13,6 +13,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "endoservo/sim/renderer.hpp"
 #include "endoservo/tracking/asms_tracker.hpp"
 #include "endoservo/tracking/types.hpp"
 
@@ -41,6 +42,9 @@ struct SimVariant {
   double marker_mm = 2.5;       ///< radiopaque marker length; 0: no marker (tip like the shaft)
   double bend_deg = 60.0;       ///< J tip bend; 0: a straight tip
   bool clutter = true;          ///< the clip and lead-wire distractors of config/sim.yaml
+  /// The lumen in the live frames: these worlds were made with it contrast-filled; real live
+  /// fluoroscopy (and config/sim.yaml) shows no contrast, the vessels only on the roadmap.
+  sim::VesselContrast contrast = sim::VesselContrast::kFilled;
   double push_mm_s = 20.0;      ///< insertion speed (fast: 1.5-2 px a frame at 640 px)
   double box_mm = 6.0;          ///< side of the true tip box (what an operator marks), mm
   int frame_step = 1;           ///< keep every n-th 30 fps frame (4: 7.5 fps pulsed fluoroscopy)

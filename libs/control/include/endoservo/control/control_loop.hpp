@@ -15,6 +15,8 @@
 #include "endoservo/axes/slave_axes.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/lcm_types.hpp"
+#include "endoservo/roadmap/motion.hpp"
+#include "endoservo/roadmap/planner.hpp"
 #include "endoservo/servo/tip_servo.hpp"
 #include "endoservo/supervisor/supervisor.hpp"
 #include "endoservo/tracking/asms_tracker.hpp"
@@ -33,6 +35,15 @@ struct LoopConfig {
   int status_every_periods;  ///< servo_status this often (and on every transition)
 
   static LoopConfig fromConfig(const core::ConfigNode& section);
+};
+
+/// Route planning on the roadmap and the anatomy's motion (sections `roadmap` and
+/// `roadmap_motion` of config/servo.yaml).
+struct RoadmapConfig {
+  roadmap::PlannerParams planner;
+  roadmap::MotionParams motion;
+  static RoadmapConfig fromConfig(const core::ConfigNode& roadmap_section,
+                                  const core::ConfigNode& motion_section);
 };
 
 /// Where the loop's messages go.
@@ -79,8 +90,19 @@ class ControlLoop {
                int64_t now_utime);
   void onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime);
   void onForce(const endoservo_lcm::force_reading_t& f, int64_t now_utime);
-  /// A target (with waypoints) or a clear; an invalid one is rejected with a log line.
+  /// A target (with waypoints) or a clear; an invalid one is rejected with a log line. With a
+  /// roadmap the route is planned on it, from the tracked tip to the target (the waypoints
+  /// are hints), as soon as the tip is tracked; a target the planner cannot reach leaves the
+  /// servo without a route (nothing moves) and lastPlanError() says why. Without a roadmap
+  /// the route runs straight through the waypoints to the target.
   void onTarget(const endoservo_lcm::target_t& t);
+  /// Settings of the planner and the motion estimator; a roadmap before them is rejected.
+  void setRoadmapConfig(const RoadmapConfig& config);
+  /// A roadmap (a frame taken with contrast, `utime` its acquisition time): analysed now; the
+  /// next target is planned on it, and the anatomy's motion is measured against it from the
+  /// next live frame on. Returns false (logged, the previous roadmap kept) if it is unusable.
+  /// `pixel_spacing_mm` (the roadmap's geometry) scales the planner's px settings.
+  bool onRoadmap(const cv::Mat& image, int64_t utime, double pixel_spacing_mm);
   /// A route from a vessel map (centreline) to its last point.
   void setRoute(const servo::Route& route);
   /// (Re)initialises the tracker on the next frame with this box (or on `frame` now).
@@ -109,11 +131,25 @@ class ControlLoop {
   const std::vector<Event>& events() const { return events_; }
   void keepSamples(bool keep) { keep_samples_ = keep; }
   const LoopConfig& config() const { return config_; }
+  bool hasRoadmap() const { return vessel_map_ != nullptr; }
+  const roadmap::VesselMap* vesselMap() const { return vessel_map_.get(); }
+  /// The last route planned on the roadmap (roadmap px), if any.
+  const std::optional<roadmap::PlannedRoute>& plannedRoute() const { return planned_; }
+  /// Why the last target could not be planned (empty when it could).
+  const std::string& lastPlanError() const { return plan_error_; }
+  /// The anatomy's motion from the roadmap to the latest live frame (identity without one).
+  roadmap::Motion anatomyMotion() const;
+  const roadmap::MotionEstimator* motionEstimator() const { return motion_.get(); }
+  /// The servo's route as it lies in the latest live frame (moved with the anatomy): what the
+  /// live view draws.
+  servo::Route routeInLiveFrame() const;
 
  private:
   void applyAction(supervisor::AxesAction action);
   void publishStatus(int64_t now_utime, bool force);
   void publishAxisState(const axes::SlaveState& s);
+  void planPendingTarget();
+  void updateMotion(const tracking::ImageView& frame, int64_t now_utime);
 
   LoopConfig config_;
   supervisor::Supervisor supervisor_;
@@ -147,6 +183,15 @@ class ControlLoop {
   int64_t last_logged_tip_utime_ = -1;
   std::vector<Sample> samples_;
   std::vector<Event> events_;
+
+  // Route planning on the roadmap, and the anatomy's motion since it was taken.
+  std::optional<RoadmapConfig> roadmap_config_;
+  std::shared_ptr<const roadmap::VesselMap> vessel_map_;
+  std::unique_ptr<roadmap::MotionEstimator> motion_;
+  std::optional<endoservo_lcm::target_t> pending_target_;
+  std::optional<roadmap::PlannedRoute> planned_;
+  std::string plan_error_;
+  bool route_in_roadmap_ = false;  ///< the servo's route is in roadmap px: the tip is mapped there
 };
 
 }  // namespace endoservo::control

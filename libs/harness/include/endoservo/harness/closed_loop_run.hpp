@@ -69,6 +69,20 @@ struct RunResult {
   /// Route length from the true tip at the start to the target, mm: with the servo's push
   /// speed cap it gives the least time the advance can take.
   double route_to_target_mm = 0.0;
+  // The route the terminal planned on the roadmap, judged against the phantom's true one.
+  bool route_planned = false;
+  std::string route_error;            ///< why it could not be planned
+  int route_points = 0;
+  int route_bifurcations = 0;
+  int route_bifurcations_true = 0;    ///< on the phantom's route
+  bool route_sides_right = false;     ///< every bifurcation's side as the phantom's
+  double route_mean_px = -1.0;        ///< planned points' distance from the true centreline
+  double route_max_px = -1.0;
+  bool breathing = false;
+  double breathing_amplitude_mm = 0.0;  ///< peak shift of the breathing motion
+  /// The anatomy's motion the terminal estimated against the truth, over the live frames:
+  /// largest error of the estimated position of the target, px (-1 without breathing).
+  double motion_max_error_px = -1.0;
 };
 
 class ClosedLoopRun;
@@ -113,9 +127,13 @@ class ClosedLoopRun {
 
   /// Where the operator's tracker init goes besides the loop (the LCM log).
   void setInitLogger(std::function<void(const endoservo_lcm::tracker_init_t&)> f) { init_logger_ = std::move(f); }
+  /// Where the roadmap (acquired at the start) and the operator's target go besides the loop.
+  void setRoadmapLogger(std::function<void(const endoservo_lcm::roadmap_t&)> f) { roadmap_logger_ = std::move(f); }
+  void setTargetLogger(std::function<void(const endoservo_lcm::target_t&)> f) { target_logger_ = std::move(f); }
 
   control::ControlLoop& loop() { return *loop_; }
   sim::Simulator& simulator() { return *sim_; }
+  /// The phantom's true route to the target (it only judges: the terminal plans its own).
   const servo::Route& route() const { return route_; }
   const RunSettings& settings() const { return settings_; }
   /// Loop time of the run's start (microseconds) and the current loop time.
@@ -129,10 +147,15 @@ class ClosedLoopRun {
   core::Clock& clock() { return clock_; }
   const cv::Mat& lastFrame() const { return frame_; }
   const sim::RenderTruth& lastTruth() const { return truth_; }
-  servo::PointPx targetPx() const { return route_.target(); }
+  /// The true target where it is in the current frame (it moves with breathing).
+  servo::PointPx targetPx() const;
+  const cv::Mat& roadmapImage() const { return roadmap_; }
 
  private:
   void buildRoute(double tolerance_px);
+  void acquireRoadmap();
+  void sendTarget();
+  void judgeRoute(RunResult& result) const;
   void renderAndDeliver(double t_s, bool deliver);
   void sendMaster(double t_s);
   void sendForce(RunResult& result);
@@ -163,6 +186,12 @@ class ClosedLoopRun {
   int resumes_done_ = 0;
   bool init_pending_ = false;
   std::function<void(const endoservo_lcm::tracker_init_t&)> init_logger_;
+  std::function<void(const endoservo_lcm::roadmap_t&)> roadmap_logger_;
+  std::function<void(const endoservo_lcm::target_t&)> target_logger_;
+  sim::Vec2 target_mm_ = sim::Vec2::Zero();  ///< the true target in the phantom's plane
+  cv::Mat roadmap_;
+  double roadmap_time_s_ = 0.0;              ///< simulated time of the roadmap
+  double motion_max_error_px_ = -1.0;
   double release_until_s_ = -1.0;
 };
 

@@ -20,6 +20,7 @@ struct Channels {
   std::string servo_status;
   std::string force_feedback;
   std::string tip_truth;
+  std::string roadmap;
 };
 
 struct MessagingConfig {

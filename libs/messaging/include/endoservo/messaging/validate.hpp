@@ -34,5 +34,6 @@ std::string problemWith(const endoservo_lcm::axis_state_t& m);
 std::string problemWith(const endoservo_lcm::servo_status_t& m);
 std::string problemWith(const endoservo_lcm::force_feedback_t& m);
 std::string problemWith(const endoservo_lcm::tip_truth_t& m);
+std::string problemWith(const endoservo_lcm::roadmap_t& m);
 
 }  // namespace endoservo::messaging

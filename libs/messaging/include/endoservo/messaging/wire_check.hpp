@@ -52,6 +52,7 @@ ENDOSERVO_MESSAGING_DECLARE_LAYOUT(axis_state_t)
 ENDOSERVO_MESSAGING_DECLARE_LAYOUT(servo_status_t)
 ENDOSERVO_MESSAGING_DECLARE_LAYOUT(force_feedback_t)
 ENDOSERVO_MESSAGING_DECLARE_LAYOUT(tip_truth_t)
+ENDOSERVO_MESSAGING_DECLARE_LAYOUT(roadmap_t)
 #undef ENDOSERVO_MESSAGING_DECLARE_LAYOUT
 
 /// Walks `size` bytes as a message of `layout` whose fingerprint must be `hash`. Returns an

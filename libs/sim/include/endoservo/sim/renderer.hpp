@@ -19,7 +19,10 @@
 namespace endoservo::sim {
 
 enum class RenderStyle : uint8_t { kFluoroscopy, kCamera };
-enum class VesselContrast : uint8_t { kFilled, kFaint };
+/// How the live frames show the vessels: filled with contrast, washed out (faint), or not at all
+/// (fluoroscopy without contrast: soft tissue is invisible; the vessels are seen on the roadmap
+/// only). The roadmap (renderRoadmap) is always contrast-filled.
+enum class VesselContrast : uint8_t { kFilled, kFaint, kNone };
 
 struct Distractor {
   enum class Kind : uint8_t { kClip, kLeadWire };
@@ -31,7 +34,7 @@ struct Distractor {
 
 struct RenderParams {
   RenderStyle style = RenderStyle::kFluoroscopy;
-  VesselContrast contrast = VesselContrast::kFilled;
+  VesselContrast contrast = VesselContrast::kNone;
   /// Grey levels of the fluoroscopy style (0 black .. 255 white; radiopaque = dark). Kept
   /// close together on purpose: fluoroscopy is low contrast.
   double background_grey = 170.0;
@@ -90,19 +93,26 @@ class Renderer {
   cv::Matx23d breathing(double time_s) const;
   /// Image point of a plane point at time t.
   Vec2 toFramePx(const Vec2& mm, double time_s) const;
+  /// The roadmap: the scene with the vessels contrast-filled (a contrast injection; for the
+  /// camera, the dyed lumen), the wire as it lies, noise, breathing at `time_s`; no motion blur.
+  RenderTruth renderRoadmap(const WireShape& wire, double time_s, cv::Mat& out);
   /// The still scene (vessels, background, distractors) without wire or noise.
   const cv::Mat& background() const { return background_; }
 
  private:
-  void drawBackground(uint64_t seed);
+  void drawBackground(uint64_t seed, VesselContrast contrast, cv::Mat& out) const;
+  RenderTruth renderOn(const cv::Mat& background, const WireShape& wire, double time_s,
+                       const Vec2& tip_velocity_px_s, cv::Mat& out);
   void addNoise(cv::Mat& out);
 
   const VesselPhantom& phantom_;
   RenderParams params_;
   ImageMapping mapping_;
   cv::Mat background_;
+  cv::Mat roadmap_background_;  ///< drawn on the first renderRoadmap()
   cv::Mat noise_field_;  ///< CV_8SC1, N(0,1) * kNoiseScale, larger than the image
   std::mt19937_64 rng_;
+  uint64_t seed_ = 0;
   int noise_lut_[256];   ///< noise sd per grey level * kNoiseScale fixed point
 };
 

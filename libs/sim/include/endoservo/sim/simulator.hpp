@@ -52,6 +52,9 @@ class Simulator {
   /// Renders the current state into `out` (see Renderer::render); the tip's image velocity
   /// over the last step gives the motion blur.
   RenderTruth render(cv::Mat& out);
+  /// Renders the roadmap of the current state (Renderer::renderRoadmap): vessels filled with
+  /// contrast, as an acquisition at the start of a procedure.
+  RenderTruth renderRoadmap(cv::Mat& out);
 
   const VesselPhantom& phantom() const { return phantom_; }
   const Wire& wire() const { return *wire_; }

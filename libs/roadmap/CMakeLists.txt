@@ -1,0 +1,9 @@
+# roadmap: route planning from a roadmap image on the terminal (vesselness, centreline graph,
+# shortest path, bifurcation sides) and the anatomy's motion between the roadmap and the live
+# frames. Sees only pixels: no dependency on the simulator.
+add_library(endoservo_roadmap src/planner.cpp src/motion.cpp)
+add_library(endoservo::roadmap ALIAS endoservo_roadmap)
+target_include_directories(endoservo_roadmap PUBLIC include)
+target_link_libraries(endoservo_roadmap
+  PUBLIC endoservo::core endoservo::opencv Eigen3::Eigen
+  PRIVATE endoservo::warnings)

@@ -1,0 +1,59 @@
+// The anatomy's motion between the roadmap and live frames, against the renderer's own
+// breathing transform: the estimated position of points of the vessel tree in the live frame.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "endoservo/roadmap/motion.hpp"
+#include "roadmap_test_support.hpp"
+
+namespace endoservo::roadmap::test {
+namespace {
+
+MotionParams defaultMotionParams() {
+  const auto doc = core::ConfigDocument::load(core::defaultConfigPath("servo.yaml"));
+  return MotionParams::fromConfig(doc.section("roadmap_motion"));
+}
+
+TEST(MotionEstimator, FollowsBreathingOnLiveFramesWithoutContrast) {
+  RenderedRoadmap r = renderRoadmap("fluoroscopy", "task_a", 7.0, 3);
+  const VesselMap map = VesselMap::analyse(r.image, defaultPlannerParams());
+  MotionEstimator est(defaultMotionParams());
+  est.setRoadmap(r.image, map.mask());
+  const sim::Renderer& ren = r.sim->renderer();
+  const double t0 = r.sim->state().time_s;
+  double worst = 0, total_ms = 0;
+  int n = 0;
+  cv::Mat live;
+  for (double t = 0.0; t < 4.0; t += 1.0 / 30.0) {
+    r.sim->step(1.0 / 30.0, 0.0, 0.0);
+    r.sim->render(live);
+    const auto a = std::chrono::steady_clock::now();
+    std::string why;
+    EXPECT_TRUE(est.update(live, &why)) << "t " << t << ": " << why;
+    total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+    ++n;
+    // Points of the route, where the roadmap had them and where the live frame has them.
+    for (size_t i = 0; i < r.true_route_px.size(); i += 40) {
+      const sim::Vec2 mm = r.sim->mapping().toMm(r.true_route_px[i]);  // no breathing at t0
+      const PointPx truth = ren.toFramePx(mm, r.sim->state().time_s);
+      worst = std::max(worst, (est.motion().toLive(ren.toFramePx(mm, t0)) - truth).norm());
+    }
+  }
+  std::printf("[ motion   ] %d live frames: largest error %.2f px, %.2f ms per estimate\n", n, worst, total_ms / n);
+  EXPECT_LE(worst, 1.5);
+  EXPECT_EQ(est.failures(), 0);
+}
+
+TEST(MotionEstimator, RejectsAFrameOfAnotherSize) {
+  RenderedRoadmap r = renderRoadmap("fluoroscopy", "task_a", 7.0, 3, 512);
+  MotionEstimator est(defaultMotionParams());
+  est.setRoadmap(r.image, cv::Mat());
+  std::string why;
+  EXPECT_FALSE(est.update(cv::Mat(256, 256, CV_8UC1, cv::Scalar(100)), &why));
+  EXPECT_NE(why.find("size"), std::string::npos) << why;
+}
+
+}  // namespace
+}  // namespace endoservo::roadmap::test
