@@ -7,6 +7,11 @@ set -euo pipefail
 app=$1
 work=$2
 mkdir -p "$work"
+# A raw frame is ~150 kB: with the default socket buffer (~200 kB) a logger that a loaded
+# machine leaves unscheduled for one frame period loses a frame, and with motion compensation
+# (warm-started from the last frame) one lost frame changes every later command. Every process
+# here (logger, app, player) takes its LCM URL from this; 4 MB is this host's rmem_max.
+export LCM_DEFAULT_URL="udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 rm -f "$work/live.lcmlog" "$work/replay.lcmlog"
 lcm-logger -q -f "$work/live.lcmlog" &
 logger=$!

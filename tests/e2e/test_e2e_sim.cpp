@@ -63,17 +63,16 @@ void reachInBranch(const std::string& route, const std::string& branch, bool bre
   EXPECT_EQ(rig.sink.commands.back().push_pull_velocity_mm_s, 0.0);
   EXPECT_EQ(rig.sink.commands.back().rotation_velocity_deg_s, 0.0);
   EXPECT_LT(r.max_force_n, rig.limits().force_hard_limit_n);
+  // A hold for the tracker means its box was wrong: none while the box held the true tip.
+  EXPECT_EQ(r.holds_box_right, 0) << harness::summarize(r);
+  if (breathing) EXPECT_LE(r.motion_max_error_px, 3.0) << harness::summarize(r);
 }
 
 TEST(E2eSim, ReachesTargetInUpperBranch) { reachInBranch("task_a", "upper"); }
 TEST(E2eSim, ReachesTargetInLowerBranch) { reachInBranch("task_b", "lower"); }
 // With config/sim.yaml's breathing: the loop follows the anatomy's motion against the roadmap
 // and the final error is judged against the target where it is in the last frame.
-// Disabled: at the bifurcation of task_a the tracker drops to low confidence while the servo
-// turns the J tip, and with breathing it stays there while the robot holds (the operator's
-// resumes are refused), so the run ends 286 px short. The route (mean 0.3 px) and the motion
-// estimate (within 1 px of the target's true place) are right; the hold is the tracker's.
-TEST(E2eSim, DISABLED_ReachesTargetInUpperBranchWhileBreathing) { reachInBranch("task_a", "upper", true); }
+TEST(E2eSim, ReachesTargetInUpperBranchWhileBreathing) { reachInBranch("task_a", "upper", true); }
 TEST(E2eSim, ReachesTargetInLowerBranchWhileBreathing) { reachInBranch("task_b", "lower", true); }
 
 /// Runs the auto scenario and applies `cause` from `at_s` on; returns the result and checks

@@ -2,6 +2,8 @@
 // fluoroscopy and camera, both routes, the default noise (sd 7 grey) and 1.5 times it, two
 // seeds. The figures
 // (mean and largest distance, px) are printed; the README quotes them.
+#include <ostream>
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -22,6 +24,11 @@ struct Case {
   uint64_t seed;
   int size_px = 1024;
 };
+
+// gtest prints the case by this (not as a byte dump) in test names and failures.
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.style << " " << c.route << " noise " << c.noise_sd << " seed " << c.seed << " " << c.size_px << " px";
+}
 
 class PlannerAccuracy : public ::testing::TestWithParam<Case> {};
 

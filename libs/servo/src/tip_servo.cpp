@@ -14,6 +14,12 @@
 
 namespace endoservo::servo {
 
+namespace {
+// Final approach: a centred tip is turned again only when its offset exceeds this multiple of
+// final_lateral_tolerance_px (the hysteresis against the offset's jitter of about a pixel).
+constexpr double kFinalRecentreShare = 2.0;
+}  // namespace
+
 const char* toString(Phase p) {
   switch (p) {
     case Phase::kNoTarget: return "no target";
@@ -477,7 +483,15 @@ ServoOutput TipServo::update(const ServoInputs& in) {
       // Extremum seeking on |offset|: the offset follows cos(rotation), so turn at a constant
       // speed and reverse when it grows again; stop once it is within tolerance.
       const double a = std::fabs(out.lateral_offset_px);
+      // Centred once within tolerance, and only off again well beyond it: the offset the tip
+      // is judged on jitters by about a pixel (tracking, breathing compensation), and turning
+      // again at every jitter swings the J tip across the centreline for seconds.
       if (a <= params_.final_lateral_tolerance_px) {
+        final_centred_ = true;
+      } else if (a > kFinalRecentreShare * params_.final_lateral_tolerance_px) {
+        final_centred_ = false;
+      }
+      if (final_centred_) {
         wanted_[1] = 0.0;
         final_best_offset_px_ = a;
       } else {

@@ -7,7 +7,7 @@
 // Simulated time: run i takes route task_a or task_b in turn, seed i+1, the renderer's quantum
 // noise at 5, 7 or 9 grey levels, and the operator presses the dead-man 0.5 s + (i mod 8) x
 // 0.5 s after the start, so that the advance meets the breathing (4 s period) at 8 phases.
-// Real time: the default main job, with the loop at real-time priority where allowed (as the
+// Real time: the default main job on both routes in turn (seed i+1), with the loop at real-time priority where allowed (as the
 // app runs it) and `--hogs` busy-looping processes (default: one per core) at normal priority.
 //
 // Per run: arrived, time from entering auto to arrival over the speed-limit bound (the route
@@ -146,11 +146,12 @@ void printRun(const Run& r, size_t i, size_t n) {
     stops += supervisor::toString(e.transition.reason);
   }
   std::printf("%-9s %2zu/%zu %s seed %3d noise %.0f press %.1f s: %s time %6.1f s bound %5.1f s (x%.2f) "
-              "error %.2f px holds %d (box right %d)%s%s\n",
+              "error %.2f px holds %d (box right %d) route %s mean %.2f / max %.2f px, target followed within %.2f px%s%s\n",
               r.kind.c_str(), i + 1, n, r.route.c_str(), r.seed, r.noise_grey, r.press_after_s,
               x.arrived ? "arrived " : "NOT ARRIVED", x.time_to_target_s, r.bound_s,
               x.arrived && r.bound_s > 0 ? x.time_to_target_s / r.bound_s : -1.0, x.final_error_px, x.holds, x.holds_box_right,
-              stops.empty() ? "" : "; stops: ", stops.c_str());
+              x.route_planned ? (x.route_sides_right ? "planned" : "planned, SIDES WRONG") : "NOT PLANNED",
+              x.route_mean_px, x.route_max_px, x.motion_max_error_px, stops.empty() ? "" : "; stops: ", stops.c_str());
   std::fflush(stdout);
 }
 
@@ -211,8 +212,8 @@ int main(int argc, char** argv) {
                   rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
       std::fflush(stdout);
       for (int i = 0; i < rt_runs; ++i) {
-        runs.push_back(runOnce(docs, "real-time", docs.servo.section("closed_loop").get<std::string>("route"),
-                               1, docs.sim.section("render").get<double>("noise_sd_grey"), 0.5));
+        runs.push_back(runOnce(docs, "real-time", i % 2 == 0 ? "task_a" : "task_b", i + 1,
+                               docs.sim.section("render").get<double>("noise_sd_grey"), 0.5));
         printRun(runs.back(), static_cast<size_t>(i), static_cast<size_t>(rt_runs));
       }
     }

@@ -191,6 +191,7 @@ class TipServo {
   double zone_rotation_min_ = 0.0, zone_rotation_max_ = 0.0;
   double final_direction_ = 1.0;     ///< way the J tip is turned while nulling the offset
   double final_best_offset_px_ = 1e9; ///< smallest |offset| seen in this turning direction
+  bool final_centred_ = false;        ///< final approach: the offset was within tolerance
   double search_direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
   int64_t within_since_utime_ = INT64_MIN;
   bool arrived_ = false;
