@@ -11,10 +11,12 @@ servo:
   # (px per mm / px per deg) is not driven hard (rotation on a straight piece barely moves the tip).
   damping_push_px_mm: 0.5
   damping_rotation_px_deg: 0.02
-  # The servo's own speed caps (below the supervisor's): 6 mm/s is a careful advance (the
-  # paper's operators average 7.5 mm/s), a quarter turn per second lets the J tip settle.
+  # The servo's own speed caps (below the supervisor's 10 mm/s and 180 deg/s): 6 mm/s is a
+  # careful advance (the paper's operators average 7.5 mm/s); 150 deg/s (5 deg a frame at
+  # 30 fps) turns the J tip at a bifurcation in about a second and the tracker keeps the
+  # marker (90 deg/s left task_a at 1.21-1.29x the speed-cap bound in bench_arrival).
   max_push_mm_s: 6.0
-  max_rotation_deg_s: 90.0
+  max_rotation_deg_s: 150.0
   # Acceleration caps so the commands stay smooth for the tracker (blur) and the wire (buckling).
   max_push_accel_mm_s2: 20.0
   max_rotation_accel_deg_s2: 600.0
@@ -24,11 +26,12 @@ servo:
   lookahead_px: 40.0
   # Arrival: within the target tolerance this long (a few frames), so a pass-through is not arrival.
   arrival_dwell_ms: 300
-  # Probing moves at the start estimate the image Jacobian: 1 mm/s and 45 deg/s for 0.4 s move
-  # the tip a few pixels, far less than a bend.
+  # Probing moves at the start estimate the image Jacobian: 1 mm/s and 45 deg/s for 0.25 s move
+  # the tip a few pixels (1.5 px of push at 6 px/mm, three times probe_min_motion_px), far
+  # less than a bend.
   probe_push_mm_s: 1.0
   probe_rotation_deg_s: 45.0
-  probe_duration_ms: 400
+  probe_duration_ms: 250
   # Less push-probe motion than this means the tip is stuck or the tracker is not on it.
   probe_min_motion_px: 0.5
   probe_max_attempts: 3
@@ -65,16 +68,18 @@ servo:
   off_route_px: 25.0
   # Turning speed while looking for the chosen side at a bifurcation (the J tip's sideways
   # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side): the
-  # servo's rotation cap, 3 deg per frame at 30 fps, since the tip stands still meanwhile.
-  branch_search_deg_s: 90.0
+  # servo's rotation cap, 5 deg per frame at 30 fps, since the tip stands still meanwhile.
+  branch_search_deg_s: 150.0
   # Final approach: within 150 px (~25 mm) of the target, past the bifurcations, turn the J tip
-  # (at 90 deg/s, reversing when the offset grows) until the tip sits within 1 px of the
+  # (at final_search_deg_s, reversing when the offset grows) until the tip sits within 1 px of the
   # centreline the target lies on; the bent tip otherwise sits beside it. Starting 25 mm out
   # at the rotation cap centres it while it still advances at full speed (from 10 mm out at
   # 30 deg/s the tip waited 5-6 s at the target for its J tip).
   final_approach_px: 150.0
   final_lateral_tolerance_px: 1.0
-  final_search_deg_s: 90.0
+  # 120 deg/s: below the cap, as the tip still advances meanwhile and the offset is judged on
+  # each frame (4 deg a frame at 30 fps).
+  final_search_deg_s: 120.0
 
 # Route planning on the roadmap (libs/roadmap): the route from the tracked tip to the
 # operator's target along the vessel centrelines, planned at each new target on the latest
