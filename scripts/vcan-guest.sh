@@ -23,7 +23,9 @@
 # log is printed). CMD's stdout and stderr go through the state folder (9p), not the slow serial
 # console, and are copied to this script's stdout and stderr when the guest has powered off.
 # Cache: ${ENDOSERVO_GUEST_CACHE:-/var/cache/endoservo-guest} (falls back to ~/.cache when that
-# is not writable). ENDOSERVO_GUEST_KERNEL_ARGS adds kernel arguments (e.g. "loglevel=7" with
+# is not writable). ENDOSERVO_GUEST_CPUS sets the guest's emulated CPUs (default 1; 2 lets a
+# benchmark's real-time processes run beside the rest, each vCPU a host thread under
+# multi-threaded TCG). ENDOSERVO_GUEST_KERNEL_ARGS adds kernel arguments (e.g. "loglevel=7" with
 # --console to see why a boot fails). Needs: qemu-system-x86, busybox-static, xz-utils, apt
 # (scripts/install-deps.sh).
 set -euo pipefail
@@ -238,7 +240,7 @@ done < <(printf '%s\n' "${shares[@]}" | awk '{ print length($0) "\t" $0 }' | sor
 
 # TCG, not KVM: KVM is present on these machines but does not work with this kernel.
 timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 \
-  -M pc -accel tcg -cpu max -m "$guest_memory" -smp 1 \
+  -M pc -accel tcg -cpu max -m "$guest_memory" -smp "${ENDOSERVO_GUEST_CPUS:-1}" \
   -nodefaults -no-reboot -display none -bios /usr/share/qemu/qboot.rom \
   -kernel "$cache/vmlinux" -initrd "$cache/initramfs.gz" \
   -append "$kernel_args ${ENDOSERVO_GUEST_KERNEL_ARGS:-}" \
