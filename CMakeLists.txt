@@ -65,6 +65,14 @@ if(ENDOSERVO_BUILD_TESTS)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)
   include(GoogleTest)
+  if(ENDOSERVO_SANITIZE)
+    # A sanitized test binary takes longer to start (shadow memory, the OpenCV/ViSP libraries'
+    # relocations under ASan): listing its tests within GoogleTest's default 5 s failed the
+    # build on a loaded machine. A later DISCOVERY_TIMEOUT of 120 s overrides the callers'.
+    macro(gtest_discover_tests target)
+      _gtest_discover_tests(${target} ${ARGN} DISCOVERY_TIMEOUT 120)
+    endmacro()
+  endif()
 endif()
 
 # ViSP 3.5 exports plain variables; wrap them in one imported target so libraries link a target.
