@@ -38,7 +38,11 @@ for t in "${targets[@]}"; do
   set +e
   # detect_leaks=0: libFuzzer's leak check runs per input and yaml-cpp/OpenCV keep caches
   # that look like leaks to it; the ASan build of the test suite checks leaks instead.
-  ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  # max_malloc_fill_size=0, quarantine_size_mb=32: ASan's 0xbe fill of every allocation and its
+  # 256 MB quarantine (every allocation on a fresh page, a page fault each) took a quarter of
+  # the time of the targets that build a drive or a master per input; a use after free is
+  # still caught within the last 32 MB freed.
+  ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1:max_malloc_fill_size=0:quarantine_size_mb=32 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "$build_dir/bin/fuzz_$t" "${limit[@]}" -timeout=20 -rss_limit_mb=2048 -max_len=65536 \
     -print_final_stats=1 -artifact_prefix="$crashes/" "$work" "$here/tests/fuzz/corpus/$t" > "$log" 2>&1
   rc=$?

@@ -41,7 +41,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     } catch (const ev::EvaluationError&) {
     }
   }
-  static const std::string path = "/tmp/endoservo-fuzz-boxes-" + std::to_string(::getpid()) + ".txt";
+  static const std::string path =
+      (endoservo::fuzz::scratchDir() / ("endoservo-fuzz-boxes-" + std::to_string(::getpid()) + ".txt")).string();
   {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out.write(text.data(), static_cast<std::streamsize>(text.size()));

@@ -4,6 +4,7 @@
 // must answer with aborts and EMCYs, never crash, and keep its state machine consistent.
 #include "endoservo/can/error.hpp"
 #include "endoservo/can/in_process_bus.hpp"
+#include "endoservo/canopen/cob_id.hpp"
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/pdo.hpp"
 #include "endoservo/canopen/sdo.hpp"
@@ -30,13 +31,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   drive.powerOn(now);
   for (int n = 0; !in.empty() && n < 64; ++n) {
     const can::Frame f = in.takeFrame();
-    try {
-      (void)co::decodeSdoRequest(f);
-    } catch (const co::Error&) {
+    // The decoder the COB-ID names, and the other one on every 8th frame (a refusal is an
+    // exception, which under ASan costs a system call: both on every frame halved the rate).
+    const co::FunctionCode fc = co::classifyCobId(f.id, f.extended).function;
+    const bool both = (n % 8) == 0;
+    if (fc == co::FunctionCode::kSdoRequest || both) {
+      try {
+        (void)co::decodeSdoRequest(f);
+      } catch (const co::Error&) {
+      }
     }
-    try {
-      (void)co::decodeRpdo1(f);
-    } catch (const co::Error&) {
+    if (fc == co::FunctionCode::kRpdo1 || both) {
+      try {
+        (void)co::decodeRpdo1(f);
+      } catch (const co::Error&) {
+      }
     }
     now += in.take<uint8_t>() * 1000;  // up to 255 ms between frames: heartbeats may time out
     try {

@@ -3,6 +3,8 @@
 // frames, error frames among them, through a canopen::Master on an in-process bus (its poll
 // reads and handles them). Wrong frames throw canopen::Error from the decoders and never crash
 // or wedge the master.
+#include <functional>
+
 #include "endoservo/can/error.hpp"
 #include "endoservo/can/in_process_bus.hpp"
 #include "endoservo/canopen/cob_id.hpp"
@@ -45,14 +47,36 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     frames.push_back(f);
   }
+  // Each frame through the decoder its COB-ID names, and through one other chosen by its
+  // first data byte (refusing a frame of the wrong kind is a path too). Not every decoder on
+  // every frame: each refusal is an exception, and under ASan an exception costs a system call
+  // (the stack unpoisoning of __asan_handle_no_return); six per frame made the target run a
+  // few hundred inputs a second.
+  using FC = co::FunctionCode;
+  const std::function<void(const can::Frame&)> decoders[] = {
+      [](const can::Frame& f) { (void)co::decodeSdoResponse(f); },
+      [](const can::Frame& f) { (void)co::decodeTpdo1(f); },
+      [](const can::Frame& f) { (void)co::decodeTpdo2(f); },
+      [](const can::Frame& f) { (void)co::emcyCodeName(co::decodeEmcy(f).error_code); },
+      [](const can::Frame& f) { (void)co::decodeHeartbeat(f); },
+      [](const can::Frame& f) { (void)co::decodeNmt(f); },
+  };
+  auto decoderFor = [](FC fc) -> int {
+    switch (fc) {
+      case FC::kSdoResponse: return 0;
+      case FC::kTpdo1: return 1;
+      case FC::kTpdo2: return 2;
+      case FC::kEmcy: return 3;
+      case FC::kHeartbeat: return 4;
+      case FC::kNmt: return 5;
+      default: return -1;
+    }
+  };
   for (const can::Frame& f : frames) {
-    (void)co::classifyCobId(f.id, f.extended);
-    decode([&] { (void)co::decodeSdoResponse(f); });
-    decode([&] { (void)co::decodeTpdo1(f); });
-    decode([&] { (void)co::decodeTpdo2(f); });
-    decode([&] { (void)co::emcyCodeName(co::decodeEmcy(f).error_code); });
-    decode([&] { (void)co::decodeHeartbeat(f); });
-    decode([&] { (void)co::decodeNmt(f); });
+    const int own = decoderFor(co::classifyCobId(f.id, f.extended).function);
+    if (own >= 0) decode([&] { decoders[own](f); });
+    const int other = (f.dlc > 0 ? f.data[0] : f.id) % 6;
+    if (other != own) decode([&] { decoders[other](f); });
     if (f.dlc >= 8) (void)co::sdoAbortName(uint32_t{f.data[4]} | uint32_t{f.data[5]} << 8 |
                                            uint32_t{f.data[6]} << 16 | uint32_t{f.data[7]} << 24);
   }

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,14 @@ class Input {
   size_t size_;
   size_t pos_ = 0;
 };
+
+/// Where the targets that need files write them: a tmpfs (/dev/shm) where there is one, since
+/// a file per input on a disk file system costs more than the parsing under test.
+inline std::filesystem::path scratchDir() {
+  std::error_code ec;
+  if (std::filesystem::is_directory("/dev/shm", ec)) return "/dev/shm";
+  return std::filesystem::temp_directory_path();
+}
 
 inline std::string asText(const uint8_t* data, size_t size) {
   return std::string(reinterpret_cast<const char*>(data), size);

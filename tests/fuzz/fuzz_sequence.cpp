@@ -16,7 +16,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   namespace ev = endoservo::evaluation;
   namespace fs = std::filesystem;
-  static const fs::path root = fs::temp_directory_path() / ("endoservo-fuzz-seq-" + std::to_string(::getpid()));
+  static const fs::path root = endoservo::fuzz::scratchDir() / ("endoservo-fuzz-seq-" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root / "img");
   endoservo::fuzz::Input in(data, size);

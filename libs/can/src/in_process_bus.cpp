@@ -132,7 +132,12 @@ void InProcessBus::Endpoint::send(const Frame& frame, std::chrono::microseconds 
 
 std::optional<Frame> InProcessBus::Endpoint::receive(std::chrono::microseconds timeout) {
   std::unique_lock<std::mutex> lock(queue_->mutex);
-  if (!queue_->arrived.wait_for(lock, timeout, [&] { return !queue_->frames.empty(); })) {
+  if (timeout.count() <= 0) {
+    // A poll: no wait at all. wait_for(0) still makes a futex call whose deadline has passed,
+    // a system call and often a context switch per poll (most of the CPU of a caller that
+    // polls every tick, like the drives and the master in simulated time).
+    if (queue_->frames.empty()) return std::nullopt;
+  } else if (!queue_->arrived.wait_for(lock, timeout, [&] { return !queue_->frames.empty(); })) {
     return std::nullopt;
   }
   Frame frame = queue_->frames.front();
