@@ -168,6 +168,10 @@ struct Outcome {
   bool state_ok = false, reason_ok = false, operator_told = false;
   uint64_t malformed_sent = 0, malformed_dropped = 0, malformed_reached = 0;
   std::string error;
+  /// A stop before the fault (the run was no longer moving, so the fault was not tested):
+  /// its state and reason, e.g. a drive lost on a machine that stood still for 100 ms.
+  std::string stopped_before;
+  bool tested() const { return stopped_before.empty(); }
   bool ok() const { return error.empty() && state_ok && reason_ok && operator_told; }
 };
 
@@ -277,6 +281,11 @@ Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std:
       stop = &e;
       break;
     }
+  for (const auto& e : r.stops)
+    if (e.utime < inject_utime && e.transition.to == State::kFault) {
+      o.stopped_before = std::string(supervisor::toString(e.transition.to)) + ": " + e.transition.text;
+      break;
+    }
   if (stop != nullptr) {
     o.stopped = true;
     o.state = stop->transition.to;
@@ -364,8 +373,9 @@ int main(int argc, char** argv) {
       std::printf("%5.1f min %2d/%d %-14s at %4.1f s%s: %s %s, %s after %.3f s -> %s (rss %.1f MB)%s%s\n", t_min,
                   i + 1, slots, kind.c_str(), o.inject_s, o.moving_at_fault ? " moving" : " NOT MOVING",
                   o.stopped ? "stopped" : "no stop", supervisor::toString(o.state), supervisor::toString(o.reason),
-                  o.stop_after_s, o.ok() ? "ok" : "NOT AS EXPECTED", rss, o.error.empty() ? "" : " error: ",
-                  o.error.c_str());
+                  o.stop_after_s, o.ok() ? "ok" : o.tested() ? "NOT AS EXPECTED" : "NOT TESTED", rss,
+                  o.error.empty() ? "" : " error: ", o.error.c_str());
+      if (!o.tested()) std::printf("      the run had stopped before the fault: %s\n", o.stopped_before.c_str());
       if (o.kind == "malformed_lcm")
         std::printf("      malformed LCM: %llu sent, %llu dropped by the receive path, %llu reached the loop\n",
                     static_cast<unsigned long long>(o.malformed_sent),
@@ -375,8 +385,12 @@ int main(int argc, char** argv) {
       outcomes.push_back(o);
     }
     std::map<std::string, std::array<int, 4>> by_kind;  // injected, state ok, reason ok, told
-    int errors = 0, all_ok = 0;
+    int errors = 0, all_ok = 0, untested = 0;
     for (const Outcome& o : outcomes) {
+      if (!o.tested()) {
+        ++untested;
+        continue;
+      }
       auto& c = by_kind[o.kind];
       ++c[0];
       c[1] += o.state_ok;
@@ -389,8 +403,10 @@ int main(int argc, char** argv) {
     getrusage(RUSAGE_SELF, &ru);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double cpu_s = ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-    std::printf("\nsoak: %zu faults in %.1f min, %d ended as expected (y), %zu not (n), %d errors\n", outcomes.size(),
-                wall_s / 60.0, all_ok, outcomes.size() - static_cast<size_t>(all_ok), errors);
+    const size_t tested = outcomes.size() - static_cast<size_t>(untested);
+    std::printf("\nsoak: %zu faults in %.1f min; %zu tested, %d ended as expected (y), %zu not (n), %d errors; "
+                "%d not tested (the run had stopped in fault before them)\n",
+                outcomes.size(), wall_s / 60.0, tested, all_ok, tested - static_cast<size_t>(all_ok), errors, untested);
     std::printf("%-15s %8s %14s %15s %16s\n", "kind", "injected", "state as exp.", "reason as exp.",
                 "operator told");
     for (const auto& [kind, c] : by_kind)
@@ -398,7 +414,7 @@ int main(int argc, char** argv) {
                   c[0] - c[2], c[3], c[0] - c[3]);
     std::printf("rss: start %.1f MB, after the first fault %.1f MB, end %.1f MB, max %.1f MB; cpu %.0f s over %.0f s wall (%.0f %% of one core)\n",
                 rss_start, rss_after_first, rssMb(), rss_max, cpu_s, wall_s, 100.0 * cpu_s / wall_s);
-    return all_ok == static_cast<int>(outcomes.size()) ? 0 : 1;
+    return all_ok == static_cast<int>(tested) ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_soak: %s\n", e.what());
     return 2;
