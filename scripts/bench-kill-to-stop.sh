@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Kill-to-stop at production limits (issue 11, item 3; a benchmark, not a CI test): on vcan0
-# inside the qemu guest (scripts/vcan-guest.sh, ENDOSERVO_GUEST_CPUS=2 by default here), two
+# inside the qemu guest (scripts/vcan-guest.sh, two emulated CPUs by default here, KILL_TO_STOP_CPUS), two
 # virtual drives (endoservo-vdrive, one process per node) and the terminal (endoservo-axes jog:
 # the push-pull axis at 4 mm/s, the rotation axis enabled at rest) with config/axes.yaml as
 # shipped (3 x 50 ms terminal heartbeats = 150 ms consumer time written to the drives' 0x1016),
@@ -37,10 +37,13 @@ if [ "${1:-}" != --in-guest ]; then
   for exe in endoservo-vdrive endoservo-axes; do
     [ -x "$build_dir/bin/$exe" ] || { echo "bench-kill-to-stop: no $build_dir/bin/$exe (build it first)" >&2; exit 2; }
   done
-  export ENDOSERVO_GUEST_CPUS=${ENDOSERVO_GUEST_CPUS:-2}
+  # Two emulated CPUs: vcan-guest.sh --cpus where it has it, else ENDOSERVO_GUEST_CPUS.
+  cpus=${KILL_TO_STOP_CPUS:-2}
+  guest_args=()
+  if grep -q -- "--cpus N" "$here/scripts/vcan-guest.sh"; then guest_args=(--cpus "$cpus"); else export ENDOSERVO_GUEST_CPUS=$cpus; fi
   # One engineer's guest at a time on the shared machine (the lock all guest users take).
   echo "host: $(nproc) CPUs, load $(cut -d' ' -f1-3 /proc/loadavg) (the guest's vCPUs are host threads at nice ${KILL_TO_STOP_NICE:--5})"
-  exec flock /tmp/es-guest.lock nice -n "${KILL_TO_STOP_NICE:--5}" "$here/scripts/vcan-guest.sh" --cwd "$out" --timeout $((120 + kills * 60)) -- \
+  exec flock /tmp/es-guest.lock nice -n "${KILL_TO_STOP_NICE:--5}" "$here/scripts/vcan-guest.sh" "${guest_args[@]}" --cwd "$out" --timeout $((120 + kills * 60)) -- \
     "$here/scripts/bench-kill-to-stop.sh" --in-guest "$build_dir" "$kills" "$out"
 fi
 
