@@ -20,6 +20,7 @@
 #include <opencv2/videoio.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/harness/main_job.hpp"
 #include "endoservo/control/control_loop.hpp"
@@ -89,7 +90,7 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     sim_clock = std::make_unique<core::SimulatedClock>(core::monotonicUtime(), core::wallUtime());
     slave = std::make_unique<harness::VirtualSlave>(axes_cfg, *sim_clock);
   } else {
-    core::enterRealtime("endoservo-servo loop", core::kTerminalLoopPriority);
+    control::enterLoopRealtime("endoservo-servo loop");
     slave = std::make_unique<harness::VirtualSlave>(axes_cfg);
   }
   harness::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
@@ -142,7 +143,7 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   axes::CanopenSlaveAxes axes(can_bus, axes_cfg);
   // The loop must keep its period for the drives' heartbeat consumers and the supervisor's
   // staleness checks: real-time priority, or a loud warning saying it could not have it.
-  core::enterRealtime("endoservo-servo loop", core::kTerminalLoopPriority);
+  control::enterLoopRealtime("endoservo-servo loop");
   control::ControlLoop loop(
       control::LoopConfig::fromConfig(docs.servo.section("servo_app")),
       supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),

@@ -4,7 +4,8 @@
 # never links the simulated world (libs/sim, libs/vdrive, libs/harness); the check below fails
 # the configure step if it ever does.
 add_library(endoservo_control
-  src/control_loop.cpp)
+  src/control_loop.cpp
+  src/realtime_loop.cpp)
 add_library(endoservo::control ALIAS endoservo_control)
 target_include_directories(endoservo_control PUBLIC include)
 target_link_libraries(endoservo_control

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "e2e_support.hpp"
+#include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/realtime.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
@@ -31,7 +32,7 @@ void faultScenario(Cause cause, Reason expected) {
   auto axes_doc = Configs::load("axes.yaml");
   // As endoservo-servo runs its loop: at real-time priority where allowed (else a loud
   // warning), so that a loaded machine does not starve the terminal's heartbeat.
-  core::enterRealtime("e2e loop", core::kTerminalLoopPriority);
+  control::enterLoopRealtime("e2e loop");
   harness::VirtualSlave slave(axes::AxesConfig::fromConfig(axes_doc));  // real time
   RecordingSink sink;
   const double cause_s = 4.0;

@@ -18,6 +18,12 @@
 
 namespace endoservo::harness {
 
+namespace {
+// A period whose late start plus work exceeds this is logged with its parts: a third of the
+// drives' 150 ms heartbeat limit for the terminal.
+constexpr double kLongPeriodMs = 50.0;
+}  // namespace
+
 using supervisor::Reason;
 using supervisor::State;
 
@@ -282,6 +288,7 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
     if (stop_flag && *stop_flag) break;
     // The next period on the clock; a period the axes' own waits (bring-up) overran is not
     // made up in a burst.
+    const int64_t due_utime = next_period;
     clock_.sleepUntil(next_period);
     now_utime_ = clock_.monotonicUtime();
     next_period += period;
@@ -290,6 +297,7 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
     if (t_s > end_s) break;
     axes_state = axes_.state();
     world.runPhysics(now_utime_);
+    const int64_t physics_done_utime = clock_.monotonicUtime();
     RunContext ctx(t_s, *this);
     if (loop_->state() == State::kHold && release_until_s_ < 0 && resumes_done_ < settings_.operator_resumes) {
       const Reason r = loop_->supervisor().lastReason();
@@ -312,7 +320,20 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
     context_ = &ctx;
     world.runEvents(now_utime_);
     context_ = nullptr;
+    const int64_t events_done_utime = clock_.monotonicUtime();
     loop_->step(now_utime_);
+    {
+      // How long the period's work took and how late it started (real time: the drives watch
+      // the heartbeat this loop sends, and stop after 150 ms without one).
+      const int64_t done_utime = clock_.monotonicUtime();
+      const double late_ms = (now_utime_ - due_utime) * 1e-3, work_ms = (done_utime - now_utime_) * 1e-3;
+      result.loop_max_late_ms = std::max(result.loop_max_late_ms, late_ms);
+      result.loop_max_work_ms = std::max(result.loop_max_work_ms, work_ms);
+      if (late_ms + work_ms > kLongPeriodMs)
+        spdlog::warn("closed loop at {:.2f} s: period {:.1f} ms late, work {:.1f} ms (physics {:.1f}, events {:.1f}, "
+                     "loop step {:.1f})", t_s, late_ms, work_ms, (physics_done_utime - now_utime_) * 1e-3,
+                     (events_done_utime - physics_done_utime) * 1e-3, (done_utime - events_done_utime) * 1e-3);
+    }
     const auto& events = loop_->events();
     for (; events_seen < events.size(); ++events_seen) {
       const control::Event& e = events[events_seen];
@@ -375,6 +396,8 @@ std::string summarize(const RunResult& r) {
   os << "final_state: " << supervisor::toString(r.final_state) << "\n";
   os << "run_s: " << r.duration_s << "\n";
   os << "holds: " << r.holds << "\n";
+  os << "loop_longest_period: work " << r.loop_max_work_ms << " ms, started late by up to " << r.loop_max_late_ms
+     << " ms\n";
   os << "holds_with_box_on_tip: " << r.holds_box_right << "\n";
   if (r.route_planned)
     os << "route: planned from roadmap, " << r.route_points << " points, " << r.route_bifurcations

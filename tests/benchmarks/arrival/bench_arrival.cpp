@@ -2,7 +2,7 @@
 // terminal's loop, the real CANopen stack on virtual drives) many times and prints what
 // happened.
 //
-//   bench_arrival [--sim-runs 50] [--realtime-runs 20] [--hogs N] [--set section.key=value]...
+//   bench_arrival [--sim-runs 50] [--first-sim-run 1] [--realtime-runs 20] [--hogs N] [--set section.key=value]...
 //
 // Simulated time: run i takes route task_a or task_b in turn, seed i+1, the renderer's quantum
 // noise at 5, 7 or 9 grey levels, and the operator presses the dead-man 0.5 s + (i mod 8) x
@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
@@ -180,12 +181,14 @@ void printSummary(const std::string& label, const std::vector<const Run*>& runs)
 
 int main(int argc, char** argv) {
   CLI::App cli{"bench_arrival: the main job many times, in simulated and in real time"};
-  int sim_runs = 50, rt_runs = 20;
+  int sim_runs = 50, rt_runs = 20, first_sim_run = 1;
   int hogs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::string> overrides;
   std::string level = "warn";
   cli.add_option("--sim-runs", sim_runs, "simulated-time runs (seeds, noise, breathing phases, both routes)")
       ->check(CLI::Range(0, 10000));
+  cli.add_option("--first-sim-run", first_sim_run, "start the simulated runs at this one (to repeat a run alone)")
+      ->check(CLI::Range(1, 10000));
   cli.add_option("--realtime-runs", rt_runs, "real-time runs under the CPU hogs")->check(CLI::Range(0, 1000));
   cli.add_option("--hogs", hogs, "busy-looping processes during the real-time runs (default: one per core)")
       ->check(CLI::Range(0, 256));
@@ -198,7 +201,7 @@ int main(int argc, char** argv) {
     for (const auto& o : overrides) docs.applyOverride(o);
     std::vector<Run> runs;
     const double noise[3] = {5.0, 7.0, 9.0};
-    for (int i = 0; i < sim_runs; ++i) {
+    for (int i = first_sim_run - 1; i < sim_runs; ++i) {
       runs.push_back(runOnce(docs, "simulated", i % 2 == 0 ? "task_a" : "task_b", i + 1, noise[i % 3],
                              0.5 + (i % 8) * 0.5));
       printRun(runs.back(), static_cast<size_t>(i), static_cast<size_t>(sim_runs));
@@ -207,7 +210,7 @@ int main(int argc, char** argv) {
       // As endoservo-servo --sim runs it: the loop at real-time priority where allowed (the
       // drives' threads ask for theirs themselves).
       CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
-      const core::RealtimeStatus rt = core::enterRealtime("bench_arrival loop", core::kTerminalLoopPriority);
+      const core::RealtimeStatus rt = control::enterLoopRealtime("bench_arrival loop");
       std::printf("real time: loop %s, memory %s, %d cpu hog(s) at normal priority\n",
                   rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
       std::fflush(stdout);

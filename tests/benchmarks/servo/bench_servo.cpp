@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/control/replay_axes.hpp"
@@ -248,7 +249,7 @@ int main(int argc, char** argv) {
       std::printf("tracker alone on the bench's frames: %d of %d low confidence, %d lost\n", low, n, lost);
     }
     // As endoservo-servo runs its loop: real-time priority where allowed (else a loud warning).
-    core::enterRealtime("bench_servo loop", core::kTerminalLoopPriority);
+    control::enterLoopRealtime("bench_servo loop");
     bool ok = true;
     for (double fps : {30.0, 120.0})
       ok = runAt(fps, seconds, frames, init_box, scene.route(), servo_doc, sup_doc, tracker_doc, axes_doc) && ok;
