@@ -3,7 +3,7 @@
 # the real-bus tests' way onto a CAN bus on machines whose own kernel has no CAN (see
 # ../shared/notes/socketcan.md, and libs/can/CMakeLists.txt for endoservo_add_vcan_test).
 #
-#   scripts/vcan-guest.sh [--cwd DIR] [--share DIR]... [--timeout S] [--console] -- CMD [ARG]...
+#   scripts/vcan-guest.sh [--cwd DIR] [--share DIR]... [--timeout S] [--cpus N] [--console] -- CMD [ARG]...
 #   scripts/vcan-guest.sh --prepare
 #
 # The guest boots Debian's own kernel (linux-image-6.1.0-*-amd64, fetched with apt-get download,
@@ -15,6 +15,10 @@
 #   --cwd DIR     working directory of CMD in the guest (default: the current one)
 #   --share DIR   share DIR read-write at the same path (repeatable; default: the --cwd folder)
 #   --timeout S   power the guest off after S seconds and exit 124 (default 300)
+#   --cpus N      emulated CPUs (default 1), each on its own host thread (multi-threaded TCG):
+#                 for a command whose several processes must each keep a period
+#   --memory MB   guest memory (default 384): more for a process that locks its memory
+#                 (mlockall, as endoservo-servo does) with large libraries mapped
 #   --console     copy the guest's serial console (kernel messages) to stderr
 #   --prepare     download and build the kernel and initramfs into the cache, then exit; safe
 #                 to run concurrently (flock). A normal call prepares lazily when needed.
@@ -30,11 +34,14 @@ set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 support=$here/vcan-guest
-guest_memory=384M  # test executables, a few peer processes, the tmpfs overlay; less boots faster
+default_memory_mb=384  # test executables, a few peer processes, the tmpfs overlay; less boots faster
+max_memory_mb=4096
 # The guest is a throw-away test machine: quiet, no speculative-execution mitigations (they cost
 # about a fifth of the boot under TCG), reboot at once on a panic (qemu then exits).
 kernel_args="console=ttyS0 panic=-1 quiet mitigations=off"
 default_timeout_s=300
+default_cpus=1  # one host thread: most tests are one process and a peer or two
+max_cpus=4      # the emulated CPUs beyond the host's cores only contend with each other
 
 die() {
   echo "vcan-guest: $*" >&2
@@ -168,6 +175,8 @@ prepare() {
 cwd=$PWD
 shares=()
 timeout_s=$default_timeout_s
+cpus=$default_cpus
+memory_mb=$default_memory_mb
 console=0
 do_prepare=0
 while (($#)); do
@@ -175,6 +184,8 @@ while (($#)); do
     --cwd) cwd=$2; shift 2 ;;
     --share) shares+=("$2"); shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
+    --cpus) cpus=$2; shift 2 ;;
+    --memory) memory_mb=$2; shift 2 ;;
     --console) console=1; shift ;;
     --prepare) do_prepare=1; shift ;;
     --help|-h) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
@@ -184,6 +195,9 @@ while (($#)); do
   esac
 done
 [[ "$timeout_s" =~ ^[0-9]+$ ]] && ((timeout_s > 0)) || die "--timeout needs a positive number of seconds"
+[[ "$cpus" =~ ^[0-9]+$ ]] && ((cpus >= 1 && cpus <= max_cpus)) || die "--cpus needs 1..$max_cpus, not '$cpus'"
+[[ "$memory_mb" =~ ^[0-9]+$ ]] && ((memory_mb >= 128 && memory_mb <= max_memory_mb)) ||
+  die "--memory needs 128..$max_memory_mb (MB), not '$memory_mb'"
 
 prepare
 if ((do_prepare)); then
@@ -236,9 +250,11 @@ while IFS= read -r share; do
   index=$((index + 1))
 done < <(printf '%s\n' "${shares[@]}" | awk '{ print length($0) "\t" $0 }' | sort -n | cut -f2-)
 
+accel=tcg
+((cpus == 1)) || accel=tcg,thread=multi  # one host thread per emulated CPU
 # TCG, not KVM: KVM is present on these machines but does not work with this kernel.
 timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 \
-  -M pc -accel tcg -cpu max -m "$guest_memory" -smp 1 \
+  -M pc -accel "$accel" -cpu max -m "${memory_mb}M" -smp "$cpus" \
   -nodefaults -no-reboot -display none -bios /usr/share/qemu/qboot.rom \
   -kernel "$cache/vmlinux" -initrd "$cache/initramfs.gz" \
   -append "$kernel_args ${ENDOSERVO_GUEST_KERNEL_ARGS:-}" \

@@ -12,6 +12,8 @@
 #                           COMMAND <executable-or-$<TARGET_FILE:tgt>> [args...]
 #                           [TIMEOUT <seconds>]          # ctest timeout, default 120
 #                           [WORKING_DIRECTORY <dir>]    # default: the current binary dir
+#                           [CPUS <n>]                   # emulated CPUs, default 1
+#                           [MEMORY_MB <mb>]             # guest memory, default 384
 #                           [LABELS <label>...])         # added to the label "vcan"
 #
 # The command runs in the guest as root, in WORKING_DIRECTORY, with the host's file system
@@ -49,7 +51,7 @@ if(ENDOSERVO_BUILD_TESTS)
 endif()
 
 function(endoservo_add_vcan_test)
-  cmake_parse_arguments(PARSE_ARGV 0 arg "" "NAME;TIMEOUT;WORKING_DIRECTORY" "COMMAND;LABELS")
+  cmake_parse_arguments(PARSE_ARGV 0 arg "" "NAME;TIMEOUT;WORKING_DIRECTORY;CPUS;MEMORY_MB" "COMMAND;LABELS")
   if(NOT arg_NAME OR NOT arg_COMMAND)
     message(FATAL_ERROR "endoservo_add_vcan_test: NAME and COMMAND are required")
   endif()
@@ -58,6 +60,12 @@ function(endoservo_add_vcan_test)
   endif()
   if(NOT arg_TIMEOUT)
     set(arg_TIMEOUT 120)
+  endif()
+  if(NOT arg_CPUS)
+    set(arg_CPUS 1)
+  endif()
+  if(NOT arg_MEMORY_MB)
+    set(arg_MEMORY_MB 384)
   endif()
   if(NOT arg_WORKING_DIRECTORY)
     set(arg_WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
@@ -70,6 +78,8 @@ function(endoservo_add_vcan_test)
             --cwd "${arg_WORKING_DIRECTORY}"
             --share "${CMAKE_BINARY_DIR}"
             --timeout ${guest_timeout}
+            --cpus ${arg_CPUS}
+            --memory ${arg_MEMORY_MB}
             -- ${arg_COMMAND})
   set_tests_properties(${arg_NAME} PROPERTIES
     LABELS "vcan;${arg_LABELS}"

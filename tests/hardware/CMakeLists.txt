@@ -18,7 +18,7 @@ set(hardware_exes
   ENDOSERVO_SERVO_EXE="$<TARGET_FILE:endoservo-servo>")
 foreach(group uinput loadcell brake terminal)
   add_executable(test_hardware_${group} test_hardware_${group}.cpp)
-  target_link_libraries(test_hardware_${group} PRIVATE hardware_test_support endoservo::master endoservo::brake
+  target_link_libraries(test_hardware_${group} PRIVATE hardware_test_support endoservo::master endoservo::brake endoservo::axes
     endoservo::loadcell endoservo::canopen endoservo::can GTest::gtest_main endoservo::warnings)
   target_compile_definitions(test_hardware_${group} PRIVATE ${hardware_exes})
   add_dependencies(test_hardware_${group} endoservo-master endoservo-brake endoservo-loadcell
@@ -30,14 +30,10 @@ endoservo_add_vcan_test(NAME hardware_loadcell COMMAND $<TARGET_FILE:test_hardwa
   TIMEOUT 120 LABELS hardware)
 endoservo_add_vcan_test(NAME hardware_brake COMMAND $<TARGET_FILE:test_hardware_brake>
   TIMEOUT 120 LABELS hardware)
-# The whole terminal: uinput -> endoservo-master -> LCM -> endoservo-servo -> CAN -> virtual
-# drives, with the load cell and the brake: named for each group it exercises. Seven processes
-# on the guest's one emulated CPU: on a loaded host (load 10+ on 2 cores) the servo loop runs
-# at ~5 Hz in the guest, arms and moves the drives the right way but under-samples the
-# master's velocity, so the scale check fails. Opt in where the host has room:
-#   cmake -DENDOSERVO_HARDWARE_E2E=ON build && ctest -R hardware_e2e
-option(ENDOSERVO_HARDWARE_E2E "Register the whole-terminal test in the qemu guest (needs an idle host)" OFF)
-if(ENDOSERVO_HARDWARE_E2E)
-  endoservo_add_vcan_test(NAME hardware_e2e_uinput_loadcell_brake COMMAND $<TARGET_FILE:test_hardware_terminal>
-    TIMEOUT 400 LABELS hardware)
-endif()
+# The whole terminal end to end: uinput -> endoservo-master -> LCM -> endoservo-servo -> CAN ->
+# virtual drives, with the load cell and the brake; named for each group it exercises. Eight
+# processes at the robot's scheduling (SCHED_FIFO) on two emulated CPUs, at the robot's rates;
+# it checks order, sign, scale, state and reason, never the speed of the emulation. 1 GB: the
+# servo locks its memory (mlockall) with ViSP and OpenCV mapped, ~350 MB.
+endoservo_add_vcan_test(NAME hardware_e2e_uinput_loadcell_brake COMMAND $<TARGET_FILE:test_hardware_terminal>
+  TIMEOUT 240 CPUS 2 MEMORY_MB 1024 LABELS hardware)

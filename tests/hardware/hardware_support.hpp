@@ -56,7 +56,9 @@ struct Recorded {
 
 class LcmRecorder {
  public:
-  LcmRecorder();
+  /// `realtime_priority` > 0: the receiving thread at SCHED_FIFO (throws when refused), so that
+  /// processes at real-time priority beside it cannot starve it into dropping messages.
+  explicit LcmRecorder(int realtime_priority = 0);
   ~LcmRecorder();
   /// Waits until pred(recorded) is true (checked on every message) or `limit` passes.
   bool waitUntil(const std::function<bool(const Recorded&)>& pred, std::chrono::milliseconds limit);
@@ -76,8 +78,21 @@ class LcmRecorder {
   std::thread thread_;
 };
 
-/// A folder for the children's logs (under TMPDIR or /tmp).
+/// Sets the kernel's default and largest socket receive buffer (the guest's, as root): LCM's
+/// UDP sockets then hold seconds of messages for a receiver that an emulated CPU is late to run.
+void raiseSocketReceiveBuffers(int bytes);
+/// Puts the kernel's softirq threads (ksoftirqd/N, which carry vcan and loopback frames when
+/// interrupts are busy) at SCHED_FIFO `priority`, as a real-time kernel runs its interrupt
+/// threads above the real-time processes; otherwise those processes starve the network of a CPU
+/// and frames arrive late and out of order. Returns how many; throws when refused or none.
+int raiseSoftirqThreads(int priority);
+/// Puts a thread at SCHED_FIFO `priority`; throws std::runtime_error naming `who` when refused.
+void setFifo(std::thread& t, int priority, const char* who);
+/// A folder for the children's logs (under ENDOSERVO_HARDWARE_LOG_DIR, TMPDIR or /tmp).
 std::string logDir();
+/// What was recorded, as CSV files in `dir` (master.csv, axis_command.csv, axis_state.csv,
+/// servo_status.csv), for reading a run afterwards.
+void writeRecorded(const Recorded& r, const std::string& dir);
 /// The last lines of a child's log, for failure messages.
 std::string tailOf(const ChildProcess& p);
 

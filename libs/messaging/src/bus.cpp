@@ -1,5 +1,7 @@
 #include "endoservo/messaging/bus.hpp"
 
+#include <stdexcept>
+
 #include <lcm/lcm-cpp.hpp>
 
 #include <cerrno>
@@ -83,6 +85,11 @@ void Bus::unsubscribe(SubscriptionId id) {
   if (it == subscriptions_.end()) return;
   lcm_->lcm.unsubscribe(static_cast<lcm::Subscription*>(it->second->lcm_subscription));
   subscriptions_.erase(it);
+}
+
+void Bus::setQueueCapacity(SubscriptionId id, int capacity) {
+  if (capacity < 1) throw std::invalid_argument("queue capacity " + std::to_string(capacity) + " must be >= 1");
+  static_cast<lcm::Subscription*>(subscriptions_.at(id)->lcm_subscription)->setQueueCapacity(capacity);
 }
 
 Bus::HandleResult Bus::handle(int timeout_ms) {

@@ -140,6 +140,10 @@ class Bus {
   }
 
   void unsubscribe(SubscriptionId id);
+  /// How many received messages of a subscription may wait for handle() before LCM drops the
+  /// oldest (LCM's default is 30): a recorder that must see every message raises it.
+  /// Throws std::out_of_range for an unknown id, std::invalid_argument for capacity < 1.
+  void setQueueCapacity(SubscriptionId id, int capacity);
 
   /// Waits up to `timeout_ms` for a message and dispatches what arrived. An exception thrown
   /// by a handler is rethrown from here. Throws BusError if LCM reports an error.
