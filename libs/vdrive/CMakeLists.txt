@@ -9,7 +9,8 @@ add_library(endoservo_vdrive
   src/virtual_drive.cpp
   src/drive_runner.cpp
   src/fault_schedule.cpp
-  src/virtual_node.cpp)
+  src/virtual_node.cpp
+  src/sdo_server.cpp)
 add_library(endoservo::vdrive ALIAS endoservo_vdrive)
 target_include_directories(endoservo_vdrive PUBLIC include)
 target_link_libraries(endoservo_vdrive

@@ -10,6 +10,7 @@
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/objects.hpp"
 #include "endoservo/canopen/sdo.hpp"
+#include "endoservo/vdrive/sdo_server.hpp"
 #include "endoservo/vdrive/error.hpp"
 
 namespace endoservo::vdrive {
@@ -633,51 +634,22 @@ void VirtualDrive::applyRpdoData(const can::Frame& frame, int64_t now) {
 // ---------------------------------------------------------------- SDO server
 
 void VirtualDrive::handleSdo(const can::Frame& frame, int64_t now) {
-  const canopen::NodeId n = config_.node_id;
-  canopen::SdoRequest req;
-  try {
-    req = canopen::decodeSdoRequest(frame);
-  } catch (const canopen::Error& e) {
-    // Not an expedited request we serve (segmented, unknown specifier): answer as a real
-    // server does, with "command specifier not valid", unless the frame is too short to name
-    // an object or is itself an abort.
-    if (frame.dlc == 8 && (frame.data[0] >> 5) != canopen::sdo::kCsAbort) {
-      const auto index = static_cast<uint16_t>(frame.data[1] | (frame.data[2] << 8));
-      send(canopen::encodeSdoAbort(n, index, frame.data[3], abort_code::kBadCommandSpecifier, true),
-           now);
-      emit(now, "SDO " + objectName(index, frame.data[3]) + " aborted: " +
-                    canopen::sdoAbortName(abort_code::kBadCommandSpecifier));
-    } else if (const uint64_t count = bad_frame_reports_.countAndCheck(now)) {
-      spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", n, count, e.what());
-    }
-    return;
-  }
-  switch (req.kind) {
-    case canopen::SdoRequest::Kind::kUpload: {
-      uint32_t raw = 0;
-      uint8_t size = 0;
-      if (const uint32_t code = od_.sdoRead(req.index, req.subindex, raw, size)) {
-        send(canopen::encodeSdoAbort(n, req.index, req.subindex, code, true), now);
-        emit(now, "SDO read " + objectName(req.index, req.subindex) + " aborted: " +
-                      canopen::sdoAbortName(code));
-        return;
+  const SdoServed s = serveSdo(od_, config_.node_id, frame);
+  if (s.response) send(*s.response, now);
+  switch (s.outcome) {
+    case SdoServed::Outcome::kAborted:
+      emit(now, "SDO " + std::string(s.malformed.empty() ? (s.write ? "write " : "read ") : "") +
+                    objectName(s.index, s.subindex) + (s.write ? " = " + hex(s.value, 8) : "") +
+                    " aborted: " + canopen::sdoAbortName(s.abort_code));
+      break;
+    case SdoServed::Outcome::kWritten: afterWrite(s.index, s.subindex, now); break;
+    case SdoServed::Outcome::kIgnored:
+      if (!s.malformed.empty()) {
+        if (const uint64_t count = bad_frame_reports_.countAndCheck(now))
+          spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", config_.node_id, count, s.malformed);
       }
-      send(canopen::encodeSdoUploadResponse(n, req.index, req.subindex, raw, size), now);
-      return;
-    }
-    case canopen::SdoRequest::Kind::kDownload: {
-      if (const uint32_t code = od_.sdoWrite(req.index, req.subindex, req.value, req.size)) {
-        send(canopen::encodeSdoAbort(n, req.index, req.subindex, code, true), now);
-        emit(now, "SDO write " + objectName(req.index, req.subindex) + " = " + hex(req.value, 8) +
-                      " aborted: " + canopen::sdoAbortName(code));
-        return;
-      }
-      send(canopen::encodeSdoDownloadResponse(n, req.index, req.subindex), now);
-      afterWrite(req.index, req.subindex, now);
-      return;
-    }
-    case canopen::SdoRequest::Kind::kAbort:
-      return;  // expedited transfers have no state to abandon
+      break;
+    case SdoServed::Outcome::kRead: break;
   }
 }
 

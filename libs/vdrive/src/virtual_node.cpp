@@ -7,6 +7,7 @@
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/io_profiles.hpp"
 #include "endoservo/canopen/sdo.hpp"
+#include "endoservo/vdrive/sdo_server.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/vdrive/error.hpp"
 
@@ -151,33 +152,11 @@ void VirtualNode::handleFrame(const can::Frame& f, int64_t now) {
 }
 
 void VirtualNode::handleSdo(const can::Frame& frame, int64_t now) {
-  canopen::SdoRequest req;
-  try {
-    req = canopen::decodeSdoRequest(frame);
-  } catch (const canopen::Error&) {
-    if (frame.dlc == 8 && (frame.data[0] >> 5) != canopen::sdo::kCsAbort) {
-      const auto index = static_cast<uint16_t>(frame.data[1] | (frame.data[2] << 8));
-      send(canopen::encodeSdoAbort(node_, index, frame.data[3], canopen::sdo_abort::kBadCommandSpecifier, true));
-    }
-    return;
-  }
-  if (req.kind == canopen::SdoRequest::Kind::kUpload) {
-    uint32_t raw = 0;
-    uint8_t size = 0;
-    if (const uint32_t code = od_.sdoRead(req.index, req.subindex, raw, size)) {
-      send(canopen::encodeSdoAbort(node_, req.index, req.subindex, code, true));
-      return;
-    }
-    send(canopen::encodeSdoUploadResponse(node_, req.index, req.subindex, raw, size));
-  } else if (req.kind == canopen::SdoRequest::Kind::kDownload) {
-    if (const uint32_t code = od_.sdoWrite(req.index, req.subindex, req.value, req.size)) {
-      send(canopen::encodeSdoAbort(node_, req.index, req.subindex, code, true));
-      return;
-    }
-    send(canopen::encodeSdoDownloadResponse(node_, req.index, req.subindex));
-    if (req.index == kConsumerHeartbeat) consumer_armed_ = consumer_lost_ = false;
-    afterSdoWrite(req.index, req.subindex, now);
-  }
+  const SdoServed s = serveSdo(od_, node_, frame);
+  if (s.response) send(*s.response);
+  if (s.outcome != SdoServed::Outcome::kWritten) return;
+  if (s.index == kConsumerHeartbeat) consumer_armed_ = consumer_lost_ = false;
+  afterSdoWrite(s.index, s.subindex, now);
 }
 
 void VirtualNode::checkConsumer(int64_t now) {
