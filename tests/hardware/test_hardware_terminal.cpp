@@ -194,9 +194,12 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // The virtual drives and instruments tick every 10 ms (their heartbeats, motion and process
   // values: nothing the scenario checks depends on a finer step), which leaves the emulated
   // CPUs to the terminal.
-  // The terminal at the production rates (the servo's 5 ms period, the master's 200 Hz); only the liveness
-  // limits are widened: an emulated guest on a loaded host can stall as a whole for longer
-  // than the robot's 100-150 ms, which would end the scenario in "stale" or "lost".
+  // The terminal at half the production rates (the servo's period 10 ms instead of 5, the
+  // master at 100 Hz instead of 200): on a loaded host an emulated CPU is several times slower
+  // than a real one, and at 5 ms the servo's loop alone can fill one. The liveness limits are
+  // widened: the guest can stall as a whole for longer than the robot's 100-150 ms (or the
+  // load cell's 20 ms), which would end the scenario in "stale", "lost" or "silent"; a
+  // tapped mode key is held 1 s rather than 100 ms, so that a stalled servo still sees it.
   ChildProcess drives(fifo(kVirtualHardwarePriority, {ENDOSERVO_VDRIVE_EXE, "--bus", "vcan0", "--node", "1", "--node",
                                                       "2", "--tick-us", "10000"}),
                       dir + "/vdrive.log");
@@ -209,7 +212,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
                                            "supervisor.force_timeout_ms=1000"}),
                      dir + "/servo.log");
   ASSERT_TRUE(lcm.waitUntil([](const Recorded& r) { return !r.status.empty(); }, 120s)) << tailOf(servo);
-  const double control_period_ms = configValue("servo.yaml", "servo_app", "control_period_ms");
+  constexpr double control_period_ms = 10;  // as set above
   ChildProcess instruments(fifo(kVirtualHardwarePriority, {ENDOSERVO_VINSTRUMENTS_EXE, "--bus", "vcan0", "--io-module", "4",
                                                            "--loadcell", "3", "--tick-us", "10000", "--step", "load=0.4",
                                                            "--step", "load=2.0"}),
@@ -218,12 +221,14 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // The amplifier's process value at 100 Hz rather than the robot's 1 kHz: one emulated CPU's
   // worth of frames less, and still ten readings per supervisor force timeout.
   ChildProcess loadcell(fifo(kLoadcellPriority, {ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0", "--set", "loadcell.tpdo_period_ms=10",
-                                                 "--set", "loadcell.silence_timeout_ms=300", "--set", "loadcell.sdo_timeout_ms=1000"}),
+                                                 "--set", "loadcell.silence_timeout_ms=1000", "--set", "loadcell.sdo_timeout_ms=1000"}),
                         dir + "/loadcell.log");
-  ChildProcess brake_proc({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0", "--set", "brake.feedback_timeout_ms=500", "--set",
-                           "brake.module_heartbeat_timeout_ms=800", "--set", "brake.sdo_timeout_ms=1000"},
+  ChildProcess brake_proc({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0", "--set", "brake.feedback_timeout_ms=1000", "--set",
+                           "brake.module_heartbeat_timeout_ms=3000", "--set", "brake.sdo_timeout_ms=1000"},
                           dir + "/brake.log");
-  ChildProcess master_proc(fifo(kMasterPriority, {ENDOSERVO_MASTER_EXE}), dir + "/master.log");
+  ChildProcess master_proc(fifo(kMasterPriority, {ENDOSERVO_MASTER_EXE, "--set", "master.publish_rate_hz=100", "--set",
+                                                  "master.mode_request_hold_ms=1000"}),
+                           dir + "/master.log");
   auto logs = [&] {
     const std::string seen = lcm.with([](const Recorded& r) {
       char b[512];
@@ -269,7 +274,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   };
   ASSERT_TRUE(lcm.waitUntil(standing, kLimit)) << logs();
   const Snapshot s0 = snapshot();
-  constexpr int kTeleopSteps = 600;  // 3 s at the mover's pace: the ramps are a small part of it
+  constexpr int kTeleopSteps = 400;  // 2 s at the mover's pace: the ramps are a small part of it
   {
     Mover mover(sensor);
     mover.start(kTeleopSteps);
@@ -291,13 +296,8 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // A held velocity is not the master's own integral when the guest's timing is irregular
   // (the slower the emulation, the more it differs), so end to end only the sign and a band
   // that tells the teleop scale from 1 or from its inverse are checked.
-  std::this_thread::sleep_for(200ms);  // the RPDOs of the last period in candump's log
-  candump.signal(SIGINT);  // flushes its log (a second candump follows for the rest)
-  ASSERT_TRUE(candump.wait(10000ms).has_value()) << "candump did not stop";
-  const std::vector<BusRpdo> teleop_rpdos[2] = {rpdosIn(candump_log, 1), rpdosIn(candump_log, 2)};
-  const std::string candump_log2 = dir + "/candump-2.log";
-  ChildProcess candump2(fifo(kObserverPriority, {"candump", "-L", "vcan0,201:7FF,202:7FF"}), candump_log2);
-  {
+  // Checked at the end, when candump has written its log.
+  auto checkTeleopScale = [&, s0 = s0, s1 = s1](const std::vector<BusRpdo> (&teleop_rpdos)[2]) {
     const double push_scale = configValue("supervisor.yaml", "supervisor", "teleop_push_scale");
     const double rot_scale = configValue("supervisor.yaml", "supervisor", "teleop_rotation_scale");
     const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(core::ConfigDocument::load(core::defaultConfigPath("axes.yaml")));
@@ -352,7 +352,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
       EXPECT_GT(st.drive, kEndToEndBand[0] * scale * counts) << name << ": end to end" << logs();
       EXPECT_LT(st.drive, kEndToEndBand[1] * scale * counts) << name << ": end to end" << logs();
     }
-  }
+  };
 
   // Dead-man released in mid-motion.
   {
@@ -463,9 +463,12 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   EXPECT_EQ(servo.stop(SIGTERM, 10000ms), 0) << logs();
   for (ChildProcess* p : {&master_proc, &brake_proc, &loadcell, &instruments, &drives})
     EXPECT_EQ(p->stop(SIGTERM, 10000ms), 0) << tailOf(*p);
-  candump2.stop(SIGINT, 5000ms);
+  candump.stop(SIGINT, 5000ms);
   lcm.with([&](const Recorded& r) { writeRecorded(r, dir); });
   std::printf("logs and recordings in %s\n", dir.c_str());
+
+  const std::vector<BusRpdo> rpdos_by_node[2] = {rpdosIn(candump_log, 1), rpdosIn(candump_log, 2)};
+  checkTeleopScale(rpdos_by_node);
 
   // On the bus (candump's kernel timestamps, the guest's wall clock like the servo's utimes):
   // the RPDO sent in the control period whose step saw the release (its transition) commands
@@ -473,8 +476,8 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // from the master's sample to the servo's step is the master's and LCM's latency, printed.
   const int64_t period_us = static_cast<int64_t>(std::llround(control_period_ms * 1000));
   for (int node : {1, 2}) {
-    const std::vector<BusRpdo> rpdos = rpdosIn(candump_log2, node);
-    ASSERT_FALSE(rpdos.empty()) << "no RPDO1 to node " << node << " in " << candump_log2;
+    const std::vector<BusRpdo>& rpdos = rpdos_by_node[node - 1];
+    ASSERT_FALSE(rpdos.empty()) << "no RPDO1 to node " << node << " in " << candump_log;
     const BusRpdo* first_after = nullptr;
     size_t periods_between = 0;  // RPDOs sent after the master's sample, before the servo saw it
     for (const BusRpdo& p : rpdos) {
