@@ -7,59 +7,32 @@
 // stops (0x6443/0x6444, 0x1016), then NMT start. Every write period: RPDO2 with the level of
 // the latest feedback, or the safe level when none came within brake.feedback_timeout_ms. At
 // exit (SIGINT/SIGTERM) the safe level is written once more.
-#include <CLI/CLI.hpp>
-
-#include <csignal>
-#include <cstdio>
 #include <iostream>
 
 #include "endoservo/brake/brake.hpp"
-#include "endoservo/can/filter.hpp"
 #include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/canopen/io_profiles.hpp"
 #include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
-#include "endoservo/core/config.hpp"
+#include "endoservo/instrument/instrument_app.hpp"
 #include "endoservo/messaging/bus.hpp"
-#include "endoservo/messaging/config.hpp"
 
 using namespace endoservo;
 
-namespace {
-volatile std::sig_atomic_t g_stop = 0;
-void onSignal(int) { g_stop = 1; }
-}  // namespace
-
 int main(int argc, char** argv) {
   CLI::App app{"endoservo-brake: force feedback -> MR brake (CiA 401 analogue output)"};
-  std::string config_path = core::defaultConfigPath("brake.yaml");
-  std::string msg_path = core::defaultConfigPath("messaging.yaml");
-  std::vector<std::string> overrides;
-  std::string bus_name, level = "info";
-  app.add_option("--config", config_path, "brake config (config/brake.yaml)");
-  app.add_option("--messaging-config", msg_path, "LCM URL and channels (config/messaging.yaml)");
-  app.add_option("--set", overrides, "override a config value: section.key=value");
-  app.add_option("--bus", bus_name, "SocketCAN interface (default: brake.bus)");
-  app.add_option("--log-level", level, "trace, debug, info, warn, error");
+  instrument::AppOptions opts("brake.yaml", "brake config");
+  opts.addTo(app);
   CLI11_PARSE(app, argc, argv);
-  try {
-    core::setupLogging("endoservo-brake", level);
-    auto doc = core::ConfigDocument::load(config_path);
-    auto msg_doc = core::ConfigDocument::load(msg_path);
-    core::applyOverrides({&doc, &msg_doc}, overrides);
-    brake::BrakeConfig cfg = brake::BrakeConfig::fromConfig(doc.section("brake"));
-    if (!bus_name.empty()) cfg.bus_interface = bus_name;
-    const auto msg = messaging::MessagingConfig::fromConfig(msg_doc.section("messaging"));
+  return instrument::runMain("endoservo-brake", [&] {
+    const instrument::AppSetup setup = instrument::setUp("endoservo-brake", opts);
+    brake::BrakeConfig cfg = brake::BrakeConfig::fromConfig(setup.config.section("brake"));
+    if (!opts.bus_name.empty()) cfg.bus_interface = opts.bus_name;
+    const auto& msg = setup.messaging;
     messaging::Bus lcm(msg.lcm_url);
-    can::SocketCanOptions options;
-    options.interface_name = cfg.bus_interface;
-    {
-      char filters[32];  // only the module's SDO answers
-      std::snprintf(filters, sizeof filters, "%03X:7FF", canopen::cob::sdoResponse(cfg.module_node));
-      options.filters = can::parseFilterList(filters);
-    }
-    can::SocketCanBus can_bus(options);
+    // Only the module's SDO answers.
+    can::SocketCanBus can_bus(instrument::nodeBusOptions(cfg.bus_interface, {canopen::cob::sdoResponse(cfg.module_node)}));
     canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
     for (const auto& w : brake::moduleSetupWrites(cfg)) sdo.download(cfg.module_node, w.index, w.subindex, w.value, w.size);
     sdo.nmt(canopen::NmtCommand::kStart, cfg.module_node);
@@ -71,8 +44,7 @@ int main(int argc, char** argv) {
     lcm.subscribe<endoservo_lcm::force_feedback_t>(msg.channels.force_feedback, [&](const auto& m, const auto&) {
       watchdog.onFeedback(m, core::monotonicUtime());
     });
-    std::signal(SIGINT, onSignal);
-    std::signal(SIGTERM, onSignal);
+    instrument::installStopSignals();
     std::vector<int16_t> outputs(static_cast<size_t>(cfg.channel), 0);
     auto write = [&](double lvl) {
       // Only the brake's channel is ours; RPDO2 carries channels 1..channel, the others at 0
@@ -85,7 +57,7 @@ int main(int argc, char** argv) {
     const int64_t hb_period = int64_t{cfg.heartbeat_period_ms} * 1000;
     int64_t next_write = core::monotonicUtime(), next_hb = next_write;
     bool was_stale = true;
-    while (!g_stop) {
+    while (!instrument::stopRequested()) {
       const int64_t now = core::monotonicUtime();
       if (now >= next_hb) {
         can_bus.send(canopen::encodeHeartbeat(cfg.own_node, canopen::NmtState::kOperational), std::chrono::milliseconds(5));
@@ -109,9 +81,5 @@ int main(int argc, char** argv) {
     write(cfg.safe_level);
     spdlog::info("stopped: brake at the safe level");
     return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    std::cerr << "endoservo-brake: " << e.what() << "\n";
-    return 2;
-  }
+  });
 }

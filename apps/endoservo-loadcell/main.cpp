@@ -4,66 +4,41 @@
 //
 //   endoservo-loadcell [--config config/loadcell.yaml] [--set loadcell.key=value] [--bus vcan0]
 //   kill -USR1 <pid>     # tare now (nothing must touch the wire)
-#include <CLI/CLI.hpp>
-
 #include <csignal>
-#include <cstdio>
-#include <iostream>
 #include <numeric>
 
-#include "endoservo/can/filter.hpp"
 #include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
-#include "endoservo/core/config.hpp"
+#include "endoservo/instrument/instrument_app.hpp"
 #include "endoservo/loadcell/loadcell.hpp"
 #include "endoservo/messaging/bus.hpp"
-#include "endoservo/messaging/config.hpp"
 
 using namespace endoservo;
 
 namespace {
-volatile std::sig_atomic_t g_stop = 0;
 volatile std::sig_atomic_t g_tare = 0;
-void onSignal(int) { g_stop = 1; }
 void onTare(int) { g_tare = 1; }
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"endoservo-loadcell: CANopen load-cell amplifier -> force_reading_t"};
-  std::string config_path = core::defaultConfigPath("loadcell.yaml");
-  std::string msg_path = core::defaultConfigPath("messaging.yaml");
-  std::vector<std::string> overrides;
-  std::string bus_name, level = "info";
-  app.add_option("--config", config_path, "load cell config (config/loadcell.yaml)");
-  app.add_option("--messaging-config", msg_path, "LCM URL and channels (config/messaging.yaml)");
-  app.add_option("--set", overrides, "override a config value: section.key=value");
-  app.add_option("--bus", bus_name, "SocketCAN interface (default: loadcell.bus)");
-  app.add_option("--log-level", level, "trace, debug, info, warn, error");
+  instrument::AppOptions opts("loadcell.yaml", "load cell config");
+  opts.addTo(app);
   CLI11_PARSE(app, argc, argv);
-  try {
-    core::setupLogging("endoservo-loadcell", level);
-    auto doc = core::ConfigDocument::load(config_path);
-    auto msg_doc = core::ConfigDocument::load(msg_path);
-    core::applyOverrides({&doc, &msg_doc}, overrides);
-    loadcell::LoadCellConfig cfg = loadcell::LoadCellConfig::fromConfig(doc.section("loadcell"));
-    if (!bus_name.empty()) cfg.bus_interface = bus_name;
-    const auto msg = messaging::MessagingConfig::fromConfig(msg_doc.section("messaging"));
+  return instrument::runMain("endoservo-loadcell", [&] {
+    const instrument::AppSetup setup = instrument::setUp("endoservo-loadcell", opts);
+    loadcell::LoadCellConfig cfg = loadcell::LoadCellConfig::fromConfig(setup.config.section("loadcell"));
+    if (!opts.bus_name.empty()) cfg.bus_interface = opts.bus_name;
+    const auto& msg = setup.messaging;
     messaging::Bus lcm(msg.lcm_url);
-    can::SocketCanOptions options;
-    options.interface_name = cfg.bus_interface;
-    // Only our node's process data and SDO answers (and error frames): the drives' 1 kHz of
-    // traffic is not this process's business.
-    {
-      char filters[64];
-      std::snprintf(filters, sizeof filters, "%03X:7FF,%03X:7FF",
-                    cfg.source == loadcell::Source::kCia404 ? canopen::cob::tpdo1(cfg.node) : canopen::cob::tpdo2(cfg.node),
-                    canopen::cob::sdoResponse(cfg.node));
-      options.filters = can::parseFilterList(filters);
-    }
-    can::SocketCanBus can_bus(options);
+    // Only our node's process data and SDO answers: the drives' 1 kHz of traffic is not this
+    // process's business.
+    can::SocketCanBus can_bus(instrument::nodeBusOptions(
+        cfg.bus_interface, {cfg.source == loadcell::Source::kCia404 ? canopen::cob::tpdo1(cfg.node) : canopen::cob::tpdo2(cfg.node),
+                            canopen::cob::sdoResponse(cfg.node)}));
     canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
 
     int64_t sequence = 0;
@@ -133,12 +108,11 @@ int main(int argc, char** argv) {
     spdlog::info("load cell on {} node {} ({}), silence limit {} ms", cfg.bus_interface, cfg.node,
                  cfg.source == loadcell::Source::kCia404 ? "CiA 404" : "CiA 401 analogue input",
                  cfg.silence_timeout_us / 1000);
-    std::signal(SIGINT, onSignal);
-    std::signal(SIGTERM, onSignal);
+    instrument::installStopSignals();
     std::signal(SIGUSR1, onTare);
     const int64_t period = int64_t{cfg.tpdo_period_ms} * 1000;
     int64_t next_silent_publish = core::monotonicUtime() + cfg.silence_timeout_us;
-    while (!g_stop) {
+    while (!instrument::stopRequested()) {
       if (g_tare) {
         g_tare = 0;
         try {
@@ -158,9 +132,5 @@ int main(int argc, char** argv) {
       }
     }
     return 0;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    std::cerr << "endoservo-loadcell: " << e.what() << "\n";
-    return 2;
-  }
+  });
 }

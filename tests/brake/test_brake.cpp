@@ -11,6 +11,7 @@
 #include "endoservo/canopen/sdo.hpp"
 #include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/vdrive/virtual_node.hpp"
+#include "../vdrive/virtual_node_rig.hpp"
 
 using namespace endoservo;
 using namespace std::chrono_literals;
@@ -95,14 +96,10 @@ TEST(BrakeModule, SetupWritesArmTheModulesOwnWatchdog) {
   EXPECT_EQ(writes[2].value >> 16, c.own_node);
 }
 
-// The virtual I/O module on the in-process bus, stepped by hand.
-struct ModuleRig {
-  can::InProcessBus bus;
-  std::unique_ptr<can::InProcessBus::Endpoint> module_end = bus.connect("module");
-  std::unique_ptr<can::InProcessBus::Endpoint> client_end = bus.connect("client");
-  vdrive::VirtualIoModule module{*module_end, 4};
-  std::unique_ptr<vdrive::NodeRunner> runner = std::make_unique<vdrive::NodeRunner>(module);
-  canopen::SdoClient sdo{*client_end, 500ms};
+// The virtual I/O module (node 4) on the in-process bus.
+struct ModuleRig : vdrive_test::VirtualNodeRig<vdrive::VirtualIoModule> {
+  ModuleRig() : VirtualNodeRig(canopen::NodeId{4}) {}
+  vdrive::VirtualIoModule& module = node;
 };
 
 TEST(VirtualIoModule, Rpdo2WritesTheOutputsAndSdoReadsThemBack) {

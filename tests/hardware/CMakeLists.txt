@@ -6,7 +6,7 @@
 pkg_check_modules(LIBEVDEV_TEST REQUIRED IMPORTED_TARGET libevdev)
 add_library(hardware_test_support STATIC hardware_support.cpp ../realbus/child_process.cpp)
 target_include_directories(hardware_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hardware_test_support PUBLIC endoservo::messaging endoservo::core PkgConfig::LIBEVDEV_TEST
+target_link_libraries(hardware_test_support PUBLIC endoservo::messaging endoservo::canopen endoservo::can endoservo::core PkgConfig::LIBEVDEV_TEST
   GTest::gtest PRIVATE endoservo::warnings)
 
 set(hardware_exes
@@ -32,8 +32,8 @@ endoservo_add_vcan_test(NAME hardware_brake COMMAND $<TARGET_FILE:test_hardware_
   TIMEOUT 120 LABELS hardware)
 # The whole terminal end to end: uinput -> endoservo-master -> LCM -> endoservo-servo -> CAN ->
 # virtual drives, with the load cell and the brake; named for each group it exercises. Eight
-# processes at the robot's scheduling (SCHED_FIFO) on two emulated CPUs, at the robot's rates;
-# it checks order, sign, scale, state and reason, never the speed of the emulation. 1 GB: the
+# processes at the robot's scheduling (SCHED_FIFO) on two emulated CPUs; it checks order, sign,
+# scale, state and reason, never the speed of the emulation. 60-150 s by the host's load. 1 GB: the
 # servo locks its memory (mlockall) with ViSP and OpenCV mapped, ~350 MB.
 endoservo_add_vcan_test(NAME hardware_e2e_uinput_loadcell_brake COMMAND $<TARGET_FILE:test_hardware_terminal>
-  TIMEOUT 240 CPUS 2 MEMORY_MB 1024 LABELS hardware)
+  TIMEOUT 300 CPUS 2 MEMORY_MB 1024 LABELS hardware)

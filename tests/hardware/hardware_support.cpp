@@ -12,6 +12,10 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "endoservo/can/filter.hpp"
+#include "endoservo/canopen/cob_id.hpp"
+#include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/io_profiles.hpp"
 #include "endoservo/messaging/config.hpp"
 
 namespace endoservo::hardware {
@@ -153,6 +157,45 @@ int raiseSoftirqThreads(int priority) {
   }
   if (raised == 0) throw std::runtime_error("no ksoftirqd thread found in /proc");
   return raised;
+}
+
+std::vector<std::string> withSets(std::vector<std::string> argv, const std::vector<std::string>& overrides) {
+  for (const auto& o : overrides) argv.insert(argv.end(), {"--set", o});
+  return argv;
+}
+
+namespace {
+can::SocketCanOptions sdoAnswersOf(canopen::NodeId node, const std::string& interface) {
+  can::SocketCanOptions o;
+  o.interface_name = interface;
+  char filters[32];  // the node's SDO answers, and error frames
+  std::snprintf(filters, sizeof filters, "%03X:7FF,#0", static_cast<unsigned>(canopen::cob::sdoResponse(node)));
+  o.filters = can::parseFilterList(filters);
+  return o;
+}
+}  // namespace
+
+IoModuleProbe::IoModuleProbe(canopen::NodeId node, const std::string& interface)
+    : node_(node), bus_(sdoAnswersOf(node, interface)), sdo_(bus_, std::chrono::milliseconds(1000)) {}
+
+std::optional<int16_t> IoModuleProbe::analogueOutput(int channel) {
+  try {
+    return static_cast<int16_t>(sdo_.upload(node_, canopen::cia401::kAnalogueOutput16, static_cast<uint8_t>(channel)));
+  } catch (const canopen::Error&) {
+    return std::nullopt;
+  }
+}
+
+bool IoModuleProbe::outputBecomes(int16_t expected, std::chrono::milliseconds limit, int16_t* last, int channel) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    if (const auto v = analogueOutput(channel)) {
+      *last = *v;
+      if (*v == expected) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
 }
 
 std::string logDir() {

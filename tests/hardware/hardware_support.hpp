@@ -7,11 +7,14 @@
 #include <condition_variable>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "../realbus/child_process.hpp"
+#include "endoservo/can/socketcan_bus.hpp"
+#include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/lcm_types.hpp"
 #include "endoservo/messaging/bus.hpp"
 
@@ -88,6 +91,28 @@ void raiseSocketReceiveBuffers(int bytes);
 int raiseSoftirqThreads(int priority);
 /// Puts a thread at SCHED_FIFO `priority`; throws std::runtime_error naming `who` when refused.
 void setFifo(std::thread& t, int priority, const char* who);
+/// `argv` followed by "--set o" for each override: a program under test with the guest's
+/// widened limits.
+std::vector<std::string> withSets(std::vector<std::string> argv, const std::vector<std::string>& overrides);
+
+/// The virtual CiA 401 I/O module's outputs read back by SDO from the test's own socket on
+/// vcan0 (the brake's writes are RPDOs; what the module holds is the output).
+class IoModuleProbe {
+ public:
+  explicit IoModuleProbe(canopen::NodeId node, const std::string& interface = "vcan0");
+  /// 0x6411 sub `channel`; nullopt when the module does not answer.
+  std::optional<int16_t> analogueOutput(int channel = 1);
+  /// Polls analogueOutput(channel) until it equals `expected` or `limit` passes; `last` gets
+  /// the last value read.
+  bool outputBecomes(int16_t expected, std::chrono::milliseconds limit, int16_t* last, int channel = 1);
+  canopen::SdoClient& sdo() { return sdo_; }
+
+ private:
+  canopen::NodeId node_;
+  can::SocketCanBus bus_;
+  canopen::SdoClient sdo_;
+};
+
 /// A folder for the children's logs (under ENDOSERVO_HARDWARE_LOG_DIR, TMPDIR or /tmp).
 std::string logDir();
 /// What was recorded, as CSV files in `dir` (master.csv, axis_command.csv, axis_state.csv,

@@ -9,8 +9,6 @@
 #include <fstream>
 
 #include "endoservo/brake/brake.hpp"
-#include "endoservo/can/filter.hpp"
-#include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/io_profiles.hpp"
 #include "endoservo/canopen/sdo_client.hpp"
@@ -30,19 +28,6 @@ brake::BrakeConfig brakeConfig(const std::vector<std::string>& overrides) {
   return brake::BrakeConfig::fromConfig(doc.section("brake"));
 }
 
-/// Polls the module's 0x6411 sub 1 by SDO until it equals `expected` or the limit passes.
-bool outputBecomes(canopen::SdoClient& sdo, int16_t expected, int16_t* last) {
-  const auto end = std::chrono::steady_clock::now() + kLimit;
-  while (std::chrono::steady_clock::now() < end) {
-    try {
-      *last = static_cast<int16_t>(sdo.upload(4, canopen::cia401::kAnalogueOutput16, 1));
-      if (*last == expected) return true;
-    } catch (const canopen::Error&) {
-    }
-    std::this_thread::sleep_for(20ms);
-  }
-  return false;
-}
 }  // namespace
 
 TEST(BrakeOnVcan, FeedbackReachesTheOutputAndEveryStopIsTheSafeLevel) {
@@ -54,15 +39,10 @@ TEST(BrakeOnVcan, FeedbackReachesTheOutputAndEveryStopIsTheSafeLevel) {
   ChildProcess module({ENDOSERVO_VINSTRUMENTS_EXE, "--bus", "vcan0", "--io-module", "4", "--status-file", dir + "/vio.status"},
                       dir + "/vinstruments.log");
   std::this_thread::sleep_for(500ms);
-  std::vector<std::string> argv = {ENDOSERVO_BRAKE_EXE, "--bus", "vcan0"};
-  for (const auto& o : guest) argv.insert(argv.end(), {"--set", o});
-  ChildProcess brake_proc(argv, dir + "/brake.log");
+  ChildProcess brake_proc(withSets({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0"}, guest), dir + "/brake.log");
 
-  can::SocketCanOptions o;
-  o.interface_name = "vcan0";
-  o.filters = can::parseFilterList("584:7FF,#0");
-  can::SocketCanBus bus(o);
-  canopen::SdoClient sdo(bus, 1000ms);
+  IoModuleProbe probe(4);
+  canopen::SdoClient& sdo = probe.sdo();
   // The brake armed the module's own watchdog.
   const uint32_t expected_watch = (uint32_t{cfg.own_node} << 16) | static_cast<uint32_t>(cfg.module_heartbeat_timeout_ms);
   uint32_t watch = 0;
@@ -98,15 +78,15 @@ TEST(BrakeOnVcan, FeedbackReachesTheOutputAndEveryStopIsTheSafeLevel) {
   });
   int16_t last = 0;
   level = 0.5;
-  EXPECT_TRUE(outputBecomes(sdo, brake::levelToOutput(0.5, cfg), &last)) << last << tailOf(brake_proc);
+  EXPECT_TRUE(probe.outputBecomes(brake::levelToOutput(0.5, cfg), kLimit, &last)) << last << tailOf(brake_proc);
   level = -1.0;  // the feedback stops: the watchdog's safe level
-  EXPECT_TRUE(outputBecomes(sdo, brake::levelToOutput(cfg.safe_level, cfg), &last)) << last << tailOf(brake_proc);
+  EXPECT_TRUE(probe.outputBecomes(brake::levelToOutput(cfg.safe_level, cfg), kLimit, &last)) << last << tailOf(brake_proc);
   level = 0.3;
-  EXPECT_TRUE(outputBecomes(sdo, brake::levelToOutput(0.3, cfg), &last)) << last << tailOf(brake_proc);
+  EXPECT_TRUE(probe.outputBecomes(brake::levelToOutput(0.3, cfg), kLimit, &last)) << last << tailOf(brake_proc);
   // The brake process dies (no last write): the module's heartbeat consumer takes over.
   brake_proc.signal(SIGKILL);
   brake_proc.wait(5000ms);
-  EXPECT_TRUE(outputBecomes(sdo, brake::levelToOutput(cfg.safe_level, cfg), &last)) << last << tailOf(module);
+  EXPECT_TRUE(probe.outputBecomes(brake::levelToOutput(cfg.safe_level, cfg), kLimit, &last)) << last << tailOf(module);
   std::this_thread::sleep_for(300ms);
   std::ifstream status(dir + "/vio.status");
   std::string line;

@@ -31,8 +31,8 @@ TEST(LoadcellOnVcan, ScaledForceStatusesTareAndSilence) {
                     dir + "/vinstruments.log");
   std::this_thread::sleep_for(500ms);  // the amplifier boots (pre-operational) before its reader asks
   // The guest's one emulated CPU can starve a process for tens of ms: a wider silence limit.
-  ChildProcess reader({ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0", "--set", "loadcell.silence_timeout_ms=300",
-                       "--set", "loadcell.sdo_timeout_ms=1000"},
+  ChildProcess reader(withSets({ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0"},
+                               {"loadcell.silence_timeout_ms=300", "loadcell.sdo_timeout_ms=1000"}),
                       dir + "/loadcell.log");
   auto step = [&] { cell.signal(SIGUSR1); };
 

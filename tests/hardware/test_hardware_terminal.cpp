@@ -30,11 +30,6 @@
 
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/brake/brake.hpp"
-#include "endoservo/can/filter.hpp"
-#include "endoservo/can/socketcan_bus.hpp"
-#include "endoservo/canopen/error.hpp"
-#include "endoservo/canopen/io_profiles.hpp"
-#include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/master/console.hpp"
 #include "hardware_support.hpp"
 
@@ -194,25 +189,26 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // The virtual drives and instruments tick every 10 ms (their heartbeats, motion and process
   // values: nothing the scenario checks depends on a finer step), which leaves the emulated
   // CPUs to the terminal.
-  // The terminal at half the production rates (the servo's period 10 ms instead of 5, the
-  // master at 100 Hz instead of 200): on a loaded host an emulated CPU is several times slower
-  // than a real one, and at 5 ms the servo's loop alone can fill one. The liveness limits are
-  // widened: the guest can stall as a whole for longer than the robot's 100-150 ms (or the
-  // load cell's 20 ms), which would end the scenario in "stale", "lost" or "silent"; a
-  // tapped mode key is held 1 s rather than 100 ms, so that a stalled servo still sees it.
   ChildProcess drives(fifo(kVirtualHardwarePriority, {ENDOSERVO_VDRIVE_EXE, "--bus", "vcan0", "--node", "1", "--node",
                                                       "2", "--tick-us", "10000"}),
                       dir + "/vdrive.log");
+  // The terminal at half the production rates: the servo's period 10 ms (5 ms on the robot),
+  // the master at 100 Hz (200): on a loaded host an emulated CPU is tens of times slower than
+  // a real one, and the guest's CPUs are shared by eight processes. The liveness limits are
+  // widened: the guest can stall as a whole for seconds (seen: 2.1 s at a host load of 11),
+  // which would end the scenario in "stale", "lost" or "silent" long before the behaviour
+  // checked; a tapped mode key is held 1 s rather than 100 ms, so that a stalled servo sees it.
   // The servo first: loading its libraries (ViSP, OpenCV) over 9p under TCG takes seconds.
-  ChildProcess servo(fifo(kServoPriority, {ENDOSERVO_SERVO_EXE, "--bus", "vcan0", "--set", "canopen.heartbeat_missed_periods=20",
-                                           "--set", "canopen.terminal_heartbeat_period_ms=100", "--set",
-                                           "canopen.drive_heartbeat_period_ms=100", "--set", "canopen.tpdo_missed_periods=50",
-                                           "--set", "canopen.sdo_timeout_ms=1000", "--set", "canopen.state_timeout_ms=3000",
-                                           "--set", "supervisor.master_timeout_ms=1000", "--set",
-                                           "supervisor.force_timeout_ms=1000"}),
+  ChildProcess servo(fifo(kServoPriority, withSets({ENDOSERVO_SERVO_EXE, "--bus", "vcan0"},
+                                                   {"servo_app.control_period_ms=10", "canopen.heartbeat_missed_periods=20",
+                                                    "canopen.terminal_heartbeat_period_ms=250", "canopen.drive_heartbeat_period_ms=250",
+                                                    "canopen.tpdo_event_timer_ms=100", "canopen.tpdo_missed_periods=50",
+                                                    "canopen.sdo_timeout_ms=2000",
+                                                    "canopen.state_timeout_ms=5000", "supervisor.master_timeout_ms=3000",
+                                                    "supervisor.force_timeout_ms=3000"})),
                      dir + "/servo.log");
   ASSERT_TRUE(lcm.waitUntil([](const Recorded& r) { return !r.status.empty(); }, 120s)) << tailOf(servo);
-  constexpr double control_period_ms = 10;  // as set above
+  constexpr double control_period_ms = 10;  // servo_app.control_period_ms above
   ChildProcess instruments(fifo(kVirtualHardwarePriority, {ENDOSERVO_VINSTRUMENTS_EXE, "--bus", "vcan0", "--io-module", "4",
                                                            "--loadcell", "3", "--tick-us", "10000", "--step", "load=0.4",
                                                            "--step", "load=2.0"}),
@@ -220,14 +216,16 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   std::this_thread::sleep_for(500ms);  // the amplifier and the module boot before their readers ask
   // The amplifier's process value at 100 Hz rather than the robot's 1 kHz: one emulated CPU's
   // worth of frames less, and still ten readings per supervisor force timeout.
-  ChildProcess loadcell(fifo(kLoadcellPriority, {ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0", "--set", "loadcell.tpdo_period_ms=10",
-                                                 "--set", "loadcell.silence_timeout_ms=1000", "--set", "loadcell.sdo_timeout_ms=1000"}),
+  ChildProcess loadcell(fifo(kLoadcellPriority, withSets({ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0"},
+                                                         {"loadcell.tpdo_period_ms=10", "loadcell.silence_timeout_ms=1000",
+                                                          "loadcell.sdo_timeout_ms=2000"})),
                         dir + "/loadcell.log");
-  ChildProcess brake_proc({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0", "--set", "brake.feedback_timeout_ms=1000", "--set",
-                           "brake.module_heartbeat_timeout_ms=3000", "--set", "brake.sdo_timeout_ms=1000"},
+  ChildProcess brake_proc(withSets({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0"},
+                                   {"brake.feedback_timeout_ms=3000", "brake.module_heartbeat_timeout_ms=6000",
+                                    "brake.sdo_timeout_ms=2000"}),
                           dir + "/brake.log");
-  ChildProcess master_proc(fifo(kMasterPriority, {ENDOSERVO_MASTER_EXE, "--set", "master.publish_rate_hz=100", "--set",
-                                                  "master.mode_request_hold_ms=1000"}),
+  ChildProcess master_proc(fifo(kMasterPriority, withSets({ENDOSERVO_MASTER_EXE},
+                                                          {"master.publish_rate_hz=100", "master.mode_request_hold_ms=1000"})),
                            dir + "/master.log");
   auto logs = [&] {
     const std::string seen = lcm.with([](const Recorded& r) {
@@ -420,11 +418,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
       << "the master reopens the sensor" << logs();
 
   // The force feedback reaches the brake: 0.4 N -> the servo's level -> the module's output.
-  can::SocketCanOptions o;
-  o.interface_name = "vcan0";
-  o.filters = can::parseFilterList("584:7FF,#0");
-  can::SocketCanBus bus(o);
-  canopen::SdoClient sdo(bus, 1000ms);
+  IoModuleProbe probe(4);
   const auto brake_cfg =
       brake::BrakeConfig::fromConfig(core::ConfigDocument::load(core::defaultConfigPath("brake.yaml")).section("brake"));
   auto brakeOutputFollows = [&](double force_n) {
@@ -433,10 +427,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
     while (std::chrono::steady_clock::now() < end) {
       const auto fb = lcm.with([](const Recorded& r) { return r.feedback.back(); });
       want = brake::levelToOutput(fb.resistance_level, brake_cfg);
-      try {
-        out = static_cast<int16_t>(sdo.upload(4, canopen::cia401::kAnalogueOutput16, 1));
-      } catch (const canopen::Error&) {
-      }
+      if (const auto v = probe.analogueOutput()) out = *v;
       if (std::fabs(fb.proximal_force_n - force_n) < 0.01 && out == want) return true;
       std::this_thread::sleep_for(50ms);
     }

@@ -9,6 +9,7 @@
 #include "endoservo/canopen/sdo_client.hpp"
 #include "endoservo/loadcell/loadcell.hpp"
 #include "endoservo/vdrive/virtual_node.hpp"
+#include "../vdrive/virtual_node_rig.hpp"
 
 using namespace endoservo;
 using namespace std::chrono_literals;
@@ -72,13 +73,10 @@ TEST(LoadCellConfig, BadValuesAreErrors) {
   }
 }
 
-struct AmplifierRig {
-  can::InProcessBus bus;
-  std::unique_ptr<can::InProcessBus::Endpoint> cell_end = bus.connect("cell");
-  std::unique_ptr<can::InProcessBus::Endpoint> client_end = bus.connect("client");
-  vdrive::VirtualLoadCell cell{*cell_end, 3};
-  std::unique_ptr<vdrive::NodeRunner> runner = std::make_unique<vdrive::NodeRunner>(cell);
-  canopen::SdoClient sdo{*client_end, 500ms};
+// The virtual amplifier (node 3) on the in-process bus.
+struct AmplifierRig : vdrive_test::VirtualNodeRig<vdrive::VirtualLoadCell> {
+  AmplifierRig() : VirtualNodeRig(canopen::NodeId{3}) {}
+  vdrive::VirtualLoadCell& cell = node;
   /// The next TPDO1 of node 3 within `limit`.
   std::optional<cia404::ProcessValue> nextValue(std::chrono::milliseconds limit = 200ms) {
     const auto end = std::chrono::steady_clock::now() + limit;
