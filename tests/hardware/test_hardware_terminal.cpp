@@ -286,8 +286,8 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // The scale, stage by stage, so that a failure names the stage (all over the same window):
   //   master: the velocity it published, each over the interval it was measured on (since the
   //           previous sample), adds up to the counts through counts/mm and the diameter;
-  //   servo:  its axis commands add up to the teleop scale times the master's velocities, each
-  //           held until the next, as the servo holds them;
+  //   servo:  its axis commands add up to the teleop scale times the master's velocities as
+  //           sampled at its steps (the latest command before each), held over each step;
   //   bus:    the RPDOs on the bus (candump, kernel timestamps) carry those commands in drive
   //           increments (config/axes.yaml);
   //   drive:  its travel is what the RPDOs asked for.
@@ -315,7 +315,13 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
         for (size_t i = 1; i < master.size(); ++i)
           if (master[i].utime > s0.utime && master[i].utime <= s1.utime)
             st.master_measured += mv(master[i]) * static_cast<double>(master[i].utime - master[i - 1].utime) * 1e-6;
-        st.master_held = integral(master, mv, s0.utime, s1.utime);
+        // The master's velocity at each of the servo's steps (the latest command sent before
+        // it), held over the step's interval, as the servo holds it.
+        for (size_t i = 0, j = 0; i + 1 < commands.size(); ++i) {
+          while (j + 1 < master.size() && master[j + 1].utime <= commands[i].utime) ++j;
+          const int64_t a = std::max(commands[i].utime, s0.utime), b = std::min(commands[i + 1].utime, s1.utime);
+          if (b > a && master[j].utime <= commands[i].utime) st.master_held += mv(master[j]) * static_cast<double>(b - a) * 1e-6;
+        }
         st.servo = integral(commands, [axis](const endoservo_lcm::axis_command_t& c) {
           return axis == 0 ? c.push_pull_velocity_mm_s : c.rotation_velocity_deg_s;
         }, s0.utime, s1.utime);
@@ -336,7 +342,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
       const double scale = axis == 0 ? push_scale : rot_scale;
       const char* unit = axis == 0 ? "mm" : "deg";
       const char* name = axis == 0 ? "push-pull" : "rotation";
-      std::printf("teleop %s: the counts say %.2f %s; the master measured %.2f (held: %.2f); the servo commanded %.2f "
+      std::printf("teleop %s: the counts say %.2f %s; the master measured %.2f (at the servo's steps: %.2f); the servo commanded %.2f "
                   "(x%.2f); the bus carried %.2f; the drive moved %.2f %s (%.2f x the counts)\n",
                   name, counts, unit, st.master_measured, st.master_held, st.servo, scale, st.bus, st.drive, unit,
                   st.drive / counts);
@@ -380,6 +386,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   ASSERT_GT(release_utime, 0) << "the master never published the release";
   ASSERT_GT(hold_utime, 0) << "no teleop -> hold transition";
   EXPECT_GE(hold_utime, release_utime) << "the servo held before the master released";
+  int64_t hold_step_end_utime = 0;  // the axis command of the step that saw the release: sent after its RPDOs
   lcm.with([&](const Recorded& r) {
     // The axis command of the period that saw the release, and every later one, is zero.
     bool moving_before = false;
@@ -391,6 +398,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
     }
     EXPECT_TRUE(moving_before) << "the release came in mid-motion";
     ASSERT_NE(first_after, nullptr);
+    hold_step_end_utime = first_after->utime;
     EXPECT_EQ(first_after->push_pull_velocity_mm_s, 0.0) << "the axis command of the period that saw the release";
     EXPECT_EQ(first_after->rotation_velocity_deg_s, 0.0);
   });
@@ -462,10 +470,11 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   checkTeleopScale(rpdos_by_node);
 
   // On the bus (candump's kernel timestamps, the guest's wall clock like the servo's utimes):
-  // the RPDO sent in the control period whose step saw the release (its transition) commands
-  // zero, within that period; none after it moves until the operator presses again. The time
-  // from the master's sample to the servo's step is the master's and LCM's latency, printed.
-  const int64_t period_us = static_cast<int64_t>(std::llround(control_period_ms * 1000));
+  // the first RPDO after the servo's transition to hold commands zero and is sent by that same
+  // step (before the step's axis command, stamped after its RPDOs): within the control period
+  // that saw the release, however slow the emulation; none after it moves until the operator
+  // presses again. The delays within the step, and from the master's sample to the step (the
+  // master's period, LCM, the emulation), are printed.
   for (int node : {1, 2}) {
     const std::vector<BusRpdo>& rpdos = rpdos_by_node[node - 1];
     ASSERT_FALSE(rpdos.empty()) << "no RPDO1 to node " << node << " in " << candump_log;
@@ -482,11 +491,14 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
     }
     ASSERT_NE(first_after, nullptr) << "node " << node << ": no RPDO after the release";
     EXPECT_EQ(first_after->velocity_counts_s, 0) << "node " << node;
-    EXPECT_LE(first_after->utime - hold_utime, period_us)
+    // Sent by the step that saw the release: after its transition, before its axis command.
+    EXPECT_LE(first_after->utime, hold_step_end_utime)
         << "node " << node << ": the zero command goes out in the period that saw the release";
-    std::printf("dead-man released: the servo's step that saw it sent node %d zero %.2f ms later (kernel timestamp; "
-                "control period %.1f ms); from the master's sample %.1f ms, %zu RPDO(s) in between\n",
-                node, static_cast<double>(first_after->utime - hold_utime) * 1e-3, control_period_ms,
+    std::printf("dead-man released: the servo's step that saw it sent node %d zero %.2f ms after its transition "
+                "(kernel timestamp; the step's axis command %.2f ms after it; control period %.1f ms); from the "
+                "master's sample %.1f ms, %zu RPDO(s) in between\n",
+                node, static_cast<double>(first_after->utime - hold_utime) * 1e-3,
+                static_cast<double>(hold_step_end_utime - hold_utime) * 1e-3, control_period_ms,
                 static_cast<double>(first_after->utime - release_utime) * 1e-3, periods_between);
   }
 }
