@@ -186,21 +186,22 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
   // wall clock), flushed when candump is stopped at the end.
   const std::string candump_log = dir + "/candump.log";
   ChildProcess candump(fifo(kObserverPriority, {"candump", "-L", "vcan0,201:7FF,202:7FF"}), candump_log);
-  // The virtual drives and instruments tick every 10 ms (their heartbeats, motion and process
+  // The virtual drives and instruments tick every 20 ms (their heartbeats, motion and process
   // values: nothing the scenario checks depends on a finer step), which leaves the emulated
   // CPUs to the terminal.
   ChildProcess drives(fifo(kVirtualHardwarePriority, {ENDOSERVO_VDRIVE_EXE, "--bus", "vcan0", "--node", "1", "--node",
-                                                      "2", "--tick-us", "10000"}),
+                                                      "2", "--tick-us", "20000"}),
                       dir + "/vdrive.log");
-  // The terminal at half the production rates: the servo's period 10 ms (5 ms on the robot),
-  // the master at 100 Hz (200): on a loaded host an emulated CPU is tens of times slower than
-  // a real one, and the guest's CPUs are shared by eight processes. The liveness limits are
+  // The terminal at a quarter of the production rates: the servo's period 20 ms (5 ms on the
+  // robot), the master at 50 Hz (200): on a loaded host (load 15-18 on 2 cores seen) an
+  // emulated CPU is tens of times slower than a real one, and at 5 or 10 ms the guest's CPUs,
+  // shared by eight processes, could not keep up. The liveness limits are
   // widened: the guest can stall as a whole for seconds (seen: 2.1 s at a host load of 11),
   // which would end the scenario in "stale", "lost" or "silent" long before the behaviour
   // checked; a tapped mode key is held 1 s rather than 100 ms, so that a stalled servo sees it.
   // The servo first: loading its libraries (ViSP, OpenCV) over 9p under TCG takes seconds.
   ChildProcess servo(fifo(kServoPriority, withSets({ENDOSERVO_SERVO_EXE, "--bus", "vcan0"},
-                                                   {"servo_app.control_period_ms=10", "canopen.heartbeat_missed_periods=20",
+                                                   {"servo_app.control_period_ms=20", "canopen.heartbeat_missed_periods=20",
                                                     "canopen.terminal_heartbeat_period_ms=250", "canopen.drive_heartbeat_period_ms=250",
                                                     "canopen.tpdo_event_timer_ms=100", "canopen.tpdo_missed_periods=50",
                                                     "canopen.sdo_timeout_ms=2000",
@@ -208,16 +209,16 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
                                                     "supervisor.force_timeout_ms=3000"})),
                      dir + "/servo.log");
   ASSERT_TRUE(lcm.waitUntil([](const Recorded& r) { return !r.status.empty(); }, 120s)) << tailOf(servo);
-  constexpr double control_period_ms = 10;  // servo_app.control_period_ms above
+  constexpr double control_period_ms = 20;  // servo_app.control_period_ms above
   ChildProcess instruments(fifo(kVirtualHardwarePriority, {ENDOSERVO_VINSTRUMENTS_EXE, "--bus", "vcan0", "--io-module", "4",
-                                                           "--loadcell", "3", "--tick-us", "10000", "--step", "load=0.4",
+                                                           "--loadcell", "3", "--tick-us", "20000", "--step", "load=0.4",
                                                            "--step", "load=2.0"}),
                            dir + "/vinstruments.log");
   std::this_thread::sleep_for(500ms);  // the amplifier and the module boot before their readers ask
-  // The amplifier's process value at 100 Hz rather than the robot's 1 kHz: one emulated CPU's
-  // worth of frames less, and still ten readings per supervisor force timeout.
+  // The amplifier's process value at 50 Hz rather than the robot's 1 kHz: an emulated CPU's
+  // worth of frames less, and still one reading per control period.
   ChildProcess loadcell(fifo(kLoadcellPriority, withSets({ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0"},
-                                                         {"loadcell.tpdo_period_ms=10", "loadcell.silence_timeout_ms=1000",
+                                                         {"loadcell.tpdo_period_ms=20", "loadcell.silence_timeout_ms=1000",
                                                           "loadcell.sdo_timeout_ms=2000"})),
                         dir + "/loadcell.log");
   ChildProcess brake_proc(withSets({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0"},
@@ -225,7 +226,7 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
                                     "brake.sdo_timeout_ms=2000"}),
                           dir + "/brake.log");
   ChildProcess master_proc(fifo(kMasterPriority, withSets({ENDOSERVO_MASTER_EXE},
-                                                          {"master.publish_rate_hz=100", "master.mode_request_hold_ms=1000"})),
+                                                          {"master.publish_rate_hz=50", "master.mode_request_hold_ms=1000"})),
                            dir + "/master.log");
   auto logs = [&] {
     const std::string seen = lcm.with([](const Recorded& r) {
