@@ -215,10 +215,10 @@ TEST(TerminalOnRealInterfaces, UinputToDrivesWithLoadCellAndBrake) {
                                                            "--step", "load=2.0"}),
                            dir + "/vinstruments.log");
   std::this_thread::sleep_for(500ms);  // the amplifier and the module boot before their readers ask
-  // The amplifier's process value at 50 Hz rather than the robot's 1 kHz: an emulated CPU's
-  // worth of frames less, and still one reading per control period.
+  // The amplifier's process value at 100 Hz (the largest period loadcell.yaml allows) rather
+  // than the robot's 1 kHz: an emulated CPU's worth of frames less.
   ChildProcess loadcell(fifo(kLoadcellPriority, withSets({ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0"},
-                                                         {"loadcell.tpdo_period_ms=20", "loadcell.silence_timeout_ms=1000",
+                                                         {"loadcell.tpdo_period_ms=10", "loadcell.silence_timeout_ms=1000",
                                                           "loadcell.sdo_timeout_ms=2000"})),
                         dir + "/loadcell.log");
   ChildProcess brake_proc(withSets({ENDOSERVO_BRAKE_EXE, "--bus", "vcan0"},
