@@ -47,9 +47,9 @@ constexpr auto kLimit = 60s;
 constexpr double kScaleTolerance = 0.15;
 /// The servo's stage: the axes' acceleration limits smooth the master's count-quantised
 /// velocity (a rotation count every 4th step is a spike the 720 deg/s^2 limit cannot follow),
-/// which loses up to ~20% of the held integral on an irregular emulation; 30% still tells the
-/// teleop scale from twice or half of it.
-constexpr double kServoScaleTolerance = 0.3;
+/// which lost up to 31% of the rotation's integral on an irregular emulation; 40% still tells
+/// the teleop scale from twice or half of it.
+constexpr double kServoScaleTolerance = 0.4;
 /// End to end, the drive's travel over the teleop scale times the counts: wide enough for a
 /// held velocity on an irregular emulation (up to ~1.25 seen on a loaded host), narrow enough
 /// to tell the teleop scale from 1 (a ratio of 2 for push-pull) or from its inverse.
