@@ -37,10 +37,10 @@ if [ "${1:-}" != --in-guest ]; then
   for exe in endoservo-vdrive endoservo-axes; do
     [ -x "$build_dir/bin/$exe" ] || { echo "bench-kill-to-stop: no $build_dir/bin/$exe (build it first)" >&2; exit 2; }
   done
-  # Two emulated CPUs: vcan-guest.sh --cpus where it has it, else ENDOSERVO_GUEST_CPUS.
+  # Two emulated CPUs (vcan-guest.sh --cpus).
   cpus=${KILL_TO_STOP_CPUS:-2}
   guest_args=()
-  if grep -q -- "--cpus N" "$here/scripts/vcan-guest.sh"; then guest_args=(--cpus "$cpus"); else export ENDOSERVO_GUEST_CPUS=$cpus; fi
+  guest_args=(--cpus "$cpus")
   # One engineer's guest at a time on the shared machine (the lock all guest users take).
   echo "host: $(nproc) CPUs, load $(cut -d' ' -f1-3 /proc/loadavg) (the guest's vCPUs are host threads at nice ${KILL_TO_STOP_NICE:--5})"
   exec flock /tmp/es-guest.lock nice -n "${KILL_TO_STOP_NICE:--5}" "$here/scripts/vcan-guest.sh" "${guest_args[@]}" --cwd "$out" --timeout $((120 + kills * 60)) -- \
