@@ -33,7 +33,13 @@ TEST(E2eVcan, TeleopAdvancesThenDriveFaultQuickStops) {
   Configs cfg;
   cfg.sim.applyOverride("sim.width_px=256");
   cfg.sim.applyOverride("sim.height_px=256");
-  const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(Configs::load("axes.yaml"));
+  axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(Configs::load("axes.yaml"));
+  // The emulated guest (one TCG CPU for the loop, the world and both drives) can hold the loop
+  // for longer than the production 150 ms; as the other guest tests do, the drives and the
+  // master allow 10 periods here (500 ms). What this test checks is teleop and the drive fault's
+  // quick stop; the production limits are measured by scripts/bench-kill-to-stop.sh.
+  axes_cfg.master.heartbeat_missed_periods = 10;
+  axes_cfg.master.tpdo_missed_periods = 10;
   std::unique_ptr<can::SocketCanBus> master_bus;
   try {
     master_bus = std::make_unique<can::SocketCanBus>(interfaceName());

@@ -278,6 +278,12 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
   renderAndDeliver(0.0, true);
   // With the tip marked, the operator clicks the target: the terminal plans on the roadmap.
   sendTarget();
+  // The run's time starts now: the roadmap's analysis takes 0.2-0.5 s here and seconds in an
+  // emulated guest, which the operator's script must not lose.
+  const int64_t setup_us = clock_.monotonicUtime() - start_utime_;
+  start_utime_ += setup_us;
+  wall_start_utime_ += setup_us;
+  now_utime_ = start_utime_;
   world.start(start_utime_, /*frame_done=*/true);
   result.route_to_target_mm =
       (route_.length() - route_.project(truth_.tip_px, 0.0, route_.length(), nullptr)) * sim_->mapping().mm_per_px;
@@ -322,9 +328,10 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
     context_ = nullptr;
     const int64_t events_done_utime = clock_.monotonicUtime();
     loop_->step(now_utime_);
-    {
-      // How long the period's work took and how late it started (real time: the drives watch
-      // the heartbeat this loop sends, and stop after 150 ms without one).
+    if (auto_since_s >= 0) {
+      // How long the period's work took and how late it started, once in auto (the drives
+      // watch the heartbeat this loop sends, and stop after 150 ms without one; before, the
+      // axes' bring-up waits on the clock by design).
       const int64_t done_utime = clock_.monotonicUtime();
       const double late_ms = (now_utime_ - due_utime) * 1e-3, work_ms = (done_utime - now_utime_) * 1e-3;
       result.loop_max_late_ms = std::max(result.loop_max_late_ms, late_ms);
@@ -396,9 +403,9 @@ std::string summarize(const RunResult& r) {
   os << "final_state: " << supervisor::toString(r.final_state) << "\n";
   os << "run_s: " << r.duration_s << "\n";
   os << "holds: " << r.holds << "\n";
-  os << "loop_longest_period: work " << r.loop_max_work_ms << " ms, started late by up to " << r.loop_max_late_ms
-     << " ms\n";
   os << "holds_with_box_on_tip: " << r.holds_box_right << "\n";
+  os << "loop_longest_period_in_auto: work " << r.loop_max_work_ms << " ms, started late by up to " << r.loop_max_late_ms
+     << " ms\n";
   if (r.route_planned)
     os << "route: planned from roadmap, " << r.route_points << " points, " << r.route_bifurcations
        << " bifurcations, mean " << r.route_mean_px << " px / max " << r.route_max_px

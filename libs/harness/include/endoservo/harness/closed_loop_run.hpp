@@ -66,7 +66,7 @@ struct RunResult {
   /// Of those, the holds for the tracker (low confidence or lost) while its box held the true
   /// tip: the box was right, the hold was not needed.
   int holds_box_right = 0;
-  /// Longest work of one loop period (physics, frames, loop step) and latest start, ms.
+  /// Longest work of one loop period (physics, frames, loop step) and latest start in auto, ms.
   double loop_max_work_ms = 0.0;
   double loop_max_late_ms = 0.0;
   /// Route length from the true tip at the start to the target, mm: with the servo's push
