@@ -2,12 +2,14 @@
 // The terminal's loop on SCHED_FIFO, with its image work kept in its own thread.
 //
 // OpenCV (Debian's is built on TBB) runs blurs, resizes and conversions on a pool of worker
-// threads that it creates at normal priority; a loop at real-time priority that hands its
-// tracking, its roadmap analysis or the motion estimate to them waits for threads that any busy
-// process on the machine can starve, and the CANopen heartbeat it sends stops for as long (with
-// a CPU hog on each core, 8 of 15 real-time runs of bench_arrival ended in the drives' own
-// heartbeat-lost stop). So a loop granted SCHED_FIFO runs OpenCV sequentially: one core's worth
-// of image work per period is what the loop is sized for.
+// threads. Created by the loop's thread they inherit its SCHED_FIFO priority, but a pool made
+// earlier (by whatever called OpenCV first) runs at normal priority, and a loop that hands its
+// tracking, roadmap analysis or motion estimate to such workers waits for threads any busy
+// process can starve, while the CANopen heartbeat it sends stops. So a loop granted SCHED_FIFO
+// runs OpenCV sequentially: one core's worth of image work per period is what it is sized for.
+// (bench_arrival under a CPU hog per core: 10 of 10 task_a and 9 of 10 task_b runs arrived with
+// this; the late periods that remain are logged by the closed-loop run.)
+
 #include <string>
 
 #include "endoservo/core/realtime.hpp"
