@@ -65,7 +65,9 @@ void reachInBranch(const std::string& route, const std::string& branch, bool bre
   EXPECT_LT(r.max_force_n, rig.limits().force_hard_limit_n);
   // A hold for the tracker means its box was wrong: none while the box held the true tip.
   EXPECT_EQ(r.holds_box_right, 0) << harness::summarize(r);
-  if (breathing) EXPECT_LE(r.motion_max_error_px, 3.0) << harness::summarize(r);
+  if (breathing) {
+    EXPECT_LE(r.motion_max_error_px, 3.0) << harness::summarize(r);
+  }
 }
 
 TEST(E2eSim, ReachesTargetInUpperBranch) { reachInBranch("task_a", "upper"); }
