@@ -583,21 +583,16 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
       const marker::MarkerFix wide =
           markerSearch(frame, x_prev + vx, y_prev + vy,
                        params.reacquire_radius * s * 2.0 * std::max(a0, b0));
-      if (wide.found && wide.strength >= kMarkerJumpStrength &&
-          (!fix.found || wide.strength > fix.strength + kMarkerStartGain)) {
-        // Found elsewhere: a jump, low confidence for this frame; the same blob centred
-        // better is not one.
-        marker_jumped = !fix.found || std::hypot(wide.x - fix.x, wide.y - fix.y) >
-                                          kMarkerSameBlobSpreads * marker_model.spread_px;
+      // Found elsewhere, not the same blob centred better: a jump, low confidence this frame.
+      const bool elsewhere = !fix.found || std::hypot(wide.x - fix.x, wide.y - fix.y) >
+                                               kMarkerSameBlobSpreads * marker_model.spread_px;
+      const bool stronger = !fix.found || wide.strength > fix.strength + kMarkerStartGain;
+      // A clearly darker blob elsewhere is the marker, and the doubtful fix was the shaft
+      // (whose many pixels give it a strength like a blurred marker's).
+      const bool darker = doubtful && elsewhere && wide.contrast > kMarkerDarkerGain * fix.contrast;
+      if (wide.found && wide.strength >= kMarkerJumpStrength && (stronger || darker)) {
+        marker_jumped = elsewhere;
         fix = wide;
-      } else if (doubtful && wide.found && wide.strength >= kMarkerJumpStrength &&
-                 std::hypot(wide.x - fix.x, wide.y - fix.y) >
-                     kMarkerSameBlobSpreads * marker_model.spread_px &&
-                 wide.contrast > kMarkerDarkerGain * fix.contrast) {
-        // A clearly darker blob elsewhere: the marker, and the doubtful fix was the shaft
-        // (whose many pixels give it a strength like a blurred marker's). A jump.
-        fix = wide;
-        marker_jumped = true;
       }
     }
     if (fix.found) {
