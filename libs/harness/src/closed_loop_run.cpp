@@ -148,16 +148,13 @@ void ClosedLoopRun::judgeRoute(RunResult& result) const {
   result.route_bifurcations = static_cast<int>(planned->bifurcations.size());
   // The true centreline where it lay in the roadmap.
   const sim::Route r = sim_->phantom().route(settings_.route);
-  std::vector<servo::PointPx> truth;
-  for (const sim::Vec2& p : r.centreline_mm.points()) truth.push_back(sim_->renderer().toFramePx(p, roadmap_time_s_));
+  std::vector<servo::PointPx> truth_pts;
+  for (const sim::Vec2& p : r.centreline_mm.points()) truth_pts.push_back(sim_->renderer().toFramePx(p, roadmap_time_s_));
+  const servo::Route truth = servo::Route::through(std::move(truth_pts), route_.tolerancePx(), {});
   double sum = 0, worst = 0;
   for (const auto& p : planned->points_px) {
-    double best = 1e18;
-    for (size_t i = 1; i < truth.size(); ++i) {
-      const servo::PointPx a = truth[i - 1], ab = truth[i] - a;
-      const double f = std::clamp((p - a).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
-      best = std::min(best, (a + f * ab - p).norm());
-    }
+    double best = 0.0;
+    truth.project(p, 0.0, truth.length(), &best);
     sum += best;
     worst = std::max(worst, best);
   }
