@@ -80,6 +80,25 @@ servo:
   # 120 deg/s: below the cap, as the tip still advances meanwhile and the offset is judged on
   # each frame (4 deg a frame at 30 fps).
   final_search_deg_s: 120.0
+  # Stall: 1.5 s of servoing (a sweep at a bifurcation's gate, the final approach's turning of
+  # the J tip and pauses do not count) without the tip gaining 4 px along the route or towards
+  # the target (advancing, it gains 20-40 px/s; the tracked tip jitters by about a pixel; near
+  # the target, half the rest counts). Seen at the carina: the J tip stands against it, Broyden
+  # learns that pushing does nothing and the push stays near zero. Recovery pulls the tip back
+  # at 5 mm/s (away from the walls, below the 6 mm/s cap) to 20 px behind the bifurcation's gate
+  # (or 20 px behind where it stood), forgets the side chosen there and sweeps again. 15 mm of
+  # pull (90 px at 6 px/mm, twice what the way back needs) that does not bring the tip back, or
+  # a 4th stall on one route, fails the route (zero velocity, the note says why).
+  stall_time_ms: 1500
+  stall_min_progress_px: 4.0
+  stall_pullback_px: 20.0
+  stall_pullback_mm_s: 5.0
+  stall_max_pullback_mm: 15.0
+  # While pulling back, turn the J tip by 90 deg (always the same way, so stall after stall it
+  # meets the wall at a new angle): task_b's tip stood 40 px before the bifurcation, pushed into
+  # the wall, and went the same way after each plain pull back.
+  stall_turn_deg: 90.0
+  stall_max_retries: 3
 
 # Route planning on the roadmap (libs/roadmap): the route from the tracked tip to the
 # operator's target along the vessel centrelines, planned at each new target on the latest

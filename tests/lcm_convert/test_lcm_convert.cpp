@@ -74,7 +74,7 @@ TEST(LcmConvert, EveryStateRoundTrips) {
 TEST(LcmConvert, EveryReasonHasItsOwnCodeAndRoundTrips) {
   // nullopt (SHUTDOWN, the old OPERATOR_REQUEST) compares unequal to every reason.
   expectEveryEnumeratorRoundTrips<Reason>(
-      27, [](int8_t c) { return reasonFromLcm(c); }, supervisor::toString);
+      28, [](int8_t c) { return reasonFromLcm(c); }, supervisor::toString);
   // The process's own code and the old generic request code name no supervisor reason.
   EXPECT_FALSE(reasonFromLcm(Status::REASON_SHUTDOWN).has_value());
   EXPECT_FALSE(reasonFromLcm(Status::REASON_OPERATOR_REQUEST).has_value());
@@ -91,6 +91,8 @@ TEST(LcmConvert, TheOperatorIsToldTheTrueReason) {
   // And these two were merged with a neighbour.
   EXPECT_EQ(toLcm(Reason::kForceStale), Status::REASON_FORCE_STALE);
   EXPECT_EQ(toLcm(Reason::kDrivesNotReady), Status::REASON_DRIVES_NOT_READY);
+  // A route the servo gave up is not "no target".
+  EXPECT_EQ(toLcm(Reason::kServoGaveUp), Status::REASON_SERVO_GAVE_UP);
 }
 
 TEST(LcmConvert, EveryModeRequestRoundTrips) {

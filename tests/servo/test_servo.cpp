@@ -39,6 +39,11 @@ struct RunResult {
   int64_t time_us = 0;
   Eigen::Matrix2d jacobian_after_probe = Eigen::Matrix2d::Zero();
   PointPx final_tip = PointPx::Zero();
+  int stalls = 0;
+  bool recovered = false;  ///< a period in Phase::kRecovering was seen
+  std::string note;        ///< the last period's note
+  double min_push_mm = 1e9;  ///< the push axis' smallest position since the first recovery
+  double recovery_start_push_mm = 0.0;  ///< the push axis where the first recovery started
 };
 
 RunResult run(TipServo& servo, Plant& plant, double max_s, unsigned seed = 1) {
@@ -81,13 +86,22 @@ RunResult run(TipServo& servo, Plant& plant, double max_s, unsigned seed = 1) {
     plant.push_mm += out.push_mm_s * dt;
     plant.rot_deg += out.rotation_deg_s * dt;
     if (out.phase == Phase::kArrived) r.arrived = true;
+    if (out.phase == Phase::kRecovering && !r.recovered) {
+      r.recovered = true;
+      r.recovery_start_push_mm = plant.push_mm;
+    }
+    r.note = out.note;
+    if (r.recovered) r.min_push_mm = std::min(r.min_push_mm, plant.push_mm);
     if (out.phase == Phase::kFailed) {
+      EXPECT_EQ(out.push_mm_s, 0.0);
+      EXPECT_EQ(out.rotation_deg_s, 0.0);
       r.failed = true;
       break;
     }
     if (r.arrived) break;
   }
   r.time_us = now - 1'000'000;
+  r.stalls = servo.stalls();
   r.final_tip = plant.tip(plant.push_mm, plant.rot_deg);
   r.final_error_px = (r.final_tip - servo.route().target()).norm();
   return r;
@@ -249,6 +263,9 @@ struct YPlant {
   static constexpr double kBifPx = 200.0;
   PointPx start{100, 400};
   int branch = 0;  // 0 undecided, +1 right (down in the image), -1 left (up)
+  /// The next this-many passages of the bifurcation meet the carina whatever the J tip's side
+  /// (the wire stands against the apex until it is pulled back behind the bifurcation).
+  int carina_passages = 0;
   PointPx branchDir(int side) const {
     const double a = side * 35.0 * kPi / 180.0;
     return PointPx(std::cos(a), std::sin(a));
@@ -264,6 +281,10 @@ struct YPlant {
     if (s <= kBifPx) {
       branch = 0;
       return centre(s, 0) + lateral * PointPx(0, 1);
+    }
+    if (branch == 0 && carina_passages > 0) {
+      --carina_passages;
+      branch = 2;
     }
     if (branch == 0) branch = lateral > 0.5 ? 1 : lateral < -0.5 ? -1 : 2;  // 2: apex wall
     if (branch == 2) return centre(kBifPx, 0) + lateral * PointPx(0, 1);
@@ -289,5 +310,84 @@ void branchScenario(int side) {
 
 TEST(TipServo, BifurcationRightBranchByRotation) { branchScenario(+1); }
 TEST(TipServo, BifurcationLeftBranchByRotation) { branchScenario(-1); }
+
+/// The Y plant, with the first passages of the bifurcation ending against the carina.
+RunResult carinaScenario(int side, int carina_passages, YPlant* y_out = nullptr) {
+  YPlant y;
+  y.carina_passages = carina_passages;
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 400; s += 10) route.push_back(y.centre(s, side));
+  Plant plant;
+  plant.push_mm = 5.0;
+  plant.tip = [&](double push, double rot) { return y.tip(push, rot); };
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(route, 2.0, {{YPlant::kBifPx, side}}));
+  RunResult r = run(servo, plant, 120.0);
+  if (y_out) *y_out = y;
+  return r;
+}
+
+TEST(TipServo, StallAtTheCarinaPullsBackSweepsAgainAndArrives) {
+  for (int side : {+1, -1}) {
+    YPlant y;
+    const RunResult r = carinaScenario(side, 1, &y);
+    EXPECT_EQ(r.stalls, 1) << "side " << side;
+    EXPECT_TRUE(r.recovered);
+    EXPECT_EQ(y.branch, side);
+    ASSERT_TRUE(r.arrived) << "side " << side << ": final error " << r.final_error_px << ", " << r.note;
+    EXPECT_LE(r.final_error_px, 3.0);
+  }
+}
+
+TEST(TipServo, StallsBeyondTheRetriesFailTheRouteWithAReason) {
+  const ServoParams p = defaults();
+  // The carina every time: each stall pulls back and tries again, until the retries are spent.
+  YPlant y;
+  const RunResult r = carinaScenario(+1, 1000, &y);
+  EXPECT_FALSE(r.arrived);
+  ASSERT_TRUE(r.failed) << r.note;
+  EXPECT_EQ(r.stalls, p.stall_max_retries + 1);
+  EXPECT_NE(r.note.find("stalled " + std::to_string(p.stall_max_retries + 1) + " times"), std::string::npos)
+      << r.note;
+}
+
+TEST(TipServo, StallWhoseTipDoesNotComeBackFailsAfterTheLongestPull) {
+  const ServoParams p = defaults();
+  // The tip follows the push up to 150 px, then stays there whatever the axes do (a wire
+  // caught in the vessel): the pull back cannot free it and ends the route.
+  constexpr double kPxPerMm = 4.0, kCaughtPx = 150.0;
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
+  bool caught = false;
+  Plant plant;
+  plant.push_mm = 5.0;
+  plant.tip = [&](double push, double) {
+    const double s = push * kPxPerMm;
+    if (s >= kCaughtPx) caught = true;
+    return PointPx(100 + (caught ? kCaughtPx : s), 200);
+  };
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(route, 2.0));
+  const RunResult r = run(servo, plant, 60.0);
+  EXPECT_TRUE(caught);
+  ASSERT_TRUE(r.failed) << r.note;
+  EXPECT_EQ(r.stalls, 1);
+  EXPECT_NE(r.note.find("did not bring the tip back"), std::string::npos) << r.note;
+  // It pulled by the longest pull, and no farther (the deceleration from the pull speed past it).
+  const double pulled_mm = r.recovery_start_push_mm - r.min_push_mm;
+  EXPECT_GE(pulled_mm, p.stall_max_pullback_mm);
+  EXPECT_LE(pulled_mm, p.stall_max_pullback_mm + 0.5);
+}
+
+TEST(TipServo, StallConfigIsChecked) {
+  auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
+  doc.applyOverride("servo.stall_pullback_mm_s=9.0");  // above max_push_mm_s (6)
+  try {
+    ServoParams::fromConfig(doc.section("servo"));
+    FAIL() << "a pull back faster than the push cap was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("stall_pullback_mm_s"), std::string::npos) << e.what();
+  }
+}
 
 }  // namespace

@@ -278,6 +278,24 @@ TEST_F(SupervisorTest, AutoRefusedWithoutGoodTrackOrTarget) {
   EXPECT_EQ(c.state, State::kArmed);
 }
 
+TEST_F(SupervisorTest, ARouteTheServoGaveUpStopsAutoWithTheServosReason) {
+  toMode(ModeRequest::kAuto);
+  in.servo_has_target = false;  // as the control loop sets it for a failed servo
+  in.servo_gave_up = true;
+  in.servo_gave_up_text = "stalled 4 times; the last at 885 px along the route";
+  const Command c = step();
+  expectStopped(c, State::kHold, Reason::kServoGaveUp);
+  EXPECT_EQ(c.transition->text, in.servo_gave_up_text);
+  // Pressing again does not move until a new route: refused with the same reason.
+  in.dead_man = false;
+  step();
+  in.dead_man = true;
+  const Command again = request(ModeRequest::kAuto);
+  EXPECT_EQ(again.state, State::kHold);
+  EXPECT_EQ(again.refused, Reason::kServoGaveUp);
+  EXPECT_EQ(again.push_mm_s, 0.0);
+}
+
 TEST_F(SupervisorTest, ArrivalHolds) {
   toMode(ModeRequest::kAuto);
   in.servo_arrived = true;
@@ -546,7 +564,7 @@ TEST_F(SupervisorTest, ModeSwitchWhileHeld) {
 }
 
 TEST_F(SupervisorTest, EveryTransitionHasAReasonText) {
-  for (int r = 0; r <= static_cast<int>(Reason::kBadInput); ++r)
+  for (int r = 0; r <= static_cast<int>(Reason::kServoGaveUp); ++r)
     EXPECT_STRNE(toString(static_cast<Reason>(r)), "?");
   for (int s = 0; s <= static_cast<int>(State::kEStop); ++s)
     EXPECT_STRNE(toString(static_cast<State>(s)), "?");

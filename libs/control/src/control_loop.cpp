@@ -353,8 +353,13 @@ void ControlLoop::step(int64_t now_utime) {
   si.tip_utime = track_arrival_utime_;
   si.push_position_mm = slave_.push_pull.position;
   si.rotation_position_deg = slave_.rotation.position;
+  const servo::Phase previous_phase = servo_out_.phase;
   try {
     servo_out_ = servo_.update(si);
+    // A stall recovery, and a route given up, are the servo's own decisions: say so once.
+    if (servo_out_.phase != previous_phase &&
+        (servo_out_.phase == servo::Phase::kRecovering || servo_out_.phase == servo::Phase::kFailed))
+      spdlog::warn("servo {}: {}", servo::toString(servo_out_.phase), servo_out_.note);
   } catch (const servo::ServoError& e) {
     spdlog::error("servo: {}", e.what());
     servo_out_ = servo::ServoOutput{};
@@ -373,6 +378,8 @@ void ControlLoop::step(int64_t now_utime) {
   in.servo_push_mm_s = servo_out_.push_mm_s;
   in.servo_rotation_deg_s = servo_out_.rotation_deg_s;
   in.servo_has_target = servo_.hasRoute() && servo_out_.phase != servo::Phase::kFailed;
+  in.servo_gave_up = servo_.hasRoute() && servo_out_.phase == servo::Phase::kFailed;
+  if (in.servo_gave_up) in.servo_gave_up_text = servo_out_.note;
   in.servo_arrived = servo_out_.arrived;
 
   command_ = supervisor_.step(in);

@@ -376,6 +376,7 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
   judgeRoute(result);
   result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
   result.final_state = loop_->state();
+  result.stalls = loop_->servo().stalls();
   result.events = loop_->events();
   for (const control::Event& e : result.events) {
     const State to = e.transition.to;
@@ -401,6 +402,7 @@ std::string summarize(const RunResult& r) {
   os << "run_s: " << r.duration_s << "\n";
   os << "holds: " << r.holds << "\n";
   os << "holds_with_box_on_tip: " << r.holds_box_right << "\n";
+  os << "stalls: " << r.stalls << "\n";
   os << "loop_longest_period_in_auto: work " << r.loop_max_work_ms << " ms, started late by up to " << r.loop_max_late_ms
      << " ms\n";
   if (r.route_planned)

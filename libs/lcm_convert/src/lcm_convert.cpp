@@ -73,6 +73,7 @@ int8_t toLcm(Reason r) {
     case Reason::kDeadManHeld: return Status::REASON_DEADMAN_HELD;
     case Reason::kModeSwitch: return Status::REASON_MODE_SWITCH;
     case Reason::kBadInput: return Status::REASON_BAD_INPUT;
+    case Reason::kServoGaveUp: return Status::REASON_SERVO_GAVE_UP;
   }
   throw ConversionError("supervisor::Reason", static_cast<int>(r));
 }
@@ -108,6 +109,7 @@ std::optional<Reason> reasonFromLcm(int8_t code) {
     case Status::REASON_BAD_INPUT: return Reason::kBadInput;
     case Status::REASON_FORCE_STALE: return Reason::kForceStale;
     case Status::REASON_DRIVES_NOT_READY: return Reason::kDrivesNotReady;
+    case Status::REASON_SERVO_GAVE_UP: return Reason::kServoGaveUp;
   }
   throw ConversionError("servo_status_t.reason_code", code);
 }

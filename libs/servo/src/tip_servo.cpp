@@ -18,6 +18,9 @@ namespace {
 // Final approach: a centred tip is turned again only when its offset exceeds this multiple of
 // final_lateral_tolerance_px (the hysteresis against the offset's jitter of about a pixel).
 constexpr double kFinalRecentreShare = 2.0;
+// Stall watch near the target: the smallest gain towards it that counts as progress (px; the
+// tracked tip jitters by about a pixel, so smaller gains come and go by themselves).
+constexpr double kStallLeastGainPx = 0.5;
 }  // namespace
 
 const char* toString(Phase p) {
@@ -28,6 +31,7 @@ const char* toString(Phase p) {
     case Phase::kServoing: return "servoing";
     case Phase::kArrived: return "arrived";
     case Phase::kFailed: return "failed";
+    case Phase::kRecovering: return "recovering from a stall";
   }
   return "?";
 }
@@ -57,6 +61,11 @@ void ServoParams::validate() const {
        "need 0 < branch_search_deg_s <= max_rotation_deg_s");
   need(final_search_deg_s > 0 && final_search_deg_s <= max_rotation_deg_s,
        "need 0 < final_search_deg_s <= max_rotation_deg_s");
+  need(stall_time_us > 0 && stall_min_progress_px > 0, "need stall_time_ms > 0 and stall_min_progress_px > 0");
+  need(stall_pullback_px > 0 && stall_max_pullback_mm > 0, "need stall_pullback_px > 0 and stall_max_pullback_mm > 0");
+  need(stall_pullback_mm_s > 0 && stall_pullback_mm_s <= max_push_mm_s,
+       "need 0 < stall_pullback_mm_s <= max_push_mm_s");
+  need(stall_max_retries >= 0 && stall_turn_deg >= 0, "need stall_max_retries >= 0 and stall_turn_deg >= 0");
 }
 
 ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
@@ -70,7 +79,9 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
                    "branch_lateral_px", "branch_approach_px", "branch_pass_px", "branch_gate_px",
                    "branch_gate_offset_px", "off_route_px", "branch_search_deg_s",
                    "final_approach_px", "final_lateral_tolerance_px", "final_search_deg_s",
-                   "branch_side_fraction", "branch_sweep_deg"});
+                   "branch_side_fraction", "branch_sweep_deg", "stall_time_ms", "stall_min_progress_px",
+                   "stall_pullback_px", "stall_pullback_mm_s", "stall_max_pullback_mm",
+                   "stall_turn_deg", "stall_max_retries"});
   ServoParams p{};
   p.gain_at_zero = s.getInRange("gain_at_zero", 0.001, 100);
   p.gain_at_infinity = s.getInRange("gain_at_infinity", 0.001, 100);
@@ -106,6 +117,14 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
   p.branch_sweep_deg = s.getInRange("branch_sweep_deg", 0, 720);
   p.final_lateral_tolerance_px = s.getInRange("final_lateral_tolerance_px", 0.01, 100);
   p.final_search_deg_s = s.getInRange("final_search_deg_s", 0.1, 1000);
+  p.stall_time_us =
+      static_cast<int64_t>(std::llround(s.getInRange("stall_time_ms", 100, 60000) * 1000.0));
+  p.stall_min_progress_px = s.getInRange("stall_min_progress_px", 0.1, 100);
+  p.stall_pullback_px = s.getInRange("stall_pullback_px", 1, 1000);
+  p.stall_pullback_mm_s = s.getInRange("stall_pullback_mm_s", 0.01, 100);
+  p.stall_max_pullback_mm = s.getInRange("stall_max_pullback_mm", 0.1, 1000);
+  p.stall_turn_deg = s.getInRange("stall_turn_deg", 0, 360);
+  p.stall_max_retries = s.getIntInRange("stall_max_retries", 0, 100);
   try {
     p.validate();
   } catch (const ServoError& e) {
@@ -147,11 +166,15 @@ void TipServo::setRoute(const Route& route) {
   failed_note_.clear();
   within_since_utime_ = INT64_MIN;
   wanted_.setZero();
+  recovering_ = false;
+  stalls_ = 0;
+  restartStallWatch();
 }
 
 void TipServo::clearRoute() {
   route_ = Route();
   arrived_ = false;
+  recovering_ = false;
   wanted_.setZero();
 }
 
@@ -373,6 +396,7 @@ void TipServo::probe(const ServoInputs& in, bool new_tip, ServoOutput& out) {
     // normal on a straight piece, and Broyden refines that column later.
     if (axis_moved && (tip_moved || probe_axis_ == 1)) {
       jacobian_.col(probe_axis_) = dp / dq;
+      if (probe_axis_ == 0) probed_push_column_ = jacobian_.col(0);
       probe_attempt_ = 0;
       if (probe_axis_ == 0) {
         probe_axis_ = 1;
@@ -435,6 +459,7 @@ ServoOutput TipServo::update(const ServoInputs& in) {
     probe_start_utime_ = INT64_MIN;
     within_since_utime_ = INT64_MIN;
     have_last_tip_ = false;
+    restartStallWatch();  // a pause is not a stall; a recovery goes on where it was
     return halt(Phase::kPaused);
   }
   if (!jacobian_known_) {
@@ -469,6 +494,24 @@ ServoOutput TipServo::update(const ServoInputs& in) {
     }
   } else {
     within_since_utime_ = INT64_MIN;
+  }
+  out.stalls = stalls_;
+  if (recovering_ && recover(in, out)) {
+    limit(dt_s, wanted_, out);
+    return finish(out);
+  }
+  if (failed_) {
+    out.note = failed_note_;
+    return halt(Phase::kFailed);
+  }
+  if (watchStall(in, out)) {
+    if (failed_) {
+      out.note = failed_note_;
+      return halt(Phase::kFailed);
+    }
+    recover(in, out);
+    limit(dt_s, wanted_, out);
+    return finish(out);
   }
   if (new_tip) {
     double gain = 0.0;
@@ -508,6 +551,96 @@ ServoOutput TipServo::update(const ServoInputs& in) {
                             params_.gain_slope_at_zero)(out.feature_error_px.cwiseAbs().maxCoeff());
   limit(dt_s, wanted_, out);
   return finish(out);
+}
+
+bool TipServo::watchStall(const ServoInputs& in, ServoOutput& out) {
+  const double min = params_.stall_min_progress_px;
+  // Standing still while gated is the sweep at a bifurcation, and gaining little while the
+  // final approach turns the J tip onto the centreline is its search: the watch starts again
+  // after either.
+  const bool final_turning = out.in_final_approach && !final_centred_;
+  if (stall_since_utime_ == INT64_MIN || out.gated || final_turning) {
+    stall_since_utime_ = in.now_utime;
+    stall_best_progress_px_ = out.progress_px;
+    stall_best_error_px_ = out.target_error_px;
+    return false;
+  }
+  // Near the target there are fewer than stall_min_progress_px left to gain: there, getting
+  // half the rest closer (at least kStallLeastGainPx, above the tracked tip's jitter) counts.
+  const double error_gain =
+      std::clamp(0.5 * (stall_best_error_px_ - route_.tolerancePx()), kStallLeastGainPx, min);
+  if (out.progress_px >= stall_best_progress_px_ + min || out.target_error_px <= stall_best_error_px_ - error_gain) {
+    stall_since_utime_ = in.now_utime;
+    stall_best_progress_px_ = std::max(stall_best_progress_px_, out.progress_px);
+    stall_best_error_px_ = std::min(stall_best_error_px_, out.target_error_px);
+    return false;
+  }
+  if (in.now_utime - stall_since_utime_ < params_.stall_time_us) return false;
+  ++stalls_;
+  out.stalls = stalls_;
+  stalled_at_px_ = out.progress_px;
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(0);
+  if (stalls_ > params_.stall_max_retries) {
+    os << "stalled " << stalls_ << " times; the last at " << stalled_at_px_ << " px along the route, "
+       << out.target_error_px << " px from the target";
+    failed_ = true;
+    failed_note_ = os.str();
+    return true;
+  }
+  // Back by stall_pullback_px; at a bifurcation, that far behind its gate, so that the J tip
+  // is swept again before it meets the carina again.
+  double back_to = stalled_at_px_ - params_.stall_pullback_px;
+  for (const auto& b : route_.bifurcations()) {
+    if (stalled_at_px_ >= b.at_px - params_.branch_approach_px && stalled_at_px_ <= b.at_px + params_.branch_pass_px)
+      back_to = std::min(back_to, b.at_px - params_.branch_gate_px - params_.stall_pullback_px);
+  }
+  recover_to_px_ = std::max(0.0, back_to);
+  recover_start_push_mm_ = in.push_position_mm;
+  recover_start_rotation_deg_ = in.rotation_position_deg;
+  recovering_ = true;
+  return true;
+}
+
+bool TipServo::recover(const ServoInputs& in, ServoOutput& out) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(0);
+  const double pulled_mm = recover_start_push_mm_ - in.push_position_mm;
+  if (out.progress_px <= recover_to_px_) {
+    // Back: forget the side chosen at the bifurcation (the J tip is swept again), and the push
+    // column if stalling has worn it down (Broyden learnt "pushing does nothing" at the carina).
+    recovering_ = false;
+    zone_active_ = false;
+    branch_chosen_ = false;
+    search_direction_ = -search_direction_;
+    if (jacobian_.col(0).norm() < 0.5 * probed_push_column_.norm()) jacobian_.col(0) = probed_push_column_;
+    restartStallWatch();
+    return false;
+  }
+  if (pulled_mm >= params_.stall_max_pullback_mm) {
+    os << "stalled at " << stalled_at_px_ << " px along the route; pulling back ";
+    os.precision(1);
+    os << pulled_mm << " mm did not bring the tip back";
+    os.precision(0);
+    os << " (at " << out.progress_px << " px, wanted " << recover_to_px_ << " px)";
+    recovering_ = false;
+    failed_ = true;
+    failed_note_ = os.str();
+    return false;
+  }
+  // No branch is chosen while pulling back through the gate.
+  zone_active_ = false;
+  branch_chosen_ = false;
+  out.gated = false;
+  out.phase = Phase::kRecovering;
+  os << "stall " << stalls_ << " at " << stalled_at_px_ << " px along the route: pulling back to "
+     << recover_to_px_ << " px (at " << out.progress_px << " px)";
+  out.note = os.str();
+  const bool turned = std::fabs(in.rotation_position_deg - recover_start_rotation_deg_) >= params_.stall_turn_deg;
+  wanted_ = Eigen::Vector2d(-params_.stall_pullback_mm_s, turned ? 0.0 : params_.branch_search_deg_s);
+  return true;
 }
 
 }  // namespace endoservo::servo

@@ -48,6 +48,7 @@ const char* toString(Reason r) {
     case Reason::kDeadManHeld: return "dead-man held";
     case Reason::kModeSwitch: return "mode switch";
     case Reason::kBadInput: return "bad input value";
+    case Reason::kServoGaveUp: return "servo gave the route up";
   }
   return "?";
 }
@@ -207,6 +208,7 @@ Cause Supervisor::motionStopCause(const Inputs& in, State mode) const {
       return std::make_pair(Reason::kTrackLost, std::string("tracker reports the tip lost"));
     if (in.track == TrackQuality::kLowConfidence)
       return std::make_pair(Reason::kTrackLowConfidence, std::string("tracker reports low confidence"));
+    if (in.servo_gave_up) return std::make_pair(Reason::kServoGaveUp, in.servo_gave_up_text);
     if (!in.servo_has_target) return std::make_pair(Reason::kNoTarget, std::string("no target set"));
     if (!finite(in.servo_push_mm_s) || !finite(in.servo_rotation_deg_s))
       return std::make_pair(Reason::kBadInput, std::string("servo velocity is not finite"));

@@ -147,10 +147,10 @@ void printRun(const Run& r, size_t i, size_t n) {
     stops += supervisor::toString(e.transition.reason);
   }
   std::printf("%-9s %2zu/%zu %s seed %3d noise %.0f press %.1f s: %s time %6.1f s bound %5.1f s (x%.2f) "
-              "error %.2f px holds %d (box right %d) route %s mean %.2f / max %.2f px, target followed within %.2f px%s%s\n",
+              "error %.2f px holds %d (box right %d) stalls %d route %s mean %.2f / max %.2f px, target followed within %.2f px%s%s\n",
               r.kind.c_str(), i + 1, n, r.route.c_str(), r.seed, r.noise_grey, r.press_after_s,
               x.arrived ? "arrived " : "NOT ARRIVED", x.time_to_target_s, r.bound_s,
-              x.arrived && r.bound_s > 0 ? x.time_to_target_s / r.bound_s : -1.0, x.final_error_px, x.holds, x.holds_box_right,
+              x.arrived && r.bound_s > 0 ? x.time_to_target_s / r.bound_s : -1.0, x.final_error_px, x.holds, x.holds_box_right, x.stalls,
               x.route_planned ? (x.route_sides_right ? "planned" : "planned, SIDES WRONG") : "NOT PLANNED",
               x.route_mean_px, x.route_max_px, x.motion_max_error_px, stops.empty() ? "" : "; stops: ", stops.c_str());
   std::fflush(stdout);
@@ -158,7 +158,7 @@ void printRun(const Run& r, size_t i, size_t n) {
 
 void printSummary(const std::string& label, const std::vector<const Run*>& runs) {
   if (runs.empty()) return;
-  int arrived = 0, holds_max = 0, box_right = 0;
+  int arrived = 0, holds_max = 0, box_right = 0, stalls = 0;
   double holds_sum = 0.0;
   std::vector<double> ratio, error;
   for (const Run* r : runs) {
@@ -170,11 +170,12 @@ void printSummary(const std::string& label, const std::vector<const Run*>& runs)
     holds_sum += r->result.holds;
     holds_max = std::max(holds_max, r->result.holds);
     box_right += r->result.holds_box_right;
+    stalls += r->result.stalls;
   }
   std::printf("%-22s arrived %d/%zu | time/bound p50 %.2f max %.2f | final error p50 %.2f px p95 %.2f px | "
-              "holds per run %.2f (max %d), %d with the box on the tip\n",
+              "holds per run %.2f (max %d), %d with the box on the tip | stalls %d\n",
               label.c_str(), arrived, runs.size(), percentile(ratio, 0.5), percentile(ratio, 1.0),
-              percentile(error, 0.5), percentile(error, 0.95), holds_sum / runs.size(), holds_max, box_right);
+              percentile(error, 0.5), percentile(error, 0.95), holds_sum / runs.size(), holds_max, box_right, stalls);
 }
 
 }  // namespace

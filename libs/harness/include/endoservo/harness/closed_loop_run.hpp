@@ -66,6 +66,8 @@ struct RunResult {
   /// Of those, the holds for the tracker (low confidence or lost) while its box held the true
   /// tip: the box was right, the hold was not needed.
   int holds_box_right = 0;
+  /// Stalls the servo detected (and pulled back from, or gave the route up after).
+  int stalls = 0;
   /// Longest work of one loop period (physics, frames, loop step) and latest start in auto, ms.
   double loop_max_work_ms = 0.0;
   double loop_max_late_ms = 0.0;

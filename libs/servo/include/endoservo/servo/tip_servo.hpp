@@ -81,6 +81,22 @@ struct ServoParams {
   double final_approach_px;
   double final_lateral_tolerance_px;  ///< sideways offset small enough: stop turning
   double final_search_deg_s;         ///< turning speed while nulling it
+  // stall
+  /// Servoing (not gated at a bifurcation, not paused) this long while neither the tip's
+  /// progress along the route nor its distance to the target improves by stall_min_progress_px
+  /// is a stall: a J tip standing against a carina, or a Jacobian whose push column has learnt
+  /// that pushing does nothing (so the law barely pushes any more).
+  int64_t stall_time_us;
+  double stall_min_progress_px;
+  /// Recovery: pull back at stall_pullback_mm_s until the tip is stall_pullback_px behind where
+  /// it stalled (behind the gate, at a bifurcation), then forget the branch side and sweep again.
+  double stall_pullback_px;
+  double stall_pullback_mm_s;
+  double stall_max_pullback_mm;  ///< pulled this far and the tip did not come back: failed
+  /// While pulling back, the J tip is turned by this much (at branch_search_deg_s, the same way
+  /// at every stall), so that it meets the wall that stopped it at another angle.
+  double stall_turn_deg;
+  int stall_max_retries;          ///< more stalls than this on one route: failed
 
   void validate() const;
   /// Reads the `servo` section of config/servo.yaml (every key required, unknown rejected).
@@ -93,7 +109,8 @@ enum class Phase : uint8_t {
   kProbing = 2,   ///< estimating J with short moves
   kServoing = 3,  ///< following the route
   kArrived = 4,   ///< within tolerance for the dwell time: zero until a new route
-  kFailed = 5,    ///< probing saw no tip motion: zero until a new route (note says why)
+  kFailed = 5,    ///< probing saw no tip motion, or stalls did not clear: zero until a new route (note says why)
+  kRecovering = 6,  ///< stalled: pulling the tip back to try again (note says where)
 };
 const char* toString(Phase p);
 
@@ -124,7 +141,8 @@ struct ServoOutput {
   double lateral_offset_px = 0.0; ///< tip's signed offset from the route (right of travel > 0)
   double branch_offset_px = 0.0; ///< tip's sideways offset towards the chosen side (zone only)
   Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
-  std::string note;              ///< why failed, or what probing is doing
+  std::string note;              ///< why failed, what probing or a stall recovery is doing
+  int stalls = 0;                ///< stalls on this route so far
 };
 
 class TipServo {
@@ -148,6 +166,8 @@ class TipServo {
   ServoOutput update(const ServoInputs& in);
 
   const ServoParams& params() const { return params_; }
+  /// Stalls detected on the current route (each one pulled back and retried, or the last failed).
+  int stalls() const { return stalls_; }
 
  private:
   struct AxisSample {
@@ -162,6 +182,11 @@ class TipServo {
                              double* gain);
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
   void desiredPoint(const PointPx& tip, double rotation_deg, ServoOutput& out);
+  /// Servoing: true when the tip has stalled (and recovery starts, or the route fails).
+  bool watchStall(const ServoInputs& in, ServoOutput& out);
+  /// Stall recovery, once a period: pulls back; false when it is over (done or failed).
+  bool recover(const ServoInputs& in, ServoOutput& out);
+  void restartStallWatch() { stall_since_utime_ = INT64_MIN; }
 
   ServoParams params_;
   Route route_;
@@ -197,6 +222,18 @@ class TipServo {
   bool arrived_ = false;
   bool failed_ = false;
   std::string failed_note_;
+
+  // stall watch and recovery (ServoParams::stall_*)
+  int64_t stall_since_utime_ = INT64_MIN;  ///< last improvement (INT64_MIN: watch restarts)
+  double stall_best_progress_px_ = 0.0;
+  double stall_best_error_px_ = 0.0;
+  bool recovering_ = false;
+  double stalled_at_px_ = 0.0;        ///< progress where the tip stalled
+  double recover_to_px_ = 0.0;        ///< pull back until the progress is at most this
+  double recover_start_push_mm_ = 0.0;
+  double recover_start_rotation_deg_ = 0.0;
+  int stalls_ = 0;
+  Eigen::Vector2d probed_push_column_ = Eigen::Vector2d::Zero();  ///< px/mm, from probing
 
   // probing state
   int probe_axis_ = 0;          ///< 0 push, 1 rotation

@@ -72,6 +72,7 @@ enum class Reason : uint8_t {
   kDeadManHeld,     ///< a reset needs the dead-man released first
   kModeSwitch,      ///< teleop <-> auto while the dead-man is held
   kBadInput,        ///< a NaN or infinite velocity or force
+  kServoGaveUp,     ///< the visual servo gave the route up (stalls that did not clear, probing)
 };
 const char* toString(Reason r);
 
@@ -165,6 +166,8 @@ struct Inputs {
   double servo_rotation_deg_s = 0.0;
   bool servo_has_target = false;
   bool servo_arrived = false;
+  bool servo_gave_up = false;    ///< the servo gave its route up: auto stops, says why
+  std::string servo_gave_up_text;  ///< the servo's own reason (where it stalled, what it tried)
 
   DriveHealth push_drive;
   DriveHealth rotation_drive;
