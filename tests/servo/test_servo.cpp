@@ -293,26 +293,9 @@ struct YPlant {
   }
 };
 
-void branchScenario(int side) {
-  YPlant y;
-  std::vector<PointPx> route;
-  for (double s = 0; s <= 400; s += 10) route.push_back(y.centre(s, side));
-  Plant plant;
-  plant.push_mm = 5.0;
-  plant.tip = [&](double push, double rot) { return y.tip(push, rot); };
-  TipServo servo(defaults());
-  servo.setRoute(Route::through(route, 2.0, {{YPlant::kBifPx, side}}));
-  RunResult r = run(servo, plant, 120.0);
-  EXPECT_EQ(y.branch, side);
-  ASSERT_TRUE(r.arrived) << "final error " << r.final_error_px << " branch " << y.branch;
-  EXPECT_LE(r.final_error_px, 3.0);
-}
-
-TEST(TipServo, BifurcationRightBranchByRotation) { branchScenario(+1); }
-TEST(TipServo, BifurcationLeftBranchByRotation) { branchScenario(-1); }
-
-/// The Y plant, with the first passages of the bifurcation ending against the carina.
-RunResult carinaScenario(int side, int carina_passages, YPlant* y_out = nullptr) {
+/// The Y plant, the route into the branch on `side`; the first `carina_passages` passages of
+/// the bifurcation end against the carina.
+RunResult branchRun(int side, int carina_passages, YPlant* y_out) {
   YPlant y;
   y.carina_passages = carina_passages;
   std::vector<PointPx> route;
@@ -323,14 +306,26 @@ RunResult carinaScenario(int side, int carina_passages, YPlant* y_out = nullptr)
   TipServo servo(defaults());
   servo.setRoute(Route::through(route, 2.0, {{YPlant::kBifPx, side}}));
   RunResult r = run(servo, plant, 120.0);
-  if (y_out) *y_out = y;
+  *y_out = y;
   return r;
 }
+
+void branchScenario(int side) {
+  YPlant y;
+  const RunResult r = branchRun(side, 0, &y);
+  EXPECT_EQ(y.branch, side);
+  EXPECT_EQ(r.stalls, 0);
+  ASSERT_TRUE(r.arrived) << "final error " << r.final_error_px << " branch " << y.branch;
+  EXPECT_LE(r.final_error_px, 3.0);
+}
+
+TEST(TipServo, BifurcationRightBranchByRotation) { branchScenario(+1); }
+TEST(TipServo, BifurcationLeftBranchByRotation) { branchScenario(-1); }
 
 TEST(TipServo, StallAtTheCarinaPullsBackSweepsAgainAndArrives) {
   for (int side : {+1, -1}) {
     YPlant y;
-    const RunResult r = carinaScenario(side, 1, &y);
+    const RunResult r = branchRun(side, 1, &y);
     EXPECT_EQ(r.stalls, 1) << "side " << side;
     EXPECT_TRUE(r.recovered);
     EXPECT_EQ(y.branch, side);
@@ -343,7 +338,7 @@ TEST(TipServo, StallsBeyondTheRetriesFailTheRouteWithAReason) {
   const ServoParams p = defaults();
   // The carina every time: each stall pulls back and tries again, until the retries are spent.
   YPlant y;
-  const RunResult r = carinaScenario(+1, 1000, &y);
+  const RunResult r = branchRun(+1, 1000, &y);
   EXPECT_FALSE(r.arrived);
   ASSERT_TRUE(r.failed) << r.note;
   EXPECT_EQ(r.stalls, p.stall_max_retries + 1);

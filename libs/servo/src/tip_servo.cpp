@@ -425,6 +425,7 @@ void TipServo::probe(const ServoInputs& in, bool new_tip, ServoOutput& out) {
 
 ServoOutput TipServo::update(const ServoInputs& in) {
   ServoOutput out;
+  out.stalls = stalls_;
   history_.push_back({in.now_utime, in.push_position_mm, in.rotation_position_deg});
   while (history_.size() > 2 && history_.front().utime < in.now_utime - 2'000'000) history_.pop_front();
   const double dt_s = last_update_utime_ == INT64_MIN
@@ -495,7 +496,6 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   } else {
     within_since_utime_ = INT64_MIN;
   }
-  out.stalls = stalls_;
   if (recovering_ && recover(in, out)) {
     limit(dt_s, wanted_, out);
     return finish(out);

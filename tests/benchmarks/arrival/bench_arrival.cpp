@@ -145,6 +145,7 @@ void printRun(const Run& r, size_t i, size_t n) {
   for (const auto& e : x.stops) {
     if (!stops.empty()) stops += ", ";
     stops += supervisor::toString(e.transition.reason);
+    if (!e.transition.text.empty()) stops += " (" + e.transition.text + ")";
   }
   std::printf("%-9s %2zu/%zu %s seed %3d noise %.0f press %.1f s: %s time %6.1f s bound %5.1f s (x%.2f) "
               "error %.2f px holds %d (box right %d) stalls %d route %s mean %.2f / max %.2f px, target followed within %.2f px%s%s\n",
@@ -188,7 +189,8 @@ int main(int argc, char** argv) {
   std::string level = "warn";
   cli.add_option("--sim-runs", sim_runs, "simulated-time runs (seeds, noise, breathing phases, both routes)")
       ->check(CLI::Range(0, 10000));
-  cli.add_option("--first-sim-run", first_sim_run, "start the simulated runs at this one (to repeat a run alone)")
+  cli.add_option("--first-sim-run", first_sim_run,
+                 "run only the simulated runs from this one to --sim-runs (both N: run N alone)")
       ->check(CLI::Range(1, 10000));
   cli.add_option("--realtime-runs", rt_runs, "real-time runs under the CPU hogs")->check(CLI::Range(0, 1000));
   cli.add_option("--hogs", hogs, "busy-looping processes during the real-time runs (default: one per core)")
