@@ -50,7 +50,16 @@ cd "$build_dir"
 # Sanitized binaries are several times slower: give each test more time.
 timeout=600
 [ -n "$sanitize" ] && timeout=3000
-ctest --output-on-failure -j "$(nproc)" --timeout "$timeout"
+exclude=()
+if [ -n "$sanitize" ]; then
+  # Tests labelled deadline assert real-time behaviour (a heartbeat kept in the emulated guest,
+  # commands replayed in step with recorded stamps) that a sanitized build is too slow for;
+  # they run in the normal build. Said here so the run is not mistaken for the whole suite.
+  echo "run-tests: SANITIZE=$sanitize: leaving out the tests labelled deadline:" \
+    "$(ctest -N -L deadline | sed -n 's/^ *Test *#[0-9]*: //p' | grep -vx vcan_guest_prepare | tr '\n' ' ')"
+  exclude=(-LE deadline)
+fi
+ctest --output-on-failure -j "$(nproc)" --timeout "$timeout" "${exclude[@]}"
 # Every fuzz target for a few seconds (the clang build of the small libraries included), so a
 # decoder change that crashes on garbage is caught here; long runs: scripts/fuzz.sh 600.
 fuzz_seconds=${FUZZ_SECONDS:-3}

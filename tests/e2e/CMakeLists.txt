@@ -18,7 +18,9 @@ add_executable(test_e2e_vcan test_e2e_vcan.cpp)
 target_link_libraries(test_e2e_vcan PRIVATE endoservo::harness GTest::gtest_main endoservo::warnings)
 target_compile_definitions(test_e2e_vcan PRIVATE
   ENDOSERVO_E2E_SCENARIOS="${CMAKE_CURRENT_SOURCE_DIR}/scenarios.yaml")
-endoservo_add_vcan_test(NAME e2e_vcan COMMAND $<TARGET_FILE:test_e2e_vcan> TIMEOUT 90)
+# Label deadline: its assertions need the emulated guest to keep the terminal's 50 ms heartbeat,
+# which a sanitized build cannot (SANITIZE=... scripts/run-tests.sh leaves these out, saying so).
+endoservo_add_vcan_test(NAME e2e_vcan COMMAND $<TARGET_FILE:test_e2e_vcan> TIMEOUT 90 LABELS deadline)
 
 # lcm-logger records a run, lcm-logplayer replays it into the app's --replay mode (in a private
 # network namespace for LCM multicast).
@@ -30,4 +32,6 @@ target_compile_definitions(test_e2e_replay PRIVATE
   ENDOSERVO_NETNS_RUN="${CMAKE_SOURCE_DIR}/scripts/netns-run.sh"
   ENDOSERVO_SERVO_APP="$<TARGET_FILE:endoservo-servo>")
 add_dependencies(test_e2e_replay endoservo-servo)
-gtest_discover_tests(test_e2e_replay DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+# Label deadline: the live loop's periods must keep to the recorded stamps within 2 % of the
+# commands, which ASan's slowdown does not (546 of 621 equal under ASan at stop 14).
+gtest_discover_tests(test_e2e_replay DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS deadline)
