@@ -496,22 +496,17 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   } else {
     within_since_utime_ = INT64_MIN;
   }
-  if (recovering_ && recover(in, out)) {
-    limit(dt_s, wanted_, out);
-    return finish(out);
-  }
-  if (failed_) {
-    out.note = failed_note_;
-    return halt(Phase::kFailed);
-  }
-  if (watchStall(in, out)) {
+  // A recovery under way, or a stall seen now: pull back, or give the route up; once back,
+  // servoing goes on in this period.
+  if (recovering_ || watchStall(in, out)) {
+    if (!failed_ && recover(in, out)) {
+      limit(dt_s, wanted_, out);
+      return finish(out);
+    }
     if (failed_) {
       out.note = failed_note_;
       return halt(Phase::kFailed);
     }
-    recover(in, out);
-    limit(dt_s, wanted_, out);
-    return finish(out);
   }
   if (new_tip) {
     double gain = 0.0;
@@ -604,21 +599,23 @@ bool TipServo::watchStall(const ServoInputs& in, ServoOutput& out) {
 }
 
 bool TipServo::recover(const ServoInputs& in, ServoOutput& out) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(0);
-  const double pulled_mm = recover_start_push_mm_ - in.push_position_mm;
+  // No branch is chosen while pulling back through the gate, and once back the side chosen at
+  // the bifurcation is forgotten: the J tip is swept again.
+  zone_active_ = false;
+  branch_chosen_ = false;
   if (out.progress_px <= recover_to_px_) {
-    // Back: forget the side chosen at the bifurcation (the J tip is swept again), and the push
-    // column if stalling has worn it down (Broyden learnt "pushing does nothing" at the carina).
+    // Back: sweep the other way round, and forget the push column if stalling has worn it
+    // down (Broyden learnt "pushing does nothing" at the carina).
     recovering_ = false;
-    zone_active_ = false;
-    branch_chosen_ = false;
     search_direction_ = -search_direction_;
     if (jacobian_.col(0).norm() < 0.5 * probed_push_column_.norm()) jacobian_.col(0) = probed_push_column_;
     restartStallWatch();
     return false;
   }
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(0);
+  const double pulled_mm = recover_start_push_mm_ - in.push_position_mm;
   if (pulled_mm >= params_.stall_max_pullback_mm) {
     os << "stalled at " << stalled_at_px_ << " px along the route; pulling back ";
     os.precision(1);
@@ -630,9 +627,6 @@ bool TipServo::recover(const ServoInputs& in, ServoOutput& out) {
     failed_note_ = os.str();
     return false;
   }
-  // No branch is chosen while pulling back through the gate.
-  zone_active_ = false;
-  branch_chosen_ = false;
   out.gated = false;
   out.phase = Phase::kRecovering;
   os << "stall " << stalls_ << " at " << stalled_at_px_ << " px along the route: pulling back to "
