@@ -3,10 +3,13 @@
 servo:
   # Adaptive gain lambda(|e|) (vpAdaptiveGain, |e| = largest error component in px): strong
   # near the goal so the last pixels close quickly, weaker far away where the Jacobian
-  # estimate is least trusted.
-  gain_at_zero: 2.0
+  # estimate is least trusted. The gain falls from 4.0 to 0.9 over about
+  # (4.0 - 0.9) / 0.3 = 10 px, so the push stays near its cap until ~15 px from the target
+  # (2.0 and 0.5 fell within 2 px: the tip crawled the last 40 px at 0.9/s, 2-3 s a route,
+  # and bench_arrival's median time was 1.19x the bound; with these, 1.12x).
+  gain_at_zero: 4.0
   gain_at_infinity: 0.9
-  gain_slope_at_zero: 0.5
+  gain_slope_at_zero: 0.3
   # Damping rows of the damped pseudo-inverse: an axis whose image effect is smaller than this
   # (px per mm / px per deg) is not driven hard (rotation on a straight piece barely moves the tip).
   damping_push_px_mm: 0.5
@@ -40,9 +43,17 @@ servo:
   # follows the new direction after the bifurcation within a few frames (0.3 left the push at
   # 60-80 % of its cap for about 2 s there).
   broyden_rate: 0.5
-  # Axis motions smaller than these between two frames are below the noise of the tip position.
-  broyden_min_push_mm: 0.05
+  # An update waits until the axes have moved this much since the last one: 0.3 mm of push is
+  # about 2 px of tip motion at 6 px/mm, twice the tracked tip's jitter. With 0.05 mm (0.3 px),
+  # the slow push of the last pixels learnt the jitter: the push column jumped by 5-10 px/mm a
+  # frame, turned round, and the tip stalled 5-20 px before the target (4 of 50 bench_arrival
+  # runs at noise 9); 0.5 mm follows the turn after a bifurcation too late (3 of 7 such runs
+  # stalled there).
+  broyden_min_push_mm: 0.3
   broyden_min_rotation_deg: 3.0
+  # How the unexplained tip motion is shared between the columns: a push of this much weighs
+  # alike with a rotation of broyden_min_rotation_deg (a push moves the tip far more per unit).
+  broyden_push_unit_mm: 0.05
   # Physical bounds of the Jacobian columns: a J-tip with a few px of lateral play cannot move
   # more than ~2 px per degree; at <= 20 px/mm image scale the push column stays under 50.
   broyden_max_rotation_column_px_deg: 2.0
@@ -52,15 +63,20 @@ servo:
   branch_lateral_px: 4.0
   branch_approach_px: 90.0
   branch_pass_px: 30.0
-  # Do not advance past the last 12 px before the bifurcation until the J tip points to the
-  # chosen side. Its sideways offset follows cos(rotation) around a middle that bends shift
+  # Do not advance past the last 24 px before the bifurcation until the J tip points to the
+  # chosen side. The tip needs 5-6 px to stop from the push cap (0.9 mm at the acceleration
+  # cap, one frame late), and the roadmap's junction lies up to a vessel radius (10-13 px) past
+  # the carina, where the branch is taken: with 12 px the tip slid up to the carina before the
+  # sweep, took the branch its J tip pointed to then, and stalled in it (5 of 50
+  # bench_arrival runs, all task_b); 20 px left 1 run at 1.19x the bound, 24 px 1.16x.
+  # The J tip's sideways offset follows cos(rotation) around a middle that bends shift
   # (the wire lies on the outer wall), so the side is judged against the range of offsets seen
   # while the tip was turned by at least branch_sweep_deg: "on the side" = at least
   # branch_side_fraction of the half range towards it (0.85: within ~30 deg, well clear of the
   # |cos| < 0.3 where a J tip goes straight on into the carina); a range under
   # branch_gate_offset_px px is noise, not a J tip. 160 deg (was 200) takes 1.8 s at the search
   # speed; bench_arrival checks both routes over 50 seeds with it.
-  branch_gate_px: 12.0
+  branch_gate_px: 24.0
   branch_gate_offset_px: 1.5
   branch_side_fraction: 0.85
   branch_sweep_deg: 160.0
@@ -86,14 +102,15 @@ servo:
   # the target, half the rest counts). Seen at the carina: the J tip stands against it, Broyden
   # learns that pushing does nothing and the push stays near zero. Recovery pulls the tip back
   # at 5 mm/s (away from the walls, below the 6 mm/s cap) to 20 px behind the bifurcation's gate
-  # (or 20 px behind where it stood), forgets the side chosen there and sweeps again. 15 mm of
-  # pull (90 px at 6 px/mm, twice what the way back needs) that does not bring the tip back, or
-  # a 4th stall on one route, fails the route (zero velocity, the note says why).
+  # (or 20 px behind where it stood), forgets the side chosen there and sweeps again. 20 mm of
+  # pull (120 px at 6 px/mm: the way back from the carina is 24 px of gate and 20 px behind it,
+  # plus the slack pushed in while stalled; 15 mm was short for 4 px/mm) that does not bring
+  # the tip back, or a 4th stall on one route, fails the route (zero velocity, the note says why).
   stall_time_ms: 1500
   stall_min_progress_px: 4.0
   stall_pullback_px: 20.0
   stall_pullback_mm_s: 5.0
-  stall_max_pullback_mm: 15.0
+  stall_max_pullback_mm: 20.0
   # While pulling back, turn the J tip by 90 deg (always the same way, so stall after stall it
   # meets the wall at a new angle): task_b's tip stood 40 px before the bifurcation, pushed into
   # the wall, and went the same way after each plain pull back.

@@ -44,6 +44,7 @@ struct RunResult {
   std::string note;        ///< the last period's note
   double min_push_mm = 1e9;  ///< the push axis' smallest position since the first recovery
   double recovery_start_push_mm = 0.0;  ///< the push axis where the first recovery started
+  Eigen::Matrix2d jacobian_final = Eigen::Matrix2d::Zero();  ///< the estimate in the last period
 };
 
 RunResult run(TipServo& servo, Plant& plant, double max_s, unsigned seed = 1) {
@@ -91,6 +92,7 @@ RunResult run(TipServo& servo, Plant& plant, double max_s, unsigned seed = 1) {
       r.recovery_start_push_mm = plant.push_mm;
     }
     r.note = out.note;
+    r.jacobian_final = out.jacobian;
     if (r.recovered) r.min_push_mm = std::min(r.min_push_mm, plant.push_mm);
     if (out.phase == Phase::kFailed) {
       EXPECT_EQ(out.push_mm_s, 0.0);
@@ -274,11 +276,16 @@ struct YPlant {
     if (s <= kBifPx || side == 0) return start + PointPx(std::min(s, kBifPx), 0);
     return start + PointPx(kBifPx, 0) + (s - kBifPx) * branchDir(side);
   }
+  /// The branch is taken this far before the bifurcation the route marks: a roadmap's
+  /// centreline junction lies past the carina, where the lumens part (about a vessel radius).
+  double carina_before_px = 0.0;
+  int first_branch = 0;  ///< the first passage's outcome (branch or 2), 0 before it
   PointPx tip(double push, double rot) {
     const double s = std::max(0.0, push * kPxPerMm);
     // As in the simulator: the J tip's sideways image offset follows cos(rotation).
     const double lateral = kPlayPx * std::cos(rot * kPi / 180.0);
-    if (s <= kBifPx) {
+    const double carina_px = kBifPx - carina_before_px;
+    if (s <= carina_px) {
       branch = 0;
       return centre(s, 0) + lateral * PointPx(0, 1);
     }
@@ -287,7 +294,9 @@ struct YPlant {
       branch = 2;
     }
     if (branch == 0) branch = lateral > 0.5 ? 1 : lateral < -0.5 ? -1 : 2;  // 2: apex wall
-    if (branch == 2) return centre(kBifPx, 0) + lateral * PointPx(0, 1);
+    if (first_branch == 0) first_branch = branch;
+    if (branch == 2) return centre(carina_px, 0) + lateral * PointPx(0, 1);
+    if (s <= kBifPx) return centre(s, 0) + (branch * kPlayPx) * PointPx(0, 1);  // into the branch's side
     const PointPx t = branchDir(branch);
     return centre(s, branch) + lateral * PointPx(-t.y(), t.x());
   }
@@ -295,15 +304,17 @@ struct YPlant {
 
 /// The Y plant, the route into the branch on `side`; the first `carina_passages` passages of
 /// the bifurcation end against the carina.
-RunResult branchRun(int side, int carina_passages, YPlant* y_out) {
+RunResult branchRun(int side, int carina_passages, YPlant* y_out, const ServoParams& params = defaults(),
+                    double carina_before_px = 0.0) {
   YPlant y;
   y.carina_passages = carina_passages;
+  y.carina_before_px = carina_before_px;
   std::vector<PointPx> route;
   for (double s = 0; s <= 400; s += 10) route.push_back(y.centre(s, side));
   Plant plant;
   plant.push_mm = 5.0;
   plant.tip = [&](double push, double rot) { return y.tip(push, rot); };
-  TipServo servo(defaults());
+  TipServo servo(params);
   servo.setRoute(Route::through(route, 2.0, {{YPlant::kBifPx, side}}));
   RunResult r = run(servo, plant, 120.0);
   *y_out = y;
@@ -321,6 +332,67 @@ void branchScenario(int side) {
 
 TEST(TipServo, BifurcationRightBranchByRotation) { branchScenario(+1); }
 TEST(TipServo, BifurcationLeftBranchByRotation) { branchScenario(-1); }
+
+TEST(TipServo, TheTipStopsForItsSweepBeforeACarinaThatLiesBeforeTheMarkedBifurcation) {
+  // The carina 10 px before the junction the route marks (as a roadmap's skeleton puts it):
+  // the gate must stop the tip, from full speed, before it gets there, or the branch is taken
+  // by the J tip's rotation of the moment, before the sweep has chosen it.
+  for (int side : {+1, -1}) {
+    YPlant y;
+    const RunResult r = branchRun(side, 0, &y, defaults(), 10.0);
+    EXPECT_EQ(y.first_branch, side) << "side " << side;
+    EXPECT_EQ(y.branch, side) << "side " << side;
+    EXPECT_EQ(r.stalls, 0) << "side " << side;
+    EXPECT_TRUE(r.arrived) << "side " << side << ": final error " << r.final_error_px << ", " << r.note;
+  }
+  // The plant does show the effect: a 12 px gate (stop 14's) lets the tip slide onto the carina
+  // before the sweep, into the branch its J tip points to then (its start rotation points right).
+  ServoParams short_gate = defaults();
+  short_gate.branch_gate_px = 12.0;
+  YPlant y;
+  branchRun(-1, 0, &y, short_gate, 10.0);
+  EXPECT_EQ(y.first_branch, +1);
+}
+
+TEST(TipServo, SlowLastPixelsOnAJitteringTipDoNotTurnThePushColumnRound) {
+  // A straight vessel, 6 px/mm, the tracked tip jittering by 1 px (a noisy fluoroscopy frame).
+  // The push slows over the last pixels; the Jacobian must not learn the jitter there (with an
+  // update every 0.05 mm of push, 0.3 px of motion against 1 px of jitter, its push column
+  // turned round and the servo pulled back 5 px before the target).
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    Plant plant;
+    plant.noise_px = 1.0;
+    plant.tip = [](double push, double) { return PointPx(100 + 6.0 * push, 200); };
+    TipServo servo(defaults());
+    servo.setRoute(Route::through(route, 2.0));
+    const RunResult r = run(servo, plant, 60.0, seed);
+    EXPECT_TRUE(r.arrived) << "seed " << seed << ": " << r.note;
+    EXPECT_EQ(r.stalls, 0) << "seed " << seed;
+    EXPECT_GT(r.jacobian_final(0, 0), 3.0) << "seed " << seed;  // still pointing forward, 6 px/mm
+  }
+}
+
+TEST(TipServo, APushColumnPointingAcrossTheVesselIsTurnedAlongTheRoute) {
+  // A Jacobian from elsewhere (an earlier route, a caller) whose push column points across the
+  // vessel: the law would not push at all, and stand until the stall watch pulled back.
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
+  Plant plant;
+  plant.push_mm = 1.0;
+  plant.tip = [](double push, double) { return PointPx(100 + 6.0 * push, 200); };
+  TipServo servo(defaults());
+  Eigen::Matrix2d j;
+  j << 0.0, 0.0, 6.0, 0.05;  // push column (0, 6): across the vessel
+  servo.setJacobian(j);
+  servo.setRoute(Route::through(route, 2.0));
+  const RunResult r = run(servo, plant, 60.0);
+  EXPECT_TRUE(r.arrived) << r.note;
+  EXPECT_EQ(r.stalls, 0);
+  EXPECT_FALSE(r.recovered);
+  EXPECT_GT(r.jacobian_final(0, 0), 3.0);
+}
 
 TEST(TipServo, StallAtTheCarinaPullsBackSweepsAgainAndArrives) {
   for (int side : {+1, -1}) {

@@ -369,11 +369,13 @@ void ControlLoop::step(int64_t now_utime) {
   if (si.tip_utime != last_logged_tip_utime_ && spdlog::should_log(spdlog::level::debug)) {
     last_logged_tip_utime_ = si.tip_utime;
     spdlog::debug("servo {} tip ({:.1f}, {:.1f}) error {:.1f} px progress {:.0f} px lateral {:.1f} px "
-                  "branch zone {} offset {:.1f} gated {} final {} axes {:.1f} mm {:.0f} deg -> push {:.2f} mm/s rot {:.1f} deg/s",
+                  "branch zone {} offset {:.1f} gated {} final {} axes {:.1f} mm {:.0f} deg J [{:.2f} {:.2f}; {:.2f} {:.2f}] "
+                  "-> push {:.2f} mm/s rot {:.1f} deg/s",
                   servo::toString(servo_out_.phase), si.tip_px.x(), si.tip_px.y(), servo_out_.target_error_px,
                   servo_out_.progress_px, servo_out_.lateral_offset_px, servo_out_.in_branch_zone,
                   servo_out_.branch_offset_px, servo_out_.gated, servo_out_.in_final_approach,
-                  si.push_position_mm, si.rotation_position_deg, servo_out_.push_mm_s, servo_out_.rotation_deg_s);
+                  si.push_position_mm, si.rotation_position_deg, servo_out_.jacobian(0, 0), servo_out_.jacobian(0, 1),
+                  servo_out_.jacobian(1, 0), servo_out_.jacobian(1, 1), servo_out_.push_mm_s, servo_out_.rotation_deg_s);
   }
   in.servo_push_mm_s = servo_out_.push_mm_s;
   in.servo_rotation_deg_s = servo_out_.rotation_deg_s;

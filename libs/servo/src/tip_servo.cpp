@@ -21,6 +21,17 @@ constexpr double kFinalRecentreShare = 2.0;
 // Stall watch near the target: the smallest gain towards it that counts as progress (px; the
 // tracked tip jitters by about a pixel, so smaller gains come and go by themselves).
 constexpr double kStallLeastGainPx = 0.5;
+// Probing: an axis that made less than this share of the planned probe move (speed x duration;
+// the rest goes to its ramp up and down) did not move: the probe is repeated.
+constexpr double kProbeLeastMoveShare = 0.5;
+// The push column may point at most this far from the route's forward direction at the tip
+// (deg): the lumen guides the tip, and a bend or the J tip's side turns its motion by a few
+// tens of degrees, not more.
+constexpr double kPushColumnMaxAngleDeg = 60.0;
+// The route's forward direction at the tip is that of the chord this far (px) behind and ahead
+// of it: a planned route steps from pixel to pixel, so one segment's direction is off by up to
+// 45 deg; 10 px is half a lumen's width.
+constexpr double kForwardChordPx = 10.0;
 }  // namespace
 
 const char* toString(Phase p) {
@@ -55,6 +66,7 @@ void ServoParams::validate() const {
   need(probe_duration_us > 0 && probe_max_attempts >= 1, "probe duration/attempts must be > 0");
   need(broyden_rate > 0 && broyden_rate <= 1, "broyden_rate must be in (0, 1]");
   need(broyden_min_push_mm > 0 && broyden_min_rotation_deg > 0, "broyden minimum steps must be > 0");
+  need(broyden_push_unit_mm > 0, "broyden_push_unit_mm must be > 0");
   need(branch_approach_px >= branch_gate_px, "need branch_approach_px >= branch_gate_px");
   need(off_route_px > 0, "off_route_px must be > 0");
   need(branch_search_deg_s > 0 && branch_search_deg_s <= max_rotation_deg_s,
@@ -74,7 +86,7 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
                    "max_rotation_deg_s", "max_push_accel_mm_s2", "max_rotation_accel_deg_s2",
                    "lookahead_px", "arrival_dwell_ms", "probe_push_mm_s", "probe_rotation_deg_s",
                    "probe_duration_ms", "probe_min_motion_px", "probe_max_attempts",
-                   "broyden_rate", "broyden_min_push_mm", "broyden_min_rotation_deg",
+                   "broyden_rate", "broyden_min_push_mm", "broyden_push_unit_mm", "broyden_min_rotation_deg",
                    "broyden_max_rotation_column_px_deg", "broyden_max_push_column_px_mm",
                    "branch_lateral_px", "branch_approach_px", "branch_pass_px", "branch_gate_px",
                    "branch_gate_offset_px", "off_route_px", "branch_search_deg_s",
@@ -102,6 +114,7 @@ ServoParams ServoParams::fromConfig(const core::ConfigNode& s) {
   p.probe_max_attempts = s.getIntInRange("probe_max_attempts", 1, 100);
   p.broyden_rate = s.getInRange("broyden_rate", 0.001, 1);
   p.broyden_min_push_mm = s.getInRange("broyden_min_push_mm", 0.0001, 100);
+  p.broyden_push_unit_mm = s.getInRange("broyden_push_unit_mm", 0.0001, 100);
   p.broyden_min_rotation_deg = s.getInRange("broyden_min_rotation_deg", 0.0001, 360);
   p.broyden_max_rotation_column_px_deg = s.getInRange("broyden_max_rotation_column_px_deg", 0.001, 100);
   p.broyden_max_push_column_px_mm = s.getInRange("broyden_max_push_column_px_mm", 0.001, 1000);
@@ -219,7 +232,7 @@ bool TipServo::axesAt(int64_t utime, Eigen::Vector2d* q) const {
 void TipServo::broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& dp) {
   // Scale the axes so that a "unit" of push and of rotation weigh alike in the rank-one
   // correction (mm and deg differ by ~2 orders of magnitude).
-  const Eigen::Vector2d w(1.0 / (params_.broyden_min_push_mm * params_.broyden_min_push_mm),
+  const Eigen::Vector2d w(1.0 / (params_.broyden_push_unit_mm * params_.broyden_push_unit_mm),
                           1.0 / (params_.broyden_min_rotation_deg * params_.broyden_min_rotation_deg));
   const Eigen::Vector2d dqw = dq.cwiseProduct(w);
   const Eigen::Vector2d residual = dp - jacobian_ * dq;
@@ -233,7 +246,23 @@ void TipServo::broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& d
     const double n = j.col(c).norm();
     if (n > bounds[c]) j.col(c) *= bounds[c] / n;
   }
-  if (j.allFinite()) jacobian_ = j;
+  if (!j.allFinite()) return;
+  jacobian_ = j;
+  alignPushColumn();
+}
+
+void TipServo::alignPushColumn() {
+  // Pushed, the wire's tip goes along the vessel it is in: a push column that points more than
+  // kPushColumnMaxAngleDeg away from the route's forward direction at the tip was learnt from
+  // something else (the tip's motion from a turn of the J tip, a jump of the tracker, a wall).
+  // Left so, the law pulls back where it should push. Keep its length, point it forward.
+  if (route_.points().size() < 2) return;
+  const PointPx chord = route_.pointAt(progress_px_ + kForwardChordPx) - route_.pointAt(progress_px_ - kForwardChordPx);
+  const double n = jacobian_.col(0).norm();
+  if (!(n > 0) || !(chord.norm() > 0)) return;
+  const PointPx forward = chord.normalized();
+  if (jacobian_.col(0).dot(forward) >= std::cos(kPushColumnMaxAngleDeg * M_PI / 180.0) * n) return;
+  jacobian_.col(0) = n * forward;
 }
 
 Eigen::Vector2d TipServo::controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation,
@@ -244,8 +273,8 @@ Eigen::Vector2d TipServo::controlLaw(const PointPx& tip, const PointPx& desired,
   sd[0] = desired.x();
   sd[1] = desired.y();
   vpMatrix L(4, 6, 0.0);
-  // Away from a bifurcation the rotation column is left out: the J tip's sideways offset
-  // cannot follow a centreline (the wire lies against the outer wall of a bend whatever its
+  // Along a route the rotation column is left out: the J tip's sideways offset cannot follow
+  // a centreline (the wire lies against the outer wall of a bend whatever its
   // rotation), and chasing it would wind the wire up.
   L[0][0] = jacobian_(0, 0);
   L[0][1] = use_rotation ? jacobian_(0, 1) : 0.0;
@@ -389,8 +418,10 @@ void TipServo::probe(const ServoInputs& in, bool new_tip, ServoOutput& out) {
   if (elapsed >= params_.probe_duration_us + settle_us && probe_have_end_) {
     const double dq = probe_end_q_[probe_axis_] - probe_start_q_[probe_axis_];
     const PointPx dp = probe_end_tip_ - probe_start_tip_;
-    const double min_dq = probe_axis_ == 0 ? params_.broyden_min_push_mm : params_.broyden_min_rotation_deg;
-    const bool axis_moved = std::fabs(dq) >= min_dq;
+    // The axis must have made at least half the planned move (the rest is its ramp up and down).
+    const double planned_dq = (probe_axis_ == 0 ? params_.probe_push_mm_s : params_.probe_rotation_deg_s) *
+                              static_cast<double>(params_.probe_duration_us) * 1e-6;
+    const bool axis_moved = std::fabs(dq) >= kProbeLeastMoveShare * planned_dq;
     const bool tip_moved = dp.norm() >= params_.probe_min_motion_px;
     // Push must move the tip (or the servo is blind); a rotation that barely moves the tip is
     // normal on a straight piece, and Broyden refines that column later.
@@ -510,8 +541,14 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   }
   if (new_tip) {
     double gain = 0.0;
+    // The law drives the rotation only where its rotation is used: towards a lone target
+    // point. Near a bifurcation and on the final approach the rotation is set below, and a
+    // push solved together with a rotation that is then dropped is wrong: the small, noisy
+    // rotation column takes part of the error, and what is left for the push can even point
+    // backwards (the tip stood 40 px before task_b's bifurcation, pulling back).
     const bool use_rotation = route_.bifurcations().empty() && route_.points().size() == 1;
-    wanted_ = controlLaw(in.tip_px, out.next_point_px, use_rotation || out.in_branch_zone, &gain);
+    alignPushColumn();  // also a column given by setJacobian, or left from an earlier route
+    wanted_ = controlLaw(in.tip_px, out.next_point_px, use_rotation, &gain);
     if (out.in_branch_zone) {
       // Near a bifurcation the rotation only picks the branch: at the gate, turn at a constant
       // speed until the tip points to the chosen side, then keep the J tip where it is.
@@ -608,7 +645,10 @@ bool TipServo::recover(const ServoInputs& in, ServoOutput& out) {
     // down (Broyden learnt "pushing does nothing" at the carina).
     recovering_ = false;
     search_direction_ = -search_direction_;
-    if (jacobian_.col(0).norm() < 0.5 * probed_push_column_.norm()) jacobian_.col(0) = probed_push_column_;
+    if (jacobian_.col(0).norm() < 0.5 * probed_push_column_.norm()) {
+      jacobian_.col(0) = probed_push_column_;
+      alignPushColumn();  // the probe measured its length; its direction is the route's here
+    }
     restartStallWatch();
     return false;
   }

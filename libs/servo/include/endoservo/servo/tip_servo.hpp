@@ -53,8 +53,11 @@ struct ServoParams {
   int probe_max_attempts;
   // Broyden
   double broyden_rate;            ///< 0..1, fraction of the rank-one correction applied
-  double broyden_min_push_mm;    ///< smaller axis motion is noise: no update
-  double broyden_min_rotation_deg;
+  double broyden_min_push_mm;    ///< less push since the last update: wait (the tip's motion is in its jitter)
+  /// The push that weighs alike with a rotation of broyden_min_rotation_deg in the rank-one
+  /// correction (how the tip's unexplained motion is shared between the two columns).
+  double broyden_push_unit_mm;
+  double broyden_min_rotation_deg;  ///< less rotation (and too little push): no update
   double broyden_max_rotation_column_px_deg;  ///< a sane bound on |J rotation column|
   double broyden_max_push_column_px_mm;
   // bifurcation
@@ -178,6 +181,8 @@ class TipServo {
   bool axesAt(int64_t utime, Eigen::Vector2d* q) const;
   void probe(const ServoInputs& in, bool new_tip, ServoOutput& out);
   void broydenUpdate(const Eigen::Vector2d& dq, const Eigen::Vector2d& dp);
+  /// Points the push column along the route at the tip when it points far away from it.
+  void alignPushColumn();
   Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation,
                              double* gain);
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
