@@ -1,6 +1,7 @@
 #include "endoservo/canopen/sdo_client.hpp"
 
 #include <cstdio>
+#include <string>
 
 #include "endoservo/canopen/error.hpp"
 #include "endoservo/canopen/sdo.hpp"
@@ -16,7 +17,16 @@ void SdoClient::nmt(NmtCommand command, NodeId node) {
   }
 }
 
-can::Frame SdoClient::transfer(NodeId node, const can::Frame& request, uint16_t index, uint8_t subindex) {
+namespace {
+std::string objectName(uint16_t index, uint8_t subindex) {
+  char name[32];
+  std::snprintf(name, sizeof name, "0x%04X sub %u", index, subindex);
+  return name;
+}
+}  // namespace
+
+can::Frame SdoClient::transfer(NodeId node, const can::Frame& request, uint16_t index, uint8_t subindex,
+                               bool download) {
   try {
     bus_.send(request, timeout_);
   } catch (const can::Error& e) {
@@ -32,28 +42,27 @@ can::Frame SdoClient::transfer(NodeId node, const can::Frame& request, uint16_t 
       const SdoResponse r = decodeSdoResponse(*f);
       if (r.index != index || r.subindex != subindex) continue;  // a late answer to another request
       if (r.kind == SdoResponse::Kind::kAbort) throw SdoAbortError(node, index, subindex, r.abort_code);
+      // The same object, the other kind of answer: a late answer to an earlier request of the
+      // other kind, or another client's (a tool reading the object while this one writes it).
+      if ((r.kind == SdoResponse::Kind::kDownloadAck) != download) continue;
       return *f;
     }
     if (other_) other_(*f);
   }
-  char what[96];
-  std::snprintf(what, sizeof what, "no SDO answer for 0x%04X sub %u within %lld ms", index, subindex,
-                static_cast<long long>(timeout_.count()));
-  throw TimeoutError(node, what);
+  throw TimeoutError(node, "no SDO answer for " + objectName(index, subindex) + " within " +
+                               std::to_string(timeout_.count()) + " ms");
 }
 
 void SdoClient::download(NodeId node, uint16_t index, uint8_t subindex, uint32_t value, uint8_t size) {
-  const can::Frame f = transfer(node, encodeSdoDownloadRequest(node, index, subindex, value, size), index, subindex);
-  const SdoResponse r = decodeSdoResponse(f);
-  if (r.kind != SdoResponse::Kind::kDownloadAck)
-    throw FrameError(node, "SDO download 0x" + std::to_string(index) + ": answer is not a download ack: " + can::toString(f));
+  transfer(node, encodeSdoDownloadRequest(node, index, subindex, value, size), index, subindex, true);
 }
 
 uint32_t SdoClient::upload(NodeId node, uint16_t index, uint8_t subindex) {
-  const can::Frame f = transfer(node, encodeSdoUploadRequest(node, index, subindex), index, subindex);
+  const can::Frame f = transfer(node, encodeSdoUploadRequest(node, index, subindex), index, subindex, false);
   const SdoResponse r = decodeSdoResponse(f);
   if (r.kind != SdoResponse::Kind::kUploadExpedited)
-    throw FrameError(node, "SDO upload: answer is not an expedited upload: " + can::toString(f));
+    throw FrameError(node, "SDO upload of " + objectName(index, subindex) +
+                               ": answer is not an expedited upload: " + can::toString(f));
   return r.value;
 }
 

@@ -25,7 +25,10 @@ class SdoClient {
   void nmt(NmtCommand command, NodeId node);
 
  private:
-  can::Frame transfer(NodeId node, const can::Frame& request, uint16_t index, uint8_t subindex);
+  /// The answer for (index, subindex) of the request's kind (a download ack for a download,
+  /// an upload answer for an upload); answers for another object or of the other kind are
+  /// skipped as late or another client's.
+  can::Frame transfer(NodeId node, const can::Frame& request, uint16_t index, uint8_t subindex, bool download);
   can::Bus& bus_;
   std::chrono::milliseconds timeout_;
   OtherFrame other_;
