@@ -315,6 +315,10 @@ void TipServo::limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out) {
   out.rotation_deg_s = command_[1];
 }
 
+bool TipServo::inBranchZone(const RouteBifurcation& b, double progress_px) const {
+  return progress_px >= b.at_px - params_.branch_approach_px && progress_px <= b.at_px + params_.branch_pass_px;
+}
+
 void TipServo::desiredPoint(const PointPx& tip, double rotation_deg, ServoOutput& out) {
   out.target_error_px = (tip - route_.target()).norm();
   if (route_.points().size() == 1) {
@@ -338,7 +342,7 @@ void TipServo::desiredPoint(const PointPx& tip, double rotation_deg, ServoOutput
   PointPx next = route_.pointAt(s_next);
   bool in_zone = false;
   for (const auto& b : route_.bifurcations()) {
-    if (s < b.at_px - params_.branch_approach_px || s > b.at_px + params_.branch_pass_px) continue;
+    if (!inBranchZone(b, s)) continue;
     in_zone = true;
     out.in_branch_zone = true;
     if (s_next < route_.length()) {
@@ -625,7 +629,7 @@ bool TipServo::watchStall(const ServoInputs& in, ServoOutput& out) {
   // is swept again before it meets the carina again.
   double back_to = stalled_at_px_ - params_.stall_pullback_px;
   for (const auto& b : route_.bifurcations()) {
-    if (stalled_at_px_ >= b.at_px - params_.branch_approach_px && stalled_at_px_ <= b.at_px + params_.branch_pass_px)
+    if (inBranchZone(b, stalled_at_px_))
       back_to = std::min(back_to, b.at_px - params_.branch_gate_px - params_.stall_pullback_px);
   }
   recover_to_px_ = std::max(0.0, back_to);

@@ -187,6 +187,9 @@ class TipServo {
                              double* gain);
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
   void desiredPoint(const PointPx& tip, double rotation_deg, ServoOutput& out);
+  /// Within branch_approach_px before to branch_pass_px past the bifurcation: its rotation
+  /// picks the branch.
+  bool inBranchZone(const RouteBifurcation& b, double progress_px) const;
   /// Servoing: true when the tip has stalled (and recovery starts, or the route fails).
   bool watchStall(const ServoInputs& in, ServoOutput& out);
   /// Stall recovery, once a period: pulls back; false when it is over (done or failed).
