@@ -45,6 +45,14 @@ elseif(ENDOSERVO_SANITIZE)
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${ENDOSERVO_SANITIZE})
 endif()
+# Tests that wait for another process (a guest's boot, an app's start-up error) multiply their
+# waits by this (target_compile_definitions ENDOSERVO_TEST_WAIT_SCALE=...): sanitized binaries
+# run several times slower, most of all in the emulated guest.
+if(ENDOSERVO_SANITIZE)
+  set(ENDOSERVO_TEST_WAIT_SCALE 5)
+else()
+  set(ENDOSERVO_TEST_WAIT_SCALE 1)
+endif()
 
 # Warnings on for our own targets only (third-party headers are included as SYSTEM).
 add_library(endoservo_warnings INTERFACE)

@@ -61,6 +61,8 @@ function(endoservo_add_vcan_test)
   if(NOT arg_TIMEOUT)
     set(arg_TIMEOUT 120)
   endif()
+  # Sanitized binaries in the emulated guest run several times slower.
+  math(EXPR arg_TIMEOUT "${arg_TIMEOUT} * ${ENDOSERVO_TEST_WAIT_SCALE}")
   if(NOT arg_CPUS)
     set(arg_CPUS 1)
   endif()

@@ -15,7 +15,8 @@ set(hardware_exes
   ENDOSERVO_LOADCELL_EXE="$<TARGET_FILE:endoservo-loadcell>"
   ENDOSERVO_VINSTRUMENTS_EXE="$<TARGET_FILE:endoservo-vinstruments>"
   ENDOSERVO_VDRIVE_EXE="$<TARGET_FILE:endoservo-vdrive>"
-  ENDOSERVO_SERVO_EXE="$<TARGET_FILE:endoservo-servo>")
+  ENDOSERVO_SERVO_EXE="$<TARGET_FILE:endoservo-servo>"
+  ENDOSERVO_TEST_WAIT_SCALE=${ENDOSERVO_TEST_WAIT_SCALE})
 foreach(group uinput loadcell brake terminal)
   add_executable(test_hardware_${group} test_hardware_${group}.cpp)
   target_link_libraries(test_hardware_${group} PRIVATE hardware_test_support endoservo::master endoservo::brake endoservo::axes

@@ -85,7 +85,7 @@ TEST(LoadcellOnVcan, ScaledForceStatusesTareAndSilence) {
 TEST(LoadcellOnVcan, AnAbsentAmplifierIsAClearStartupError) {
   const std::string dir = logDir();
   ChildProcess reader({ENDOSERVO_LOADCELL_EXE, "--bus", "vcan0", "--set", "loadcell.node_id=9"}, dir + "/absent.log");
-  const auto rc = reader.wait(10000ms);
+  const auto rc = reader.wait(10000ms * ENDOSERVO_TEST_WAIT_SCALE);
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 2);
   EXPECT_NE(reader.logTail().find("no SDO answer"), std::string::npos) << reader.logTail();

@@ -28,6 +28,7 @@ target_link_libraries(bench_sim PRIVATE endoservo::sim benchmark::benchmark endo
 add_executable(test_sim_vcan test_sim_vcan.cpp)
 target_link_libraries(test_sim_vcan PRIVATE endoservo::axes endoservo::can endoservo::messaging
                       endoservo::core GTest::gtest_main endoservo::warnings)
-target_compile_definitions(test_sim_vcan PRIVATE ENDOSERVO_SIM_APP="$<TARGET_FILE:endoservo-sim>")
+target_compile_definitions(test_sim_vcan PRIVATE ENDOSERVO_SIM_APP="$<TARGET_FILE:endoservo-sim>"
+  ENDOSERVO_TEST_WAIT_SCALE=${ENDOSERVO_TEST_WAIT_SCALE})
 add_dependencies(test_sim_vcan endoservo-sim)
 endoservo_add_vcan_test(NAME sim_vcan COMMAND $<TARGET_FILE:test_sim_vcan> TIMEOUT 120)

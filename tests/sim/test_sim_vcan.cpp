@@ -47,7 +47,7 @@ TEST(SimOnVcan, TheMasterMovesTheSimulatorsDrivesOverVcan0) {
   // Emulated CPU: allow a drive (a thread of the other process) to be starved for a while.
   config.master.heartbeat_missed_periods = 10;
   config.master.tpdo_missed_periods = 25;
-  config.master.boot_timeout_ms = 10000;
+  config.master.boot_timeout_ms = 10000 * ENDOSERVO_TEST_WAIT_SCALE;
   double measured_mm = 0.0, measured_deg = 0.0;
   {
     can::SocketCanBus bus("vcan0");

@@ -30,6 +30,7 @@
 #include "endoservo/core/realtime.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
+#include "recorded_scene.hpp"
 
 using namespace endoservo;
 
@@ -198,37 +199,12 @@ int main(int argc, char** argv) {
     core::setupLogging("bench_servo", std::getenv("BENCH_LOG") ? std::getenv("BENCH_LOG") : "warn");
     const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
     auto load = [](const char* n) { return core::ConfigDocument::load(core::defaultConfigPath(n)); };
-    core::ConfigDocument sim_doc = load("sim.yaml"), servo_doc = load("servo.yaml"),
+    core::ConfigDocument servo_doc = load("servo.yaml"),
                          sup_doc = load("supervisor.yaml"), tracker_doc = load("tracker.yaml"),
                          axes_doc = load("axes.yaml");
-    sim_doc.applyOverride("sim.width_px=1024");
-    sim_doc.applyOverride("sim.height_px=1024");
-    // Frames of a tip advancing at 3 mm/s, rendered beforehand (30 fps worth of motion).
-    NullSink null_sink;
-    // The scene only renders the frames and gives the route: its axes never move.
-    control::ReplayAxes unused;
-    core::SimulatedClock scene_clock(0, core::wallUtime());
-    harness::RunSettings settings;
-    harness::ClosedLoopRun scene(sim_doc, servo_doc, sup_doc, tracker_doc, settings,
-                                   sim::MasterScript::fromConfig(core::ConfigDocument::parse(
-                                       "s:\n  segments:\n    - {duration_s: 1.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}\n",
-                                       "<bench>").section("s")),
-                                   unused, scene_clock, null_sink);
-    sim::Simulator& sim = scene.simulator();
-    std::vector<cv::Mat> frames;
-    cv::Rect2d init_box;
-    // 10 mm into the trunk, the wire first left still there: a jump to it would blur the first
-    // frame (motion blur follows the tip's speed), and a tracker initialised on a smeared tip
-    // holds on the sharp frames after it (the bench spent 93-99 % of its periods in hold so).
-    const double start_mm = 10.0;
-    for (int i = 0; i < 10; ++i) sim.step(1.0 / 30.0, start_mm, 0.0);
-    for (int i = 0; i < 120; ++i) {
-      sim.step(1.0 / 30.0, start_mm + i * 0.1, 0.0);
-      cv::Mat f;
-      const sim::RenderTruth t = sim.render(f);
-      if (i == 0) init_box = t.tip_box_px;
-      frames.push_back(f.clone());
-    }
+    const bench::RecordedScene scene = bench::renderRecordedScene();
+    const std::vector<cv::Mat>& frames = scene.frames;
+    const cv::Rect2d init_box = scene.init_box;
     {
       // The tracker alone on the bench's frames (ping-pong, twice): how many it would hold on.
       tracking::AsmsTracker t(tracking::TrackerParams::fromConfig(tracker_doc.section("tracker")));
@@ -252,7 +228,7 @@ int main(int argc, char** argv) {
     control::enterLoopRealtime("bench_servo loop");
     bool ok = true;
     for (double fps : {30.0, 120.0})
-      ok = runAt(fps, seconds, frames, init_box, scene.route(), servo_doc, sup_doc, tracker_doc, axes_doc) && ok;
+      ok = runAt(fps, seconds, frames, init_box, scene.route, servo_doc, sup_doc, tracker_doc, axes_doc) && ok;
     return ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_servo: %s\n", e.what());
