@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include <Eigen/LU>
 #include <Eigen/Cholesky>
@@ -64,6 +65,87 @@ void toSmall(const cv::Mat& in, const MotionParams& p, cv::Mat& grey, cv::Mat& o
   out.convertTo(out, CV_32F);
   if (p.smoothing_px > 0) cv::GaussianBlur(out, out, cv::Size(0, 0), p.smoothing_px);
 }
+
+/// W(u) = sc u + t, live -> roadmap, in the small images' corner coordinates.
+struct Warp {
+  double sc = 1.0;
+  Eigen::Vector2d t = Eigen::Vector2d::Zero();
+};
+
+/// The small roadmap, its gradients and the background mask (CV_8U, 255 = compared).
+struct Reference {
+  const cv::Mat& grey;
+  const cv::Mat& gx;
+  const cv::Mat& gy;
+  const cv::Mat& mask;
+};
+
+/// The warp as cv::remap maps over a w x h image.
+void warpMaps(const Warp& warp, int w, int h, cv::Mat& mapx, cv::Mat& mapy) {
+  mapx.create(h, w, CV_32F);
+  mapy.create(h, w, CV_32F);
+  for (int y = 0; y < h; ++y) {
+    float* mx = mapx.ptr<float>(y);
+    float* my = mapy.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      mx[x] = static_cast<float>(warp.sc * (x + 0.5) + warp.t.x() - 0.5);
+      my[x] = static_cast<float>(warp.sc * (y + 0.5) + warp.t.y() - 0.5);
+    }
+  }
+}
+
+/// Gauss-Newton's normal equations in (sc, t) of roadmap(W(x)) - live(x) over the pixels the
+/// warped mask keeps; `used` counts them.
+struct NormalEquations {
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  int used = 0;
+};
+
+NormalEquations normalEquations(const cv::Mat& rw, const cv::Mat& live, const cv::Mat& gxw, const cv::Mat& gyw,
+                                const cv::Mat& mw) {
+  NormalEquations ne;
+  for (int y = 0; y < live.rows; ++y) {
+    const float* r = rw.ptr<float>(y);
+    const float* l = live.ptr<float>(y);
+    const float* gx = gxw.ptr<float>(y);
+    const float* gy = gyw.ptr<float>(y);
+    const uint8_t* m = mw.ptr<uint8_t>(y);
+    for (int x = 0; x < live.cols; ++x) {
+      if (!m[x]) continue;
+      const double e = r[x] - l[x];
+      const Eigen::Vector3d j(gx[x] * (x + 0.5) + gy[x] * (y + 0.5), gx[x], gy[x]);
+      ne.H += j * j.transpose();
+      ne.g += j * e;
+      ++ne.used;
+    }
+  }
+  return ne;
+}
+
+/// Gauss-Newton on the masked background: roadmap(W(x)) ~ live(x), from `warp`, until a step
+/// is below epsilon or max_iterations (the last step is used either way: each is small once
+/// warm-started). Empty, or why it failed.
+std::string refineWarp(const Reference& ref, const cv::Mat& live, const MotionParams& p, Warp& warp) {
+  const int w = live.cols, h = live.rows;
+  cv::Mat mapx, mapy, rw, gxw, gyw, mw;
+  for (int it = 0; it < p.max_iterations; ++it) {
+    warpMaps(warp, w, h, mapx, mapy);
+    cv::remap(ref.grey, rw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(ref.gx, gxw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(ref.gy, gyw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::remap(ref.mask, mw, mapx, mapy, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+    const NormalEquations ne = normalEquations(rw, live, gxw, gyw, mw);
+    if (ne.used < w * h / 20) return "too little background to compare (" + std::to_string(ne.used) + " px)";
+    const Eigen::Vector3d delta = -ne.H.ldlt().solve(ne.g);
+    if (!delta.allFinite()) return "singular estimate";
+    warp.sc += delta(0);
+    warp.t += delta.tail<2>();
+    if (std::abs(delta(0)) * w < p.epsilon && delta.tail<2>().norm() < p.epsilon) break;
+  }
+  return {};
+}
+
 }  // namespace
 
 void MotionEstimator::setRoadmap(const cv::Mat& roadmap, const cv::Mat& vessel_mask) {
@@ -109,60 +191,15 @@ bool MotionEstimator::update(const cv::Mat& live, std::string* why) {
                 " is not of the roadmap's size");
   if (frames_++ % params_.every_frames != 0) return true;
   toSmall(live, params_, scratch_, live_small_);
-  // Gauss-Newton on the masked background: roadmap(W(x)) ~ live(x), W(u) = s u + t in the
-  // small images' corner coordinates (live -> roadmap), warm-started from the last estimate.
+  // Warm-started from the last estimate (live -> roadmap in the small images).
   const double d = params_.downsample;
-  double sc = 1.0 / motion_.a(0, 0);
-  Eigen::Vector2d t = -motion_.t_px / (motion_.a(0, 0) * d);
-  const int w = live_small_.cols, h = live_small_.rows;
-  cv::Mat mapx(h, w, CV_32F), mapy(h, w, CV_32F), rw, gxw, gyw, mw;
-  bool converged = false;
-  for (int it = 0; it < params_.max_iterations; ++it) {
-    for (int y = 0; y < h; ++y) {
-      float* mx = mapx.ptr<float>(y);
-      float* my = mapy.ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
-        mx[x] = static_cast<float>(sc * (x + 0.5) + t.x() - 0.5);
-        my[x] = static_cast<float>(sc * (y + 0.5) + t.y() - 0.5);
-      }
-    }
-    cv::remap(reference_, rw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::remap(ref_gx_, gxw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::remap(ref_gy_, gyw, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::remap(mask_, mw, mapx, mapy, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    int used = 0;
-    for (int y = 0; y < h; ++y) {
-      const float* r = rw.ptr<float>(y);
-      const float* l = live_small_.ptr<float>(y);
-      const float* gx = gxw.ptr<float>(y);
-      const float* gy = gyw.ptr<float>(y);
-      const uint8_t* m = mw.ptr<uint8_t>(y);
-      for (int x = 0; x < w; ++x) {
-        if (!m[x]) continue;
-        const double e = r[x] - l[x];
-        const Eigen::Vector3d j(gx[x] * (x + 0.5) + gy[x] * (y + 0.5), gx[x], gy[x]);
-        H += j * j.transpose();
-        g += j * e;
-        ++used;
-      }
-    }
-    if (used < w * h / 20) return fail("too little background to compare (" + std::to_string(used) + " px)");
-    const Eigen::Vector3d delta = -H.ldlt().solve(g);
-    if (!delta.allFinite()) return fail("singular estimate");
-    sc += delta(0);
-    t += delta.tail<2>();
-    if (std::abs(delta(0)) * w < params_.epsilon && delta.tail<2>().norm() < params_.epsilon) {
-      converged = true;
-      break;
-    }
-  }
-  (void)converged;  // the last step is used either way: each is small once warm-started
-  if (!(sc > 0)) return fail("singular estimate");
+  Warp warp{1.0 / motion_.a(0, 0), -motion_.t_px / (motion_.a(0, 0) * d)};
+  const std::string problem = refineWarp({reference_, ref_gx_, ref_gy_, mask_}, live_small_, params_, warp);
+  if (!problem.empty()) return fail(problem);
+  if (!(warp.sc > 0)) return fail("singular estimate");
   Motion m;
-  m.a = Eigen::Matrix2d::Identity() / sc;
-  m.t_px = -d * t / sc;
+  m.a = Eigen::Matrix2d::Identity() / warp.sc;
+  m.t_px = -d * warp.t / warp.sc;
   const double sx = m.a.col(0).norm(), sy = m.a.col(1).norm();
   if (std::abs(sx - 1) > params_.max_scale_change || std::abs(sy - 1) > params_.max_scale_change)
     return fail("implausible scale change");
