@@ -49,7 +49,9 @@ CentrelineGraph straightGraph(const std::vector<PointPx>& nodes, const std::vect
 
 /// A Y travelled leftwards: trunk from (200, 100) to the junction at (100, 100), upper branch
 /// to (20, 20), lower branch to (20, 180). Nodes: 0 trunk end, 1 junction, 2 upper, 3 lower.
-CentrelineGraph yGraph() { return straightGraph({{200, 100}, {100, 100}, {20, 20}, {20, 180}}, {{0, 1}, {1, 2}, {1, 3}}); }
+CentrelineGraph yGraph() {
+  return straightGraph({{200, 100}, {100, 100}, {20, 20}, {20, 180}}, {{0, 1}, {1, 2}, {1, 3}});
+}
 
 TEST(RunningMedian, TakesOutASingleOutlierAndKeepsTheEnds) {
   std::vector<PointPx> p;

@@ -42,17 +42,17 @@ struct InnerWall {
   std::vector<PointPx> at, normal;
 };
 
-Zone zoneAround(const std::vector<PointPx>& path, const PointPx& junction_on_route, double radius_px, double step) {
+Zone zoneAround(const std::vector<PointPx>& path, const PointPx& junction_on_route, double radius_px, double step_px) {
   Zone z;
   z.centre = nearestIndex(path, junction_on_route);
-  z.span = static_cast<size_t>(std::ceil(std::max(3.0 * radius_px, kMinZonePx) / step));
+  z.span = static_cast<size_t>(std::ceil(std::max(3.0 * radius_px, kMinZonePx) / step_px));
   z.first = z.centre > z.span ? z.centre - z.span : 0;
   z.last = std::min(path.size() - 1, z.centre + z.span);
   return z;
 }
 
 std::optional<Sides> plainSides(const WallScan& walls, const std::vector<PointPx>& centred, const Zone& z,
-                                double step) {
+                                double step_px) {
   const size_t np = centred.size();
   const size_t look = z.span;  // as many plain points as the zone has on a side
   std::vector<double> hb, ha;
@@ -62,7 +62,8 @@ std::optional<Sides> plainSides(const WallScan& walls, const std::vector<PointPx
   for (size_t k = z.last + 1; k < np && ha.size() < look; ++k)
     if (walls.reliable[k]) { ha.push_back(walls.half_width[k]); ca.push_back(centred[k]); }
   if (hb.size() < kMinPlainPoints || ha.size() < kMinPlainPoints) return std::nullopt;
-  const size_t nd = std::min<size_t>({cb.size(), ca.size(), static_cast<size_t>(std::ceil(kDirectionSpanPx / step))}) - 1;
+  const size_t span = static_cast<size_t>(std::ceil(kDirectionSpanPx / step_px));
+  const size_t nd = std::min<size_t>({cb.size(), ca.size(), span}) - 1;
   const PointPx t_before = (cb.front() - cb[nd]).normalized();  // towards the junction
   const PointPx t_after = (ca[nd] - ca.front()).normalized();   // away from it
   return Sides{median(hb), median(ha), PointPx(-t_before.y(), t_before.x()), PointPx(-t_after.y(), t_after.x())};
@@ -101,15 +102,15 @@ void centreFromWall(const InnerWall& w, const Sides& s, size_t centre, Centring&
 
 Centring recentreAtJunctions(const std::vector<PointPx>& path, const WallScan& walls,
                              const std::vector<PointPx>& skeleton, const std::vector<PassedJunction>& passed,
-                             const CentrelineGraph& g, const cv::Mat& grey, double step) {
+                             const CentrelineGraph& g, const cv::Mat& grey, double step_px) {
   Centring c{walls.centred, walls.reliable};
   if (passed.empty()) return c;
   cv::Mat gx, gy;
   cv::Sobel(grey, gx, CV_32F, 1, 0, 3, 0.125);
   cv::Sobel(grey, gy, CV_32F, 0, 1, 3, 0.125);
   for (const PassedJunction& pj : passed) {
-    const Zone z = zoneAround(path, skeleton[pj.route_index], g.nodes[static_cast<size_t>(pj.node)].radius_px, step);
-    const std::optional<Sides> sides = plainSides(walls, c.centred, z, step);
+    const Zone z = zoneAround(path, skeleton[pj.route_index], g.nodes[static_cast<size_t>(pj.node)].radius_px, step_px);
+    const std::optional<Sides> sides = plainSides(walls, c.centred, z, step_px);
     if (!sides) continue;
     InnerWall w = innerWall(walls, z, pj.side, gx, gy);
     if (w.index.size() < kMinWallPoints) continue;

@@ -22,9 +22,9 @@ struct Centring {
 
 /// The path's points around each passed junction, from the junction's inner wall; later
 /// junctions see the centres earlier ones set. `skeleton`: the route's skeleton points (the
-/// passed junctions' indices are into it); `grey`: CV_32F, vessels dark; `step`: the path's spacing.
+/// passed junctions' indices are into it); `grey`: CV_32F, vessels dark; `step_px`: the path's spacing.
 Centring recentreAtJunctions(const std::vector<PointPx>& path, const WallScan& walls,
                              const std::vector<PointPx>& skeleton, const std::vector<PassedJunction>& passed,
-                             const CentrelineGraph& g, const cv::Mat& grey, double step);
+                             const CentrelineGraph& g, const cv::Mat& grey, double step_px);
 
 }  // namespace endoservo::roadmap::internal

@@ -108,12 +108,12 @@ PlannedRoute VesselMap::plan(const PointPx& tip_px, const PointPx& target_px,
   const SkeletonRoute skeleton = joinLegs(graph_, snapped.tip, snapped.stops);
   const std::vector<PassedJunction> passed = junctionsPassed(graph_, skeleton, params_.side_probe_px);
   // Re-centred between the lumen's walls at full resolution, along the smoothed skeleton path.
-  const double step = params_.step_px;
-  const std::vector<PointPx> path = smoothAlong(resample(skeleton.points, step), params_.smoothing_px, step);
+  const double step_px = params_.step_px;
+  const std::vector<PointPx> path = smoothAlong(resample(skeleton.points, step_px), params_.smoothing_px, step_px);
   const WallScan walls = scanWalls(path, grey_, distance_);
-  const Centring centring = recentreAtJunctions(path, walls, skeleton.points, passed, graph_, grey_, step);
+  const Centring centring = recentreAtJunctions(path, walls, skeleton.points, passed, graph_, grey_, step_px);
   const std::vector<PointPx> centred = interpolateCorrections(path, centring);
-  const std::vector<PointPx> points = finishRoute(keepAdvancing(path, centred, step), params_.smoothing_px, step);
+  const std::vector<PointPx> points = finishRoute(keepAdvancing(path, centred, step_px), params_.smoothing_px, step_px);
 
   PlannedRoute out;
   out.points_px = points;

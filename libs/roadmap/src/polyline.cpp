@@ -17,12 +17,12 @@ double polylineLength(const std::vector<PointPx>& p) {
   return l;
 }
 
-std::vector<PointPx> resample(const std::vector<PointPx>& p, double step) {
+std::vector<PointPx> resample(const std::vector<PointPx>& p, double step_px) {
   if (p.size() < 2) return p;
   const std::vector<double> s = arcLengths(p);
   const double len = s.back();
   if (len < 1e-9) return {p.front()};
-  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step_px)));
   std::vector<PointPx> out;
   size_t j = 1;
   for (int k = 0; k <= n; ++k) {
@@ -34,16 +34,16 @@ std::vector<PointPx> resample(const std::vector<PointPx>& p, double step) {
   return out;
 }
 
-std::vector<PointPx> smoothAlong(const std::vector<PointPx>& p, double sigma_px, double step) {
+std::vector<PointPx> smoothAlong(const std::vector<PointPx>& p, double sigma_px, double step_px) {
   if (sigma_px <= 0 || p.size() < 3) return p;
-  const int r = static_cast<int>(std::ceil(2.5 * sigma_px / step));
+  const int r = static_cast<int>(std::ceil(2.5 * sigma_px / step_px));
   std::vector<PointPx> out(p.size());
   for (size_t i = 0; i < p.size(); ++i) {
     const int ri = std::min<int>(r, static_cast<int>(std::min(i, p.size() - 1 - i)));
     PointPx acc = PointPx::Zero();
     double wsum = 0;
     for (int k = -ri; k <= ri; ++k) {
-      const double w = std::exp(-0.5 * (k * step) * (k * step) / (sigma_px * sigma_px));
+      const double w = std::exp(-0.5 * (k * step_px) * (k * step_px) / (sigma_px * sigma_px));
       acc += w * p[static_cast<size_t>(static_cast<int>(i) + k)];
       wsum += w;
     }

@@ -37,19 +37,20 @@ std::vector<PointPx> interpolateCorrections(const std::vector<PointPx>& path, co
 }
 
 std::vector<PointPx> keepAdvancing(const std::vector<PointPx>& path, const std::vector<PointPx>& centred,
-                                   double step) {
+                                   double step_px) {
   const size_t np = path.size();
   std::vector<PointPx> ordered{centred.front()};
   for (size_t i = 1; i < np; ++i) {
     const PointPx tdir = (path[std::min(np - 1, i + 1)] - path[i - 1]).normalized();
-    if ((centred[i] - ordered.back()).dot(tdir) > kMinAdvanceSteps * step || i + 1 == np) ordered.push_back(centred[i]);
+    const bool advances = (centred[i] - ordered.back()).dot(tdir) > kMinAdvanceSteps * step_px;
+    if (advances || i + 1 == np) ordered.push_back(centred[i]);
   }
   return ordered;
 }
 
-std::vector<PointPx> finishRoute(const std::vector<PointPx>& points, double smoothing_px, double step) {
-  const std::vector<PointPx> median = runningMedian(resample(points, step), kRouteMedianHalfWindow);
-  return resample(smoothAlong(median, smoothing_px, step), step);
+std::vector<PointPx> finishRoute(const std::vector<PointPx>& points, double smoothing_px, double step_px) {
+  const std::vector<PointPx> median = runningMedian(resample(points, step_px), kRouteMedianHalfWindow);
+  return resample(smoothAlong(median, smoothing_px, step_px), step_px);
 }
 
 }  // namespace endoservo::roadmap::internal

@@ -15,10 +15,10 @@ std::vector<PointPx> interpolateCorrections(const std::vector<PointPx>& path, co
 /// Centres taken from a wall follow the wall's shape and may fall back along the path at a
 /// corner: the points that advance at least a quarter step along the path (and the last).
 std::vector<PointPx> keepAdvancing(const std::vector<PointPx>& path, const std::vector<PointPx>& centred,
-                                   double step);
+                                   double step_px);
 
-/// Resampled every `step` px, a running median over 7 points (single wrong walls), smoothed
+/// Resampled every `step_px` px, a running median over 7 points (single wrong walls), smoothed
 /// (sd `smoothing_px`) and resampled again.
-std::vector<PointPx> finishRoute(const std::vector<PointPx>& points, double smoothing_px, double step);
+std::vector<PointPx> finishRoute(const std::vector<PointPx>& points, double smoothing_px, double step_px);
 
 }  // namespace endoservo::roadmap::internal
