@@ -1,121 +1,139 @@
 # Visual servo (libs/servo) and the servo app (apps/endoservo-servo). Every key is required; an
 # unknown key is an error. Image quantities in pixels of the tracked frames, axes in mm and deg.
 servo:
-  # Adaptive gain lambda(|e|) (vpAdaptiveGain, |e| = largest error component in px): strong
-  # near the goal so the last pixels close quickly, weaker far away where the Jacobian
-  # estimate is least trusted. The gain falls from 4.0 to 0.9 over about
-  # (4.0 - 0.9) / 0.3 = 10 px, so the push stays near its cap until ~15 px from the target
-  # (2.0 and 0.5 fell within 2 px: the tip crawled the last 40 px at 0.9/s, 2-3 s a route,
-  # and bench_arrival's median time was 1.19x the bound; with these, 1.12x).
-  gain_at_zero: 4.0
-  gain_at_infinity: 0.9
-  gain_slope_at_zero: 0.3
-  # Damping rows of the damped pseudo-inverse: an axis whose image effect is smaller than this
-  # (px per mm / px per deg) is not driven hard (rotation on a straight piece barely moves the tip).
-  damping_push_px_mm: 0.5
-  damping_rotation_px_deg: 0.02
-  # The servo's own speed caps (below the supervisor's 10 mm/s and 180 deg/s): 6 mm/s is a
-  # careful advance (the paper's operators average 7.5 mm/s); 150 deg/s (5 deg a frame at
-  # 30 fps) turns the J tip at a bifurcation in about a second and the tracker keeps the
-  # marker (90 deg/s left task_a at 1.21-1.29x the speed-cap bound in bench_arrival).
-  max_push_mm_s: 6.0
-  max_rotation_deg_s: 150.0
-  # Acceleration caps so the commands stay smooth for the tracker (blur) and the wire (buckling).
-  max_push_accel_mm_s2: 20.0
-  max_rotation_accel_deg_s2: 600.0
-  # Desired feature = the route point this far ahead of the tip's projection (~7 mm at 6 px/mm,
-  # about two lumen widths): the tip is led along bends instead of cutting them, and the error
-  # along the route times the gain sets the cruising speed.
-  lookahead_px: 40.0
-  # Arrival: within the target tolerance this long (a few frames), so a pass-through is not arrival.
-  arrival_dwell_ms: 300
-  # Probing moves at the start estimate the image Jacobian: 1 mm/s and 45 deg/s for 0.25 s move
-  # the tip a few pixels (1.5 px of push at 6 px/mm, three times probe_min_motion_px), far
-  # less than a bend.
-  probe_push_mm_s: 1.0
-  probe_rotation_deg_s: 45.0
-  probe_duration_ms: 250
-  # Less push-probe motion than this means the tip is stuck or the tracker is not on it.
-  probe_min_motion_px: 0.5
-  probe_max_attempts: 3
-  # Broyden update of the Jacobian from every measured (axis motion, tip motion) pair: the rate
-  # trades tracking the change along the vessel against noise of the tracked position: 0.5
-  # follows the new direction after the bifurcation within a few frames (0.3 left the push at
-  # 60-80 % of its cap for about 2 s there).
-  broyden_rate: 0.5
-  # An update waits until the axes have moved this much since the last one: 0.3 mm of push is
-  # about 2 px of tip motion at 6 px/mm, twice the tracked tip's jitter. With 0.05 mm (0.3 px),
-  # the slow push of the last pixels learnt the jitter: the push column jumped by 5-10 px/mm a
-  # frame, turned round, and the tip stalled 5-20 px before the target (4 of 50 bench_arrival
-  # runs at noise 9); 0.5 mm follows the turn after a bifurcation too late (3 of 7 such runs
-  # stalled there).
-  broyden_min_push_mm: 0.3
-  broyden_min_rotation_deg: 3.0
-  # How the unexplained tip motion is shared between the columns: a push of this much weighs
-  # alike with a rotation of broyden_min_rotation_deg (a push moves the tip far more per unit).
-  broyden_push_unit_mm: 0.05
-  # Physical bounds of the Jacobian columns: a J-tip with a few px of lateral play cannot move
-  # more than ~2 px per degree; at <= 20 px/mm image scale the push column stays under 50.
-  broyden_max_rotation_column_px_deg: 2.0
-  broyden_max_push_column_px_mm: 50.0
-  # Bifurcation: turn the J-tip towards the chosen branch (the desired point is moved this far
-  # sideways), starting this far before the bifurcation and until this far past it.
-  branch_lateral_px: 4.0
-  branch_approach_px: 90.0
-  branch_pass_px: 30.0
-  # Do not advance past the last 24 px before the bifurcation until the J tip points to the
-  # chosen side. The tip needs 5-6 px to stop from the push cap (0.9 mm at the acceleration
-  # cap, one frame late), and the roadmap's junction lies up to a vessel radius (10-13 px) past
-  # the carina, where the branch is taken: with 12 px the tip slid up to the carina before the
-  # sweep, took the branch its J tip pointed to then, and stalled in it (5 of 50
-  # bench_arrival runs, all task_b); 20 px left 1 run at 1.19x the bound, 24 px 1.16x.
-  # The J tip's sideways offset follows cos(rotation) around a middle that bends shift
-  # (the wire lies on the outer wall), so the side is judged against the range of offsets seen
-  # while the tip was turned by at least branch_sweep_deg: "on the side" = at least
-  # branch_side_fraction of the half range towards it (0.85: within ~30 deg, well clear of the
-  # |cos| < 0.3 where a J tip goes straight on into the carina); a range under
-  # branch_gate_offset_px px is noise, not a J tip. 160 deg (was 200) takes 1.8 s at the search
-  # speed; bench_arrival checks both routes over 50 seeds with it.
-  branch_gate_px: 24.0
-  branch_gate_offset_px: 1.5
-  branch_side_fraction: 0.85
-  branch_sweep_deg: 160.0
-  # A tip farther than this from the route has entered the wrong branch: pull it back.
-  off_route_px: 25.0
-  # Turning speed while looking for the chosen side at a bifurcation (the J tip's sideways
-  # offset follows cos(rotation), so a constant turn, not a gradient step, finds the side): the
-  # servo's rotation cap, 5 deg per frame at 30 fps, since the tip stands still meanwhile.
-  branch_search_deg_s: 150.0
-  # Final approach: within 150 px (~25 mm) of the target, past the bifurcations, turn the J tip
-  # (at final_search_deg_s, reversing when the offset grows) until the tip sits within 1 px of the
-  # centreline the target lies on; the bent tip otherwise sits beside it. Starting 25 mm out
-  # at the rotation cap centres it while it still advances at full speed (from 10 mm out at
-  # 30 deg/s the tip waited 5-6 s at the target for its J tip).
-  final_approach_px: 150.0
-  final_lateral_tolerance_px: 1.0
-  # 120 deg/s: below the cap, as the tip still advances meanwhile and the offset is judged on
-  # each frame (4 deg a frame at 30 fps).
-  final_search_deg_s: 120.0
-  # Stall: 1.5 s of servoing (a sweep at a bifurcation's gate, the final approach's turning of
-  # the J tip and pauses do not count) without the tip gaining 4 px along the route or towards
-  # the target (advancing, it gains 20-40 px/s; the tracked tip jitters by about a pixel; near
-  # the target, half the rest counts). Seen at the carina: the J tip stands against it, Broyden
-  # learns that pushing does nothing and the push stays near zero. Recovery pulls the tip back
-  # at 5 mm/s (away from the walls, below the 6 mm/s cap) to 20 px behind the bifurcation's gate
-  # (or 20 px behind where it stood), forgets the side chosen there and sweeps again. 20 mm of
-  # pull (120 px at 6 px/mm: the way back from the carina is 24 px of gate and 20 px behind it,
-  # plus the slack pushed in while stalled; 15 mm was short for 4 px/mm) that does not bring
-  # the tip back, or a 4th stall on one route, fails the route (zero velocity, the note says why).
-  stall_time_ms: 1500
-  stall_min_progress_px: 4.0
-  stall_pullback_px: 20.0
-  stall_pullback_mm_s: 5.0
-  stall_max_pullback_mm: 20.0
-  # While pulling back, turn the J tip by 90 deg (always the same way, so stall after stall it
-  # meets the wall at a new angle): task_b's tip stood 40 px before the bifurcation, pushed into
-  # the wall, and went the same way after each plain pull back.
-  stall_turn_deg: 90.0
-  stall_max_retries: 3
+  # The control law v = -lambda(|e|) J+ e (vpServo) from the tip's image error e to the axes.
+  law:
+    # Adaptive gain lambda(|e|) (vpAdaptiveGain; |e| = largest error component, px): strong near
+    # the goal so that the last pixels close quickly, weaker far away where the Jacobian estimate
+    # is least trusted. It falls from gain_at_zero to gain_at_infinity over about
+    # (4.0 - 0.9) / 0.3 = 10 px, so the push stays near its cap until ~15 px from the target.
+    gain_at_zero: 4.0          # 1/s, (0.001-100], >= gain_at_infinity
+    gain_at_infinity: 0.9      # 1/s, [0.001-100]
+    gain_slope_at_zero: 0.3    # 1/(s px), [0.0001-1000]
+    # Damping rows of the damped pseudo-inverse: an axis whose image effect is smaller than
+    # this is not driven hard (rotation on a straight piece barely moves the tip).
+    damping_push_px_mm: 0.5        # px/mm, [0-100]
+    damping_rotation_px_deg: 0.02  # px/deg, [0-100]
+
+  # The servo's own caps, below the supervisor's 10 mm/s and 180 deg/s; every part's speeds
+  # (probing, sweeps, pull back) must lie within them.
+  limits:
+    # 6 mm/s is a careful advance (the paper's operators average 7.5 mm/s).
+    max_push_mm_s: 6.0               # mm/s, [0.01-100]
+    # 150 deg/s (5 deg a frame at 30 fps) turns the J tip at a bifurcation in about a second
+    # and the tracker keeps the marker.
+    max_rotation_deg_s: 150.0        # deg/s, [0.01-1000]
+    # Acceleration caps keep the commands smooth for the tracker (blur) and the wire (buckling).
+    max_push_accel_mm_s2: 20.0       # mm/s^2, [0.01-1000]
+    max_rotation_accel_deg_s2: 600.0 # deg/s^2, [0.01-100000]
+
+  # Following the route.
+  route:
+    # The desired point lies this far ahead of the tip's projection on the route (~7 mm at
+    # 6 px/mm, about two lumen widths): the tip is led along bends instead of cutting them, and
+    # this error times the gain sets the cruising speed.
+    lookahead_px: 40.0     # px, [0.1-1000]
+    # A tip farther than this from the route has entered the wrong branch: it is led back.
+    # About a vessel's width (20-26 px).
+    off_route_px: 25.0     # px, [0.1-1000]
+    # Arrival: within the target tolerance this long (a few frames), so that a pass-through is
+    # not arrival.
+    arrival_dwell_ms: 300  # ms, [0-10000]
+
+  # The online image Jacobian (px/mm, px/deg): probing first, then Broyden.
+  jacobian:
+    # Probing: a short push, then a short rotation, each measuring one column. 1 mm/s and
+    # 45 deg/s for 0.25 s move the tip a few pixels (1.5 px of push at 6 px/mm, three times
+    # min_motion_px), far less than a bend.
+    probe:
+      push_mm_s: 1.0        # mm/s, [0.01-100], <= limits.max_push_mm_s
+      rotation_deg_s: 45.0  # deg/s, [0.01-1000], <= limits.max_rotation_deg_s
+      duration_ms: 250      # ms, [1-10000]
+      # Less tip motion than this in the push probe: the tip is stuck or the tracker is not on
+      # it; the probe is repeated.
+      min_motion_px: 0.5    # px, [0.01-100]
+      # Attempts per axis before the route fails (zero velocity, the note says why).
+      max_attempts: 3       # count, [1-100]
+    # Broyden rank-one update from every measured pair of (axis motion, tip motion).
+    broyden:
+      # Fraction of the correction applied: follows the new direction after a bifurcation within
+      # a few frames while averaging the tracked tip's jitter.
+      rate: 0.5                        # 1, [0.001-1]
+      # An update waits until the push has moved this much since the last one: 0.3 mm is about
+      # 2 px of tip motion at 6 px/mm, twice the tracked tip's jitter, so the slow push of the
+      # last pixels does not learn the jitter; more would follow the turn after a bifurcation late.
+      min_push_mm: 0.3                 # mm, [0.0001-100]
+      # The same for the rotation (a rotation moves the tip by at most ~2 px per degree).
+      min_rotation_deg: 3.0            # deg, [0.0001-360]
+      # How the unexplained tip motion is shared between the columns: a push of this much weighs
+      # alike with a rotation of min_rotation_deg (a push moves the tip far more per unit).
+      push_unit_mm: 0.05               # mm, [0.0001-100]
+      # Physical bounds of the columns' lengths: at <= 20 px/mm image scale the push column stays
+      # under 50; a J tip with a few px of lateral play moves at most ~2 px per degree.
+      max_push_column_px_mm: 50.0      # px/mm, [0.001-1000]
+      max_rotation_column_px_deg: 2.0  # px/deg, [0.001-100]
+
+  # The sweep at a bifurcation: the J tip is turned until it points to the chosen branch.
+  bifurcation:
+    # The desired point is moved this far sideways towards the chosen branch, from approach_px
+    # before the bifurcation to pass_px after it.
+    lateral_px: 4.0      # px, [0-100]
+    approach_px: 90.0    # px, [0-1000], >= gate_px
+    pass_px: 30.0        # px, [0-1000]
+    # No advance past the last gate_px before the bifurcation until the J tip points to the
+    # chosen side: the tip needs 5-6 px to stop from the push cap (0.9 mm at the acceleration
+    # cap, one frame late), and the roadmap's junction lies up to a vessel radius (10-13 px)
+    # past the carina, where the branch is taken; 24 px stops the tip before the carina.
+    gate_px: 24.0        # px, [0-1000]
+    # The J tip's sideways offset follows cos(rotation) around a middle that bends shift (the
+    # wire lies on the outer wall), so the side is judged against the range of offsets seen
+    # while the tip was turned by at least sweep_deg (160 deg: about a second at the search
+    # speed): "on the side" = at least side_fraction of the half range towards it (0.85: within
+    # ~30 deg, well clear of the |cos| < 0.3 where a J tip goes straight on into the carina). A
+    # range under gate_offset_px is noise, not a J tip.
+    gate_offset_px: 1.5  # px, [0-100]
+    side_fraction: 0.85  # 1, [0.05-0.95]
+    sweep_deg: 160.0     # deg, [0-720]
+    # Turning speed of the sweep, a constant turn (the offset's gradient vanishes where the tip
+    # points squarely to one side, so a gradient step cannot find the side): the rotation cap,
+    # 5 deg per frame at 30 fps, since the tip stands still meanwhile. Also the turn while a
+    # stall recovery pulls back.
+    search_deg_s: 150.0  # deg/s, [0.1-1000], <= limits.max_rotation_deg_s
+
+  # The final approach: past every bifurcation and within distance_px of the target, the J tip
+  # is turned (reversing when the offset grows) until the tip sits within lateral_tolerance_px
+  # of the centreline the target lies on; the bent tip otherwise sits beside it. 150 px (~25 mm)
+  # out at the rotation cap centres it while it still advances at full speed, so that it does
+  # not wait at the target for its J tip.
+  final_approach:
+    distance_px: 150.0         # px along the route, [0-1000]
+    lateral_tolerance_px: 1.0  # px, [0.01-100]; the offset jitters by about a pixel
+    # Below the cap, as the tip still advances meanwhile and the offset is judged on each frame
+    # (4 deg a frame at 30 fps).
+    search_deg_s: 120.0        # deg/s, [0.1-1000], <= limits.max_rotation_deg_s
+
+  # Stall: servoing this long (a sweep at a bifurcation's gate, the final approach's turning of
+  # the J tip and pauses do not count) without the tip gaining min_progress_px along the route
+  # or towards the target (advancing, it gains 20-40 px/s; the tracked tip jitters by about a
+  # pixel; near the target, half the rest counts). At a carina the J tip stands against the
+  # wall, Broyden learns that pushing does nothing and the push stays near zero.
+  stall:
+    time_ms: 1500           # ms, [100-60000]
+    min_progress_px: 4.0    # px, [0.1-100]
+    # Recovery pulls the tip back to pullback_px behind the bifurcation's gate (or behind where
+    # it stood), forgets the side chosen there and sweeps again; at 5 mm/s, away from the walls
+    # and below the push cap.
+    pullback_px: 20.0       # px, [1-1000]
+    pullback_mm_s: 5.0      # mm/s, [0.01-100], <= limits.max_push_mm_s
+    # A pull this long that does not bring the tip back fails the route: 120 px at 6 px/mm,
+    # 80 px at 4 px/mm, more than the way back from the carina (the gate and pullback_px behind
+    # it) plus the slack pushed in while stalled.
+    max_pullback_mm: 20.0   # mm, [0.1-1000]
+    # While pulling back, the J tip is turned by this much (always the same way, so that stall
+    # after stall it meets the wall that stopped it at a new angle).
+    turn_deg: 90.0          # deg, [0-360]
+    # More stalls than this on one route fail it (zero velocity, the note says why).
+    max_retries: 3          # count, [0-100]
 
 # Route planning on the roadmap (libs/roadmap): the route from the tracked tip to the
 # operator's target along the vessel centrelines, planned at each new target on the latest

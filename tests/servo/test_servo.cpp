@@ -136,16 +136,16 @@ TEST(Route, BadRoutesAreRejected) {
 
 TEST(Params, ShippedConfigLoadsAndTypoIsNamed) {
   ServoParams p = defaults();
-  EXPECT_GT(p.max_push_mm_s, 0.0);
+  EXPECT_GT(p.limits.max_push_mm_s, 0.0);
   auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
-  doc.applyOverride("servo.gain_at_infinity=5");  // above gain_at_zero
+  doc.applyOverride("servo.law.gain_at_infinity=5");  // above gain_at_zero
   EXPECT_THROW(ServoParams::fromConfig(doc.section("servo")), ConfigError);
-  auto bad = ConfigDocument::parse("servo:\n  gain_at_zro: 1\n", "s.yaml");
+  auto bad = ConfigDocument::parse("servo:\n  law:\n    gain_at_zro: 1\n", "s.yaml");
   try {
     ServoParams::fromConfig(bad.section("servo"));
     FAIL() << "no throw";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(e.key(), "servo.gain_at_zro");
+    EXPECT_EQ(e.key(), "servo.law.gain_at_zro");
   }
 }
 
@@ -185,10 +185,10 @@ TEST(TipServo, LinearPlantProbingEstimatesJacobianAndArrives) {
   EXPECT_NEAR(r.jacobian_after_probe(0, 1), A(0, 1), 0.1 * std::fabs(A(0, 1)));
   EXPECT_NEAR(r.jacobian_after_probe(1, 1), A(1, 1), 0.1 * std::fabs(A(1, 1)));
   const ServoParams p = defaults();
-  EXPECT_LE(r.max_push_mm_s, p.max_push_mm_s + 1e-9);
-  EXPECT_LE(r.max_rot_deg_s, p.max_rotation_deg_s + 1e-9);
-  EXPECT_LE(r.max_push_accel, p.max_push_accel_mm_s2 + 1e-6);
-  EXPECT_LE(r.max_rot_accel, p.max_rotation_accel_deg_s2 + 1e-6);
+  EXPECT_LE(r.max_push_mm_s, p.limits.max_push_mm_s + 1e-9);
+  EXPECT_LE(r.max_rot_deg_s, p.limits.max_rotation_deg_s + 1e-9);
+  EXPECT_LE(r.max_push_accel, p.limits.max_push_accel_mm_s2 + 1e-6);
+  EXPECT_LE(r.max_rot_accel, p.limits.max_rotation_accel_deg_s2 + 1e-6);
 }
 
 TEST(TipServo, BroydenCorrectsAWrongInitialJacobian) {
@@ -348,7 +348,7 @@ TEST(TipServo, TheTipStopsForItsSweepBeforeACarinaThatLiesBeforeTheMarkedBifurca
   // The plant does show the effect: a 12 px gate (stop 14's) lets the tip slide onto the carina
   // before the sweep, into the branch its J tip points to then (its start rotation points right).
   ServoParams short_gate = defaults();
-  short_gate.branch_gate_px = 12.0;
+  short_gate.bifurcation.gate_px = 12.0;
   YPlant y;
   branchRun(-1, 0, &y, short_gate, 10.0);
   EXPECT_EQ(y.first_branch, +1);
@@ -413,8 +413,8 @@ TEST(TipServo, StallsBeyondTheRetriesFailTheRouteWithAReason) {
   const RunResult r = branchRun(+1, 1000, &y);
   EXPECT_FALSE(r.arrived);
   ASSERT_TRUE(r.failed) << r.note;
-  EXPECT_EQ(r.stalls, p.stall_max_retries + 1);
-  EXPECT_NE(r.note.find("stalled " + std::to_string(p.stall_max_retries + 1) + " times"), std::string::npos)
+  EXPECT_EQ(r.stalls, p.stall.max_retries + 1);
+  EXPECT_NE(r.note.find("stalled " + std::to_string(p.stall.max_retries + 1) + " times"), std::string::npos)
       << r.note;
 }
 
@@ -442,18 +442,18 @@ TEST(TipServo, StallWhoseTipDoesNotComeBackFailsAfterTheLongestPull) {
   EXPECT_NE(r.note.find("did not bring the tip back"), std::string::npos) << r.note;
   // It pulled by the longest pull, and no farther (the deceleration from the pull speed past it).
   const double pulled_mm = r.recovery_start_push_mm - r.min_push_mm;
-  EXPECT_GE(pulled_mm, p.stall_max_pullback_mm);
-  EXPECT_LE(pulled_mm, p.stall_max_pullback_mm + 0.5);
+  EXPECT_GE(pulled_mm, p.stall.max_pullback_mm);
+  EXPECT_LE(pulled_mm, p.stall.max_pullback_mm + 0.5);
 }
 
 TEST(TipServo, StallConfigIsChecked) {
   auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
-  doc.applyOverride("servo.stall_pullback_mm_s=9.0");  // above max_push_mm_s (6)
+  doc.applyOverride("servo.stall.pullback_mm_s=9.0");  // above max_push_mm_s (6)
   try {
     ServoParams::fromConfig(doc.section("servo"));
     FAIL() << "a pull back faster than the push cap was accepted";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("stall_pullback_mm_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("stall.pullback_mm_s"), std::string::npos) << e.what();
   }
 }
 

@@ -134,7 +134,7 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
   run.loop().keepSamples(false);
   Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0};
   run.loop().shutdown(run.nowUtime());
-  const double cap_mm_s = servo::ServoParams::fromConfig(docs.servo.section("servo")).max_push_mm_s;
+  const double cap_mm_s = servo::ServoParams::fromConfig(docs.servo.section("servo")).limits.max_push_mm_s;
   r.bound_s = r.result.route_to_target_mm / cap_mm_s;
   return r;
 }

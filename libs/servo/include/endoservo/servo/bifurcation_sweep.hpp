@@ -1,0 +1,74 @@
+#pragma once
+// The sweep at a bifurcation: the rotation of the J tip picks the branch. Within the zone of a
+// bifurcation the desired point is moved sideways towards the chosen branch; at its gate (the
+// last gate_px before it) the tip does not advance while the J tip is turned at a constant speed,
+// and the range of its sideways offset is learnt, until the tip points to the chosen side.
+//
+// The J tip's sideways offset follows cos(rotation) around a middle that bends shift (the wire
+// rarely lies centred: bends push it to the outer wall), so "on the chosen side" is judged
+// against the middle of the range seen while turning.
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "endoservo/servo/route.hpp"
+#include "endoservo/servo/servo_params.hpp"
+
+namespace endoservo::servo {
+
+/// What the sweep sees in one period.
+struct BranchSight {
+  PointPx desired_px = PointPx::Zero();  ///< the desired point, moved towards the chosen branch
+  bool in_zone = false;                ///< near a bifurcation: rotation picks the branch
+  bool gated = false;                  ///< advance held until the J tip points to the chosen side
+  /// The J tip's offset towards the chosen side in half ranges (at the gate, while sweeping;
+  /// -1 while the range is not yet known).
+  double branch_offset = 0.0;
+};
+
+class BifurcationSweep {
+ public:
+  enum class State : uint8_t {
+    kIdle = 0,      ///< not at a gate yet, or the zone left
+    kSweeping = 1,  ///< at the gate: turning and learning the offset's range
+    kChosen = 2,    ///< the J tip pointed to the chosen side at this bifurcation: go on
+  };
+
+  explicit BifurcationSweep(const BifurcationParams& params) : params_(params) {}
+
+  /// One period: the tip at `tip_px`, at arc length `s_px`; the desired point `desired_px`, at
+  /// arc length `s_next_px`.
+  BranchSight look(const Route& route, double s_px, double s_next_px, const PointPx& desired_px,
+                   const PointPx& tip_px, double rotation_deg);
+  /// The command near a bifurcation from the law's `wanted` (mm/s, deg/s): the rotation only
+  /// picks the branch (at the gate, a constant-speed turn; else none), and a gated tip does not
+  /// advance.
+  Eigen::Vector2d command(const Eigen::Vector2d& wanted, bool gated) const;
+
+  /// Forgets the side chosen (a new route, or a stall recovery: the J tip is swept again).
+  void forget() { state_ = State::kIdle; }
+  /// The next sweep turns the other way round.
+  void reverse() { direction_ = -direction_; }
+
+  /// Within approach_px before to pass_px past the bifurcation: its rotation picks the branch.
+  bool inZone(const RouteBifurcation& b, double s_px) const;
+  /// Past every bifurcation's zone.
+  bool pastAll(const Route& route, double s_px) const;
+  /// margin_px behind s_px; or, in a bifurcation's zone, margin_px behind its gate, so that the
+  /// J tip is swept again before it meets the carina again (never before the route's start).
+  double behindGatePx(const Route& route, double s_px, double margin_px) const;
+
+  State state() const { return state_; }
+
+ private:
+  /// At the gate, not yet chosen: learns the offset's range, chooses or gates.
+  void sweep(const RouteBifurcation& b, double offset_px, double rotation_deg, BranchSight& sight);
+
+  BifurcationParams params_;
+  State state_ = State::kIdle;
+  double direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
+  double offset_min_px_ = 0.0, offset_max_px_ = 0.0;
+  double rotation_min_deg_ = 0.0, rotation_max_deg_ = 0.0;
+};
+
+}  // namespace endoservo::servo

@@ -1,0 +1,150 @@
+#pragma once
+// The servo's parameters, one struct per part of the servo, as section `servo` of
+// config/servo.yaml groups them (servo.law.*, servo.limits.*, servo.route.*, servo.jacobian.*,
+// servo.bifurcation.*, servo.final_approach.*, servo.stall.*). No in-code defaults: the config
+// file is the one truth; every fromConfig requires every key, rejects unknown ones and checks
+// each value's range, naming the key.
+#include <cstdint>
+
+#include "endoservo/core/config.hpp"
+
+namespace endoservo::servo {
+
+/// The control law v = -lambda(|e|) J+ e (vpServo, vpAdaptiveGain) and its damping rows.
+struct ControlLawParams {
+  double gain_at_zero;             ///< 1/s, lambda for small errors (final approach)
+  double gain_at_infinity;         ///< 1/s, lambda for large errors
+  double gain_slope_at_zero;       ///< d lambda / d|e| at 0, 1/(s px)
+  double damping_push_px_mm;       ///< damping row for push (px/mm)
+  double damping_rotation_px_deg;  ///< damping row for rotation (px/deg)
+
+  void validate() const;
+  static ControlLawParams fromConfig(const core::ConfigNode& section);
+};
+
+/// The servo's own speed and acceleration caps (below the supervisor's).
+struct LimitParams {
+  double max_push_mm_s;
+  double max_rotation_deg_s;
+  double max_push_accel_mm_s2;
+  double max_rotation_accel_deg_s2;
+
+  void validate() const;
+  static LimitParams fromConfig(const core::ConfigNode& section);
+};
+
+/// Following the route: the desired point ahead of the tip, leaving the route, arrival.
+struct RouteFollowParams {
+  double lookahead_px;      ///< the desired point lies this far ahead along the route
+  double off_route_px;      ///< farther from the route: pull back to it
+  double arrival_dwell_us;  ///< within the route's tolerance this long: arrived
+
+  void validate() const;
+  static RouteFollowParams fromConfig(const core::ConfigNode& section);
+};
+
+/// Probing: short moves of one axis at a time that measure a Jacobian column each.
+struct ProbeParams {
+  double push_mm_s;
+  double rotation_deg_s;
+  int64_t duration_us;
+  double min_motion_px;  ///< less tip motion than this: the probe is repeated
+  int max_attempts;
+
+  void validate() const;
+  static ProbeParams fromConfig(const core::ConfigNode& section);
+};
+
+/// The Broyden rank-one update from each measured pair of (axis motion, tip motion).
+struct BroydenParams {
+  double rate;         ///< 0..1, fraction of the rank-one correction applied
+  double min_push_mm;  ///< less push since the last update: wait (the tip's motion is in its jitter)
+  double min_rotation_deg;  ///< less rotation (and too little push): no update
+  /// The push that weighs alike with a rotation of min_rotation_deg in the rank-one correction
+  /// (how the tip's unexplained motion is shared between the two columns).
+  double push_unit_mm;
+  double max_push_column_px_mm;       ///< a sane bound on |J push column|
+  double max_rotation_column_px_deg;  ///< a sane bound on |J rotation column|
+
+  void validate() const;
+  static BroydenParams fromConfig(const core::ConfigNode& section);
+};
+
+/// The online image Jacobian: probing, then Broyden.
+struct JacobianParams {
+  ProbeParams probe;
+  BroydenParams broyden;
+
+  static JacobianParams fromConfig(const core::ConfigNode& section);
+};
+
+/// The sweep at a bifurcation: the J tip is turned until it points to the chosen branch.
+struct BifurcationParams {
+  double lateral_px;      ///< wanted sideways offset towards the chosen branch
+  double approach_px;     ///< start biasing this far before the bifurcation
+  double pass_px;         ///< keep biasing this far after it
+  double gate_px;         ///< no advance within this distance until on the right side
+  double gate_offset_px;  ///< smallest offset range that shows the J tip's side
+  /// The J tip counts as "on the chosen side" when its offset, relative to the middle of the
+  /// range seen while turning, is at least this fraction of the half range towards that side.
+  /// The range is trusted once the tip was turned by at least sweep_deg near the bifurcation.
+  double side_fraction;
+  double sweep_deg;
+  /// Rotation speed while turning the J tip towards the chosen branch. The tip's sideways
+  /// offset goes with cos(rotation), so its gradient vanishes where the tip points squarely to
+  /// one side: a gradient step cannot leave that side, a constant-speed turn can.
+  double search_deg_s;
+
+  void validate() const;
+  static BifurcationParams fromConfig(const core::ConfigNode& section);
+};
+
+/// Within distance_px of the target (along the route, past every bifurcation) the J tip's
+/// sideways offset is nulled by turning it: the target lies on the centreline, the bent tip
+/// sits beside it unless it points out of the image plane.
+struct FinalApproachParams {
+  double distance_px;
+  double lateral_tolerance_px;  ///< sideways offset small enough: stop turning
+  double search_deg_s;          ///< turning speed while nulling it
+
+  void validate() const;
+  static FinalApproachParams fromConfig(const core::ConfigNode& section);
+};
+
+/// Servoing (not gated at a bifurcation, not paused) for time_us while neither the tip's
+/// progress along the route nor its distance to the target improves by min_progress_px is a
+/// stall: a J tip standing against a carina, or a Jacobian whose push column has learnt that
+/// pushing does nothing.
+struct StallParams {
+  int64_t time_us;
+  double min_progress_px;
+  /// Recovery: pull back at pullback_mm_s until the tip is pullback_px behind where it stalled
+  /// (behind the gate, at a bifurcation), then forget the branch side and sweep again.
+  double pullback_px;
+  double pullback_mm_s;
+  double max_pullback_mm;  ///< pulled this far and the tip did not come back: failed
+  /// While pulling back, the J tip is turned by this much (at the bifurcation's search speed,
+  /// the same way at every stall), so that it meets the wall that stopped it at another angle.
+  double turn_deg;
+  int max_retries;  ///< more stalls than this on one route: failed
+
+  void validate() const;
+  static StallParams fromConfig(const core::ConfigNode& section);
+};
+
+struct ServoParams {
+  ControlLawParams law;
+  LimitParams limits;
+  RouteFollowParams route;
+  JacobianParams jacobian;
+  BifurcationParams bifurcation;
+  FinalApproachParams final_approach;
+  StallParams stall;
+
+  /// Each part's checks, then those across parts (no part commands more than the limits).
+  void validate() const;
+  /// Reads the `servo` section of config/servo.yaml (every key required, unknown rejected).
+  static ServoParams fromConfig(const core::ConfigNode& section);
+};
+
+}  // namespace endoservo::servo

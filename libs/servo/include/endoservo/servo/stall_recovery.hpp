@@ -1,0 +1,78 @@
+#pragma once
+// Stall watch and recovery. While servoing, the tip must gain min_progress_px along the route or
+// towards the target within time_us, or it has stalled (a J tip standing against a carina, or a
+// push column worn down to "pushing does nothing"). A stall pulls the tip back (turning the J
+// tip meanwhile, so that it meets the wall at another angle) to a point the caller names; more
+// than max_retries stalls on a route, or a pull of max_pullback_mm that does not bring the tip
+// back, fail the route.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "endoservo/servo/servo_params.hpp"
+
+namespace endoservo::servo {
+
+/// What the stall watch saw in one period.
+struct StallSeen {
+  bool stalled = false;                ///< a stall this period
+  std::optional<std::string> failure;  ///< more stalls than max_retries: why the route fails
+  double at_px = 0.0;                  ///< progress along the route where the tip stalled
+};
+
+/// One period of a recovery's pull back.
+struct PullbackStep {
+  enum class Outcome : uint8_t {
+    kPulling = 0,    ///< on the way back: wanted and note are set
+    kBack = 1,       ///< back where it was to go: servoing goes on
+    kExhausted = 2,  ///< pulled the longest pull and the tip did not come back: note says so
+  };
+  Outcome outcome = Outcome::kPulling;
+  Eigen::Vector2d wanted = Eigen::Vector2d::Zero();  ///< mm/s, deg/s
+  std::string note;
+};
+
+class StallRecovery {
+ public:
+  /// `turn_deg_s`: the rotation speed of the turn while pulling back (the bifurcation's search speed).
+  StallRecovery(const StallParams& params, double turn_deg_s) : params_(params), turn_deg_s_(turn_deg_s) {}
+
+  /// A new route: no stalls yet, nothing to pull back, the watch starts again.
+  void newRoute();
+  /// The watch starts again (a pause, or a sweep or a final turn that stand still by design).
+  void restartWatch() { since_utime_ = INT64_MIN; }
+  /// One period of servoing. `excused`: standing still is meant now (gated at a bifurcation's
+  /// gate, or the final approach turning the J tip), so the watch starts again.
+  StallSeen watch(int64_t now_utime, double progress_px, double target_error_px, double tolerance_px,
+                  bool excused);
+
+  /// After a stall: pull back until the progress is at most `to_px`.
+  void startPullback(double to_px, double push_mm, double rotation_deg);
+  bool pullingBack() const { return pullback_.has_value(); }
+  void cancelPullback() { pullback_.reset(); }
+  /// One period of the pull back (only while pullingBack()).
+  PullbackStep pull(double progress_px, double push_mm, double rotation_deg);
+
+  /// Stalls on the current route so far.
+  int stalls() const { return stalls_; }
+
+ private:
+  struct Pullback {
+    double to_px;             ///< pull back until the progress is at most this
+    double start_push_mm;     ///< the axes where the pull back started
+    double start_rotation_deg;
+  };
+
+  StallParams params_;
+  double turn_deg_s_;
+  int64_t since_utime_ = INT64_MIN;  ///< last improvement (INT64_MIN: the watch starts again)
+  double best_progress_px_ = 0.0;
+  double best_error_px_ = 0.0;
+  double stalled_at_px_ = 0.0;  ///< progress where the tip last stalled
+  int stalls_ = 0;
+  std::optional<Pullback> pullback_;
+};
+
+}  // namespace endoservo::servo

@@ -1,0 +1,77 @@
+#include "endoservo/servo/bifurcation_sweep.hpp"
+
+#include <algorithm>
+
+namespace endoservo::servo {
+
+bool BifurcationSweep::inZone(const RouteBifurcation& b, double s_px) const {
+  return s_px >= b.at_px - params_.approach_px && s_px <= b.at_px + params_.pass_px;
+}
+
+bool BifurcationSweep::pastAll(const Route& route, double s_px) const {
+  bool past = true;
+  for (const auto& b : route.bifurcations()) past = past && s_px > b.at_px + params_.pass_px;
+  return past;
+}
+
+double BifurcationSweep::behindGatePx(const Route& route, double s_px, double margin_px) const {
+  double back_to = s_px - margin_px;
+  for (const auto& b : route.bifurcations()) {
+    if (inZone(b, s_px)) back_to = std::min(back_to, b.at_px - params_.gate_px - margin_px);
+  }
+  return std::max(0.0, back_to);
+}
+
+BranchSight BifurcationSweep::look(const Route& route, double s_px, double s_next_px,
+                                   const PointPx& desired_px, const PointPx& tip_px, double rotation_deg) {
+  BranchSight sight;
+  sight.desired_px = desired_px;
+  for (const auto& b : route.bifurcations()) {
+    if (!inZone(b, s_px)) continue;
+    sight.in_zone = true;
+    if (s_next_px < route.length()) {
+      const PointPx t = route.tangentAt(s_next_px);
+      sight.desired_px += b.side * params_.lateral_px * PointPx(-t.y(), t.x());
+    }
+    const bool at_gate = s_px >= b.at_px - params_.gate_px && s_px <= b.at_px;
+    if (!at_gate || state_ == State::kChosen) continue;
+    // Stopped just before the bifurcation: turn the J tip and learn the range of its sideways
+    // offset here (the middle of that range is where the wire lies; bends shift it).
+    sweep(b, route.lateralOffset(tip_px, s_px), rotation_deg, sight);
+  }
+  if (!sight.in_zone) state_ = State::kIdle;
+  return sight;
+}
+
+void BifurcationSweep::sweep(const RouteBifurcation& b, double offset_px, double rotation_deg,
+                             BranchSight& sight) {
+  if (state_ == State::kIdle) {
+    state_ = State::kSweeping;
+    offset_min_px_ = offset_max_px_ = offset_px;
+    rotation_min_deg_ = rotation_max_deg_ = rotation_deg;
+  }
+  offset_min_px_ = std::min(offset_min_px_, offset_px);
+  offset_max_px_ = std::max(offset_max_px_, offset_px);
+  rotation_min_deg_ = std::min(rotation_min_deg_, rotation_deg);
+  rotation_max_deg_ = std::max(rotation_max_deg_, rotation_deg);
+  const double half_range = 0.5 * (offset_max_px_ - offset_min_px_);
+  const bool range_known = rotation_max_deg_ - rotation_min_deg_ >= params_.sweep_deg &&
+                           2.0 * half_range >= params_.gate_offset_px;
+  const double mid = 0.5 * (offset_max_px_ + offset_min_px_);
+  // Signed towards the chosen side, in units of the half range: >= fraction is "on the side".
+  sight.branch_offset = range_known ? b.side * (offset_px - mid) / half_range : -1.0;
+  if (sight.branch_offset >= params_.side_fraction) {
+    state_ = State::kChosen;  // the J tip points to the chosen side: go, and keep it there
+  } else {
+    sight.gated = true;
+  }
+}
+
+Eigen::Vector2d BifurcationSweep::command(const Eigen::Vector2d& wanted, bool gated) const {
+  Eigen::Vector2d v = wanted;
+  v[1] = gated ? direction_ * params_.search_deg_s : 0.0;
+  if (gated && v[0] > 0) v[0] = 0.0;
+  return v;
+}
+
+}  // namespace endoservo::servo
