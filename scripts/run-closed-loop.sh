@@ -14,7 +14,7 @@
 #   scripts/run-closed-loop.sh                       # upper branch (task A)
 #   ROUTE=task_b scripts/run-closed-loop.sh          # lower branch (task B)
 #   FAST=1 scripts/run-closed-loop.sh                # simulated time (same CANopen stack): seconds
-#   scripts/run-closed-loop.sh --set servo.limits.max_push_mm_s=4    # any config override
+#   scripts/run-closed-loop.sh --set servo.limits.max_push_mm_s=5    # any config override
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 if [ -z "${SKIP_SETUP:-}" ]; then

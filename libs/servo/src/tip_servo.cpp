@@ -76,14 +76,17 @@ void TipServo::resetEstimate() {
 }
 
 ServoOutput TipServo::update(const ServoInputs& in) {
+  // The inputs: the axes, where the tip is on the route, what the parts report.
   ServoOutput out;
   out.stalls = stall_.stalls();
   estimator_.recordAxes(in.now_utime, in.push_position_mm, in.rotation_position_deg);
   const bool new_tip = in.tip_valid && in.tip_utime != last_tip_utime_;
   if (!route_.empty() && in.tip_valid) locate(in.tip_px, in.rotation_position_deg, out);
   PhaseEvents e = events(in);
-  // The servoing parts watch the tip only where the phase may be servoing.
+  // The servoing parts (Broyden, arrival, stalls) watch the tip only in a period the phase may
+  // servo in; what they see may end servoing (arrival, a recovery, a failure).
   if (isServoing(nextPhase(phase_, e))) watchServoing(in, new_tip, out, e);
+  // The one transition, then the phase's part computes the command.
   phase_ = nextPhase(phase_, e);
   command(in, new_tip, out);
   out.phase = phase_;
