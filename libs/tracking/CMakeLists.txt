@@ -5,6 +5,10 @@ add_library(endoservo_tracking
   src/image_view.cpp
   src/params.cpp
   src/asms_core.cpp
+  src/mean_shift.cpp
+  src/histogram_locator.cpp
+  src/marker_locator.cpp
+  src/wire_tip_locator.cpp
   src/asms_tracker.cpp
   src/marker.cpp
   src/wire_tip.cpp)

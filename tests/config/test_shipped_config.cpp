@@ -48,10 +48,6 @@ TEST(ShippedConfig, TrackerDefaultsAreTheShippedValues) {
   SAME(max_scale);
   SAME(max_scale_step);
   SAME(min_box_side_px);
-  SAME(motion_prediction);
-  SAME(multi_start);
-  SAME(multi_start_radius);
-  SAME(restart_ratio);
   SAME(template_weight);
   SAME(template_refine);
   SAME(template_update_rate);

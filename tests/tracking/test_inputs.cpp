@@ -119,10 +119,7 @@ TEST(Config, DefaultFileHasThePapersValues) {
   EXPECT_DOUBLE_EQ(p.background_update_rate, d.background_update_rate);
   EXPECT_DOUBLE_EQ(p.background_share, d.background_share);
   EXPECT_DOUBLE_EQ(p.background_share_colour, d.background_share_colour);
-  EXPECT_EQ(p.multi_start, d.multi_start);
-  EXPECT_EQ(p.motion_prediction, d.motion_prediction);
   EXPECT_DOUBLE_EQ(p.reacquire_ratio, d.reacquire_ratio);
-  EXPECT_DOUBLE_EQ(p.restart_ratio, d.restart_ratio);
   EXPECT_DOUBLE_EQ(p.template_weight, d.template_weight);
   EXPECT_DOUBLE_EQ(p.template_update_rate, d.template_update_rate);
   EXPECT_DOUBLE_EQ(p.max_scale_step, d.max_scale_step);

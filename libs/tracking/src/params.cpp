@@ -78,8 +78,6 @@ void TrackerParams::validate() const {
           "[1, 2]");
   require(min_box_side_px >= 1 && min_box_side_px <= 100, "min_box_side_px", min_box_side_px,
           "[1, 100]");
-  require(multi_start_radius > 0 && multi_start_radius <= 5, "multi_start_radius",
-          multi_start_radius, "(0, 5]");
   require(reacquire_radius > 0 && reacquire_radius <= 20, "reacquire_radius", reacquire_radius,
           "(0, 20]");
   require(reacquire_ratio >= 0 && reacquire_ratio <= 1, "reacquire_ratio", reacquire_ratio,
@@ -90,17 +88,18 @@ void TrackerParams::validate() const {
           template_update_rate, "[0, 1]");
   require(tip_search_length > 0 && tip_search_length <= 10, "tip_search_length",
           tip_search_length, "(0, 10]");
-  require(restart_ratio >= 0 && restart_ratio <= 1, "restart_ratio", restart_ratio, "[0, 1]");
 }
 
 TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   t.checkOnlyKeys({"epsilon", "max_iter", "theta_s", "theta_c", "c1", "beta", "gamma",
                    "bins_per_channel", "kernel", "scale_update", "force_grey",
                    "low_confidence_similarity", "lost_similarity", "min_visible_fraction",
-                   "background_weighting", "background_share", "background_share_colour", "background_margin", "background_update_rate",
-                   "kernel_scale", "min_kernel_semi_axis_px", "min_scale", "max_scale",
-                   "max_scale_step", "min_box_side_px", "motion_prediction", "multi_start", "multi_start_radius",
-                   "restart_ratio", "template_weight", "template_refine", "template_update_rate", "marker_centring", "tip_search", "tip_search_length", "reacquire", "reacquire_radius", "reacquire_ratio"});
+                   "background_weighting", "background_share", "background_share_colour",
+                   "background_margin", "background_update_rate", "kernel_scale",
+                   "min_kernel_semi_axis_px", "min_scale", "max_scale", "max_scale_step",
+                   "min_box_side_px", "template_weight", "template_refine",
+                   "template_update_rate", "marker_centring", "tip_search", "tip_search_length",
+                   "reacquire", "reacquire_radius", "reacquire_ratio"});
   TrackerParams p;
   p.epsilon = t.getInRange("epsilon", 1e-6, 100.0);
   p.max_iter = t.getIntInRange("max_iter", 1, 100);
@@ -141,12 +140,8 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.max_scale = t.getInRange("max_scale", 1.0, 100.0);
   p.max_scale_step = t.getInRange("max_scale_step", 1.0, 2.0);
   p.min_box_side_px = t.getInRange("min_box_side_px", 1.0, 100.0);
-  p.motion_prediction = t.get<bool>("motion_prediction");
-  p.multi_start = t.get<bool>("multi_start");
-  p.multi_start_radius = t.getInRange("multi_start_radius", 0.1, 5.0);
   p.reacquire = t.get<bool>("reacquire");
   p.reacquire_radius = t.getInRange("reacquire_radius", 0.1, 20.0);
-  p.restart_ratio = t.getInRange("restart_ratio", 0.0, 1.0);
   p.template_weight = t.getInRange("template_weight", 0.0, 10.0);
   p.template_refine = t.get<bool>("template_refine");
   p.marker_centring = t.get<bool>("marker_centring");

@@ -30,14 +30,12 @@ struct Config {
 std::vector<Config> ablations() {
   return {
       {"default", {}},
-      {"paper", {"background_weighting=false", "kernel_scale=1.0", "motion_prediction=false",
-                 "multi_start=false", "tip_search=false", "marker_centring=false", "reacquire=false",
-                 "min_kernel_semi_axis_px=0.5", "max_scale_step=2.0", "scale_update=paper"}},
+      {"paper", {"background_weighting=false", "kernel_scale=1.0", "tip_search=false",
+                 "marker_centring=false", "reacquire=false", "min_kernel_semi_axis_px=0.5",
+                 "max_scale_step=2.0", "scale_update=paper"}},
       {"-background", {"background_weighting=false"}},
       {"grey share=1.0", {"background_share=1.0"}},
       {"-marker", {"marker_centring=false"}},
-      {"+prediction", {"motion_prediction=true"}},
-      {"+multi_start", {"multi_start=true"}},
       {"-tip_search", {"tip_search=false"}},
       {"-reacquire", {"reacquire=false"}},
       {"kernel_scale=1.0", {"kernel_scale=1.0"}},
@@ -102,7 +100,7 @@ int main(int argc, char** argv) {
   try {
     std::vector<std::string> shared;
     for (const char* n : {"val_fluoro", "val_phantom", "val_clutter", "otb_crossing",
-                          "vot2014_car", "vot2015_ball1"}) {
+                          "vot2014_car", "vot2015_ball1", "val_crossings"}) {
       if (wanted(n)) shared.push_back(n);
     }
     if (!shared.empty()) seqs = w::loadSharedSequences(data_dir, shared);

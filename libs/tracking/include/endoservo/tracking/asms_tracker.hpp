@@ -7,12 +7,15 @@
 // Per frame: a kernel-weighted histogram of the candidate ellipse (Eq. 10-11), weights per pixel
 // (Eq. 14, optionally with Vojir's background ratio), a joint position and scale step (Eq. 16-21)
 // iterated until the shift is under epsilon or max_iter, then the forward-backward scale check
-// and scale blending of section III.C. Robustness additions (all in TrackerParams, each can be
-// switched off to get the paper's plain method): background-ratio weights, a kernel larger than
-// the target, a second-moment scale step, multi-start search when the score drops,
-// constant-velocity prediction, a walk along the wire to its end when the target is a wire tip
-// (tip search), an optional coarse grey template, and re-acquisition after a loss. Only pixels around the target are read: the work per frame is
-// proportional to the search region, never to the image.
+// and scale blending of section III.C. What the init box holds chooses, once, how the target
+// is located each frame from that mode: a radio-opaque tip marker is centred on (marker
+// centring), the free end of a wire without one is walked to along the wire (tip search), and
+// anything else is the histogram's mode alone; each has its own status policy. Robustness
+// additions (all in TrackerParams, each can be switched off to get the paper's plain method):
+// background-ratio weights, a kernel larger than the target, a second-moment scale step, the
+// two tip locators, an optional coarse grey template, and re-acquisition after a loss. Only
+// pixels around the target are read: the work per frame is proportional to the search region,
+// never to the image.
 //
 // Usage:
 //   AsmsTracker tracker(TrackerParams::fromConfig(doc.section("tracker")));
@@ -108,18 +111,10 @@ struct TrackerParams {
   double max_scale_step = 1.1;
   /// Box sides never shorter than this (px).
   double min_box_side_px = 2.0;
-  /// Also start the search at the constant-velocity prediction and keep the better one.
-  bool motion_prediction = false;
-  /// When the score (see template_weight) falls below restart_ratio times the reference score
-  /// (a running mean of it on confidently tracked frames: colour histograms score lower than
-  /// grey ones, so a fixed level would not fit both), restart from 8 points around the position
-  /// at multi_start_radius box sizes, and keep the best-scoring mode.
-  bool multi_start = false;
-  double multi_start_radius = 1.0;
-  double restart_ratio = 0.85;
   /// Weight of the coarse grey template's normalised cross-correlation (asms_core.hpp) in the
-  /// score that ranks candidate modes (plain, predicted, restarts, re-acquisition):
-  /// score = similarity + template_weight * correlation. 0 ranks by the histogram alone.
+  /// score that ranks the modes of the search after a loss, and in the reference score that
+  /// search must reach: score = similarity + template_weight * correlation (a running mean of
+  /// it on confidently tracked frames is the reference). 0 ranks by the histogram alone.
   double template_weight = 0.0;
   /// Move the final mode to the nearby maximum of the template correlation (hill-climb in
   /// steps of a template cell down to 1 px).
@@ -140,13 +135,13 @@ struct TrackerParams {
   /// Targets that are not open lines (a ball, a car, a pedestrian) are not affected.
   bool tip_search = true;
   /// How far beyond the box the walk goes, in box lengths; also the longest jump the walk may
-  /// make the box do in one frame. Motion prediction and restarts are off in tip mode (every
-  /// piece of wire scores like the tip).
+  /// make the box do in one frame.
   double tip_search_length = 1.0;
   /// After a loss, search around the last trusted position (radius growing by one box size per
   /// frame up to reacquire_radius box sizes) and report kTracking again when the best mode's
-  /// score is at least reacquire_ratio times the reference score, its similarity at least
-  /// low_confidence_similarity, and the model explains it better than the background.
+  /// score is at least reacquire_ratio times the reference score (see template_weight), its
+  /// similarity at least low_confidence_similarity, and the model explains it better than the
+  /// background.
   bool reacquire = true;
   double reacquire_radius = 4.0;
   double reacquire_ratio = 0.9;

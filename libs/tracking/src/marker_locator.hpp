@@ -1,0 +1,40 @@
+#pragma once
+// A wire tip with a radio-opaque marker (marker.hpp): the histogram's mode of a box much
+// larger than the marker is pulled along the shaft and the vessel walls, so each frame the
+// locator centres on the marker blob instead, from the mode and from the motion's prediction,
+// searches wider when the blob there is weak or doubtful (a fast push), and takes the status
+// from how marker-like the blob is.
+#include "locator.hpp"
+#include "marker.hpp"
+
+namespace endoservo::tracking {
+
+class MarkerLocator : public Locator {
+ public:
+  MarkerLocator(const TrackerParams& params, MeanShift& search)
+      : params_(params), search_(search) {}
+  /// Whether the box holds a compact blob darker (or brighter) than anything around it.
+  bool init(const ImageView& frame, const Box& box) override;
+  LocatorResult locate(const ImageView& frame, const TargetState& last) override;
+  /// Lost without a blob or out of view; low confidence for a weak blob or a jump.
+  TrackStatus status(const LocatorResult& r, double similarity, bool in_view) const override;
+  /// The marker near the last trusted place, in a window of `radius` box sizes.
+  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, double radius) override;
+
+ private:
+  double windowPx(double s) const;
+  marker::MarkerFix centre(const ImageView& frame, double s, double x, double y,
+                           double radius) const;
+  marker::MarkerFix search(const ImageView& frame, double s, double x, double y,
+                           double radius) const;
+  marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode, double px,
+                                         double py) const;
+  marker::MarkerFix checkForJump(const ImageView& frame, double s, double px, double py,
+                                 const marker::MarkerFix& fix, bool& jumped) const;
+
+  TrackerParams params_;
+  MeanShift& search_;
+  marker::MarkerModel model_;
+};
+
+}  // namespace endoservo::tracking
