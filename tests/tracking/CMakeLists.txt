@@ -3,9 +3,12 @@
 add_executable(test_tracking
   test_core.cpp
   test_tracker.cpp
-  test_inputs.cpp)
+  test_inputs.cpp
+  test_locators.cpp)
 target_link_libraries(test_tracking PRIVATE endoservo::tracking GTest::gtest_main
                       endoservo::warnings)
+# The locators' status policies are tested on their private headers.
+target_include_directories(test_tracking PRIVATE ${PROJECT_SOURCE_DIR}/libs/tracking/src)
 gtest_discover_tests(test_tracking PROPERTIES TIMEOUT 120)
 
 # The worlds the defaults are chosen on (shared/data and the simulator's variations), shared by
