@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
     messaging::Bus lcm(msg.lcm_url);
     // Only the module's SDO answers.
     can::SocketCanBus can_bus(instrument::nodeBusOptions(cfg.bus_interface, {canopen::cob::sdoResponse(cfg.module_node)}));
-    canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
+    canopen::SdoClient sdo(can_bus, core::steadyClock(), std::chrono::milliseconds(cfg.sdo_timeout_ms));
     for (const auto& w : brake::moduleSetupWrites(cfg)) sdo.download(cfg.module_node, w.index, w.subindex, w.value, w.size);
     sdo.nmt(canopen::NmtCommand::kStart, cfg.module_node);
     spdlog::info("brake on {} node {} output {}: safe level {} (output {}), watchdog {} ms",

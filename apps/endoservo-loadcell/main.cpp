@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     can::SocketCanBus can_bus(instrument::nodeBusOptions(
         cfg.bus_interface, {cfg.source == loadcell::Source::kCia404 ? canopen::cob::tpdo1(cfg.node) : canopen::cob::tpdo2(cfg.node),
                             canopen::cob::sdoResponse(cfg.node)}));
-    canopen::SdoClient sdo(can_bus, std::chrono::milliseconds(cfg.sdo_timeout_ms));
+    canopen::SdoClient sdo(can_bus, core::steadyClock(), std::chrono::milliseconds(cfg.sdo_timeout_ms));
 
     int64_t sequence = 0;
     auto publish = [&](const loadcell::Sample& s) {

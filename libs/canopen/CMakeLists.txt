@@ -2,6 +2,7 @@
 # protocol (frame build/parse, state machines) is pure code; the master drives a can::Bus.
 add_library(endoservo_canopen
   src/error.cpp
+  src/format.cpp
   src/frame_check.cpp
   src/cob_id.cpp
   src/nmt.cpp

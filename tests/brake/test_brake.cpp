@@ -141,32 +141,3 @@ TEST(VirtualIoModule, LostHeartbeatPutsTheOutputToItsErrorValue) {
   EXPECT_TRUE(r.module.heartbeatLost());
   EXPECT_EQ(r.module.analogueOutput(1), brake::levelToOutput(c.safe_level, c));
 }
-
-TEST(SdoClient, AnUploadAnswerForTheSameObjectIsNotTheDownloadsAck) {
-  // Seen in the guest: a test read 0x1016 sub 1 of the I/O module while the brake wrote it, and
-  // the brake took the read's answer (same object) for its write's and gave up. The answer of
-  // the other kind is skipped; the ack after it is the download's.
-  can::InProcessBus bus;
-  auto client = bus.connect("client");
-  auto server = bus.connect("module");
-  server->send(canopen::encodeSdoUploadResponse(4, 0x1016, 1, 0x00070258, 4), 10ms);
-  server->send(canopen::encodeSdoDownloadResponse(4, 0x1016, 1), 10ms);
-  canopen::SdoClient sdo(*client, 200ms);
-  EXPECT_NO_THROW(sdo.download(4, 0x1016, 1, 0x00070258, 4));
-  // And the other way round: a download ack for the object is not the upload's data.
-  server->send(canopen::encodeSdoDownloadResponse(4, 0x6411, 1), 10ms);
-  server->send(canopen::encodeSdoUploadResponse(4, 0x6411, 1, 1234, 2), 10ms);
-  EXPECT_EQ(sdo.upload(4, 0x6411, 1), 1234u);
-}
-
-TEST(SdoClient, ASilentNodeIsATimeoutNamingTheObject) {
-  can::InProcessBus bus;
-  auto client = bus.connect("client");
-  canopen::SdoClient sdo(*client, 30ms);
-  try {
-    sdo.upload(9, 0x6411, 1);
-    ADD_FAILURE() << "no timeout";
-  } catch (const canopen::TimeoutError& e) {
-    EXPECT_NE(std::string(e.what()).find("0x6411"), std::string::npos) << e.what();
-  }
-}

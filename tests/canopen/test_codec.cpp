@@ -7,6 +7,7 @@
 #include "endoservo/canopen/cob_id.hpp"
 #include "endoservo/canopen/emcy.hpp"
 #include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/nmt.hpp"
 #include "endoservo/canopen/objects.hpp"
 #include "endoservo/canopen/pdo.hpp"
@@ -148,7 +149,7 @@ TEST(Sdo, AbortCarriesCodeAndName) {
 
   const co::SdoAbortError e(4, 0x6060, 0, 0x06090030);
   const std::string what = e.what();
-  EXPECT_NE(what.find("0x6060"), std::string::npos) << what;
+  EXPECT_NE(what.find("0x6060 sub 0"), std::string::npos) << what;
   EXPECT_NE(what.find("0x06090030"), std::string::npos) << what;
   EXPECT_NE(what.find("Invalid value for parameter"), std::string::npos) << what;
   EXPECT_EQ(e.nodeId(), 4);
@@ -182,6 +183,24 @@ TEST(Sdo, ServerSideDecodesRequests) {
   // Segmented download initiate: not supported, said so.
   EXPECT_THROW(co::decodeSdoRequest(makeFrame(0x609, {0x21, 0, 0x10, 0, 10, 0, 0, 0})), co::FrameError);
   EXPECT_THROW(co::decodeSdoRequest(makeFrame(0x609, {0xC0, 0, 0x10, 0, 0, 0, 0, 0})), co::FrameError);
+}
+
+TEST(Objects, ConsumerHeartbeatEntryHoldsTheNodeInBits16To23AndTheTimeInBits0To15) {
+  const uint32_t e = co::od::consumerHeartbeatEntry(127, 150);
+  EXPECT_EQ(e, 0x007F0096u);
+  EXPECT_EQ(co::od::consumerHeartbeatNode(e), 127);
+  EXPECT_EQ(co::od::consumerHeartbeatTimeMs(e), 150);
+  // All of bits 16-23: node 255 stays 255 (no node), not node 127.
+  EXPECT_EQ(co::od::consumerHeartbeatNode(0x00FF0064), 255);
+  EXPECT_FALSE(co::isValidNodeId(co::od::consumerHeartbeatNode(0x00FF0064)));
+  EXPECT_EQ(co::od::consumerHeartbeatNode(0x00800064), 128);
+}
+
+TEST(Format, NamesObjectsAndHexValuesOneWay) {
+  EXPECT_EQ(co::objectName(0x1016, 1), "0x1016 sub 1");
+  EXPECT_EQ(co::objectName(0x60FF, 0), "0x60FF sub 0");
+  EXPECT_EQ(co::hex(0x2310, 4), "0x2310");
+  EXPECT_EQ(co::hex(0x7F, 8), "0x0000007F");
 }
 
 TEST(Pdo, RoundTripsLittleEndianSigned) {

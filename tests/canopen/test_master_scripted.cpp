@@ -125,6 +125,24 @@ TEST(MasterScripted, ResponseForAnotherObjectIsIgnoredAndTheTransferTimesOut) {
   EXPECT_TRUE(abort_seen);
 }
 
+TEST(MasterScripted, AnAnswerOfTheOtherKindForTheSameObjectIsSkipped) {
+  // A second client (a tool) reads the object the master writes, and the other way round: the
+  // master takes only the answer of its own transfer's kind.
+  can::InProcessBus bus;
+  auto end = bus.connect("master");
+  ScriptedPeer peer(bus, 3, [](const can::Frame& f) -> std::vector<can::Frame> {
+    if (f.id != 0x603) return {};
+    const co::SdoRequest r = co::decodeSdoRequest(f);
+    const can::Frame data = co::encodeSdoUploadResponse(3, r.index, r.subindex, 1234, 4);
+    const can::Frame ack = co::encodeSdoDownloadResponse(3, r.index, r.subindex);
+    if (r.kind == co::SdoRequest::Kind::kDownload) return {data, ack};
+    return {ack, data};
+  });
+  co::Master master(*end, fastParams(), {3});
+  EXPECT_NO_THROW(master.sdoDownload(3, 0x1016, 1, 0x007F0096, 4));
+  EXPECT_EQ(master.sdoUpload(3, 0x1016, 1), 1234u);
+}
+
 TEST(MasterScripted, UnknownAbortCodeIsStillReportedWithItsValue) {
   can::InProcessBus bus;
   auto end = bus.connect("master");

@@ -176,7 +176,7 @@ can::SocketCanOptions sdoAnswersOf(canopen::NodeId node, const std::string& inte
 }  // namespace
 
 IoModuleProbe::IoModuleProbe(canopen::NodeId node, const std::string& interface)
-    : node_(node), bus_(sdoAnswersOf(node, interface)), sdo_(bus_, std::chrono::milliseconds(1000)) {}
+    : node_(node), bus_(sdoAnswersOf(node, interface)), sdo_(bus_, core::steadyClock(), std::chrono::milliseconds(1000)) {}
 
 std::optional<int16_t> IoModuleProbe::analogueOutput(int channel) {
   try {

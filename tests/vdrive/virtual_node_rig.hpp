@@ -23,7 +23,7 @@ struct VirtualNodeRig {
   std::unique_ptr<can::InProcessBus::Endpoint> client_end = bus.connect("client");
   Node node;
   std::unique_ptr<vdrive::NodeRunner> runner = std::make_unique<vdrive::NodeRunner>(node);
-  canopen::SdoClient sdo{*client_end, std::chrono::milliseconds(500)};
+  canopen::SdoClient sdo{*client_end, core::steadyClock(), std::chrono::milliseconds(500)};
 };
 
 }  // namespace endoservo::vdrive_test

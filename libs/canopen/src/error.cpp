@@ -1,7 +1,6 @@
 #include "endoservo/canopen/error.hpp"
 
-#include <cstdio>
-
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/sdo.hpp"
 
 namespace endoservo::canopen {
@@ -11,10 +10,8 @@ Error::Error(uint8_t node_id, const std::string& message)
 
 namespace {
 std::string abortMessage(uint8_t node, uint16_t index, uint8_t sub, uint32_t code) {
-  char buf[128];
-  std::snprintf(buf, sizeof buf, "SDO abort from node %u on 0x%04X.%u: 0x%08X ", node, index,
-                sub, code);
-  return std::string(buf) + sdoAbortName(code);
+  return "SDO abort from node " + std::to_string(node) + " on " + objectName(index, sub) + ": " +
+         hex(code, 8) + " " + sdoAbortName(code);
 }
 }  // namespace
 

@@ -1,12 +1,12 @@
 #include "endoservo/canopen/master.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <set>
 #include <stdexcept>
 
 #include "endoservo/can/error.hpp"
 #include "endoservo/can/error_frame.hpp"
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/objects.hpp"
 #include "endoservo/canopen/sdo.hpp"
 #include "endoservo/core/clock.hpp"
@@ -21,17 +21,7 @@ using std::chrono::milliseconds;
 /// Frames handled in one poll() at most, so a flood of garbage cannot starve the control loop.
 constexpr int kMaxFramesPerPoll = 2000;
 
-std::string hex(uint32_t v, int digits) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%0*X", digits, v);
-  return buf;
-}
-
 std::string nodeName(NodeId n) { return "node " + std::to_string(n); }
-
-std::string objectName(uint16_t index, uint8_t sub) {
-  return hex(index, 4) + "." + std::to_string(sub);
-}
 
 }  // namespace
 
@@ -56,8 +46,21 @@ void MasterParams::validate() const {
 }
 
 Master::Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes, core::Clock& clock)
-    : bus_(bus), clock_(clock), params_(params), node_ids_(std::move(nodes)) {
+    : bus_(bus),
+      clock_(clock),
+      params_(params),
+      sdo_(bus, clock, milliseconds(params.sdo_timeout_ms)),
+      node_ids_(std::move(nodes)) {
   params_.validate();
+  // While an SDO transfer waits, the master goes on: frames handled, heartbeat sent, liveness
+  // watched.
+  sdo_.setSendTimeout(milliseconds(params_.send_timeout_ms));
+  sdo_.setOtherFrameHandler([this](const can::Frame& f) { handleFrame(f, clock_.monotonicUtime()); });
+  sdo_.setWaitingWork([this](int64_t now) {
+    sendHeartbeatIfDue(now);
+    checkLiveness(now);
+    return next_heartbeat_utime_;
+  });
   if (node_ids_.empty()) throw std::invalid_argument("canopen master: no drive nodes given");
   for (NodeId id : node_ids_) {
     if (!isValidNodeId(id)) {
@@ -95,13 +98,16 @@ bool Master::trySend(const can::Frame& frame) {
     bus_.send(frame, milliseconds(params_.send_timeout_ms));
     return true;
   } catch (const can::Error& e) {
-    if (!bus_fault_) {
-      bus_fault_ = true;
-      bus_fault_text_ = std::string("sending ") + can::toString(frame) + " failed: " + e.what();
-      spdlog::error("canopen: bus fault: {}", bus_fault_text_);
-    }
+    latchBusFault(std::string("sending ") + can::toString(frame) + " failed: " + e.what());
     return false;
   }
+}
+
+void Master::latchBusFault(const std::string& text) {
+  if (bus_fault_) return;
+  bus_fault_ = true;
+  bus_fault_text_ = text;
+  spdlog::error("canopen: bus fault: {}", bus_fault_text_);
 }
 
 void Master::sendOrThrow(const can::Frame& frame, const char* what) {
@@ -138,11 +144,7 @@ void Master::receiveFor(microseconds wait) {
     try {
       frame = bus_.receive(i == 0 ? wait : microseconds(0));
     } catch (const can::Error& e) {
-      if (!bus_fault_) {
-        bus_fault_ = true;
-        bus_fault_text_ = std::string("receiving failed: ") + e.what();
-        spdlog::error("canopen: bus fault: {}", bus_fault_text_);
-      }
+      latchBusFault(std::string("receiving failed: ") + e.what());
       return;
     }
     if (!frame) return;
@@ -182,11 +184,9 @@ void Master::handleFrame(const can::Frame& frame, int64_t now) {
         handleEmcy(n, frame);
         break;
       case FunctionCode::kSdoResponse:
-        if (pending_sdo_ && pending_sdo_->node == c.node) {
-          pending_sdo_->response = decodeSdoResponse(frame);
-        } else {
-          ++counters_.foreign_frames;  // a late answer to a transfer that timed out
-        }
+        // Outside a transfer (the SDO client takes its own answer): a late answer to a
+        // transfer that timed out, or another client's.
+        ++counters_.foreign_frames;
         break;
       default:
         // RPDO or SDO request to one of our drives from another node: someone else commands
@@ -275,11 +275,7 @@ void Master::handleErrorFrame(const can::Frame& frame) {
     spdlog::info("canopen: controller recovered: {}", can::toString(info));
     return;
   }
-  if (!bus_fault_) {
-    bus_fault_ = true;
-    bus_fault_text_ = "error frame on " + bus_.name() + ": " + can::toString(info);
-    spdlog::error("canopen: bus fault: {}", bus_fault_text_);
-  }
+  latchBusFault("error frame on " + bus_.name() + ": " + can::toString(info));
 }
 
 // ---------------------------------------------------------------- faults and liveness
@@ -405,67 +401,24 @@ void Master::waitUntil(const std::function<bool()>& done, milliseconds timeout,
 
 // ---------------------------------------------------------------- SDO client
 
-SdoResponse Master::sdoTransfer(const can::Frame& request, NodeId node, uint16_t index,
-                                uint8_t subindex, const char* what) {
-  if (pending_sdo_) throw std::logic_error("canopen master: SDO transfer while one is pending");
-  mutableNode(node);  // throws for an unknown node
-  pending_sdo_ = PendingSdo{node, std::nullopt};
-  struct Clear {
-    std::optional<PendingSdo>& p;
-    ~Clear() { p.reset(); }
-  } clear{pending_sdo_};
-  sendOrThrow(request, what);
-  const int64_t deadline = clock_.monotonicUtime() + int64_t{params_.sdo_timeout_ms} * 1000;
-  for (;;) {
-    if (pending_sdo_->response) {
-      const SdoResponse r = *pending_sdo_->response;
-      if (r.index == index && r.subindex == subindex) {
-        if (r.kind == SdoResponse::Kind::kAbort) {
-          throw SdoAbortError(node, index, subindex, r.abort_code);
-        }
-        return r;
-      }
-      spdlog::warn("canopen: {}: SDO response for {} while waiting for {}: ignored",
-                   nodeName(node), objectName(r.index, r.subindex), objectName(index, subindex));
-      pending_sdo_->response.reset();
-    }
-    const int64_t now = clock_.monotonicUtime();
-    if (now >= deadline) break;
-    sendHeartbeatIfDue(now);
-    checkLiveness(now);
-    const int64_t wake = std::min(deadline, next_heartbeat_utime_);
-    receiveFor(microseconds(std::max<int64_t>(wake - now, 0)));
-  }
-  // Tell the server we gave up, as CiA 301 asks, so it does not answer a later request with
-  // this transfer's response.
-  trySend(encodeSdoAbort(node, index, subindex, sdo_abort::kTimeout, /*from_server=*/false));
-  throw TimeoutError(node, std::string(what) + " " + objectName(index, subindex) + " of " +
-                               nodeName(node) + ": no SDO response within " +
-                               std::to_string(params_.sdo_timeout_ms) + " ms");
-}
-
 uint32_t Master::sdoUpload(NodeId node, uint16_t index, uint8_t subindex) {
-  const SdoResponse r = sdoTransfer(encodeSdoUploadRequest(node, index, subindex), node, index,
-                                    subindex, "SDO upload");
-  if (r.kind == SdoResponse::Kind::kUploadSegmentedInitiate) {
-    throw FrameError(node, "SDO upload " + objectName(index, subindex) + " of " +
-                               nodeName(node) + ": the object is longer than 4 bytes "
-                               "(segmented transfer, not supported)");
+  mutableNode(node);  // throws for an unknown node
+  try {
+    return sdo_.upload(node, index, subindex);
+  } catch (const BusError& e) {
+    latchBusFault(e.what());
+    throw;
   }
-  if (r.kind != SdoResponse::Kind::kUploadExpedited) {
-    throw FrameError(node, "SDO upload " + objectName(index, subindex) + " of " +
-                               nodeName(node) + ": the server answered with a download response");
-  }
-  return r.value;
 }
 
 void Master::sdoDownload(NodeId node, uint16_t index, uint8_t subindex, uint32_t value,
                          uint8_t size) {
-  const SdoResponse r = sdoTransfer(encodeSdoDownloadRequest(node, index, subindex, value, size),
-                                    node, index, subindex, "SDO download");
-  if (r.kind != SdoResponse::Kind::kDownloadAck) {
-    throw FrameError(node, "SDO download " + objectName(index, subindex) + " of " +
-                               nodeName(node) + ": the server answered with an upload response");
+  mutableNode(node);
+  try {
+    sdo_.download(node, index, subindex, value, size);
+  } catch (const BusError& e) {
+    latchBusFault(e.what());
+    throw;
   }
 }
 

@@ -1,13 +1,13 @@
 #include "endoservo/vdrive/object_dictionary.hpp"
 
-#include <cstdio>
-
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/sdo.hpp"
 #include "endoservo/vdrive/error.hpp"
 
 namespace endoservo::vdrive {
 
 namespace abort_code = canopen::sdo_abort;
+using canopen::objectName;
 
 uint8_t sizeOf(DataType t) {
   switch (t) {
@@ -41,12 +41,6 @@ int64_t interpret(DataType t, uint32_t raw) {
     case DataType::kInteger32: return static_cast<int32_t>(raw);
   }
   return raw;
-}
-
-std::string objectName(uint16_t index, uint8_t subindex) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%04X:%02X", index, subindex);
-  return buf;
 }
 }  // namespace
 

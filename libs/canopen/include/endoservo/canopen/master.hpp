@@ -1,7 +1,8 @@
 #pragma once
 // The CANopen master of the control terminal: NMT, boot-up wait, heartbeat producer (the
-// terminal) and consumer (the drives), the SDO expedited client, PDO exchange and the CiA 402
-// state machine of each drive, over any can::Bus (SocketCAN or in-process).
+// terminal) and consumer (the drives), SDO expedited transfers (canopen::SdoClient, the one
+// client of the tools too), PDO exchange and the CiA 402 state machine of each drive, over any
+// can::Bus (SocketCAN or in-process).
 //
 // Single-threaded and caller-driven: poll() must be called every control period; it handles
 // the received frames, sends the terminal's heartbeat when due, checks the drives' heartbeats
@@ -33,6 +34,7 @@
 #include "endoservo/canopen/nmt.hpp"
 #include "endoservo/canopen/pdo.hpp"
 #include "endoservo/canopen/sdo.hpp"
+#include "endoservo/canopen/sdo_client.hpp"
 
 namespace endoservo::canopen {
 
@@ -103,6 +105,8 @@ class Master {
   /// that time too (the harness's SimulatedTimeBus does).
   Master(can::Bus& bus, MasterParams params, std::vector<NodeId> nodes,
          core::Clock& clock = core::steadyClock());
+  Master(const Master&) = delete;  // its SDO client calls back into it
+  Master& operator=(const Master&) = delete;
 
   // ---- NMT and bring-up ----
   void sendNmt(NmtCommand command, NodeId node = kNmtAllNodes);
@@ -119,7 +123,9 @@ class Master {
   /// it rebooted.
   void restartNode(NodeId node);
 
-  // ---- SDO client (expedited) ----
+  // ---- SDO (expedited) ----
+  /// Throws SdoAbortError / TimeoutError / FrameError naming the object; a BusError latches
+  /// busFault() too.
   uint32_t sdoUpload(NodeId node, uint16_t index, uint8_t subindex);
   void sdoDownload(NodeId node, uint16_t index, uint8_t subindex, uint32_t value, uint8_t size);
 
@@ -174,15 +180,16 @@ class Master {
   bool trySend(const can::Frame& frame);
   /// Sends or throws BusError.
   void sendOrThrow(const can::Frame& frame, const char* what);
+  /// The first bus fault's text is kept until resetBusFault().
+  void latchBusFault(const std::string& text);
   void latchFault(NodeStatus& n, uint16_t code, const std::string& text);
   void latchLost(NodeStatus& n, const std::string& reason);
   void receiveFor(std::chrono::microseconds wait);
-  SdoResponse sdoTransfer(const can::Frame& request, NodeId node, uint16_t index,
-                          uint8_t subindex, const char* what);
 
   can::Bus& bus_;
   core::Clock& clock_;
   MasterParams params_;
+  SdoClient sdo_;
   std::vector<NodeId> node_ids_;
   std::map<NodeId, NodeStatus> status_;
   bool watching_ = false;  ///< heartbeat/TPDO watch active (after startNodes)
@@ -190,11 +197,6 @@ class Master {
   bool bus_fault_ = false;
   std::string bus_fault_text_;
   MasterCounters counters_;
-  struct PendingSdo {
-    NodeId node = 0;
-    std::optional<SdoResponse> response;
-  };
-  std::optional<PendingSdo> pending_sdo_;
   core::RateLimitedCounter malformed_report_;
   core::RateLimitedCounter foreign_command_report_;
   struct Ramps {

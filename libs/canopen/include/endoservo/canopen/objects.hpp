@@ -52,9 +52,15 @@ constexpr uint32_t kPdoCobIdInvalidBit = 0x80000000u;
 /// the drive sends the TPDO every period and on change.
 constexpr uint8_t kTransmissionAsyncProfile = 0xFF;
 
-/// 0x1016 sub value: watch `node`'s heartbeat, lost after `time_ms` without one.
+/// 0x1016 sub value: watch `node`'s heartbeat, lost after `time_ms` without one. CiA 301: the
+/// node id in bits 16-23, the time in ms in bits 0-15, bits 24-31 reserved (0).
 constexpr uint32_t consumerHeartbeatEntry(uint8_t node, uint16_t time_ms) {
   return (uint32_t{node} << 16) | time_ms;
 }
+/// The node a 0x1016 entry watches: all of bits 16-23, so that a value outside the 7-bit node
+/// ids 1..127 stays outside (0: the entry is unused).
+constexpr uint8_t consumerHeartbeatNode(uint32_t entry) { return static_cast<uint8_t>((entry >> 16) & 0xFF); }
+/// The time of a 0x1016 entry, ms (0: the entry is unused).
+constexpr uint16_t consumerHeartbeatTimeMs(uint32_t entry) { return static_cast<uint16_t>(entry & 0xFFFF); }
 
 }  // namespace endoservo::canopen::od
