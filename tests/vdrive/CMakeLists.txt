@@ -4,6 +4,7 @@ add_executable(test_vdrive
   test_motion.cpp
   test_state_machine.cpp
   test_virtual_drive.cpp
+  test_virtual_node.cpp
   test_fault_schedule.cpp)
 target_link_libraries(test_vdrive PRIVATE endoservo::vdrive GTest::gtest_main endoservo::warnings)
 gtest_discover_tests(test_vdrive)

@@ -2,15 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "endoservo/can/error.hpp"
 #include "endoservo/canopen/cia402.hpp"
 #include "endoservo/canopen/emcy.hpp"
 #include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/objects.hpp"
 #include "endoservo/canopen/sdo.hpp"
-#include "endoservo/vdrive/sdo_server.hpp"
 #include "endoservo/vdrive/error.hpp"
 
 namespace endoservo::vdrive {
@@ -53,14 +52,19 @@ constexpr uint8_t kTransmissionAsyncManufacturer = 0xFE;
 /// tolerance (bit 10), inc/s: one microstep per second, below anything the master commands.
 constexpr double kVelocityWindow_inc_s = 1.0;
 
-std::string hex(uint32_t v, int digits) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%0*X", digits, v);
-  return buf;
-}
+using canopen::hex;
 
-std::string objectName(uint16_t index, uint8_t subindex) {
-  return hex(index, 4) + ":" + std::to_string(subindex);
+NodeIdentity identityOf(const DriveConfig& c) {
+  NodeIdentity id;
+  id.node_id = c.node_id;
+  id.device_type = c.device_type;
+  id.vendor_id = c.vendor_id;
+  id.product_code = c.product_code;
+  id.revision = c.revision;
+  id.serial_number = c.serial_number;
+  id.producer_heartbeat_ms = c.producer_heartbeat_ms;
+  id.send_timeout = c.send_timeout;
+  return id;
 }
 
 }  // namespace
@@ -84,10 +88,7 @@ InjectedFault injectedFaultFromString(const std::string& name) {
 }
 
 VirtualDrive::VirtualDrive(can::Bus& bus, DriveConfig config)
-    : bus_(bus), config_(std::move(config)) {
-  if (!canopen::isValidNodeId(config_.node_id))
-    throw VdriveError("vdrive: node id " + std::to_string(config_.node_id) +
-                      " is outside 1..127");
+    : VirtualNode(bus, identityOf(config), "vdrive"), config_(std::move(config)) {
   if (config_.profile_acceleration_inc_s2 == 0 || config_.quick_stop_deceleration_inc_s2 == 0)
     throw VdriveError("vdrive node " + std::to_string(config_.node_id) +
                       ": accelerations must be > 0 inc/s^2");
@@ -100,13 +101,14 @@ VirtualDrive::VirtualDrive(can::Bus& bus, DriveConfig config)
       PdoSlot{od::kTpdo1Communication, od::kTpdo1Mapping, false, {}, false, 0, 0, {}},
       PdoSlot{od::kTpdo2Communication, od::kTpdo2Mapping, false, {}, false, 0, 0, {}},
   };
-  buildObjectDictionary();
+  std::lock_guard<std::mutex> lock(mutex_);
+  addProfileObjects();
   installValidators();
 }
 
 // ---------------------------------------------------------------- object dictionary
 
-void VirtualDrive::buildObjectDictionary() {
+void VirtualDrive::addProfileObjects() {
   using T = DataType;
   using A = Access;
   const uint8_t n = config_.node_id;
@@ -125,23 +127,9 @@ void VirtualDrive::buildObjectDictionary() {
     e.max_value = hi;
     od_.add(std::move(e));
   };
-  // ---- CiA 301 communication profile
-  add(od::kDeviceType, 0, "device type", T::kUnsigned32, A::kConst, false, config_.device_type);
-  add(od::kErrorRegister, 0, "error register", T::kUnsigned8, A::kReadOnly, true, 0);
+  // ---- CiA 301 communication profile (beside VirtualNode's)
   add(kCobIdSync, 0, "COB-ID SYNC", T::kUnsigned32, A::kReadWrite, false, cob::kSync);
   add(kCobIdEmcy, 0, "COB-ID EMCY", T::kUnsigned32, A::kReadOnly, false, cob::emcy(n));
-  add(od::kConsumerHeartbeatTime, 0, "consumer heartbeat entries", T::kUnsigned8, A::kConst,
-      false, 1);
-  add(od::kConsumerHeartbeatTime, 1, "consumer heartbeat time", T::kUnsigned32, A::kReadWrite,
-      false, 0);
-  add(od::kProducerHeartbeatTime, 0, "producer heartbeat time", T::kUnsigned16, A::kReadWrite,
-      false, config_.producer_heartbeat_ms);
-  add(od::kIdentity, 0, "identity entries", T::kUnsigned8, A::kConst, false, 4);
-  add(od::kIdentity, 1, "vendor id", T::kUnsigned32, A::kConst, false, config_.vendor_id);
-  add(od::kIdentity, 2, "product code", T::kUnsigned32, A::kConst, false, config_.product_code);
-  add(od::kIdentity, 3, "revision", T::kUnsigned32, A::kConst, false, config_.revision);
-  add(od::kIdentity, 4, "serial number", T::kUnsigned32, A::kConst, false,
-      config_.serial_number ? config_.serial_number : n);
 
   // PDOs, with the mapping the master in libs/canopen sets up (so a master that relies on the
   // defaults sees the same data).
@@ -223,11 +211,6 @@ void VirtualDrive::installValidators() {
   od_.setValidator(od::kQuickStopOptionCode, 0, [](uint32_t raw) -> uint32_t {
     return isSupportedQuickStopOption(static_cast<int16_t>(raw & 0xFFFF)) ? 0
                                                                           : abort_code::kInvalidValue;
-  });
-  od_.setValidator(od::kConsumerHeartbeatTime, 1, [](uint32_t raw) -> uint32_t {
-    const uint32_t node = (raw >> 16) & 0xFF;
-    if ((raw >> 24) != 0 || node > canopen::kMaxNodeId) return abort_code::kInvalidValue;
-    return 0;
   });
   od_.setValidator(kCobIdSync, 0, [](uint32_t raw) -> uint32_t {
     return (raw & (kCobId29BitFrame | kCobIdReservedBits)) ? abort_code::kInvalidValue : 0;
@@ -315,44 +298,9 @@ std::optional<std::vector<uint8_t>> VirtualDrive::buildPayload(const PdoSlot& pd
 
 // ---------------------------------------------------------------- public entry points
 
-void VirtualDrive::powerOn(int64_t now) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) powerOnLocked(now);
-}
-
-void VirtualDrive::poll(int64_t now) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) powerOnLocked(now);
-  for (;;) {
-    std::optional<can::Frame> frame;
-    try {
-      frame = bus_.receive(std::chrono::microseconds(0));
-    } catch (const can::Error& e) {
-      if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
-        spdlog::warn("vdrive node {}: receive failed ({}x): {}", config_.node_id, n, e.what());
-      break;
-    }
-    if (!frame) break;
-    handleFrameLocked(*frame, now);
-  }
-  advanceLocked(now);
-}
-
-void VirtualDrive::handleFrame(const can::Frame& frame, int64_t now) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) powerOnLocked(now);
-  handleFrameLocked(frame, now);
-}
-
-void VirtualDrive::advance(int64_t now) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) powerOnLocked(now);
-  advanceLocked(now);
-}
-
 void VirtualDrive::inject(InjectedFault fault, int64_t now) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) powerOnLocked(now);
+  powerOnIfNeeded(now);
   advanceLocked(now);
   emit(now, std::string("fault injected: ") + toString(fault));
   switch (fault) {
@@ -360,13 +308,13 @@ void VirtualDrive::inject(InjectedFault fault, int64_t now) {
       raiseFault(emcy_code::kOvercurrent, kErrorRegisterCurrent, "overcurrent (injected)", now);
       break;
     case InjectedFault::kMissedHeartbeat:
-      heartbeat_suppressed_ = true;
+      setHeartbeatSuppressed(true);
       break;
     case InjectedFault::kStall:
       stalled_ = true;
       break;
     case InjectedFault::kSilent:
-      silent_ = true;
+      setSilentLocked(true);
       break;
   }
   updateProcessValues();
@@ -374,19 +322,19 @@ void VirtualDrive::inject(InjectedFault fault, int64_t now) {
 
 void VirtualDrive::clear(InjectedFault fault, int64_t now) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) powerOnLocked(now);
+  powerOnIfNeeded(now);
   advanceLocked(now);
   emit(now, std::string("fault cleared: ") + toString(fault));
   switch (fault) {
     case InjectedFault::kOvercurrent: break;  // one-shot: a fault reset is what clears it
     case InjectedFault::kMissedHeartbeat:
-      heartbeat_suppressed_ = false;
+      setHeartbeatSuppressed(false);
       break;
     case InjectedFault::kStall:
       stalled_ = false;
       break;
     case InjectedFault::kSilent:
-      silent_ = false;
+      setSilentLocked(false);
       break;
   }
 }
@@ -394,9 +342,9 @@ void VirtualDrive::clear(InjectedFault fault, int64_t now) {
 DriveStatus VirtualDrive::status() const {
   std::lock_guard<std::mutex> lock(mutex_);
   DriveStatus s;
-  s.node_id = config_.node_id;
-  s.powered = powered_;
-  s.nmt_state = nmt_state_;
+  s.node_id = nodeId();
+  s.powered = powered();
+  s.nmt_state = nmt();
   s.power_state = power_.state();
   s.statusword = static_cast<uint16_t>(od_.raw(od::kStatusword));
   s.controlword = static_cast<uint16_t>(od_.raw(od::kControlword));
@@ -408,52 +356,28 @@ DriveStatus VirtualDrive::status() const {
                       od_.raw(od::kDigitalOutputs, od::kDigitalOutputsMaskSub);
   s.error_code = static_cast<uint16_t>(od_.raw(od::kErrorCode));
   s.error_register = static_cast<uint8_t>(od_.raw(od::kErrorRegister));
-  s.terminal_heartbeat_lost = consumer_timed_out_;
+  s.terminal_heartbeat_lost = heartbeatConsumerTimedOut();
   s.stalled = stalled_;
-  s.silent = silent_;
-  s.heartbeat_suppressed = heartbeat_suppressed_;
-  s.frames_received = frames_received_;
-  s.frames_sent = frames_sent_;
-  s.send_failures = send_failures_;
+  s.silent = silent();
+  s.heartbeat_suppressed = heartbeatSuppressed();
+  s.frames_received = framesReceived();
+  s.frames_sent = framesSent();
+  s.send_failures = sendFailures();
   s.emcy_sent = emcy_sent_;
   return s;
 }
 
-std::optional<uint32_t> VirtualDrive::readObject(uint16_t index, uint8_t subindex) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const ObjectEntry* e = od_.find(index, subindex);
-  if (!e) return std::nullopt;
-  return e->raw;
-}
-
-void VirtualDrive::setEventListener(std::function<void(const DriveEvent&)> listener) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  listener_ = std::move(listener);
-}
-
 // ---------------------------------------------------------------- life cycle, NMT
 
-void VirtualDrive::powerOnLocked(int64_t now) {
-  powered_ = true;
-  now_utime_ = now;
-  last_motion_utime_ = now;
-  emit(now, "power on");
-  boot(now, true);
-}
-
-void VirtualDrive::boot(int64_t now, bool reset_application) {
-  if (reset_application) {
-    od_.resetToDefaults(0x1000, 0xFFFF);
+void VirtualDrive::onBoot(int64_t now, bool application) {
+  if (application) {
     const DriveState before = power_.state();
     power_.initialise();  // 0 and 1: not ready to switch on -> switch on disabled
     if (before != power_.state()) setPowerStateChanged(before, "initialisation", now);
     motion_.velocity_inc_s = 0.0;  // the drive restarted: the motor is not driven
+    last_motion_utime_ = now;
     fault_register_bits_ = 0;
-  } else {
-    od_.resetToDefaults(0x1000, 0x1FFF);
   }
-  consumer_armed_ = false;
-  consumer_timed_out_ = false;
   for (PdoSlot& p : pdos_) {
     p.last_payload.clear();
     p.sent_once = false;
@@ -462,113 +386,45 @@ void VirtualDrive::boot(int64_t now, bool reset_application) {
   }
   updateErrorRegister(now, false);
   updateProcessValues();
-  nmt_state_ = NmtState::kBootUp;
-  send(canopen::encodeHeartbeat(config_.node_id, NmtState::kBootUp), now);
-  emit(now, "boot-up sent");
-  setNmtState(NmtState::kPreOperational, now);
-  const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
-  next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
 }
 
-void VirtualDrive::setNmtState(NmtState s, int64_t now) {
-  if (s == nmt_state_) return;
-  emit(now, std::string("NMT ") + canopen::toString(nmt_state_) + " -> " + canopen::toString(s));
-  const bool leaving_operational = nmt_state_ == NmtState::kOperational;
-  nmt_state_ = s;
-  if (s == NmtState::kOperational) {
-    for (PdoSlot& p : pdos_) {
-      p.sent_once = false;  // event-driven TPDOs go out at once
-      p.sync_count = 0;
-    }
-  }
-  if (leaving_operational) {
-    for (PdoSlot& p : pdos_) p.pending.reset();
-    reactToLostConnection(emcy_code::kCommunication, "NMT left operational", now);
+void VirtualDrive::onNmtStateChanged(NmtState, int64_t) {
+  if (!operational()) return;
+  for (PdoSlot& p : pdos_) {
+    p.sent_once = false;  // event-driven TPDOs go out at once
+    p.sync_count = 0;
   }
 }
 
-void VirtualDrive::handleNmt(const can::Frame& frame, int64_t now) {
-  canopen::NmtFrame nmt;
-  try {
-    nmt = canopen::decodeNmt(frame);
-  } catch (const canopen::Error& e) {
-    if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
-      spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", config_.node_id, n,
-                   e.what());
-    return;
-  }
-  if (nmt.node != canopen::kNmtAllNodes && nmt.node != config_.node_id) return;
-  emit(now, std::string("NMT command: ") + canopen::toString(nmt.command));
-  switch (nmt.command) {
-    case canopen::NmtCommand::kStart:
-      setNmtState(NmtState::kOperational, now);
-      break;
-    case canopen::NmtCommand::kStop:
-      setNmtState(NmtState::kStopped, now);
-      break;
-    case canopen::NmtCommand::kEnterPreOperational:
-      setNmtState(NmtState::kPreOperational, now);
-      break;
-    case canopen::NmtCommand::kResetNode:
-      if (inOperational()) reactToLostConnection(emcy_code::kCommunication, "NMT reset node", now);
-      boot(now, true);
-      break;
-    case canopen::NmtCommand::kResetCommunication:
-      if (inOperational())
-        reactToLostConnection(emcy_code::kCommunication, "NMT reset communication", now);
-      boot(now, false);
-      break;
-  }
+void VirtualDrive::onLeftOperational(const std::string& why, int64_t now) {
+  for (PdoSlot& p : pdos_) p.pending.reset();
+  reactToLostConnection(emcy_code::kCommunication, why, now);
 }
 
 // ---------------------------------------------------------------- frame dispatch
 
-void VirtualDrive::handleFrameLocked(const can::Frame& frame, int64_t now) {
-  advanceLocked(now);
-  now = now_utime_;
-  ++frames_received_;
-  if (silent_) return;  // the transceiver is dead: the controller hears nothing
-  if (frame.error || frame.remote || frame.extended) return;  // not for a CANopen slave
-  const uint32_t sync_cob = od_.raw(kCobIdSync) & kCobIdMask11;
-  if (frame.id == cob::kNmt) {
-    handleNmt(frame, now);
-  } else if (frame.id == sync_cob) {
+void VirtualDrive::onProfileFrame(const can::Frame& frame, int64_t now) {
+  if (frame.id == (od_.raw(kCobIdSync) & kCobIdMask11))
     handleSync(frame, now);
-  } else if (frame.id == cob::sdoRequest(config_.node_id)) {
-    if (nmt_state_ != NmtState::kStopped) handleSdo(frame, now);
-  } else if (frame.id > cob::kHeartbeatBase && frame.id <= cob::kHeartbeatBase + canopen::kMaxNodeId) {
-    handleHeartbeat(frame, now);
-  } else {
+  else
     handleRpdo(frame, now);
-  }
 }
 
-void VirtualDrive::handleHeartbeat(const can::Frame& frame, int64_t now) {
-  const uint32_t entry = od_.raw(od::kConsumerHeartbeatTime, 1);
-  const uint32_t watched = (entry >> 16) & 0xFF;
-  if (watched == 0 || frame.id != cob::heartbeat(static_cast<canopen::NodeId>(watched))) return;
-  try {
-    canopen::decodeHeartbeat(frame);
-  } catch (const canopen::Error& e) {
-    if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
-      spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", config_.node_id, n,
-                   e.what());
-    return;
-  }
-  last_terminal_heartbeat_utime_ = now;
-  if (!consumer_armed_) {
-    consumer_armed_ = true;
-    emit(now, "heartbeat consumer started (node " + std::to_string(watched) + ")");
-  }
-  if (consumer_timed_out_) {
-    consumer_timed_out_ = false;
-    emit(now, "heartbeat of node " + std::to_string(watched) + " is back");
-    updateErrorRegister(now, true);
-  }
+void VirtualDrive::onHeartbeatLost(const std::string& why, int64_t now) {
+  updateErrorRegister(now, false);
+  // A fault reaction reports with its own EMCY of this code; otherwise it is reported here.
+  if (!reactToLostConnection(emcy_code::kHeartbeatError, why, now))
+    sendEmcy(emcy_code::kHeartbeatError, now);
+}
+
+void VirtualDrive::onHeartbeatBack(int64_t now) { updateErrorRegister(now, true); }
+
+void VirtualDrive::onBusOff(int64_t now) {
+  reactToLostConnection(emcy_code::kRecoveredFromBusOff, "bus-off", now);
 }
 
 void VirtualDrive::handleSync(const can::Frame& frame, int64_t now) {
-  if (frame.dlc > 1 || !inOperational()) return;  // SYNC carries nothing or a 1-byte counter
+  if (frame.dlc > 1 || !operational()) return;  // SYNC carries nothing or a 1-byte counter
   for (PdoSlot& p : pdos_) {
     if (p.receive && p.pending) {
       const can::Frame data = *p.pending;
@@ -581,7 +437,7 @@ void VirtualDrive::handleSync(const can::Frame& frame, int64_t now) {
 }
 
 void VirtualDrive::handleRpdo(const can::Frame& frame, int64_t now) {
-  if (!inOperational()) return;
+  if (!operational()) return;
   for (PdoSlot& p : pdos_) {
     if (!p.receive) continue;
     const uint32_t cob_id = od_.raw(p.communication_index, 1);
@@ -631,27 +487,7 @@ void VirtualDrive::applyRpdoData(const can::Frame& frame, int64_t now) {
   }
 }
 
-// ---------------------------------------------------------------- SDO server
-
-void VirtualDrive::handleSdo(const can::Frame& frame, int64_t now) {
-  const SdoServed s = serveSdo(od_, config_.node_id, frame);
-  if (s.response) send(*s.response, now);
-  switch (s.outcome) {
-    case SdoServed::Outcome::kAborted:
-      emit(now, "SDO " + std::string(s.malformed.empty() ? (s.write ? "write " : "read ") : "") +
-                    objectName(s.index, s.subindex) + (s.write ? " = " + hex(s.value, 8) : "") +
-                    " aborted: " + canopen::sdoAbortName(s.abort_code));
-      break;
-    case SdoServed::Outcome::kWritten: afterWrite(s.index, s.subindex, now); break;
-    case SdoServed::Outcome::kIgnored:
-      if (!s.malformed.empty()) {
-        if (const uint64_t count = bad_frame_reports_.countAndCheck(now))
-          spdlog::warn("vdrive node {}: ignored {} malformed frame(s), last: {}", config_.node_id, count, s.malformed);
-      }
-      break;
-    case SdoServed::Outcome::kRead: break;
-  }
-}
+// ---------------------------------------------------------------- written objects
 
 void VirtualDrive::afterWrite(uint16_t index, uint8_t subindex, int64_t now) {
   if (index == od::kControlword) {
@@ -663,16 +499,9 @@ void VirtualDrive::afterWrite(uint16_t index, uint8_t subindex, int64_t now) {
       emit(now, "mode of operation " + std::to_string(static_cast<int8_t>(mode)));
     }
   } else if (index == od::kConsumerHeartbeatTime) {
-    const uint32_t entry = od_.raw(od::kConsumerHeartbeatTime, 1);
-    consumer_armed_ = false;  // restarts with the next heartbeat of the (new) node
-    consumer_timed_out_ = false;
-    updateErrorRegister(now, true);
-    emit(now, "heartbeat consumer: node " + std::to_string((entry >> 16) & 0xFF) + ", " +
-                  std::to_string(entry & 0xFFFF) + " ms");
+    updateErrorRegister(now, true);  // VirtualNode restarted the consumer
   } else if (index == od::kProducerHeartbeatTime) {
-    const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
-    next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
-    emit(now, "heartbeat producer: " + std::to_string(period_ms) + " ms");
+    // VirtualNode restarted the producer.
   } else if (index == od::kDigitalOutputs) {
     const uint32_t outputs = od_.raw(od::kDigitalOutputs, od::kDigitalOutputsPhysicalSub) &
                              od_.raw(od::kDigitalOutputs, od::kDigitalOutputsMaskSub);
@@ -711,7 +540,7 @@ void VirtualDrive::applyControlword(uint16_t cw, int64_t now) {
     }
   } else if (before == DriveState::kFault && (cw & canopen::cia402::controlword::kFaultResetBit) &&
              stalled_) {
-    if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+    if (const uint64_t n = stalled_reset_reports_.countAndCheck(now))
       emit(now, "fault reset refused: the motor is still stalled (" + std::to_string(n) + "x)");
   }
   updateProcessValues();
@@ -761,7 +590,7 @@ void VirtualDrive::raiseFault(uint16_t code, uint8_t register_bits, const std::s
 
 void VirtualDrive::updateErrorRegister(int64_t now, bool report_reset) {
   uint8_t reg = fault_register_bits_;
-  if (consumer_timed_out_) reg |= kErrorRegisterGeneric | kErrorRegisterCommunication;
+  if (heartbeatConsumerTimedOut()) reg |= kErrorRegisterGeneric | kErrorRegisterCommunication;
   const auto before = static_cast<uint8_t>(od_.raw(od::kErrorRegister));
   od_.setRaw(od::kErrorRegister, 0, reg);
   // CiA 301: when the last error has gone, an EMCY with code 0x0000 says so.
@@ -769,9 +598,9 @@ void VirtualDrive::updateErrorRegister(int64_t now, bool report_reset) {
 }
 
 void VirtualDrive::sendEmcy(uint16_t code, int64_t now) {
-  if (nmt_state_ == NmtState::kStopped || nmt_state_ == NmtState::kBootUp) return;
+  if (nmt() == NmtState::kStopped || nmt() == NmtState::kBootUp) return;
   canopen::Emergency e;
-  e.node = config_.node_id;
+  e.node = nodeId();
   e.error_code = code;
   e.error_register = static_cast<uint8_t>(od_.raw(od::kErrorRegister));
   if (send(canopen::encodeEmcy(e), now)) ++emcy_sent_;
@@ -779,9 +608,7 @@ void VirtualDrive::sendEmcy(uint16_t code, int64_t now) {
 
 // ---------------------------------------------------------------- time-driven work
 
-void VirtualDrive::advanceLocked(int64_t now) {
-  if (now < now_utime_) now = now_utime_;  // a clock that went back: keep the last time
-  now_utime_ = now;
+void VirtualDrive::advanceProcess(int64_t now) {
   updateMotion(now);
 
   const DriveState state = power_.state();
@@ -798,9 +625,10 @@ void VirtualDrive::advanceLocked(int64_t now) {
     const DriveState before = power_.state();
     if (power_.motorAtRest(quickStopOption())) setPowerStateChanged(before, "motor at rest", now);
   }
-  checkHeartbeatConsumer(now);
+}
+
+void VirtualDrive::onAdvance(int64_t now) {
   updateProcessValues();
-  produceHeartbeat(now);
   produceTpdos(now, false);
 }
 
@@ -862,37 +690,11 @@ void VirtualDrive::updateProcessValues() {
   od_.setRaw(od::kStatusword, 0, word);
   od_.setRaw(od::kPositionActual, 0, static_cast<uint32_t>(reportedPosition(motion_.position_inc)));
   od_.setRaw(od::kVelocityActual, 0, static_cast<uint32_t>(reportedVelocity(v)));
-  od_.setRaw(od_sim::kSendFailures, 0, static_cast<uint32_t>(send_failures_));
-}
-
-void VirtualDrive::checkHeartbeatConsumer(int64_t now) {
-  const uint32_t entry = od_.raw(od::kConsumerHeartbeatTime, 1);
-  const uint32_t node = (entry >> 16) & 0xFF;
-  const int64_t time_ms = entry & 0xFFFF;
-  if (node == 0 || time_ms == 0 || !consumer_armed_ || consumer_timed_out_) return;
-  const int64_t silence_us = now - last_terminal_heartbeat_utime_;
-  if (silence_us <= time_ms * 1000) return;
-  consumer_timed_out_ = true;
-  const std::string why = "heartbeat of node " + std::to_string(node) + " lost (none for " +
-                          std::to_string(silence_us / 1000) + " ms, 0x1016 allows " +
-                          std::to_string(time_ms) + " ms)";
-  emit(now, why);
-  updateErrorRegister(now, false);
-  // A fault reaction reports with its own EMCY of this code; otherwise it is reported here.
-  if (!reactToLostConnection(emcy_code::kHeartbeatError, why, now))
-    sendEmcy(emcy_code::kHeartbeatError, now);
-}
-
-void VirtualDrive::produceHeartbeat(int64_t now) {
-  const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
-  if (period_ms == 0 || now < next_heartbeat_utime_) return;
-  if (!heartbeat_suppressed_) send(canopen::encodeHeartbeat(config_.node_id, nmt_state_), now);
-  next_heartbeat_utime_ += int64_t{period_ms} * 1000;
-  if (next_heartbeat_utime_ <= now) next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
+  od_.setRaw(od_sim::kSendFailures, 0, static_cast<uint32_t>(sendFailures()));
 }
 
 void VirtualDrive::produceTpdos(int64_t now, bool on_sync) {
-  if (!inOperational()) return;
+  if (!operational()) return;
   for (PdoSlot& p : pdos_) {
     if (p.receive) continue;
     const uint32_t cob_id = od_.raw(p.communication_index, 1);
@@ -926,33 +728,6 @@ void VirtualDrive::produceTpdos(int64_t now, bool on_sync) {
     p.sent_once = true;
     p.last_sent_utime = now;
   }
-}
-
-bool VirtualDrive::send(const can::Frame& frame, int64_t now) {
-  if (silent_) return false;
-  try {
-    bus_.send(frame, config_.send_timeout);
-    ++frames_sent_;
-    return true;
-  } catch (const can::BusOffError& e) {
-    ++send_failures_;
-    // The controller went bus-off: the connection to the master is lost. A real controller
-    // restarts by itself after its restart time; here the latch is cleared at once.
-    emit(now, std::string("bus-off: ") + e.what());
-    bus_.resetBusOff();
-    reactToLostConnection(emcy_code::kRecoveredFromBusOff, "bus-off", now);
-  } catch (const can::Error& e) {
-    ++send_failures_;
-    if (const uint64_t n = send_failure_reports_.countAndCheck(now))
-      spdlog::warn("vdrive node {}: {} frame(s) not sent, last {}: {}", config_.node_id, n,
-                   can::toString(frame), e.what());
-  }
-  return false;
-}
-
-void VirtualDrive::emit(int64_t now, const std::string& text) {
-  spdlog::info("vdrive node {}: {}", config_.node_id, text);
-  if (listener_) listener_(DriveEvent{now, config_.node_id, text});
 }
 
 }  // namespace endoservo::vdrive

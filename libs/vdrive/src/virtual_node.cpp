@@ -5,17 +5,21 @@
 
 #include "endoservo/can/error.hpp"
 #include "endoservo/canopen/error.hpp"
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/io_profiles.hpp"
+#include "endoservo/canopen/objects.hpp"
 #include "endoservo/canopen/sdo.hpp"
-#include "endoservo/vdrive/sdo_server.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/vdrive/error.hpp"
+#include "endoservo/vdrive/sdo_server.hpp"
 
 namespace endoservo::vdrive {
 
+namespace od = canopen::od;
+namespace cob = canopen::cob;
+using canopen::NmtState;
+
 namespace {
-constexpr uint16_t kConsumerHeartbeat = 0x1016;
-constexpr uint16_t kProducerHeartbeat = 0x1017;
 constexpr uint16_t kTpdo1Communication = 0x1800;
 
 ObjectEntry entry(uint16_t index, uint8_t sub, const char* name, DataType t, Access a, uint32_t def,
@@ -32,58 +36,121 @@ ObjectEntry entry(uint16_t index, uint8_t sub, const char* name, DataType t, Acc
 }
 }  // namespace
 
-VirtualNode::VirtualNode(can::Bus& bus, canopen::NodeId node, uint32_t device_type, std::string kind)
-    : bus_(bus), node_(node), kind_(std::move(kind)) {
-  if (!canopen::isValidNodeId(node)) throw VdriveError(kind_ + ": node id must be 1..127");
-  addCommunicationObjects(device_type);
+NodeIdentity instrumentIdentity(canopen::NodeId node, uint32_t device_type) {
+  NodeIdentity id;
+  id.node_id = node;
+  id.device_type = device_type;
+  id.product_code = device_type & 0xFFFF;
+  return id;
 }
 
-void VirtualNode::addCommunicationObjects(uint32_t device_type) {
-  od_.add(entry(0x1000, 0, "device type", DataType::kUnsigned32, Access::kConst, device_type));
-  od_.add(entry(0x1001, 0, "error register", DataType::kUnsigned8, Access::kReadOnly, 0));
-  od_.add(entry(kConsumerHeartbeat, 0, "consumer heartbeat entries", DataType::kUnsigned8, Access::kConst, 1));
-  od_.add(entry(kConsumerHeartbeat, 1, "consumer heartbeat time", DataType::kUnsigned32, Access::kReadWrite, 0));
-  od_.add(entry(kProducerHeartbeat, 0, "producer heartbeat time", DataType::kUnsigned16, Access::kReadWrite, 0));
-  od_.add(entry(0x1018, 0, "identity entries", DataType::kUnsigned8, Access::kConst, 4));
-  od_.add(entry(0x1018, 1, "vendor id", DataType::kUnsigned32, Access::kConst, 0x00000E5D));
-  od_.add(entry(0x1018, 2, "product code", DataType::kUnsigned32, Access::kConst, device_type & 0xFFFF));
-  od_.add(entry(0x1018, 3, "revision", DataType::kUnsigned32, Access::kConst, 0x00010000));
-  od_.add(entry(0x1018, 4, "serial number", DataType::kUnsigned32, Access::kConst, node_));
+// ------------------------------------------------------------------ CiA 301 node
+
+VirtualNode::VirtualNode(can::Bus& bus, const NodeIdentity& identity, std::string kind)
+    : bus_(bus), identity_(identity), kind_(std::move(kind)) {
+  if (!canopen::isValidNodeId(identity_.node_id))
+    throw VdriveError(kind_ + ": node id " + std::to_string(identity_.node_id) + " is outside 1..127");
+  addCommunicationObjects();
 }
 
-void VirtualNode::emit(const std::string& text) { spdlog::info("{} node {}: {}", kind_, node_, text); }
+void VirtualNode::addCommunicationObjects() {
+  using T = DataType;
+  using A = Access;
+  const NodeIdentity& id = identity_;
+  od_.add(entry(od::kDeviceType, 0, "device type", T::kUnsigned32, A::kConst, id.device_type));
+  od_.add(entry(od::kErrorRegister, 0, "error register", T::kUnsigned8, A::kReadOnly, 0, true));
+  od_.add(entry(od::kConsumerHeartbeatTime, 0, "consumer heartbeat entries", T::kUnsigned8, A::kConst, 1));
+  od_.add(entry(od::kConsumerHeartbeatTime, 1, "consumer heartbeat time", T::kUnsigned32, A::kReadWrite, 0));
+  od_.add(entry(od::kProducerHeartbeatTime, 0, "producer heartbeat time", T::kUnsigned16, A::kReadWrite,
+                id.producer_heartbeat_ms));
+  od_.add(entry(od::kIdentity, 0, "identity entries", T::kUnsigned8, A::kConst, 4));
+  od_.add(entry(od::kIdentity, 1, "vendor id", T::kUnsigned32, A::kConst, id.vendor_id));
+  od_.add(entry(od::kIdentity, 2, "product code", T::kUnsigned32, A::kConst, id.product_code));
+  od_.add(entry(od::kIdentity, 3, "revision", T::kUnsigned32, A::kConst, id.revision));
+  od_.add(entry(od::kIdentity, 4, "serial number", T::kUnsigned32, A::kConst,
+                id.serial_number ? id.serial_number : id.node_id));
+  // Bits 24-31 are reserved; the node id is 7 bits (0: the entry is unused).
+  od_.setValidator(od::kConsumerHeartbeatTime, 1, [](uint32_t raw) -> uint32_t {
+    const bool valid = (raw >> 24) == 0 && od::consumerHeartbeatNode(raw) <= canopen::kMaxNodeId;
+    return valid ? 0 : canopen::sdo_abort::kInvalidValue;
+  });
+}
 
-bool VirtualNode::send(const can::Frame& f) {
+void VirtualNode::emit(int64_t now, const std::string& text) {
+  spdlog::info("{} node {}: {}", kind_, identity_.node_id, text);
+  if (listener_) listener_(NodeEvent{now, identity_.node_id, text});
+}
+
+void VirtualNode::reportMalformed(const std::string& what, int64_t now) {
+  if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+    spdlog::warn("{} node {}: ignored {} malformed frame(s), last: {}", kind_, identity_.node_id, n, what);
+}
+
+bool VirtualNode::send(const can::Frame& frame, int64_t now) {
   if (silent_) return false;
   try {
-    bus_.send(f, std::chrono::microseconds(2000));
+    bus_.send(frame, identity_.send_timeout);
+    ++frames_sent_;
     return true;
+  } catch (const can::BusOffError& e) {
+    ++send_failures_;
+    // The controller went bus-off: the connection to the master is lost. A real controller
+    // restarts by itself after its restart time; here the latch is cleared at once.
+    emit(now, std::string("bus-off: ") + e.what());
+    bus_.resetBusOff();
+    onBusOff(now);
   } catch (const can::Error& e) {
-    if (const uint64_t n = bad_frames_.countAndCheck(core::monotonicUtime()))
-      spdlog::warn("{} node {}: send failed ({}x): {}", kind_, node_, n, e.what());
-    return false;
+    ++send_failures_;
+    if (const uint64_t n = send_failure_reports_.countAndCheck(now))
+      spdlog::warn("{} node {}: {} frame(s) not sent, last {}: {}", kind_, identity_.node_id, n,
+                   can::toString(frame), e.what());
   }
+  return false;
 }
 
-void VirtualNode::boot(int64_t now, bool application) {
-  if (application) {
-    od_.resetToDefaults(0x1000, 0xFFFF);
-    onReset();
-  } else {
-    od_.resetToDefaults(0x1000, 0x1FFF);
-  }
-  consumer_armed_ = consumer_lost_ = false;
-  nmt_ = canopen::NmtState::kPreOperational;
-  next_heartbeat_utime_ = now;
-  send(canopen::encodeHeartbeat(node_, canopen::NmtState::kBootUp));
-  emit("boot-up, pre-operational");
+// ------------------------------------------------------------------ public entry points
+
+void VirtualNode::powerOnIfNeeded(int64_t now) {
+  if (powered_) return;
+  powered_ = true;
+  now_utime_ = now;
+  emit(now, "power on");
+  boot(now, true);
 }
 
 void VirtualNode::powerOn(int64_t now) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (powered_) return;
-  powered_ = true;
-  boot(now, true);
+  powerOnIfNeeded(now);
+}
+
+void VirtualNode::poll(int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  powerOnIfNeeded(now);
+  for (;;) {
+    std::optional<can::Frame> frame;
+    try {
+      frame = bus_.receive(std::chrono::microseconds(0));
+    } catch (const can::Error& e) {
+      if (const uint64_t n = bad_frame_reports_.countAndCheck(now))
+        spdlog::warn("{} node {}: receive failed ({}x): {}", kind_, identity_.node_id, n, e.what());
+      break;
+    }
+    if (!frame) break;
+    handleFrameLocked(*frame, now);
+  }
+  advanceLocked(now);
+}
+
+void VirtualNode::handleFrame(const can::Frame& frame, int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  powerOnIfNeeded(now);
+  handleFrameLocked(frame, now);
+}
+
+void VirtualNode::advance(int64_t now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  powerOnIfNeeded(now);
+  advanceLocked(now);
 }
 
 canopen::NmtState VirtualNode::nmtState() const {
@@ -101,91 +168,176 @@ std::optional<uint32_t> VirtualNode::readObject(uint16_t index, uint8_t subindex
 void VirtualNode::setSilent(bool on) {
   std::lock_guard<std::mutex> lock(mutex_);
   silent_ = on;
-  emit(on ? "silent (injected)" : "silent cleared");
+  emit(now_utime_, on ? "silent (injected)" : "silent cleared");
 }
 
-void VirtualNode::poll(int64_t now) {
-  for (int i = 0; i < 256; ++i) {
-    std::optional<can::Frame> f = bus_.receive(std::chrono::microseconds(0));
-    if (!f) break;
-    handleFrame(*f, now);
-  }
-  advance(now);
-}
-
-void VirtualNode::handleFrame(const can::Frame& f, int64_t now) {
+void VirtualNode::setEventListener(std::function<void(const NodeEvent&)> listener) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_ || silent_ || f.error || f.extended || f.remote) return;
-  const canopen::CobClass c = canopen::classifyCobId(f.id);
+  listener_ = std::move(listener);
+}
+
+// ------------------------------------------------------------------ life cycle, NMT
+
+void VirtualNode::boot(int64_t now, bool application) {
+  od_.resetToDefaults(0x1000, application ? 0xFFFF : 0x1FFF);
+  consumer_armed_ = false;
+  consumer_timed_out_ = false;
+  onBoot(now, application);
+  nmt_ = NmtState::kBootUp;
+  send(canopen::encodeHeartbeat(identity_.node_id, NmtState::kBootUp), now);
+  emit(now, "boot-up sent");
+  setNmtState(NmtState::kPreOperational, now);
+  // CiA 301: the boot-up message is the first heartbeat; the next one a period later.
+  next_heartbeat_utime_ = now + int64_t{od_.raw(od::kProducerHeartbeatTime)} * 1000;
+}
+
+void VirtualNode::setNmtState(NmtState s, int64_t now) {
+  if (s == nmt_) return;
+  emit(now, std::string("NMT ") + canopen::toString(nmt_) + " -> " + canopen::toString(s));
+  const NmtState before = nmt_;
+  nmt_ = s;
+  onNmtStateChanged(before, now);
+  if (before == NmtState::kOperational) onLeftOperational("NMT left operational", now);
+}
+
+void VirtualNode::handleNmt(const can::Frame& frame, int64_t now) {
+  canopen::NmtFrame nmt;
   try {
-    if (c.function == canopen::FunctionCode::kNmt) {
-      const canopen::NmtFrame n = canopen::decodeNmt(f);
-      if (n.node != canopen::kNmtAllNodes && n.node != node_) return;
-      switch (n.command) {
-        case canopen::NmtCommand::kStart: nmt_ = canopen::NmtState::kOperational; emit("NMT operational"); break;
-        case canopen::NmtCommand::kStop: nmt_ = canopen::NmtState::kStopped; emit("NMT stopped"); break;
-        case canopen::NmtCommand::kEnterPreOperational: nmt_ = canopen::NmtState::kPreOperational; break;
-        case canopen::NmtCommand::kResetNode: boot(now, true); break;
-        case canopen::NmtCommand::kResetCommunication: boot(now, false); break;
-      }
-      return;
-    }
-    if (c.function == canopen::FunctionCode::kSdoRequest && c.node == node_) {
-      if (nmt_ != canopen::NmtState::kStopped) handleSdo(f, now);
-      return;
-    }
-    if (c.function == canopen::FunctionCode::kHeartbeat) {
-      const uint32_t watch = od_.raw(kConsumerHeartbeat, 1);
-      if (watch != 0 && ((watch >> 16) & 0x7F) == c.node) {
-        last_watched_heartbeat_utime_ = now;
-        consumer_armed_ = true;
-      }
-      return;
-    }
-    if ((c.function == canopen::FunctionCode::kRpdo1 || c.function == canopen::FunctionCode::kRpdo2) &&
-        c.node == node_ && operational())
-      onRpdo(f, now);
+    nmt = canopen::decodeNmt(frame);
   } catch (const canopen::Error& e) {
-    if (const uint64_t n = bad_frames_.countAndCheck(now))
-      spdlog::warn("{} node {}: ignored {} malformed frame(s), last: {}", kind_, node_, n, e.what());
+    reportMalformed(e.what(), now);
+    return;
+  }
+  if (nmt.node != canopen::kNmtAllNodes && nmt.node != identity_.node_id) return;
+  emit(now, std::string("NMT command: ") + canopen::toString(nmt.command));
+  switch (nmt.command) {
+    case canopen::NmtCommand::kStart: setNmtState(NmtState::kOperational, now); break;
+    case canopen::NmtCommand::kStop: setNmtState(NmtState::kStopped, now); break;
+    case canopen::NmtCommand::kEnterPreOperational: setNmtState(NmtState::kPreOperational, now); break;
+    case canopen::NmtCommand::kResetNode:
+      if (operational()) onLeftOperational("NMT reset node", now);
+      boot(now, true);
+      break;
+    case canopen::NmtCommand::kResetCommunication:
+      if (operational()) onLeftOperational("NMT reset communication", now);
+      boot(now, false);
+      break;
+  }
+}
+
+// ------------------------------------------------------------------ frame dispatch
+
+void VirtualNode::handleFrameLocked(const can::Frame& frame, int64_t now) {
+  advanceLocked(now);
+  now = now_utime_;
+  ++frames_received_;
+  if (silent_) return;  // the transceiver is dead: the controller hears nothing
+  if (frame.error || frame.remote || frame.extended) return;  // not for a CANopen slave
+  if (frame.id == cob::kNmt) {
+    handleNmt(frame, now);
+  } else if (frame.id == cob::sdoRequest(identity_.node_id)) {
+    if (nmt_ != NmtState::kStopped) handleSdo(frame, now);
+  } else if (frame.id > cob::kHeartbeatBase && frame.id <= cob::kHeartbeatBase + canopen::kMaxNodeId) {
+    handleHeartbeat(frame, now);
+  } else {
+    onProfileFrame(frame, now);
   }
 }
 
 void VirtualNode::handleSdo(const can::Frame& frame, int64_t now) {
-  const SdoServed s = serveSdo(od_, node_, frame);
-  if (s.response) send(*s.response);
-  if (s.outcome != SdoServed::Outcome::kWritten) return;
-  if (s.index == kConsumerHeartbeat) consumer_armed_ = consumer_lost_ = false;
-  afterSdoWrite(s.index, s.subindex, now);
+  const SdoServed s = serveSdo(od_, identity_.node_id, frame);
+  if (s.response) send(*s.response, now);
+  switch (s.outcome) {
+    case SdoServed::Outcome::kAborted:
+      emit(now, "SDO " + std::string(s.malformed.empty() ? (s.write ? "write " : "read ") : "") +
+                    canopen::objectName(s.index, s.subindex) +
+                    (s.write ? " = " + canopen::hex(s.value, 8) : "") +
+                    " aborted: " + canopen::sdoAbortName(s.abort_code));
+      break;
+    case SdoServed::Outcome::kWritten:
+      afterCommunicationWrite(s.index, now);
+      afterSdoWrite(s.index, s.subindex, now);
+      break;
+    case SdoServed::Outcome::kIgnored:
+      if (!s.malformed.empty()) reportMalformed(s.malformed, now);
+      break;
+    case SdoServed::Outcome::kRead: break;
+  }
+}
+
+void VirtualNode::afterCommunicationWrite(uint16_t index, int64_t now) {
+  if (index == od::kConsumerHeartbeatTime) {
+    const uint32_t watch = od_.raw(od::kConsumerHeartbeatTime, 1);
+    consumer_armed_ = false;  // restarts with the next heartbeat of the (new) node
+    consumer_timed_out_ = false;
+    emit(now, "heartbeat consumer: node " + std::to_string(od::consumerHeartbeatNode(watch)) + ", " +
+                  std::to_string(od::consumerHeartbeatTimeMs(watch)) + " ms");
+  } else if (index == od::kProducerHeartbeatTime) {
+    const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
+    next_heartbeat_utime_ = now + int64_t{period_ms} * 1000;
+    emit(now, "heartbeat producer: " + std::to_string(period_ms) + " ms");
+  }
+}
+
+// ------------------------------------------------------------------ heartbeats
+
+void VirtualNode::handleHeartbeat(const can::Frame& frame, int64_t now) {
+  const uint8_t watched = od::consumerHeartbeatNode(od_.raw(od::kConsumerHeartbeatTime, 1));
+  if (!canopen::isValidNodeId(watched) || frame.id != cob::heartbeat(watched)) return;
+  try {
+    canopen::decodeHeartbeat(frame);
+  } catch (const canopen::Error& e) {
+    reportMalformed(e.what(), now);
+    return;
+  }
+  last_watched_heartbeat_utime_ = now;
+  if (!consumer_armed_) {
+    consumer_armed_ = true;
+    emit(now, "heartbeat consumer started (node " + std::to_string(watched) + ")");
+  }
+  if (consumer_timed_out_) {
+    consumer_timed_out_ = false;
+    emit(now, "heartbeat of node " + std::to_string(watched) + " is back");
+    onHeartbeatBack(now);
+  }
 }
 
 void VirtualNode::checkConsumer(int64_t now) {
-  const uint32_t watch = od_.raw(kConsumerHeartbeat, 1);
-  const int64_t limit_us = int64_t{watch & 0xFFFF} * 1000;
-  if (watch == 0 || limit_us == 0 || !consumer_armed_ || consumer_lost_) return;
-  if (now - last_watched_heartbeat_utime_ > limit_us) {
-    consumer_lost_ = true;
-    emit("heartbeat of node " + std::to_string((watch >> 16) & 0x7F) + " lost");
-    onHeartbeatLost(now);
-  }
+  const uint32_t watch = od_.raw(od::kConsumerHeartbeatTime, 1);
+  const uint8_t node = od::consumerHeartbeatNode(watch);
+  const int64_t time_ms = od::consumerHeartbeatTimeMs(watch);
+  if (!canopen::isValidNodeId(node) || time_ms == 0 || !consumer_armed_ || consumer_timed_out_) return;
+  const int64_t silence_us = now - last_watched_heartbeat_utime_;
+  if (silence_us <= time_ms * 1000) return;
+  consumer_timed_out_ = true;
+  const std::string why = "heartbeat of node " + std::to_string(node) + " lost (none for " +
+                          std::to_string(silence_us / 1000) + " ms, 0x1016 allows " +
+                          std::to_string(time_ms) + " ms)";
+  emit(now, why);
+  onHeartbeatLost(why, now);
 }
 
-void VirtualNode::advance(int64_t now) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!powered_) return;
+void VirtualNode::produceHeartbeat(int64_t now) {
+  const auto period_ms = od_.raw(od::kProducerHeartbeatTime);
+  if (period_ms == 0 || now < next_heartbeat_utime_) return;
+  if (!heartbeat_suppressed_) send(canopen::encodeHeartbeat(identity_.node_id, nmt_), now);
+  const int64_t period_us = int64_t{period_ms} * 1000;
+  next_heartbeat_utime_ += period_us;
+  if (next_heartbeat_utime_ <= now) next_heartbeat_utime_ = now + period_us;
+}
+
+void VirtualNode::advanceLocked(int64_t now) {
+  if (now < now_utime_) now = now_utime_;  // a clock that went back: keep the last time
+  now_utime_ = now;
+  advanceProcess(now);
   checkConsumer(now);
-  const int64_t period_us = int64_t{od_.raw(kProducerHeartbeat)} * 1000;
-  if (period_us > 0 && now >= next_heartbeat_utime_) {
-    send(canopen::encodeHeartbeat(node_, nmt_));
-    next_heartbeat_utime_ = std::max(next_heartbeat_utime_ + period_us, now);
-  }
+  produceHeartbeat(now);
   onAdvance(now);
 }
-
 // ------------------------------------------------------------------ CiA 401 I/O module
 
 VirtualIoModule::VirtualIoModule(can::Bus& bus, canopen::NodeId node)
-    : VirtualNode(bus, node, canopen::cia401::kDeviceType, "vio") {
+    : VirtualNode(bus, instrumentIdentity(node, canopen::cia401::kDeviceType), "vio") {
   std::lock_guard<std::mutex> lock(mutex_);
   addProfileObjects();
 }
@@ -212,8 +364,9 @@ void VirtualIoModule::addProfileObjects() {
   }
 }
 
-void VirtualIoModule::onRpdo(const can::Frame& f, int64_t) {
-  if (canopen::classifyCobId(f.id).function != canopen::FunctionCode::kRpdo2) return;
+void VirtualIoModule::onProfileFrame(const can::Frame& f, int64_t) {
+  const canopen::CobClass c = canopen::classifyCobId(f.id);
+  if (c.function != canopen::FunctionCode::kRpdo2 || c.node != nodeId() || !operational()) return;
   const std::vector<int16_t> v = canopen::cia401::decodeAnalogueOutputs(f);
   for (size_t i = 0; i < v.size(); ++i)
     od_.setRaw(canopen::cia401::kAnalogueOutput16, static_cast<uint8_t>(i + 1), static_cast<uint16_t>(v[i]));
@@ -221,13 +374,13 @@ void VirtualIoModule::onRpdo(const can::Frame& f, int64_t) {
   heartbeat_lost_ = false;
 }
 
-void VirtualIoModule::onHeartbeatLost(int64_t) {
+void VirtualIoModule::onHeartbeatLost(const std::string&, int64_t now) {
   heartbeat_lost_ = true;
   for (uint8_t ch = 1; ch <= 4; ++ch) {
     if (od_.raw(canopen::cia401::kAnalogueOutputErrorMode, ch) != 1) continue;
     const auto v = static_cast<int16_t>(od_.integer(canopen::cia401::kAnalogueOutputErrorValue, ch));
     od_.setRaw(canopen::cia401::kAnalogueOutput16, ch, static_cast<uint16_t>(v));
-    emit("analogue output " + std::to_string(ch) + " -> error value " + std::to_string(v));
+    emit(now, "analogue output " + std::to_string(ch) + " -> error value " + std::to_string(v));
   }
 }
 
@@ -254,7 +407,9 @@ bool VirtualIoModule::heartbeatLost() const {
 // ------------------------------------------------------------------ CiA 404 load cell
 
 VirtualLoadCell::VirtualLoadCell(can::Bus& bus, canopen::NodeId node, double counts_per_n, double range_n)
-    : VirtualNode(bus, node, canopen::cia404::kDeviceType, "vloadcell"), counts_per_n_(counts_per_n), range_n_(range_n) {
+    : VirtualNode(bus, instrumentIdentity(node, canopen::cia404::kDeviceType), "vloadcell"),
+      counts_per_n_(counts_per_n),
+      range_n_(range_n) {
   if (!(counts_per_n > 0) || !(range_n > 0)) throw VdriveError("vloadcell: counts_per_n and range_n must be > 0");
   std::lock_guard<std::mutex> lock(mutex_);
   addProfileObjects();
@@ -271,18 +426,20 @@ void VirtualLoadCell::addProfileObjects() {
   zero.validator = [](uint32_t v) { return v == kAutozeroSignature ? 0u : canopen::sdo_abort::kInvalidValue; };
   od_.add(zero);
   // TPDO1 event timer, ms: 1 ms (1 kHz) after reset.
-  od_.add(entry(0x1800, 0, "TPDO1 highest sub", DataType::kUnsigned8, Access::kConst, 5));
-  ObjectEntry timer = entry(0x1800, 5, "TPDO1 event timer", DataType::kUnsigned16, Access::kReadWrite, 1);
+  od_.add(entry(kTpdo1Communication, 0, "TPDO1 highest sub", DataType::kUnsigned8, Access::kConst, 5));
+  ObjectEntry timer = entry(kTpdo1Communication, 5, "TPDO1 event timer", DataType::kUnsigned16, Access::kReadWrite, 1);
   timer.min_value = 1;
   od_.add(timer);
 }
 
-void VirtualLoadCell::onReset() { zero_offset_n_ = 0.0; }
+void VirtualLoadCell::onBoot(int64_t, bool application) {
+  if (application) zero_offset_n_ = 0.0;
+}
 
-void VirtualLoadCell::afterSdoWrite(uint16_t index, uint8_t, int64_t) {
+void VirtualLoadCell::afterSdoWrite(uint16_t index, uint8_t, int64_t now) {
   if (index == canopen::cia404::kAutozero) {
     zero_offset_n_ = load_n_;
-    emit("autozero at " + std::to_string(load_n_) + " N");
+    emit(now, "autozero at " + std::to_string(load_n_) + " N");
   }
 }
 
@@ -304,10 +461,10 @@ void VirtualLoadCell::onAdvance(int64_t now) {
   od_.setRaw(kProcessValue32, 1, static_cast<uint32_t>(counts));
   od_.setRaw(kAiStatus, 1, status);
   if (!operational()) return;
-  const int64_t period_us = int64_t{od_.raw(0x1800, 5)} * 1000;
+  const int64_t period_us = int64_t{od_.raw(kTpdo1Communication, 5)} * 1000;
   if (now < next_tpdo_utime_) return;
   next_tpdo_utime_ = std::max(next_tpdo_utime_ + period_us, now);
-  if (send(encodeProcessValue(nodeId(), {counts, status}))) ++tpdos_;
+  if (send(encodeProcessValue(nodeId(), {counts, status}), now)) ++tpdos_;
 }
 
 void VirtualLoadCell::setLoadN(double newtons) {

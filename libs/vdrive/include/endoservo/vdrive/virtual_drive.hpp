@@ -1,15 +1,13 @@
 #pragma once
 // A CiA 402 stepper drive simulated on a can::Bus (SocketCAN or in-process), answering as the
-// master in libs/canopen expects a real one to:
-//   - boot-up message at power-on and after NMT reset node / reset communication;
-//   - NMT start, stop, enter pre-operational, reset node, reset communication;
-//   - an expedited SDO server for its object dictionary, with the CiA 301 abort codes;
+// master in libs/canopen expects a real one to. The CiA 301 part (boot-up, NMT, the SDO server,
+// the heartbeat producer and consumer, the frame dispatch) is VirtualNode's; the drive adds:
 //   - RPDO1 (controlword + target velocity by default) and TPDO1 (statusword) / TPDO2 (actual
 //     position + velocity), mappings writable by SDO as CiA 301 says, sent on change (with an
 //     inhibit time), on the event timer, or on SYNC;
-//   - a heartbeat producer (0x1017) and a heartbeat consumer (0x1016) of the terminal: when the
-//     terminal's heartbeat is missing beyond the configured time the drive sends EMCY 0x8130 and
-//     stops itself as 0x6007 (abort connection option code) says;
+//   - the reaction to a lost terminal (its heartbeat missing beyond the 0x1016 time, bus-off,
+//     NMT leaving operational): EMCY 0x8130 and a stop as 0x6007 (abort connection option
+//     code) says;
 //   - the CiA 402 power state machine in profile velocity mode; velocity follows the target with
 //     the profile acceleration / deceleration (0x6083 / 0x6084), quick stop and fault reaction
 //     with the quick-stop deceleration (0x6085), integrated exactly into position;
@@ -21,8 +19,6 @@
 // Every public method is thread-safe.
 #include <chrono>
 #include <cstdint>
-#include <functional>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,6 +30,7 @@
 #include "endoservo/vdrive/drive_state_machine.hpp"
 #include "endoservo/vdrive/motion.hpp"
 #include "endoservo/vdrive/object_dictionary.hpp"
+#include "endoservo/vdrive/virtual_node.hpp"
 
 namespace endoservo::vdrive {
 
@@ -61,10 +58,10 @@ enum class AbortConnectionOption : int16_t {
 struct DriveConfig {
   canopen::NodeId node_id = 1;
   uint32_t device_type = kStepperDeviceType;
-  uint32_t vendor_id = 0x00000E5D;      ///< 0x1018:1, an arbitrary id marking the simulator
-  uint32_t product_code = 0x00000402;   ///< 0x1018:2
-  uint32_t revision = 0x00010000;       ///< 0x1018:3
-  uint32_t serial_number = 0;           ///< 0x1018:4 (0: the node id is used)
+  uint32_t vendor_id = kSimulatorVendorId;  ///< 0x1018 sub 1
+  uint32_t product_code = 0x00000402;       ///< 0x1018 sub 2
+  uint32_t revision = 0x00010000;           ///< 0x1018 sub 3
+  uint32_t serial_number = 0;               ///< 0x1018 sub 4 (0: the node id is used)
   /// 0x1017 after reset, ms. Off as on most drives: the master sets the period it watches.
   uint16_t producer_heartbeat_ms = 0;
   /// 0x6083 / 0x6084 after reset, inc/s^2: 1 rev/s^2 of a 3200-microstep motor, gentle
@@ -113,7 +110,7 @@ struct DriveStatus {
   double position_inc = 0.0;
   double velocity_inc_s = 0.0;
   int32_t target_velocity_inc_s = 0;
-  uint32_t digital_outputs = 0;    ///< 0x60FE:1 masked by 0x60FE:2 (bit 16.. drive relays)
+  uint32_t digital_outputs = 0;    ///< 0x60FE sub 1 masked by sub 2 (bit 16.. drive relays)
   uint16_t error_code = 0;         ///< 0x603F
   uint8_t error_register = 0;      ///< 0x1001
   bool terminal_heartbeat_lost = false;
@@ -127,64 +124,41 @@ struct DriveStatus {
 };
 
 /// A line for the log: what changed on the drive.
-struct DriveEvent {
-  int64_t utime = 0;
-  canopen::NodeId node_id = 0;
-  std::string text;  ///< "NMT pre-operational -> operational", "EMCY 0x2310 (overcurrent)", ...
-};
+using DriveEvent = NodeEvent;
 
-class VirtualDrive {
+class VirtualDrive final : public VirtualNode {
  public:
   /// The drive talks on `bus`, which must outlive it. Throws VdriveError on an invalid config
   /// (node id outside 1..127, zero ramps). Powered off until the first poll()/powerOn().
   VirtualDrive(can::Bus& bus, DriveConfig config);
-  VirtualDrive(const VirtualDrive&) = delete;
-  VirtualDrive& operator=(const VirtualDrive&) = delete;
-
-  /// Power-on at `now_utime`: initialisation, boot-up message, pre-operational.
-  void powerOn(int64_t now_utime);
-  /// Reads every frame waiting on the bus (handling each at `now_utime`), then advance().
-  /// Powers on first if needed.
-  void poll(int64_t now_utime);
-  /// One frame as received at `now_utime` (motion is advanced to that time first).
-  void handleFrame(const can::Frame& frame, int64_t now_utime);
-  /// Time-driven work up to `now_utime`: motion, ramps ending, stall detection, heartbeat
-  /// producer and consumer, event-driven and timed TPDOs. Times going backwards are ignored.
-  void advance(int64_t now_utime);
 
   void inject(InjectedFault fault, int64_t now_utime);
   void clear(InjectedFault fault, int64_t now_utime);
 
   DriveStatus status() const;
-  canopen::NodeId nodeId() const { return config_.node_id; }
-  /// An object's present raw value (as an SDO read would see it); nullopt if absent.
-  std::optional<uint32_t> readObject(uint16_t index, uint8_t subindex) const;
-
-  /// Called (under the drive's lock: keep it short, do not call back) for every event; the
-  /// drive also logs each event with spdlog at info level.
-  void setEventListener(std::function<void(const DriveEvent&)> listener);
-
-  can::Bus& bus() { return bus_; }
 
  private:
   // Everything below runs with mutex_ held.
-  void buildObjectDictionary();
+  void addProfileObjects() override;
   void installValidators();
-  void powerOnLocked(int64_t now);
-  void handleFrameLocked(const can::Frame& frame, int64_t now);
-  void advanceLocked(int64_t now);
-  void handleNmt(const can::Frame& frame, int64_t now);
-  void handleSdo(const can::Frame& frame, int64_t now);
+  void onBoot(int64_t now, bool application) override;
+  void onProfileFrame(const can::Frame& frame, int64_t now) override;
+  void advanceProcess(int64_t now) override;
+  void onAdvance(int64_t now) override;
+  void afterSdoWrite(uint16_t index, uint8_t subindex, int64_t now) override { afterWrite(index, subindex, now); }
+  void onNmtStateChanged(canopen::NmtState before, int64_t now) override;
+  void onLeftOperational(const std::string& why, int64_t now) override;
+  void onHeartbeatLost(const std::string& why, int64_t now) override;
+  void onHeartbeatBack(int64_t now) override;
+  void onBusOff(int64_t now) override;
+
   void handleRpdo(const can::Frame& frame, int64_t now);
   void handleSync(const can::Frame& frame, int64_t now);
-  void handleHeartbeat(const can::Frame& frame, int64_t now);
   /// Side effects of a value written by SDO or RPDO (controlword, mode, heartbeat times...).
   void afterWrite(uint16_t index, uint8_t subindex, int64_t now);
   void applyControlword(uint16_t cw, int64_t now);
   void applyRpdoData(const can::Frame& frame, int64_t now);
 
-  void boot(int64_t now, bool reset_application);
-  void setNmtState(canopen::NmtState s, int64_t now);
   void setPowerStateChanged(DriveState before, const std::string& cause, int64_t now);
   /// 0x6007's reaction; true when it raised a fault (which sent its EMCY with `code`).
   bool reactToLostConnection(uint16_t code, const std::string& why, int64_t now);
@@ -195,14 +169,9 @@ class VirtualDrive {
   void updateErrorRegister(int64_t now, bool report_reset);
   void updateMotion(int64_t now);
   void updateProcessValues();
-  void checkHeartbeatConsumer(int64_t now);
-  void produceHeartbeat(int64_t now);
   void produceTpdos(int64_t now, bool on_sync);
-  bool send(const can::Frame& frame, int64_t now);
-  void emit(int64_t now, const std::string& text);
 
   QuickStopOption quickStopOption() const;
-  bool inOperational() const { return nmt_state_ == canopen::NmtState::kOperational; }
 
   struct PdoSlot {
     uint16_t communication_index = 0;  ///< 0x1400 / 0x1800 / 0x1801
@@ -221,41 +190,21 @@ class VirtualDrive {
   uint32_t validatePdoCobId(const PdoSlot& pdo, uint32_t raw) const;
   uint8_t mappedBytes(const PdoSlot& pdo, uint8_t count) const;
 
-  can::Bus& bus_;
   const DriveConfig config_;
-  mutable std::mutex mutex_;
-  std::function<void(const DriveEvent&)> listener_;
-  ObjectDictionary od_;
   PowerStateMachine power_;
   std::vector<PdoSlot> pdos_;
 
-  bool powered_ = false;
-  canopen::NmtState nmt_state_ = canopen::NmtState::kBootUp;
   int64_t last_motion_utime_ = 0;
-  int64_t now_utime_ = 0;  ///< latest time seen
   MotionState motion_;
   bool internal_limit_active_ = false;
   uint8_t fault_register_bits_ = 0;  ///< 0x1001 bits of the latched fault
   uint32_t last_outputs_ = 0;        ///< effective digital outputs, for the change log
 
-  // Heartbeat producer / consumer.
-  int64_t next_heartbeat_utime_ = 0;
-  bool consumer_armed_ = false;  ///< CiA 301: the consumer starts with the first heartbeat
-  bool consumer_timed_out_ = false;
-  int64_t last_terminal_heartbeat_utime_ = 0;
-
-  // Injected faults.
+  // Injected faults (silent and missed heartbeat are VirtualNode's).
   bool stalled_ = false;
-  bool silent_ = false;
-  bool heartbeat_suppressed_ = false;
 
-  // Counters and rate-limited reports.
-  uint64_t frames_received_ = 0;
-  uint64_t frames_sent_ = 0;
-  uint64_t send_failures_ = 0;
   uint64_t emcy_sent_ = 0;
-  core::RateLimitedCounter send_failure_reports_;
-  core::RateLimitedCounter bad_frame_reports_;
+  core::RateLimitedCounter stalled_reset_reports_;
   core::RateLimitedCounter pdo_length_emcy_;
 };
 
