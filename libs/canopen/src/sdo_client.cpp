@@ -62,7 +62,8 @@ SdoResponse SdoClient::run(const Transfer& t) {
     const std::optional<can::Frame> f = receive(t, microseconds(std::max<int64_t>(wake - now, 0)));
     if (!f) continue;
     if (const std::optional<SdoResponse> r = answerTo(t, *f)) {
-      if (r->kind == SdoResponse::Kind::kAbort) throw SdoAbortError(t.node, t.index, t.subindex, r->abort_code);
+      if (r->kind == SdoResponse::Kind::kAbort)
+        throw SdoAbortError(t.node, t.index, t.subindex, r->abort_code);
       return *r;
     }
   }

@@ -46,6 +46,19 @@ int64_t interpret(DataType t, uint32_t raw) {
 
 int64_t ObjectEntry::asInteger() const { return interpret(type, raw); }
 
+ObjectEntry makeEntry(uint16_t index, uint8_t subindex, const char* name, DataType type, Access access,
+                      uint32_t default_raw, bool pdo_mappable) {
+  ObjectEntry e;
+  e.index = index;
+  e.subindex = subindex;
+  e.name = name;
+  e.type = type;
+  e.access = access;
+  e.default_raw = default_raw;
+  e.pdo_mappable = pdo_mappable;
+  return e;
+}
+
 void ObjectDictionary::add(ObjectEntry entry) {
   entry.default_raw &= maskFor(entry.type);
   entry.raw = entry.default_raw;

@@ -115,14 +115,7 @@ void VirtualDrive::addProfileObjects() {
   auto add = [this](uint16_t index, uint8_t sub, const char* name, T type, A access,
                     bool mappable, uint32_t default_raw, int64_t lo = INT64_MIN,
                     int64_t hi = INT64_MAX) {
-    ObjectEntry e;
-    e.index = index;
-    e.subindex = sub;
-    e.name = name;
-    e.type = type;
-    e.access = access;
-    e.pdo_mappable = mappable;
-    e.default_raw = default_raw;
+    ObjectEntry e = makeEntry(index, sub, name, type, access, default_raw, mappable);
     e.min_value = lo;
     e.max_value = hi;
     od_.add(std::move(e));

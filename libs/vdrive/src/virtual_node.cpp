@@ -21,19 +21,6 @@ using canopen::NmtState;
 
 namespace {
 constexpr uint16_t kTpdo1Communication = 0x1800;
-
-ObjectEntry entry(uint16_t index, uint8_t sub, const char* name, DataType t, Access a, uint32_t def,
-                  bool mappable = false) {
-  ObjectEntry e;
-  e.index = index;
-  e.subindex = sub;
-  e.name = name;
-  e.type = t;
-  e.access = a;
-  e.default_raw = def;
-  e.pdo_mappable = mappable;
-  return e;
-}
 }  // namespace
 
 NodeIdentity instrumentIdentity(canopen::NodeId node, uint32_t device_type) {
@@ -57,20 +44,22 @@ void VirtualNode::addCommunicationObjects() {
   using T = DataType;
   using A = Access;
   const NodeIdentity& id = identity_;
-  od_.add(entry(od::kDeviceType, 0, "device type", T::kUnsigned32, A::kConst, id.device_type));
-  od_.add(entry(od::kErrorRegister, 0, "error register", T::kUnsigned8, A::kReadOnly, 0, true));
-  od_.add(entry(od::kConsumerHeartbeatTime, 0, "consumer heartbeat entries", T::kUnsigned8, A::kConst, 1));
-  od_.add(entry(od::kConsumerHeartbeatTime, 1, "consumer heartbeat time", T::kUnsigned32, A::kReadWrite, 0));
-  od_.add(entry(od::kProducerHeartbeatTime, 0, "producer heartbeat time", T::kUnsigned16, A::kReadWrite,
-                id.producer_heartbeat_ms));
-  od_.add(entry(od::kIdentity, 0, "identity entries", T::kUnsigned8, A::kConst, 4));
-  od_.add(entry(od::kIdentity, 1, "vendor id", T::kUnsigned32, A::kConst, id.vendor_id));
-  od_.add(entry(od::kIdentity, 2, "product code", T::kUnsigned32, A::kConst, id.product_code));
-  od_.add(entry(od::kIdentity, 3, "revision", T::kUnsigned32, A::kConst, id.revision));
-  od_.add(entry(od::kIdentity, 4, "serial number", T::kUnsigned32, A::kConst,
-                id.serial_number ? id.serial_number : id.node_id));
+  const uint16_t consumer = od::kConsumerHeartbeatTime;
+  const uint16_t producer = od::kProducerHeartbeatTime;
+  od_.add(makeEntry(od::kDeviceType, 0, "device type", T::kUnsigned32, A::kConst, id.device_type));
+  od_.add(makeEntry(od::kErrorRegister, 0, "error register", T::kUnsigned8, A::kReadOnly, 0, true));
+  od_.add(makeEntry(consumer, 0, "consumer heartbeat entries", T::kUnsigned8, A::kConst, 1));
+  od_.add(makeEntry(consumer, 1, "consumer heartbeat time", T::kUnsigned32, A::kReadWrite, 0));
+  od_.add(makeEntry(producer, 0, "producer heartbeat time", T::kUnsigned16, A::kReadWrite,
+                    id.producer_heartbeat_ms));
+  od_.add(makeEntry(od::kIdentity, 0, "identity entries", T::kUnsigned8, A::kConst, 4));
+  od_.add(makeEntry(od::kIdentity, 1, "vendor id", T::kUnsigned32, A::kConst, id.vendor_id));
+  od_.add(makeEntry(od::kIdentity, 2, "product code", T::kUnsigned32, A::kConst, id.product_code));
+  od_.add(makeEntry(od::kIdentity, 3, "revision", T::kUnsigned32, A::kConst, id.revision));
+  od_.add(makeEntry(od::kIdentity, 4, "serial number", T::kUnsigned32, A::kConst,
+                    id.serial_number ? id.serial_number : id.node_id));
   // Bits 24-31 are reserved; the node id is 7 bits (0: the entry is unused).
-  od_.setValidator(od::kConsumerHeartbeatTime, 1, [](uint32_t raw) -> uint32_t {
+  od_.setValidator(consumer, 1, [](uint32_t raw) -> uint32_t {
     const bool valid = (raw >> 24) == 0 && od::consumerHeartbeatNode(raw) <= canopen::kMaxNodeId;
     return valid ? 0 : canopen::sdo_abort::kInvalidValue;
   });
@@ -346,18 +335,18 @@ void VirtualIoModule::addProfileObjects() {
   using namespace canopen::cia401;
   static const char* out_names[] = {"analogue output 1", "analogue output 2", "analogue output 3", "analogue output 4"};
   static const char* in_names[] = {"analogue input 1", "analogue input 2", "analogue input 3", "analogue input 4"};
-  od_.add(entry(kAnalogueOutput16, 0, "analogue outputs", DataType::kUnsigned8, Access::kConst, 4));
-  od_.add(entry(kAnalogueInput16, 0, "analogue inputs", DataType::kUnsigned8, Access::kConst, 4));
-  od_.add(entry(kAnalogueOutputErrorMode, 0, "analogue output error modes", DataType::kUnsigned8, Access::kConst, 4));
-  od_.add(entry(kAnalogueOutputErrorValue, 0, "analogue output error values", DataType::kUnsigned8, Access::kConst, 4));
+  od_.add(makeEntry(kAnalogueOutput16, 0, "analogue outputs", DataType::kUnsigned8, Access::kConst, 4));
+  od_.add(makeEntry(kAnalogueInput16, 0, "analogue inputs", DataType::kUnsigned8, Access::kConst, 4));
+  od_.add(makeEntry(kAnalogueOutputErrorMode, 0, "analogue output error modes", DataType::kUnsigned8, Access::kConst, 4));
+  od_.add(makeEntry(kAnalogueOutputErrorValue, 0, "analogue output error values", DataType::kUnsigned8, Access::kConst, 4));
   for (uint8_t ch = 1; ch <= 4; ++ch) {
-    od_.add(entry(kAnalogueOutput16, ch, out_names[ch - 1], DataType::kInteger16, Access::kReadWrite, 0, true));
-    od_.add(entry(kAnalogueInput16, ch, in_names[ch - 1], DataType::kInteger16, Access::kReadOnly, 0, true));
+    od_.add(makeEntry(kAnalogueOutput16, ch, out_names[ch - 1], DataType::kInteger16, Access::kReadWrite, 0, true));
+    od_.add(makeEntry(kAnalogueInput16, ch, in_names[ch - 1], DataType::kInteger16, Access::kReadOnly, 0, true));
     // CiA 401 default: every output goes to its error value on a device failure.
-    ObjectEntry mode = entry(kAnalogueOutputErrorMode, ch, "analogue output error mode", DataType::kUnsigned8, Access::kReadWrite, 1);
+    ObjectEntry mode = makeEntry(kAnalogueOutputErrorMode, ch, "analogue output error mode", DataType::kUnsigned8, Access::kReadWrite, 1);
     mode.max_value = 1;
     od_.add(mode);
-    ObjectEntry value = entry(kAnalogueOutputErrorValue, ch, "analogue output error value", DataType::kInteger32, Access::kReadWrite, 0);
+    ObjectEntry value = makeEntry(kAnalogueOutputErrorValue, ch, "analogue output error value", DataType::kInteger32, Access::kReadWrite, 0);
     value.min_value = INT16_MIN;
     value.max_value = INT16_MAX;
     od_.add(value);
@@ -417,17 +406,17 @@ VirtualLoadCell::VirtualLoadCell(can::Bus& bus, canopen::NodeId node, double cou
 
 void VirtualLoadCell::addProfileObjects() {
   using namespace canopen::cia404;
-  od_.add(entry(kProcessValue32, 0, "AI process values", DataType::kUnsigned8, Access::kConst, 1));
-  od_.add(entry(kProcessValue32, 1, "AI process value 1", DataType::kInteger32, Access::kReadOnly, 0, true));
-  od_.add(entry(kAiStatus, 0, "AI status entries", DataType::kUnsigned8, Access::kConst, 1));
-  od_.add(entry(kAiStatus, 1, "AI status 1", DataType::kUnsigned8, Access::kReadOnly, 0, true));
-  od_.add(entry(kAutozero, 0, "AI autozero entries", DataType::kUnsigned8, Access::kConst, 1));
-  ObjectEntry zero = entry(kAutozero, 1, "AI autozero 1", DataType::kUnsigned32, Access::kWriteOnly, 0);
+  od_.add(makeEntry(kProcessValue32, 0, "AI process values", DataType::kUnsigned8, Access::kConst, 1));
+  od_.add(makeEntry(kProcessValue32, 1, "AI process value 1", DataType::kInteger32, Access::kReadOnly, 0, true));
+  od_.add(makeEntry(kAiStatus, 0, "AI status entries", DataType::kUnsigned8, Access::kConst, 1));
+  od_.add(makeEntry(kAiStatus, 1, "AI status 1", DataType::kUnsigned8, Access::kReadOnly, 0, true));
+  od_.add(makeEntry(kAutozero, 0, "AI autozero entries", DataType::kUnsigned8, Access::kConst, 1));
+  ObjectEntry zero = makeEntry(kAutozero, 1, "AI autozero 1", DataType::kUnsigned32, Access::kWriteOnly, 0);
   zero.validator = [](uint32_t v) { return v == kAutozeroSignature ? 0u : canopen::sdo_abort::kInvalidValue; };
   od_.add(zero);
   // TPDO1 event timer, ms: 1 ms (1 kHz) after reset.
-  od_.add(entry(kTpdo1Communication, 0, "TPDO1 highest sub", DataType::kUnsigned8, Access::kConst, 5));
-  ObjectEntry timer = entry(kTpdo1Communication, 5, "TPDO1 event timer", DataType::kUnsigned16, Access::kReadWrite, 1);
+  od_.add(makeEntry(kTpdo1Communication, 0, "TPDO1 highest sub", DataType::kUnsigned8, Access::kConst, 5));
+  ObjectEntry timer = makeEntry(kTpdo1Communication, 5, "TPDO1 event timer", DataType::kUnsigned16, Access::kReadWrite, 1);
   timer.min_value = 1;
   od_.add(timer);
 }

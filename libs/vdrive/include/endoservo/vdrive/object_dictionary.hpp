@@ -43,6 +43,10 @@ struct ObjectEntry {
   int64_t asInteger() const;
 };
 
+/// An entry for ObjectDictionary::add(): what every entry names; no range, no validator.
+ObjectEntry makeEntry(uint16_t index, uint8_t subindex, const char* name, DataType type, Access access,
+                      uint32_t default_raw, bool pdo_mappable = false);
+
 class ObjectDictionary {
  public:
   /// Adds an entry (its present value set to its default); throws VdriveError on a duplicate.

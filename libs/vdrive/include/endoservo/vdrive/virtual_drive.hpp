@@ -145,7 +145,9 @@ class VirtualDrive final : public VirtualNode {
   void onProfileFrame(const can::Frame& frame, int64_t now) override;
   void advanceProcess(int64_t now) override;
   void onAdvance(int64_t now) override;
-  void afterSdoWrite(uint16_t index, uint8_t subindex, int64_t now) override { afterWrite(index, subindex, now); }
+  void afterSdoWrite(uint16_t index, uint8_t subindex, int64_t now) override {
+    afterWrite(index, subindex, now);
+  }
   void onNmtStateChanged(canopen::NmtState before, int64_t now) override;
   void onLeftOperational(const std::string& why, int64_t now) override;
   void onHeartbeatLost(const std::string& why, int64_t now) override;
