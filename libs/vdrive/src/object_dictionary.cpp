@@ -1,13 +1,13 @@
 #include "endoservo/vdrive/object_dictionary.hpp"
 
-#include <cstdio>
-
+#include "endoservo/canopen/format.hpp"
 #include "endoservo/canopen/sdo.hpp"
 #include "endoservo/vdrive/error.hpp"
 
 namespace endoservo::vdrive {
 
 namespace abort_code = canopen::sdo_abort;
+using canopen::objectName;
 
 uint8_t sizeOf(DataType t) {
   switch (t) {
@@ -42,15 +42,22 @@ int64_t interpret(DataType t, uint32_t raw) {
   }
   return raw;
 }
-
-std::string objectName(uint16_t index, uint8_t subindex) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%04X:%02X", index, subindex);
-  return buf;
-}
 }  // namespace
 
 int64_t ObjectEntry::asInteger() const { return interpret(type, raw); }
+
+ObjectEntry makeEntry(uint16_t index, uint8_t subindex, const char* name, DataType type, Access access,
+                      uint32_t default_raw, bool pdo_mappable) {
+  ObjectEntry e;
+  e.index = index;
+  e.subindex = subindex;
+  e.name = name;
+  e.type = type;
+  e.access = access;
+  e.default_raw = default_raw;
+  e.pdo_mappable = pdo_mappable;
+  return e;
+}
 
 void ObjectDictionary::add(ObjectEntry entry) {
   entry.default_raw &= maskFor(entry.type);
