@@ -72,6 +72,14 @@ class SupervisorTest : public ::testing::Test {
     EXPECT_FALSE(c.transition->text.empty());
     EXPECT_EQ(sup.lastReason(), reason);
   }
+  /// `periods` steps in `state`, none of which sends a velocity.
+  void expectNoSendFor(int periods, State state) {
+    for (int i = 0; i < periods; ++i) {
+      const Command c = step();
+      EXPECT_EQ(c.state, state);
+      EXPECT_FALSE(c.send_velocity);
+    }
+  }
   Supervisor sup;
   Inputs in;
 };
@@ -568,6 +576,75 @@ TEST_F(SupervisorTest, EveryTransitionHasAReasonText) {
     EXPECT_STRNE(toString(static_cast<Reason>(r)), "?");
   for (int s = 0; s <= static_cast<int>(State::kEStop); ++s)
     EXPECT_STRNE(toString(static_cast<State>(s)), "?");
+}
+
+// send_velocity: the supervisor alone says whether the velocity reaches the axes.
+TEST_F(SupervisorTest, IdleSendsNoVelocity) {
+  in.dead_man = true;
+  expectNoSendFor(3, State::kIdle);
+}
+
+TEST_F(SupervisorTest, ArmedTeleopAutoAndHoldSendTheirVelocity) {
+  toArmed();
+  in.dead_man = false;
+  Command c = step();
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_TRUE(c.send_velocity);  // zero, keeping the enabled drives commanded
+  EXPECT_EQ(c.push_mm_s, 0.0);
+  sup = Supervisor(shippedLimits());
+  in.mode_request = ModeRequest::kNone;
+  step();
+  toMode(ModeRequest::kTeleop);
+  c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_TRUE(c.send_velocity);
+  in.dead_man = false;
+  c = step();
+  EXPECT_EQ(c.state, State::kHold);
+  EXPECT_TRUE(c.send_velocity);
+  EXPECT_EQ(c.push_mm_s, 0.0);
+}
+
+TEST_F(SupervisorTest, AutoSendsTheServosVelocity) {
+  toMode(ModeRequest::kAuto);
+  const Command c = step();
+  EXPECT_EQ(c.state, State::kAuto);
+  EXPECT_TRUE(c.send_velocity);
+  EXPECT_DOUBLE_EQ(c.push_mm_s, in.servo_push_mm_s);
+}
+
+TEST_F(SupervisorTest, EStopSendsNoVelocityFromTheStepThatSeesIt) {
+  toMode(ModeRequest::kTeleop);
+  in.estop = true;
+  expectNoSendFor(3, State::kEStop);
+}
+
+TEST_F(SupervisorTest, FaultSendsOnlyDuringTheRetract) {
+  toMode(ModeRequest::kAuto);
+  in.rotation_drive.fault = true;
+  Command c = step();
+  EXPECT_EQ(c.state, State::kFault);
+  EXPECT_FALSE(c.send_velocity);  // a drive fault: quick stop, no retract
+  sup = Supervisor(shippedLimits());
+  in.rotation_drive.fault = false;
+  in.dead_man = false;
+  in.mode_request = ModeRequest::kNone;
+  step();
+  toMode(ModeRequest::kAuto);
+  in.force_n = shippedLimits().force_hard_limit_n;
+  c = step();
+  EXPECT_EQ(c.state, State::kFault);
+  EXPECT_FALSE(c.send_velocity);  // zero this period, the retract begins next
+  in.force_n = 0.3;
+  int sent = 0, retracting = 0;
+  for (int i = 0; i < 200; ++i) {
+    c = step();
+    EXPECT_EQ(c.send_velocity, c.retracting);
+    sent += c.send_velocity;
+    retracting += c.retracting;
+  }
+  EXPECT_GT(retracting, 0);
+  EXPECT_EQ(sent, retracting);
 }
 
 TEST(SupervisorLimits, InconsistentLimitsThrow) {

@@ -399,6 +399,15 @@ void Supervisor::stepActive(const Inputs& in, bool press_edge, ModeRequest reque
 
 Command Supervisor::step(const Inputs& in) {
   Command out;
+  decide(in, out);
+  // The one place that says whether a velocity reaches the axes this period.
+  out.send_velocity = out.state == State::kArmed || out.state == State::kTeleop ||
+                      out.state == State::kAuto || out.state == State::kHold ||
+                      (out.state == State::kFault && out.retracting);
+  return out;
+}
+
+void Supervisor::decide(const Inputs& in, Command& out) {
   out.state = state_;
   const bool press_edge = in.dead_man && !prev_dead_man_;
   prev_dead_man_ = in.dead_man;
@@ -412,7 +421,7 @@ Command Supervisor::step(const Inputs& in) {
     retract_pending_ = false;
     out.action = AxesAction::kQuickStop;
     transitionTo(State::kEStop, Reason::kEStopPressed, "e-stop pressed", in.now_utime, out);
-    return out;
+    return;
   }
   switch (state_) {
     case State::kEStop:
@@ -452,7 +461,6 @@ Command Supervisor::step(const Inputs& in) {
       stepActive(in, press_edge, request, out);
       break;
   }
-  return out;
 }
 
 }  // namespace endoservo::supervisor

@@ -198,6 +198,10 @@ struct Command {
   Reason refused = Reason::kNone;  ///< a mode request that was refused this step, and why
   std::string refused_text;
   bool retracting = false;
+  /// The velocity above goes to the axes this period: in armed, teleop, auto and hold (zero
+  /// where nothing may move) and during a fault's retract; never in idle, e-stop or a fault
+  /// otherwise, where the drives are stopped or disabled and a velocity would re-command them.
+  bool send_velocity = false;
 };
 
 class Supervisor {
@@ -214,6 +218,8 @@ class Supervisor {
   const Limits& limits() const { return limits_; }
 
  private:
+  /// The state machine proper: everything of step() but the send decision.
+  void decide(const Inputs& in, Command& out);
   void transitionTo(State to, Reason reason, std::string text, int64_t utime, Command& out);
   std::optional<std::pair<Reason, std::string>> latchingCause(const Inputs& in) const;
   std::optional<std::pair<Reason, std::string>> motionStopCause(const Inputs& in,
