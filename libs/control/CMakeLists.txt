@@ -5,6 +5,7 @@
 # the configure step if it ever does.
 add_library(endoservo_control
   src/control_loop.cpp
+  src/loop_stages.cpp
   src/realtime_loop.cpp)
 add_library(endoservo::control ALIAS endoservo_control)
 target_include_directories(endoservo_control PUBLIC include)

@@ -8,7 +8,6 @@
 
 namespace endoservo::control {
 
-using supervisor::AxesAction;
 using supervisor::Reason;
 using supervisor::State;
 
@@ -44,16 +43,14 @@ ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& lim
       supervisor_(limits),
       servo_(servo_params),
       tracker_(tracker_params),
-      axes_(axes),
+      servo_stage_([this](const servo::ServoInputs& in) { return servo_.update(in); }),
+      axes_stage_(axes),
       sink_(sink),
       wall_clock_(std::move(wall_clock)) {}
 
 void ControlLoop::initTracker(const tracking::ImageView& frame, const tracking::Box& box) {
-  tracker_.init(frame, box);
+  track_ = initTrack(tracker_, frame, box);
   pending_init_.reset();
-  track_ = tracker_.lastResult();
-  spdlog::info("tracker initialised on box centre ({:.1f}, {:.1f}) size {:.1f} x {:.1f} px",
-               box.cx, box.cy, box.width, box.height);
 }
 
 void ControlLoop::onTrackerInit(const tracking::Box& box) { pending_init_ = box; }
@@ -63,28 +60,9 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   has_frame_ = true;
   frame_arrival_utime_ = now_utime;
   updateMotion(frame, now_utime);
-  bool just_initialised = false;
-  if (pending_init_) {
-    try {
-      // The box was drawn on this frame: it is the track of this frame.
-      initTracker(frame, *pending_init_);
-      just_initialised = true;
-    } catch (const tracking::TrackingError& e) {
-      spdlog::error("tracker init rejected: {}", e.what());
-      pending_init_.reset();
-    }
-  }
-  if (!tracker_.initialised()) return;
-  tracking::TrackResult r;
-  try {
-    r = just_initialised ? tracker_.lastResult() : tracker_.update(frame);
-  } catch (const tracking::TrackingError& e) {
-    // A frame of another size or format: the track is lost, the supervisor stops auto.
-    static core::RateLimitedCounter reports;
-    if (uint64_t n = reports.countAndCheck(now_utime)) spdlog::error("tracker: {} ({}x)", e.what(), n);
-    r = tracker_.lastResult();
-    r.status = tracking::TrackStatus::kLost;
-  }
+  const std::optional<tracking::TrackResult> tracked = trackFrame(tracker_, pending_init_, frame, now_utime);
+  if (!tracked) return;
+  const tracking::TrackResult& r = *tracked;
   track_ = r;
   track_arrival_utime_ = now_utime;
   if (pending_target_) planPendingTarget();
@@ -265,236 +243,95 @@ void ControlLoop::setRoute(const servo::Route& route) {
                route.bifurcations().size());
 }
 
-void ControlLoop::applyAction(AxesAction action) {
-  try {
-    switch (action) {
-      case AxesAction::kNone: break;
-      case AxesAction::kEnable: axes_.enable(); break;
-      case AxesAction::kStop: axes_.stop(); break;
-      case AxesAction::kQuickStop: axes_.quickStop(); break;
-      case AxesAction::kDisable: axes_.disable(); break;
-      case AxesAction::kResetFaults:
-        axes_error_.clear();
-        axes_.resetFaults();
-        break;
-    }
-  } catch (const std::exception& e) {
-    // The cause persists (a drive still faulted, the bus still off): the next period's inputs
-    // show it and the supervisor keeps or re-enters its stopped state.
-    axes_error_ = std::string(supervisor::toString(action)) + " failed: " + e.what();
-    spdlog::error("axes: {}", axes_error_);
-  }
+InputSnapshot ControlLoop::takeSnapshot(int64_t now_utime) {
+  InputSnapshot s;
+  s.now_utime = now_utime;
+  s.master = master_;
+  s.master_arrival_utime = master_arrival_utime_;
+  s.force = force_;
+  s.force_arrival_utime = force_arrival_utime_;
+  s.has_frame = has_frame_;
+  s.frame_arrival_utime = frame_arrival_utime_;
+  s.track = track_;
+  s.tracker_initialised = tracker_.initialised();
+  s.track_arrival_utime = track_arrival_utime_;
+  s.estop_requested = estop_requested_;
+  estop_requested_ = false;
+  s.slave = axes_stage_.slave();
+  s.axes_error = axes_stage_.error();
+  return s;
 }
 
 void ControlLoop::step(int64_t now_utime) {
-  try {
-    slave_ = axes_.poll();
-  } catch (const std::exception& e) {
-    axes_error_ = std::string("poll failed: ") + e.what();
-  }
-  supervisor::Inputs in;
-  in.now_utime = now_utime;
-  if (master_) {
-    in.has_master = true;
-    in.master_age_us = now_utime - master_arrival_utime_;
-    in.master_push_mm_s = master_->push_pull_velocity_mm_s;
-    in.master_rotation_deg_s = master_->rotation_velocity_deg_s;
-    in.dead_man = master_->deadman_pressed;
-    in.estop = master_->estop_pressed;
-    try {
-      in.mode_request = lcm_convert::modeRequestFromLcm(master_->mode_request);
-    } catch (const lcm_convert::ConversionError& e) {
-      // messaging::Bus drops such a message before it gets here: a request nobody can read
-      // asks for nothing.
-      spdlog::error("master command: {}", e.what());
-    }
-  }
-  if (force_) {
-    in.has_force = true;
-    in.force_age_us = now_utime - force_arrival_utime_;
-    in.force_n = force_->proximal_force_n;
-    in.force_sensor_ok = force_->status == endoservo_lcm::force_reading_t::STATUS_OK;
-  }
-  if (estop_requested_) {
-    in.estop = true;  // one period is enough: the supervisor latches it
-    estop_requested_ = false;
-  }
-  in.has_frame = has_frame_;
-  in.frame_age_us = now_utime - frame_arrival_utime_;
-  const bool tracking_ok = track_ && track_->status == tracking::TrackStatus::kTracking;
-  if (track_ && tracker_.initialised() && track_arrival_utime_ > 0) {
-    in.has_track = true;
-    in.track_age_us = now_utime - track_arrival_utime_;
-    in.track = lcm_convert::trackQuality(track_->status);
-  }
-  auto health = [](const axes::AxisState& a) {
-    supervisor::DriveHealth h;
-    h.enabled = a.status == axes::AxisStatus::kEnabled;
-    h.fault = a.status == axes::AxisStatus::kFault;
-    h.lost = a.status == axes::AxisStatus::kLost;
-    h.text = a.fault_text;
-    return h;
-  };
-  in.push_drive = health(slave_.push_pull);
-  in.rotation_drive = health(slave_.rotation);
-  in.bus_ok = slave_.bus_ok && axes_error_.empty();
-  in.bus_error = !slave_.bus_ok ? slave_.bus_error : axes_error_;
-  in.push_position_mm = slave_.push_pull.position;
-  in.rotation_position_deg = slave_.rotation.position;
+  axes_stage_.poll();
+  const InputSnapshot snapshot = takeSnapshot(now_utime);
+  supervisor::Inputs in = supervisorInputs(snapshot);
+  const std::optional<roadmap::Motion> to_roadmap =
+      route_in_roadmap_ ? std::optional<roadmap::Motion>(anatomyMotion()) : std::nullopt;
+  const servo::ServoInputs si = servoInputs(snapshot, supervisor_.state() == State::kAuto,
+                                            supervisor_.limits().track_timeout_us, to_roadmap);
+  addServoOutput(in, servo_stage_.run(si), servo_.hasRoute());
+  command_ = supervise(in, now_utime);
+  const axes::CommandResult sent = axes_stage_.apply(command_);
+  publish(now_utime, sent, si.tip_valid);
+  ++period_count_;
+}
 
-  servo::ServoInputs si;
-  si.now_utime = now_utime;
-  si.active = supervisor_.state() == State::kAuto;
-  si.tip_valid = tracking_ok && in.has_track && in.track_age_us <= supervisor_.limits().track_timeout_us;
-  if (track_) si.tip_px = servo::PointPx(track_->box.cx, track_->box.cy);
-  // A route planned on the roadmap lies where the anatomy was then: the tip goes back there
-  // (the same as moving the route and target with the anatomy into the live frame).
-  if (route_in_roadmap_) si.tip_px = anatomyMotion().toRoadmap(si.tip_px);
-  si.tip_utime = track_arrival_utime_;
-  si.push_position_mm = slave_.push_pull.position;
-  si.rotation_position_deg = slave_.rotation.position;
-  const servo::Phase previous_phase = servo_out_.phase;
-  try {
-    servo_out_ = servo_.update(si);
-    // A stall recovery, and a route given up, are the servo's own decisions: say so once.
-    if (servo_out_.phase != previous_phase &&
-        (servo_out_.phase == servo::Phase::kRecovering || servo_out_.phase == servo::Phase::kFailed))
-      spdlog::warn("servo {}: {}", servo::toString(servo_out_.phase), servo_out_.note);
-  } catch (const servo::ServoError& e) {
-    spdlog::error("servo: {}", e.what());
-    servo_out_ = servo::ServoOutput{};
-    servo_out_.phase = servo::Phase::kFailed;
-    servo_out_.push_mm_s = std::nan("");  // the supervisor stops on a non-finite velocity
-  }
-  if (si.tip_utime != last_logged_tip_utime_ && spdlog::should_log(spdlog::level::debug)) {
-    last_logged_tip_utime_ = si.tip_utime;
-    spdlog::debug("servo {} tip ({:.1f}, {:.1f}) error {:.1f} px progress {:.0f} px lateral {:.1f} px "
-                  "branch zone {} offset {:.1f} gated {} final {} axes {:.1f} mm {:.0f} deg J [{:.2f} {:.2f}; {:.2f} {:.2f}] "
-                  "-> push {:.2f} mm/s rot {:.1f} deg/s",
-                  servo::toString(servo_out_.phase), si.tip_px.x(), si.tip_px.y(), servo_out_.target_error_px,
-                  servo_out_.progress_px, servo_out_.lateral_offset_px, servo_out_.in_branch_zone,
-                  servo_out_.branch_offset_px, servo_out_.gated, servo_out_.in_final_approach,
-                  si.push_position_mm, si.rotation_position_deg, servo_out_.jacobian(0, 0), servo_out_.jacobian(0, 1),
-                  servo_out_.jacobian(1, 0), servo_out_.jacobian(1, 1), servo_out_.push_mm_s, servo_out_.rotation_deg_s);
-  }
-  in.servo_push_mm_s = servo_out_.push_mm_s;
-  in.servo_rotation_deg_s = servo_out_.rotation_deg_s;
-  in.servo_has_target = servo_.hasRoute() && servo_out_.phase != servo::Phase::kFailed;
-  in.servo_gave_up = servo_.hasRoute() && servo_out_.phase == servo::Phase::kFailed;
-  if (in.servo_gave_up) in.servo_gave_up_text = servo_out_.note;
-  in.servo_arrived = servo_out_.arrived;
-
-  command_ = supervisor_.step(in);
-  if (command_.transition) {
-    const auto& t = *command_.transition;
+supervisor::Command ControlLoop::supervise(const supervisor::Inputs& in, int64_t now_utime) {
+  supervisor::Command c = supervisor_.step(in);
+  if (c.transition) {
+    const auto& t = *c.transition;
     spdlog::info("supervisor: {} -> {}: {} ({})", supervisor::toString(t.from),
                  supervisor::toString(t.to), supervisor::toString(t.reason), t.text);
     last_transition_ = t;
     last_transition_.utime = wall_clock_();
     events_.push_back({now_utime, t});
   }
-  if (command_.refused != Reason::kNone) {
+  if (c.refused != Reason::kNone) {
     static core::RateLimitedCounter reports;
     if (uint64_t n = reports.countAndCheck(now_utime))
-      spdlog::warn("supervisor refused a request: {} ({}) [{}x]", supervisor::toString(command_.refused),
-                   command_.refused_text, n);
+      spdlog::warn("supervisor refused a request: {} ({}) [{}x]", supervisor::toString(c.refused),
+                   c.refused_text, n);
   }
-  applyAction(command_.action);
-  const State st = command_.state;
-  const bool may_command = st == State::kArmed || st == State::kTeleop || st == State::kAuto ||
-                           st == State::kHold || (st == State::kFault && command_.retracting);
-  axes::CommandResult sent;
-  if (may_command) {
-    try {
-      sent = axes_.setVelocity(command_.push_mm_s, command_.rotation_deg_s);
-    } catch (const std::exception& e) {
-      axes_error_ = std::string("setVelocity failed: ") + e.what();
-      spdlog::error("axes: {}", axes_error_);
-    }
-  }
-  endoservo_lcm::axis_command_t ac{};
-  ac.utime = wall_clock_();
-  ac.sequence = sequence_++;
-  ac.push_pull_velocity_mm_s = may_command ? sent.push_pull_mm_s : 0.0;
-  ac.rotation_velocity_deg_s = may_command ? sent.rotation_deg_s : 0.0;
-  ac.clamp_closed = slave_.clamp_closed;
-  using AC = endoservo_lcm::axis_command_t;
-  ac.source = command_.action == AxesAction::kQuickStop ? AC::SOURCE_QUICK_STOP
-              : st == State::kTeleop                     ? AC::SOURCE_TELEOP
-              : st == State::kAuto                       ? AC::SOURCE_SERVO
-                                                         : AC::SOURCE_STOP;
+  return c;
+}
+
+void ControlLoop::publish(int64_t now_utime, const axes::CommandResult& sent, bool tip_valid) {
+  const axes::SlaveState& slave = axes_stage_.slave();
+  const endoservo_lcm::axis_command_t ac =
+      axisCommandMessage(command_, sent, slave.clamp_closed, wall_clock_(), sequence_++);
   sink_.axisCommand(ac);
-  publishAxisState(slave_);
-  publishStatus(now_utime, command_.transition.has_value());
-  if (keep_samples_) {
-    Sample s;
-    s.utime = now_utime;
-    s.state = st;
-    s.target_error_px = servo_.hasRoute() && si.tip_valid ? servo_out_.target_error_px : -1.0;
-    s.force_n = force_ ? force_->proximal_force_n : 0.0;
-    s.push_mm_s = ac.push_pull_velocity_mm_s;
-    s.rotation_deg_s = ac.rotation_velocity_deg_s;
-    s.push_position_mm = slave_.push_pull.position;
-    s.rotation_position_deg = slave_.rotation.position;
-    samples_.push_back(s);
-  }
-  ++period_count_;
+  sink_.axisState(lcm_convert::toAxisState(slave, wall_clock_()));
+  publishStatus(command_.transition.has_value());
+  if (!keep_samples_) return;
+  Sample s;
+  s.utime = now_utime;
+  s.state = command_.state;
+  s.target_error_px = servo_.hasRoute() && tip_valid ? servo_stage_.last().target_error_px : -1.0;
+  s.force_n = force_ ? force_->proximal_force_n : 0.0;
+  s.push_mm_s = ac.push_pull_velocity_mm_s;
+  s.rotation_deg_s = ac.rotation_velocity_deg_s;
+  s.push_position_mm = slave.push_pull.position;
+  s.rotation_position_deg = slave.rotation.position;
+  samples_.push_back(s);
 }
 
-void ControlLoop::publishAxisState(const axes::SlaveState& s) {
-  const endoservo_lcm::axis_state_t m = lcm_convert::toAxisState(s, wall_clock_());
-  sink_.axisState(m);
-}
-
-void ControlLoop::publishStatus(int64_t now_utime, bool force) {
-  (void)now_utime;
-  if (!force && period_count_ % config_.status_every_periods != 0) return;
-  endoservo_lcm::servo_status_t m{};
-  m.utime = wall_clock_();
-  m.state = lcm_convert::toLcm(supervisor_.state());
-  m.previous_state = lcm_convert::toLcm(last_transition_.from);
-  m.transition_utime = last_transition_.utime;
-  m.reason_code = shutting_down_ ? endoservo_lcm::servo_status_t::REASON_SHUTDOWN
-                                  : lcm_convert::toLcm(last_transition_.reason);
-  m.reason = std::string(supervisor::toString(last_transition_.reason)) +
-             (last_transition_.text.empty() ? "" : ": " + last_transition_.text);
-  m.has_target = servo_.hasRoute();
-  m.error_x_px = servo_out_.feature_error_px.x();
-  m.error_y_px = servo_out_.feature_error_px.y();
-  m.distance_to_target_px = servo_out_.target_error_px;
-  m.route_index = 0;
-  m.route_length = servo_.hasRoute() ? static_cast<int32_t>(servo_.route().points().size()) : 0;
-  if (servo_.hasRoute() && servo_.route().length() > 0) {
-    // The index of the route point just ahead of the tip's progress.
-    const auto& pts = servo_.route().points();
-    double s = 0.0;
-    int32_t idx = 0;
-    for (size_t i = 1; i < pts.size(); ++i) {
-      s += (pts[i] - pts[i - 1]).norm();
-      idx = static_cast<int32_t>(i);
-      if (s >= servo_out_.progress_px) break;
-    }
-    m.route_index = idx;
-  }
-  m.arrived = servo_out_.arrived;
-  m.speed_scale = command_.speed_scale;
-  sink_.servoStatus(m);
+void ControlLoop::publishStatus(bool force) {
+  if (!statusDue(period_count_, config_.status_every_periods, force)) return;
+  const StatusFacts facts{supervisor_.state(), last_transition_, shutting_down_, command_.speed_scale};
+  sink_.servoStatus(servoStatusMessage(facts, servo_.route(), servo_stage_.last(), wall_clock_()));
 }
 
 void ControlLoop::shutdown(int64_t now_utime) {
-  try {
-    axes_.stop();
-    axes_.disable();
-  } catch (const std::exception& e) {
-    spdlog::error("axes: stop/disable at shutdown failed: {}", e.what());
-  }
+  (void)now_utime;
+  axes_stage_.shutdown();
   last_transition_.from = supervisor_.state();
   last_transition_.to = supervisor_.state();
   last_transition_.reason = Reason::kNone;
   last_transition_.text = "shutdown: drives stopped and disabled";
   last_transition_.utime = wall_clock_();
   shutting_down_ = true;
-  publishStatus(now_utime, true);
+  publishStatus(true);
   spdlog::info("shutdown: drives stopped and disabled");
 }
 

@@ -5,6 +5,8 @@
 // Time is the caller's (a monotonic microsecond clock, real or simulated): every input is
 // handed in with the time it arrived, and step(now) runs one control period. Outputs go to an
 // OutputSink as the project's LCM messages (the app publishes them; tests inspect them).
+// A period runs the stages of loop_stages.hpp: input snapshot -> servo -> supervisor -> axes ->
+// publish (the track stage runs as frames arrive).
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "endoservo/axes/slave_axes.hpp"
+#include "endoservo/control/loop_stages.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/lcm_types.hpp"
 #include "endoservo/roadmap/motion.hpp"
@@ -82,6 +85,9 @@ class ControlLoop {
   ControlLoop(const LoopConfig& config, const supervisor::Limits& limits,
               const servo::ServoParams& servo_params, const tracking::TrackerParams& tracker_params,
               axes::SlaveAxes& axes, OutputSink& sink, std::function<int64_t()> wall_clock);
+  // The servo stage holds a call back into this object.
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
 
   // ---- inputs ----
   /// A frame arrived at loop time `now_utime`: tracks it (if the tracker is initialised or an
@@ -112,7 +118,7 @@ class ControlLoop {
   void requestEStop() { estop_requested_ = true; }
   /// The latest force reading received (for the live view), if any.
   const std::optional<endoservo_lcm::force_reading_t>& lastForce() const { return force_; }
-  const axes::SlaveState& lastSlaveState() const { return slave_; }
+  const axes::SlaveState& lastSlaveState() const { return axes_stage_.slave(); }
   void initTracker(const tracking::ImageView& frame, const tracking::Box& box);
 
   /// One control period at loop time `now_utime`.
@@ -124,7 +130,7 @@ class ControlLoop {
   supervisor::State state() const { return supervisor_.state(); }
   const supervisor::Supervisor& supervisor() const { return supervisor_; }
   const servo::TipServo& servo() const { return servo_; }
-  const servo::ServoOutput& lastServoOutput() const { return servo_out_; }
+  const servo::ServoOutput& lastServoOutput() const { return servo_stage_.last(); }
   const supervisor::Command& lastCommand() const { return command_; }
   std::optional<tracking::TrackResult> lastTrack() const { return track_; }
   const std::vector<Sample>& samples() const { return samples_; }
@@ -145,9 +151,13 @@ class ControlLoop {
   servo::Route routeInLiveFrame() const;
 
  private:
-  void applyAction(supervisor::AxesAction action);
-  void publishStatus(int64_t now_utime, bool force);
-  void publishAxisState(const axes::SlaveState& s);
+  /// The input snapshot stage: the latest inputs and the axes' state; takes the e-stop request.
+  InputSnapshot takeSnapshot(int64_t now_utime);
+  /// The supervisor stage: steps it, logs and records transitions and refusals.
+  supervisor::Command supervise(const supervisor::Inputs& in, int64_t now_utime);
+  /// The publish stage: axis command, axis state, status when due, the period's sample.
+  void publish(int64_t now_utime, const axes::CommandResult& sent, bool tip_valid);
+  void publishStatus(bool force);
   void planPendingTarget();
   void updateMotion(const tracking::ImageView& frame, int64_t now_utime);
 
@@ -155,7 +165,8 @@ class ControlLoop {
   supervisor::Supervisor supervisor_;
   servo::TipServo servo_;
   tracking::AsmsTracker tracker_;
-  axes::SlaveAxes& axes_;
+  ServoStage servo_stage_;
+  AxesStage axes_stage_;
   OutputSink& sink_;
   std::function<int64_t()> wall_clock_;
 
@@ -170,9 +181,6 @@ class ControlLoop {
   std::optional<endoservo_lcm::force_reading_t> force_;
   int64_t force_arrival_utime_ = 0;
 
-  axes::SlaveState slave_;
-  std::string axes_error_;  ///< an exception from the axes layer, seen as a bus error
-  servo::ServoOutput servo_out_;
   supervisor::Command command_;
   int64_t sequence_ = 0;
   int64_t period_count_ = 0;
@@ -180,7 +188,6 @@ class ControlLoop {
   bool keep_samples_ = true;
   bool estop_requested_ = false;
   bool shutting_down_ = false;
-  int64_t last_logged_tip_utime_ = -1;
   std::vector<Sample> samples_;
   std::vector<Event> events_;
 

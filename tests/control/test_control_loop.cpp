@@ -1,0 +1,321 @@
+// ControlLoop::step without a robot: the shipped settings, mock axes (whose poll() reports the
+// drives this test sets), a mock sink and a mock wall clock; the loop's own time is the
+// test's. The master and the load cell stream a message every period unless a test stops them.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <stdexcept>
+
+#include "endoservo/control/control_loop.hpp"
+#include "endoservo/lcm_convert/lcm_convert.hpp"
+#include "endoservo/tracking/image_view.hpp"
+#include "mocks.hpp"
+
+using namespace endoservo;
+using namespace endoservo::control;
+namespace ct = endoservo::control::testing;
+using ::testing::_;
+using ::testing::AnyNumber;
+using ::testing::Field;
+using ::testing::Invoke;
+using ::testing::NiceMock;
+using ::testing::Return;
+using ::testing::ReturnPointee;
+using ::testing::Throw;
+using supervisor::AxesAction;
+using supervisor::Reason;
+using supervisor::State;
+using MC = endoservo_lcm::master_command_t;
+using AC = endoservo_lcm::axis_command_t;
+
+namespace {
+
+constexpr int64_t kWallUtime = 1'700'000'000'000'000;  ///< what the mock wall clock says
+
+class LoopTest : public ::testing::Test {
+ protected:
+  LoopTest() : config(ct::shippedLoopConfig()) {
+    ON_CALL(axes, poll()).WillByDefault(ReturnPointee(&drives));
+    ON_CALL(axes, setVelocity(_, _)).WillByDefault(Invoke(&ct::sentAsAsked));
+    ON_CALL(wall_clock, Call()).WillByDefault(Return(kWallUtime));
+    loop = std::make_unique<ControlLoop>(config, ct::shippedLimits(), ct::shippedServoParams(),
+                                         ct::shippedTrackerParams(), axes, sink,
+                                         wall_clock.AsStdFunction());
+    master.deadman_pressed = false;
+    master.mode_request = MC::MODE_NO_CHANGE;
+    force.status = endoservo_lcm::force_reading_t::STATUS_OK;
+    force.proximal_force_n = 0.2;
+  }
+
+  /// One period: the streams' latest messages arrive, then step().
+  void step() {
+    now += config.control_period_us;
+    if (master_streaming) loop->onMasterCommand(master, now);
+    if (force_streaming) loop->onForce(force, now);
+    loop->step(now);
+  }
+  void steps(int n) {
+    for (int i = 0; i < n; ++i) step();
+  }
+  /// A target without a roadmap: the route runs straight to it.
+  void setTarget(double x_px, double y_px) {
+    endoservo_lcm::target_t target{};
+    target.action = endoservo_lcm::target_t::ACTION_SET;
+    target.x_px = x_px;
+    target.y_px = y_px;
+    loop->onTarget(target);
+  }
+  void enableDrives() {
+    drives.push_pull.status = axes::AxisStatus::kEnabled;
+    drives.rotation.status = axes::AxisStatus::kEnabled;
+  }
+  void toTeleop() {
+    master.mode_request = MC::MODE_ARM;
+    step();
+    ASSERT_EQ(loop->state(), State::kArmed);
+    enableDrives();
+    master.deadman_pressed = true;
+    master.mode_request = MC::MODE_TELEOP;
+    step();
+    ASSERT_EQ(loop->state(), State::kTeleop) << supervisor::toString(loop->lastCommand().refused) << " "
+                                             << loop->lastCommand().refused_text;
+  }
+
+  LoopConfig config;
+  NiceMock<ct::MockSlaveAxes> axes;
+  NiceMock<ct::MockSink> sink;
+  NiceMock<::testing::MockFunction<int64_t()>> wall_clock;
+  std::unique_ptr<ControlLoop> loop;
+  axes::SlaveState drives;  ///< what the axes' poll() reports
+  MC master{};
+  endoservo_lcm::force_reading_t force{};
+  bool master_streaming = true;
+  bool force_streaming = true;
+  int64_t now = 1'000'000;
+};
+
+TEST_F(LoopTest, IdleSendsNoVelocityAndSaysStop) {
+  master.deadman_pressed = true;
+  master.push_pull_velocity_mm_s = 3.0;
+  EXPECT_CALL(axes, setVelocity(_, _)).Times(0);
+  EXPECT_CALL(sink, axisCommand(::testing::AllOf(Field(&AC::source, AC::SOURCE_STOP),
+                                                 Field(&AC::push_pull_velocity_mm_s, 0.0),
+                                                 Field(&AC::rotation_velocity_deg_s, 0.0))))
+      .Times(5);
+  steps(5);
+  EXPECT_EQ(loop->state(), State::kIdle);
+}
+
+TEST_F(LoopTest, ArmEnablesTheDrivesThroughTheAxes) {
+  EXPECT_CALL(axes, enable());
+  master.mode_request = MC::MODE_ARM;
+  step();
+  EXPECT_EQ(loop->state(), State::kArmed);
+  EXPECT_EQ(loop->lastCommand().action, AxesAction::kEnable);
+}
+
+TEST_F(LoopTest, TeleopSendsTheMastersVelocityAndSaysTeleop) {
+  toTeleop();
+  master.push_pull_velocity_mm_s = 2.0;
+  master.rotation_velocity_deg_s = 10.0;
+  const supervisor::Limits l = ct::shippedLimits();
+  EXPECT_CALL(axes, setVelocity(2.0 * l.teleop_push_scale, 10.0 * l.teleop_rotation_scale))
+      .WillOnce(Return(ct::sentAsAsked(1.0, 5.0)));
+  EXPECT_CALL(sink, axisCommand(::testing::AllOf(Field(&AC::source, AC::SOURCE_TELEOP),
+                                                 Field(&AC::push_pull_velocity_mm_s, 1.0),
+                                                 Field(&AC::rotation_velocity_deg_s, 5.0))));
+  step();
+}
+
+TEST_F(LoopTest, AStaleMasterHoldsAndSendsZero) {
+  toTeleop();
+  master.push_pull_velocity_mm_s = 2.0;
+  master_streaming = false;  // the last command says dead-man held and 2 mm/s, but it ages
+  const int periods = static_cast<int>(ct::shippedLimits().master_timeout_us / config.control_period_us) + 2;
+  for (int i = 0; i < periods && loop->state() == State::kTeleop; ++i) step();
+  ASSERT_EQ(loop->state(), State::kHold);
+  EXPECT_EQ(loop->events().back().transition.reason, Reason::kMasterStale);
+  EXPECT_CALL(axes, setVelocity(0.0, 0.0)).Times(3);
+  steps(3);
+}
+
+TEST_F(LoopTest, SendsExactlyWhenTheSupervisorsCommandSays) {
+  int sends = 0;
+  ON_CALL(axes, setVelocity(_, _)).WillByDefault(Invoke([&](double p, double r) {
+    ++sends;
+    return ct::sentAsAsked(p, r);
+  }));
+  int expected = 0;
+  auto check = [&] {
+    expected += loop->lastCommand().send_velocity;
+    EXPECT_EQ(sends, expected) << supervisor::toString(loop->state());
+  };
+  step();
+  check();
+  toTeleop();
+  expected = sends;  // armed and teleop both sent
+  for (int i = 0; i < 2; ++i) {
+    step();
+    check();
+  }
+  master.deadman_pressed = false;  // hold
+  step();
+  check();
+  master.estop_pressed = true;  // e-stop: nothing more is sent
+  for (int i = 0; i < 3; ++i) {
+    step();
+    check();
+  }
+  EXPECT_EQ(loop->state(), State::kEStop);
+  EXPECT_FALSE(loop->lastCommand().send_velocity);
+}
+
+TEST_F(LoopTest, AnAxesExceptionIsABusErrorInTheNextPeriod) {
+  toTeleop();
+  EXPECT_CALL(axes, setVelocity(_, _)).WillOnce(Throw(axes::AxesError("RPDO write: ENOBUFS")));
+  step();
+  EXPECT_EQ(loop->state(), State::kTeleop);  // seen in the next period's inputs
+  EXPECT_CALL(axes, quickStop());
+  step();
+  EXPECT_EQ(loop->state(), State::kFault);
+  EXPECT_EQ(loop->events().back().transition.reason, Reason::kBusError);
+  EXPECT_NE(loop->events().back().transition.text.find("ENOBUFS"), std::string::npos);
+  EXPECT_CALL(axes, setVelocity(_, _)).Times(0);
+  steps(3);
+}
+
+TEST_F(LoopTest, AFailedPollIsABusErrorAndAResetClearsIt) {
+  toTeleop();
+  EXPECT_CALL(axes, poll()).WillOnce(Throw(std::runtime_error("socket closed"))).WillRepeatedly(ReturnPointee(&drives));
+  step();
+  EXPECT_EQ(loop->state(), State::kFault);
+  EXPECT_EQ(loop->events().back().transition.reason, Reason::kBusError);
+  master.deadman_pressed = false;
+  steps(2);
+  EXPECT_EQ(loop->state(), State::kFault);  // latched, and the error is kept
+  EXPECT_CALL(axes, resetFaults());
+  master.mode_request = MC::MODE_RESET;
+  step();
+  EXPECT_EQ(loop->state(), State::kIdle);
+  master.mode_request = MC::MODE_ARM;
+  step();
+  EXPECT_EQ(loop->state(), State::kArmed);  // no bus error left to refuse it
+}
+
+TEST_F(LoopTest, TheAxisStateIsPublishedEveryPeriod) {
+  drives.push_pull.position = 4.5;
+  EXPECT_CALL(sink, axisState(_)).Times(4);
+  steps(4);
+  EXPECT_EQ(loop->lastSlaveState().push_pull.position, 4.5);
+}
+
+TEST_F(LoopTest, StatusEveryNPeriodsAndOnTransitions) {
+  int statuses = 0;
+  ON_CALL(sink, servoStatus(_)).WillByDefault(Invoke([&](const endoservo_lcm::servo_status_t&) { ++statuses; }));
+  const int n = config.status_every_periods;
+  steps(3 * n);
+  EXPECT_EQ(statuses, 3);
+  master.mode_request = MC::MODE_ARM;  // a transition in the period after a due one
+  step();
+  EXPECT_EQ(statuses, 4);
+  EXPECT_EQ(loop->state(), State::kArmed);
+}
+
+TEST_F(LoopTest, TheStatusSaysTheLastTransition) {
+  endoservo_lcm::servo_status_t last{};
+  ON_CALL(sink, servoStatus(_)).WillByDefault(::testing::SaveArg<0>(&last));
+  master.mode_request = MC::MODE_ARM;
+  step();
+  EXPECT_EQ(last.state, lcm_convert::toLcm(State::kArmed));
+  EXPECT_EQ(last.previous_state, lcm_convert::toLcm(State::kIdle));
+  EXPECT_EQ(last.reason_code, lcm_convert::toLcm(Reason::kArmRequested));
+  EXPECT_EQ(last.transition_utime, kWallUtime);
+  EXPECT_EQ(last.utime, kWallUtime);
+}
+
+TEST_F(LoopTest, EveryPeriodIsSampled) {
+  drives.push_pull.position = 3.0;
+  drives.rotation.position = -20.0;
+  steps(4);
+  ASSERT_EQ(loop->samples().size(), 4u);
+  const Sample& s = loop->samples().back();
+  EXPECT_EQ(s.utime, now);
+  EXPECT_EQ(s.state, State::kIdle);
+  EXPECT_EQ(s.target_error_px, -1.0);  // no target
+  EXPECT_DOUBLE_EQ(s.force_n, 0.2);
+  EXPECT_EQ(s.push_position_mm, 3.0);
+  EXPECT_EQ(s.rotation_position_deg, -20.0);
+  loop->keepSamples(false);
+  steps(2);
+  EXPECT_EQ(loop->samples().size(), 4u);
+}
+
+TEST_F(LoopTest, ASampleHoldsWhatWasSent) {
+  toTeleop();
+  master.push_pull_velocity_mm_s = 2.0;
+  EXPECT_CALL(axes, setVelocity(_, _)).WillOnce(Return(ct::sentAsAsked(0.75, -1.5)));
+  step();
+  EXPECT_EQ(loop->samples().back().push_mm_s, 0.75);
+  EXPECT_EQ(loop->samples().back().rotation_deg_s, -1.5);
+  EXPECT_EQ(loop->samples().back().state, State::kTeleop);
+}
+
+TEST_F(LoopTest, AFrameIsTrackedThenAStepServesItsTip) {
+  setTarget(150.0, 100.0);
+  EXPECT_CALL(sink, tipTrack(_)).Times(2);
+  loop->onTrackerInit(tracking::Box{100.0, 100.0, 24.0, 24.0});
+  const cv::Mat frame = ct::frameWithTip(200, 100, 100);
+  loop->onFrame(tracking::viewOf(frame), now, 1, now);
+  ASSERT_TRUE(loop->lastTrack().has_value());
+  EXPECT_DOUBLE_EQ(loop->lastTrack()->box.cx, 100.0);
+  step();
+  EXPECT_NEAR(loop->samples().back().target_error_px, 50.0, 1.0);
+  const cv::Mat next = ct::frameWithTip(200, 104, 100);
+  loop->onFrame(tracking::viewOf(next), now, 2, now);
+  step();
+  EXPECT_NEAR(loop->samples().back().target_error_px, 46.0, 2.0);
+}
+
+TEST_F(LoopTest, WithoutAFrameTheTipIsNotServed) {
+  setTarget(150.0, 100.0);
+  step();
+  EXPECT_EQ(loop->samples().back().target_error_px, -1.0);
+}
+
+TEST_F(LoopTest, ATerminalEStopLatches) {
+  toTeleop();
+  loop->requestEStop();
+  EXPECT_CALL(axes, quickStop());
+  EXPECT_CALL(sink, axisCommand(Field(&AC::source, AC::SOURCE_QUICK_STOP)));
+  step();
+  EXPECT_EQ(loop->state(), State::kEStop);
+  EXPECT_EQ(loop->events().back().transition.reason, Reason::kEStopPressed);
+  EXPECT_CALL(sink, axisCommand(Field(&AC::source, AC::SOURCE_STOP))).Times(3);
+  steps(3);  // the request was one period; the supervisor holds e-stop
+  EXPECT_EQ(loop->state(), State::kEStop);
+}
+
+TEST_F(LoopTest, ShutdownStopsDisablesAndSaysSo) {
+  toTeleop();
+  ::testing::InSequence order;
+  EXPECT_CALL(axes, stop());
+  EXPECT_CALL(axes, disable());
+  EXPECT_CALL(sink, servoStatus(Field(&endoservo_lcm::servo_status_t::reason_code,
+                                      endoservo_lcm::servo_status_t::REASON_SHUTDOWN)));
+  loop->shutdown(now);
+}
+
+TEST_F(LoopTest, AxisCommandsCountUpAndCarryTheClamp) {
+  drives.clamp_closed = true;
+  std::vector<int64_t> sequences;
+  ON_CALL(sink, axisCommand(_)).WillByDefault(Invoke([&](const AC& ac) {
+    sequences.push_back(ac.sequence);
+    EXPECT_TRUE(ac.clamp_closed);
+    EXPECT_EQ(ac.utime, kWallUtime);
+  }));
+  steps(3);
+  EXPECT_EQ(sequences, (std::vector<int64_t>{0, 1, 2}));
+}
+
+}  // namespace
