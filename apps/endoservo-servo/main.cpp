@@ -21,16 +21,15 @@
 #include <opencv2/imgproc.hpp>
 
 #include "endoservo/control/realtime_loop.hpp"
+#include "endoservo/control/terminal.hpp"
 #include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/harness/main_job.hpp"
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/axes/axes_config.hpp"
 #include "endoservo/axes/canopen_slave_axes.hpp"
-#include "endoservo/can/in_process_bus.hpp"
 #include "endoservo/can/socketcan_bus.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
-#include "endoservo/core/realtime.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/bus.hpp"
@@ -107,20 +106,24 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   run.setRoadmapLogger([&](const endoservo_lcm::roadmap_t& m) { sink.publish(msg.channels.roadmap, m); });
   run.setTargetLogger([&](const endoservo_lcm::target_t& t) { sink.publish(msg.channels.target, t); });
   run.setInitLogger([&](const endoservo_lcm::tracker_init_t& t) { sink.publish(msg.channels.tracker_init, t); });
+  // The live view draws on its own thread from a snapshot the loop's thread fills (15 per
+  // second); the operator's input is the script's, so what the view reports is not used.
   std::unique_ptr<control::ServoDisplay> view;
+  std::unique_ptr<control::LiveViewThread> view_thread;
   if (display) {
     view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
+    view_thread = std::make_unique<control::LiveViewThread>(*view, nullptr);
     run.setHook([&](harness::RunContext& ctx) {
-      if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0)
-      {
-        const servo::Route live_route = run.loop().routeInLiveFrame();
-        view->show(run.lastFrame(), run.loop(), &live_route);
+      if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0) {
+        control::fillSnapshot(view_thread->snapshot(), run.loop(), run.lastFrame(), run.loop().routeInLiveFrame());
+        view_thread->publish();
       }
     });
   }
   spdlog::info("closed loop: route {}, CANopen on virtual drives, {} time; output in {}", settings.route,
                sim_time ? "simulated" : "real", out_dir);
   const harness::RunResult result = run.run(&g_stop);
+  view_thread.reset();
   run.loop().shutdown(run.nowUtime());
   const std::string summary = harness::summarize(result);
   std::cout << summary << std::flush;
@@ -130,112 +133,67 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   return result.arrived ? 0 : 1;
 }
 
+/// Frames from a video file or a camera (an index), grabbed on their own thread and handed to
+/// the terminal as they come.
+class VideoSource {
+ public:
+  /// A video file plays one frame every `file_frame_period_us`; a camera at its own rate.
+  VideoSource(const std::string& video, int64_t file_frame_period_us, control::Terminal& terminal)
+      : terminal_(terminal) {
+    const bool is_camera = std::all_of(video.begin(), video.end(), ::isdigit);
+    if (!(is_camera ? capture_.open(std::stoi(video)) : capture_.open(video)))
+      throw std::runtime_error("cannot open video or camera '" + video + "'");
+    if (!is_camera) file_frame_period_us_ = file_frame_period_us;
+    thread_ = std::thread([this] { run(); });
+  }
+  ~VideoSource() {
+    stop_ = true;
+    thread_.join();
+  }
+
+ private:
+  void run() {
+    cv::Mat grabbed, grey;
+    int64_t next_utime = core::monotonicUtime();
+    for (int64_t n = 0; !stop_ && capture_.grab() && capture_.retrieve(grabbed); ++n) {
+      cv::cvtColor(grabbed, grey, cv::COLOR_BGR2GRAY);
+      terminal_.offerFrame(tracking::viewOf(grey), core::wallUtime(), n);
+      next_utime += file_frame_period_us_;
+      if (file_frame_period_us_ > 0) core::sleepUntilMonotonic(next_utime);
+    }
+    if (!stop_) spdlog::warn("video: no more frames");
+  }
+  control::Terminal& terminal_;
+  cv::VideoCapture capture_;
+  int64_t file_frame_period_us_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 /// The control terminal with real hardware: frames from LCM or a video/camera, axes over
-/// SocketCAN, everything else over LCM; runs until SIGINT/SIGTERM.
+/// SocketCAN, everything else over LCM; runs until SIGINT/SIGTERM (control::Terminal: each
+/// job on its own thread).
 int runTerminal(Docs& docs, const std::string& bus_name, const std::string& video, bool display) {
   const auto msg = messaging::MessagingConfig::fromConfig(docs.messaging.section("messaging"));
-  messaging::Bus bus(msg.lcm_url);
-  control::LcmSink sink(msg.channels);
-  sink.addBus(&bus);
   axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
   if (!bus_name.empty()) axes_cfg.bus_interface = bus_name;
   can::SocketCanBus can_bus(axes_cfg.bus_interface);
   axes::CanopenSlaveAxes axes(can_bus, axes_cfg);
-  // The loop must keep its period for the drives' heartbeat consumers and the supervisor's
-  // staleness checks: real-time priority, or a loud warning saying it could not have it.
-  control::enterLoopRealtime("endoservo-servo loop");
-  control::ControlLoop loop(
-      control::LoopConfig::fromConfig(docs.servo.section("servo_app")),
-      supervisor::Limits::fromConfig(docs.supervisor.section("supervisor")),
-      servo::ServoParams::fromConfig(docs.servo.section("servo")),
-      tracking::TrackerParams::fromConfig(docs.tracker.section("tracker")), axes, sink,
-      [] { return core::wallUtime(); });
-  loop.keepSamples(false);
-  loop.setRoadmapConfig(control::RoadmapConfig::fromConfig(docs.servo.section("roadmap"),
-                                                           docs.servo.section("roadmap_motion")));
+  control::TerminalSettings settings =
+      control::TerminalSettings::fromConfig(docs.servo, docs.supervisor, docs.tracker, docs.messaging);
+  settings.frames_from_lcm = video.empty();
+  control::Terminal terminal(settings, axes, msg.lcm_url);
   std::unique_ptr<control::ServoDisplay> view;
   if (display) view = std::make_unique<control::ServoDisplay>("endoservo-servo");
-  cv::Mat last_frame;
-  int64_t frame_count = 0;
-  // A frame is tracked and followed by a control step at once: the velocity computed from it
-  // reaches the drives without waiting for the next period.
-  auto deliver = [&](const tracking::ImageView& v, int64_t utime, int64_t seq) {
-    loop.onFrame(v, utime, seq, core::monotonicUtime());
-    loop.step(core::monotonicUtime());
-  };
-  if (video.empty()) {
-    bus.subscribe<endoservo_lcm::frame_t>(msg.channels.frame, [&](const endoservo_lcm::frame_t& f, const auto&) {
-      try {
-        const messaging::DecodedFrame d = messaging::decodeFrame(f);
-        deliver(d.view(), f.utime, f.sequence);
-        if (view) d.mat().copyTo(last_frame);
-      } catch (const messaging::InvalidMessage& e) {
-        static core::RateLimitedCounter reports;
-        if (uint64_t n = reports.countAndCheck(core::monotonicUtime()))
-          spdlog::error("frame on {} dropped: {} ({}x)", msg.channels.frame, e.what(), n);
-      }
-    });
-  }
-  bus.subscribe<endoservo_lcm::master_command_t>(msg.channels.master_command, [&](const auto& m, const auto&) {
-    loop.onMasterCommand(m, core::monotonicUtime());
-  });
-  bus.subscribe<endoservo_lcm::force_reading_t>(msg.channels.force_reading, [&](const auto& m, const auto&) {
-    loop.onForce(m, core::monotonicUtime());
-  });
-  bus.subscribe<endoservo_lcm::target_t>(msg.channels.target, [&](const auto& m, const auto&) { loop.onTarget(m); });
-  planOnRoadmaps(bus, msg.channels.roadmap, loop);
-  bus.subscribe<endoservo_lcm::tracker_init_t>(msg.channels.tracker_init, [&](const auto& m, const auto&) {
-    loop.onTrackerInit(lcm_convert::boxFromLcm(m));
-  });
-  cv::VideoCapture capture;
-  if (!video.empty()) {
-    const bool is_camera = !video.empty() && std::all_of(video.begin(), video.end(), ::isdigit);
-    if (!(is_camera ? capture.open(std::stoi(video)) : capture.open(video)))
-      throw std::runtime_error("cannot open video or camera '" + video + "'");
-  }
-  const int64_t period = loop.config().control_period_us;
-  const int64_t start = core::monotonicUtime();
-  cv::Mat grabbed, grey;
-  for (int64_t k = 0; !g_stop; ++k) {
-    // Fell behind (a starved process): skip the missed periods rather than stepping in a burst
-    // that never reads its messages.
-    if (start + (k + 1) * period <= core::monotonicUtime()) k = (core::monotonicUtime() - start) / period;
-    const int64_t deadline = start + (k + 1) * period;
-    // Messages until the period ends; then one control step.
-    while (core::monotonicUtime() < deadline - 200) {
-      const int left_ms = static_cast<int>((deadline - core::monotonicUtime()) / 1000);
-      bus.handle(std::max(0, left_ms));
-      if (left_ms <= 0) break;
-    }
-    // What is still waiting (bounded: a flood must not keep the loop from its step).
-    for (int i = 0; i < 64 && bus.handle(0) == messaging::Bus::HandleResult::kHandled; ++i) {
-    }
-    if (capture.isOpened() && capture.grab() && capture.retrieve(grabbed)) {
-      cv::cvtColor(grabbed, grey, cv::COLOR_BGR2GRAY);
-      deliver(tracking::viewOf(grey), core::wallUtime(), frame_count++);
-      if (view) grey.copyTo(last_frame);
-    }
-    core::sleepUntilMonotonic(deadline);
-    loop.step(core::monotonicUtime());
-    if (view && !last_frame.empty() && k % 6 == 0) {
-      const servo::Route live_route = loop.routeInLiveFrame();
-      const auto ev = view->show(last_frame, loop, &live_route);
-      if (ev.estop) {
-        spdlog::warn("live view: e-stop key");
-        loop.requestEStop();
-      }
-      if (ev.box) loop.onTrackerInit(*ev.box);
-      if (ev.target) {
-        endoservo_lcm::target_t t{};
-        t.x_px = ev.target->x();
-        t.y_px = ev.target->y();
-        t.tolerance_px = loop.config().target_tolerance_px;
-        loop.onTarget(t);
-      }
-    }
-  }
-  loop.shutdown(core::monotonicUtime());
-  return 0;
+  terminal.setView(view.get());
+  terminal.start();
+  std::unique_ptr<VideoSource> source;
+  if (!video.empty()) source = std::make_unique<VideoSource>(video, settings.loop.control_period_us, terminal);
+  while (!g_stop && !terminal.failed()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  source.reset();
+  terminal.stop();
+  spdlog::info("terminal: {}", control::describe(terminal.timings()));
+  return terminal.failed() ? 2 : 0;
 }
 
 /// Runs the loop on a recorded session played back on LCM (lcm-logplayer): the recorded

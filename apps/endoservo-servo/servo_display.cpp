@@ -77,9 +77,17 @@ ServoDisplay::~ServoDisplay() {
 }
 
 DisplayEvents ServoDisplay::show(const cv::Mat& frame, const ControlLoop& loop, const servo::Route* route) {
+  ViewSnapshot snap;
+  fillSnapshot(snap, loop, frame, route ? *route : servo::Route{});
+  return show(snap);
+}
+
+DisplayEvents ServoDisplay::show(const ViewSnapshot& snap) {
   DisplayEvents events;
   Impl& d = *impl_;
-  const supervisor::Limits& limits = loop.supervisor().limits();
+  const cv::Mat& frame = snap.frame;
+  const servo::Route* route = &snap.route;
+  const supervisor::Limits& limits = snap.limits;
   const PanelLayout lay = panelLayout(frame.cols, frame.rows, limits);
   if (!d.open) d.image.resize(static_cast<unsigned>(lay.height), static_cast<unsigned>(lay.width), 40);
   // The frame at the top left (grey; the green channel of a colour frame), the panel dark.
@@ -104,14 +112,13 @@ DisplayEvents ServoDisplay::show(const cv::Mat& frame, const ControlLoop& loop, 
     vpDisplay::displayCross(d.image, vpImagePoint(route->target().y(), route->target().x()), 15,
                             colour(view_colour::kTarget), 2);
   }
-  if (auto t = loop.lastTrack()) {
+  if (const auto& t = snap.track) {
     const vpColor c = t->status == tracking::TrackStatus::kTracking ? colour(view_colour::kTracked) : vpColor::orange;
     vpDisplay::displayRectangle(d.image, vpImagePoint(t->box.top(), t->box.left()), t->box.width, t->box.height, c,
                                 false, 2);
   }
-  const auto& out = loop.lastServoOutput();
   if (route && !route->empty())
-    vpDisplay::displayCross(d.image, vpImagePoint(out.next_point_px.y(), out.next_point_px.x()), 8, vpColor::yellow, 1);
+    vpDisplay::displayCross(d.image, vpImagePoint(snap.next_point_px.y(), snap.next_point_px.x()), 8, vpColor::yellow, 1);
 
   // ---- the panel ----
   const int x = lay.panel_left + kMargin;
@@ -120,14 +127,14 @@ DisplayEvents ServoDisplay::show(const cv::Mat& frame, const ControlLoop& loop, 
     vpDisplay::displayText(d.image, row, x, text, c);
     row += kLine;
   };
-  const bool stopped = loop.state() == supervisor::State::kFault || loop.state() == supervisor::State::kEStop;
-  line(std::string("state: ") + supervisor::toString(loop.state()), stopped ? vpColor::red : vpColor::green);
-  std::string reason = std::string(supervisor::toString(loop.supervisor().lastReason()));
-  if (!loop.supervisor().lastReasonText().empty()) reason += ": " + loop.supervisor().lastReasonText();
+  const bool stopped = snap.state == supervisor::State::kFault || snap.state == supervisor::State::kEStop;
+  line(std::string("state: ") + supervisor::toString(snap.state), stopped ? vpColor::red : vpColor::green);
+  std::string reason = std::string(supervisor::toString(snap.reason));
+  if (!snap.reason_text.empty()) reason += ": " + snap.reason_text;
   if (reason.size() > 44) reason = reason.substr(0, 41) + "...";
   line("reason: " + reason, vpColor::white);
   // Force bar: outline, fill up to |force|, the two marks.
-  const auto& force = loop.lastForce();
+  const auto& force = snap.force;
   const double f = force ? force->proximal_force_n : 0.0;
   const bool force_ok = force && force->status == endoservo_lcm::force_reading_t::STATUS_OK;
   const vpColor fill = !force_ok ? vpColor::gray
@@ -146,13 +153,13 @@ DisplayEvents ServoDisplay::show(const cv::Mat& frame, const ControlLoop& loop, 
   line("force " + (force ? fixed(f, 2) + " N" + (force_ok ? "" : " (sensor not ok)") : std::string("-- (no reading)")) +
            "  warn " + fixed(limits.force_warning_n, 1) + "  limit " + fixed(limits.force_hard_limit_n, 1),
        vpColor::white);
-  const axes::SlaveState& s = loop.lastSlaveState();
+  const axes::SlaveState& s = snap.slave;
   line("push " + fixed(s.push_pull.position, 2) + " mm  " + fixed(s.push_pull.velocity, 2) + " mm/s", vpColor::white);
-  line("  commanded " + fixed(loop.lastCommand().push_mm_s, 2) + " mm/s", vpColor::white);
+  line("  commanded " + fixed(snap.command_push_mm_s, 2) + " mm/s", vpColor::white);
   line("rot " + fixed(s.rotation.position, 1) + " deg  " + fixed(s.rotation.velocity, 1) + " deg/s", vpColor::white);
-  line("  commanded " + fixed(loop.lastCommand().rotation_deg_s, 1) + " deg/s", vpColor::white);
-  line("speed scale " + fixed(loop.lastCommand().speed_scale, 2), vpColor::white);
-  line(std::string("servo ") + servo::toString(out.phase) + "  error " + fixed(out.target_error_px, 1) + " px",
+  line("  commanded " + fixed(snap.command_rotation_deg_s, 1) + " deg/s", vpColor::white);
+  line("speed scale " + fixed(snap.speed_scale, 2), vpColor::white);
+  line(std::string("servo ") + servo::toString(snap.servo_phase) + "  error " + fixed(snap.target_error_px, 1) + " px",
        vpColor::white);
   row += kLine / 2;
   line("drag: mark the tip", vpColor::cyan);

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/live_view.hpp"
 
 namespace endoservo::control {
 
@@ -20,11 +21,7 @@ class DisplayUnavailable : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-struct DisplayEvents {
-  std::optional<tracking::Box> box;        ///< a box the operator dragged
-  std::optional<servo::PointPx> target;    ///< a point the operator clicked
-  bool estop = false;                      ///< the e-stop key was pressed
-};
+using DisplayEvents = ViewEvents;
 
 /// Where the panel's parts are drawn, in window pixels (for the screenshot tests).
 struct PanelLayout {
@@ -47,12 +44,15 @@ constexpr unsigned char kWarningMark[3] = {255, 255, 0}; ///< yellow
 constexpr unsigned char kHardLimitMark[3] = {255, 0, 0}; ///< red
 }  // namespace view_colour
 
-class ServoDisplay {
+class ServoDisplay : public LiveView {
  public:
   /// Throws DisplayUnavailable when there is no X display.
   explicit ServoDisplay(std::string title);
-  ~ServoDisplay();
-  /// Draws the frame and the loop's state; returns what the operator did since the last call.
+  ~ServoDisplay() override;
+  /// Draws a snapshot of the loop (the terminal's view thread); returns what the operator did
+  /// since the last call.
+  DisplayEvents show(const ViewSnapshot& snapshot) override;
+  /// The same on the loop itself, from the loop's own thread (the simulated main job).
   DisplayEvents show(const cv::Mat& frame, const ControlLoop& loop, const servo::Route* route);
 
  private:

@@ -5,13 +5,19 @@
 # the configure step if it ever does.
 add_library(endoservo_control
   src/control_loop.cpp
-  src/realtime_loop.cpp)
+  src/handoff.cpp
+  src/live_view.cpp
+  src/output_publisher.cpp
+  src/periodic_runner.cpp
+  src/realtime_loop.cpp
+  src/roadmap_worker.cpp
+  src/terminal.cpp)
 add_library(endoservo::control ALIAS endoservo_control)
 target_include_directories(endoservo_control PUBLIC include)
 target_link_libraries(endoservo_control
   PUBLIC endoservo::servo endoservo::supervisor endoservo::tracking endoservo::axes endoservo::lcm_convert endoservo::roadmap
          endoservo::can endoservo::messaging endoservo::lcm_types endoservo::opencv endoservo::core
-  PRIVATE endoservo::warnings)
+  PRIVATE endoservo::warnings Threads::Threads)
 
 # The layout rule, checked on the link closure once every target is defined (deferred to the
 # end of the top-level directory): the terminal's loop must not reach the simulated world

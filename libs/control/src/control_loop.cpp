@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "endoservo/core/log.hpp"
+#include "endoservo/control/roadmap_worker.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 
 namespace endoservo::control {
@@ -131,11 +132,21 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     spdlog::info("target cleared");
     return;
   }
+  if (roadmap_being_analysed_) {
+    // The operator took a roadmap for this target: planned on it, not on an older one.
+    pending_target_ = t;
+    servo_.clearRoute();
+    route_in_roadmap_ = false;
+    route_status_ = "roadmap being analysed, target planned when ready";
+    spdlog::info("target ({:.1f}, {:.1f}) px: {}", t.x_px, t.y_px, route_status_);
+    return;
+  }
   if (vessel_map_) {
     // Planned on the roadmap from where the tip is: now if it is tracked, else at the next track.
     pending_target_ = t;
     servo_.clearRoute();
     route_in_roadmap_ = false;
+    route_status_ = "target planned once the tip is tracked";
     if (track_ && tracker_.initialised()) planPendingTarget();
     else spdlog::info("target ({:.1f}, {:.1f}) px: planned once the tip is tracked", t.x_px, t.y_px);
     return;
@@ -148,9 +159,11 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     points.emplace_back(t.x_px, t.y_px);
     const double tol = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
     servo_.setRoute(servo::Route::through(points, tol));
+    route_status_ = "route through the target's waypoints (no roadmap)";
     spdlog::info("target ({:.1f}, {:.1f}) px, tolerance {:.1f} px, {} waypoint(s)", t.x_px, t.y_px,
                  tol, t.num_waypoints);
   } catch (const servo::ServoError& e) {
+    route_status_ = std::string("target rejected: ") + e.what();
     spdlog::error("target rejected: {}", e.what());
   }
 }
@@ -167,16 +180,7 @@ bool ControlLoop::onRoadmap(const cv::Mat& image, int64_t utime, double pixel_sp
     return false;
   }
   try {
-    const roadmap::PlannerParams planner = roadmap_config_->planner.scaledFor(pixel_spacing_mm);
-    auto map = std::make_shared<roadmap::VesselMap>(roadmap::VesselMap::analyse(image, planner));
-    auto motion = std::make_unique<roadmap::MotionEstimator>(roadmap_config_->motion.scaledBy(
-        roadmap_config_->planner.reference_pixel_spacing_mm / pixel_spacing_mm));
-    motion->setRoadmap(image, map->mask());
-    spdlog::info("roadmap at utime {}: {}x{} px, {} centreline pieces, {} junction(s), {} end(s), analysed in {:.0f} ms",
-                 utime, image.cols, image.rows, map->graph().edges.size(), map->graph().junctions(),
-                 map->graph().ends(), map->analyseMs());
-    vessel_map_ = std::move(map);
-    motion_ = std::move(motion);
+    adoptRoadmap(analyseRoadmap(*roadmap_config_, image, utime, pixel_spacing_mm));
     return true;
   } catch (const roadmap::RoadmapError& e) {
     spdlog::error("roadmap at utime {} rejected: {}", utime, e.what());
@@ -219,7 +223,7 @@ void ControlLoop::updateMotion(const tracking::ImageView& frame, int64_t now_uti
 }
 
 void ControlLoop::planPendingTarget() {
-  if (!pending_target_ || !vessel_map_ || !track_) return;
+  if (!pending_target_ || !vessel_map_ || !track_ || roadmap_being_analysed_) return;
   const endoservo_lcm::target_t t = *pending_target_;
   pending_target_.reset();
   const roadmap::Motion m = anatomyMotion();
@@ -238,6 +242,7 @@ void ControlLoop::planPendingTarget() {
     servo_.setRoute(servo::Route::through(p.points_px, tol, std::move(bifs)));
     route_in_roadmap_ = true;
     plan_error_.clear();
+    route_status_ = "route planned on the roadmap";
     spdlog::info("route planned on the roadmap: {} points ({:.0f} px) from the tip ({:.1f}, {:.1f}) to the target "
                  "({:.1f}, {:.1f}) px (click moved {:.1f} px onto the centreline), {} bifurcation(s), {} hint(s)",
                  p.points_px.size(), p.length_px, tip.x(), tip.y(), p.target_px.x(), p.target_px.y(),
@@ -249,6 +254,7 @@ void ControlLoop::planPendingTarget() {
   } catch (const roadmap::RoadmapError& e) {
     // No route: the servo has nothing to follow and the supervisor will not enter auto.
     plan_error_ = e.what();
+    route_status_ = "target rejected: " + plan_error_;
     planned_.reset();
     servo_.clearRoute();
     route_in_roadmap_ = false;
@@ -496,6 +502,26 @@ void ControlLoop::shutdown(int64_t now_utime) {
   shutting_down_ = true;
   publishStatus(now_utime, true);
   spdlog::info("shutdown: drives stopped and disabled");
+}
+
+RoadmapAnalysis ControlLoop::adoptRoadmap(RoadmapAnalysis&& analysis) {
+  RoadmapAnalysis previous;
+  previous.map = std::move(vessel_map_);
+  previous.motion = std::move(motion_);
+  vessel_map_ = std::move(analysis.map);
+  motion_ = std::move(analysis.motion);
+  return previous;
+}
+
+void ControlLoop::setRoadmapBeingAnalysed(bool analysing) {
+  const bool ended = roadmap_being_analysed_ && !analysing;
+  roadmap_being_analysed_ = analysing;
+  if (!ended || !pending_target_) return;
+  // The analysis is over, with a new roadmap or without one (rejected): the waiting target
+  // goes where a target goes now.
+  const endoservo_lcm::target_t t = *pending_target_;
+  pending_target_.reset();
+  onTarget(t);
 }
 
 }  // namespace endoservo::control

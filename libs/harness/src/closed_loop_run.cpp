@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "endoservo/control/periodic_runner.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
@@ -286,16 +287,14 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
       (route_.length() - route_.project(truth_.tip_px, 0.0, route_.length(), nullptr)) * sim_->mapping().mm_per_px;
   double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
   size_t events_seen = 0;
-  int64_t next_period = start_utime_;
+  // The terminal's periodic runner, on the run's clock: a period the axes' own waits (bring-up)
+  // overran is not made up in a burst.
+  control::PeriodicRunner runner(period, start_utime_);
   for (;;) {
     if (stop_flag && *stop_flag) break;
-    // The next period on the clock; a period the axes' own waits (bring-up) overran is not
-    // made up in a burst.
-    const int64_t due_utime = next_period;
-    clock_.sleepUntil(next_period);
-    now_utime_ = clock_.monotonicUtime();
-    next_period += period;
-    if (next_period <= now_utime_) next_period = now_utime_ + period;
+    const control::PeriodicRunner::Tick tick = runner.waitNext(clock_);
+    const int64_t due_utime = tick.due_utime;
+    now_utime_ = tick.now_utime;
     const double t_s = (now_utime_ - start_utime_) * 1e-6;
     if (t_s > end_s) break;
     axes_state = axes_.state();

@@ -46,6 +46,8 @@ struct RoadmapConfig {
                                   const core::ConfigNode& motion_section);
 };
 
+struct RoadmapAnalysis;  // roadmap_worker.hpp
+
 /// Where the loop's messages go.
 class OutputSink {
  public:
@@ -192,6 +194,24 @@ class ControlLoop {
   std::optional<roadmap::PlannedRoute> planned_;
   std::string plan_error_;
   bool route_in_roadmap_ = false;  ///< the servo's route is in roadmap px: the tip is mapped there
+
+  // ---- a roadmap analysed on another thread (RoadmapWorker) ----
+ public:
+  /// Swaps `analysis` in whole (at the start of a step, on the loop's thread) and returns the
+  /// previous roadmap's, for the caller to free off this thread. A target waiting for it is
+  /// planned at the next tracked tip, as after onRoadmap().
+  RoadmapAnalysis adoptRoadmap(RoadmapAnalysis&& analysis);
+  /// Whether a roadmap is being analysed elsewhere: a target that arrives meanwhile waits for
+  /// it (planned when it is ready); when the analysis ends without a roadmap (rejected), a
+  /// waiting target is handled as it would have been without it.
+  void setRoadmapBeingAnalysed(bool analysing);
+  bool roadmapBeingAnalysed() const { return roadmap_being_analysed_; }
+  /// What became of the last target, in words (for the status line, the view and the log).
+  const std::string& routeStatus() const { return route_status_; }
+
+ private:
+  bool roadmap_being_analysed_ = false;
+  std::string route_status_;
 };
 
 }  // namespace endoservo::control

@@ -1,0 +1,58 @@
+#include "endoservo/control/live_view.hpp"
+
+#include <chrono>
+
+#include "endoservo/core/log.hpp"
+
+namespace endoservo::control {
+
+void fillSnapshot(ViewSnapshot& s, const ControlLoop& loop, const cv::Mat& frame, const servo::Route& route) {
+  frame.copyTo(s.frame);
+  s.route = route;
+  s.track = loop.lastTrack();
+  s.next_point_px = loop.lastServoOutput().next_point_px;
+  s.servo_phase = loop.lastServoOutput().phase;
+  s.target_error_px = loop.lastServoOutput().target_error_px;
+  s.state = loop.state();
+  s.reason = loop.supervisor().lastReason();
+  s.reason_text = loop.supervisor().lastReasonText();
+  s.route_status = loop.routeStatus();
+  s.force = loop.lastForce();
+  s.slave = loop.lastSlaveState();
+  s.command_push_mm_s = loop.lastCommand().push_mm_s;
+  s.command_rotation_deg_s = loop.lastCommand().rotation_deg_s;
+  s.speed_scale = loop.lastCommand().speed_scale;
+  s.limits = loop.supervisor().limits();
+}
+
+namespace {
+/// The view redraws this often (frames come at most every 33 ms).
+constexpr std::chrono::milliseconds kViewPeriod{15};
+}  // namespace
+
+LiveViewThread::LiveViewThread(LiveView& view, OnEvents on_events)
+    : view_(view), on_events_(std::move(on_events)), thread_([this] { run(); }) {}
+
+LiveViewThread::~LiveViewThread() {
+  stop_ = true;
+  thread_.join();
+}
+
+void LiveViewThread::run() {
+  bool have = false;
+  while (!stop_.load(std::memory_order_relaxed)) {
+    if (slot_.take()) have = true;
+    if (have && !slot_.readSlot().frame.empty()) {
+      try {
+        const ViewEvents ev = view_.show(slot_.readSlot());
+        if (on_events_) on_events_(ev);
+      } catch (const std::exception& e) {
+        spdlog::error("live view: {}; the view is closed, the loop runs on", e.what());
+        return;
+      }
+    }
+    std::this_thread::sleep_for(kViewPeriod);
+  }
+}
+
+}  // namespace endoservo::control

@@ -1,0 +1,89 @@
+#include "endoservo/control/roadmap_worker.hpp"
+
+#include "endoservo/core/log.hpp"
+
+namespace endoservo::control {
+
+RoadmapAnalysis analyseRoadmap(const RoadmapConfig& config, const cv::Mat& image, int64_t utime,
+                               double pixel_spacing_mm) {
+  RoadmapAnalysis a;
+  a.utime = utime;
+  const roadmap::PlannerParams planner = config.planner.scaledFor(pixel_spacing_mm);
+  auto map = std::make_shared<roadmap::VesselMap>(roadmap::VesselMap::analyse(image, planner));
+  a.motion = std::make_unique<roadmap::MotionEstimator>(
+      config.motion.scaledBy(config.planner.reference_pixel_spacing_mm / pixel_spacing_mm));
+  a.motion->setRoadmap(image, map->mask());
+  spdlog::info("roadmap at utime {}: {}x{} px, {} centreline pieces, {} junction(s), {} end(s), analysed in {:.0f} ms",
+               utime, image.cols, image.rows, map->graph().edges.size(), map->graph().junctions(),
+               map->graph().ends(), map->analyseMs());
+  a.map = std::move(map);
+  return a;
+}
+
+RoadmapWorker::RoadmapWorker(const RoadmapConfig& config, Analyser analyser) : analyser_(std::move(analyser)) {
+  config.planner.validate();
+  config.motion.validate();
+  if (!analyser_) {
+    analyser_ = [config](const cv::Mat& image, int64_t utime, double spacing) {
+      return analyseRoadmap(config, image, utime, spacing);
+    };
+  }
+  thread_ = std::thread([this] { run(); });
+}
+
+RoadmapWorker::~RoadmapWorker() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_one();
+  thread_.join();
+  delete ready_.exchange(nullptr);
+  delete retired_.exchange(nullptr);
+}
+
+void RoadmapWorker::retire(RoadmapAnalysis&& old) {
+  if (!old.map && !old.motion) return;
+  // One retired at a time; an older one the worker has not freed yet (two roadmaps adopted
+  // before it ran) is freed here, which is rare.
+  delete retired_.exchange(new RoadmapAnalysis(std::move(old)), std::memory_order_acq_rel);
+}
+
+void RoadmapWorker::submit(const cv::Mat& image, int64_t utime, double pixel_spacing_mm) {
+  Job job{image.clone(), utime, pixel_spacing_mm};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!job_) outstanding_.fetch_add(1, std::memory_order_acq_rel);  // a waiting one is replaced
+    job_ = std::move(job);
+  }
+  wake_.notify_one();
+}
+
+void RoadmapWorker::run() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || job_; });
+      if (stop_) return;
+      job = std::move(*job_);
+      job_.reset();
+    }
+    delete retired_.exchange(nullptr, std::memory_order_acq_rel);
+    analyse(job);
+    outstanding_.fetch_sub(1, std::memory_order_acq_rel);
+  }
+}
+
+void RoadmapWorker::analyse(const Job& job) {
+  try {
+    auto result = std::make_unique<RoadmapAnalysis>(analyser_(job.image, job.utime, job.pixel_spacing_mm));
+    delete ready_.exchange(result.release(), std::memory_order_acq_rel);  // an untaken older one goes
+    ++analysed_;
+  } catch (const roadmap::RoadmapError& e) {
+    ++rejected_;
+    spdlog::error("roadmap at utime {} rejected: {}", job.utime, e.what());
+  }
+}
+
+}  // namespace endoservo::control

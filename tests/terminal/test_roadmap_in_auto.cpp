@@ -1,0 +1,140 @@
+// A roadmap analysed off the loop's thread: a target that arrives meanwhile waits for it and is
+// planned on it when it is ready, and a roadmap that arrives during the advance to a target is
+// swapped in at a step while the loop goes on (the simulated world, in simulated time).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/replay_axes.hpp"
+#include "endoservo/control/roadmap_worker.hpp"
+#include "endoservo/core/clock.hpp"
+#include "endoservo/core/config.hpp"
+#include "endoservo/core/log.hpp"
+#include "endoservo/harness/closed_loop_run.hpp"
+#include "endoservo/harness/main_job.hpp"
+#include "endoservo/harness/virtual_slave.hpp"
+#include "endoservo/tracking/image_view.hpp"
+#include "sim_test_support.hpp"
+
+namespace endoservo::control {
+namespace {
+
+core::ConfigDocument shipped(const char* file) { return core::ConfigDocument::load(core::defaultConfigPath(file)); }
+
+RoadmapConfig roadmapConfig(const core::ConfigDocument& servo_doc) {
+  return RoadmapConfig::fromConfig(servo_doc.section("roadmap"), servo_doc.section("roadmap_motion"));
+}
+
+TEST(RoadmapWhileAnalysed, ATargetWaitsForTheRoadmapAndIsPlannedOnItWhenReady) {
+  spdlog::set_level(spdlog::level::warn);
+  const core::ConfigDocument servo_doc = shipped("servo.yaml");
+  ReplayAxes axes;
+  OutputSink sink;
+  ControlLoop loop(LoopConfig::fromConfig(servo_doc.section("servo_app")),
+                   supervisor::Limits::fromConfig(shipped("supervisor.yaml").section("supervisor")),
+                   servo::ServoParams::fromConfig(servo_doc.section("servo")),
+                   tracking::TrackerParams::fromConfig(shipped("tracker.yaml").section("tracker")), axes, sink,
+                   [] { return int64_t{0}; });
+  const RoadmapConfig config = roadmapConfig(servo_doc);
+  loop.setRoadmapConfig(config);
+  sim::Simulator sim(sim::test::builtInPhantom("paper_cerebral.yaml"), sim::test::quietParams(512, 512, false, false));
+  cv::Mat roadmap_image, frame;
+  sim.renderRoadmap(roadmap_image);
+  const sim::RenderTruth truth = sim.render(frame);
+  const sim::Route route = sim.phantom().route("task_a");
+  const sim::Vec2 target_px = sim.mapping().toPx(route.centreline_mm.pointAt(route.centreline_mm.length() - 8.0));
+
+  loop.setRoadmapBeingAnalysed(true);
+  endoservo_lcm::target_t t{};
+  t.action = endoservo_lcm::target_t::ACTION_SET;
+  t.x_px = target_px.x();
+  t.y_px = target_px.y();
+  t.tolerance_px = 2.0;
+  loop.onTarget(t);
+  EXPECT_EQ(loop.routeStatus(), "roadmap being analysed, target planned when ready");
+  EXPECT_FALSE(loop.servo().hasRoute());  // nothing to follow: nothing moves meanwhile
+
+  // The analysis is swapped in; the tip is tracked; the target is planned once the analysis
+  // is declared over, not on a half-adopted roadmap.
+  loop.adoptRoadmap(analyseRoadmap(config, roadmap_image, 1, sim.mapping().mm_per_px));
+  const cv::Rect2d b = truth.tip_box_px;
+  loop.onTrackerInit(tracking::Box::fromCorner(b.x, b.y, b.width, b.height));
+  loop.onFrame(tracking::viewOf(frame), 2, 0, 2);
+  EXPECT_FALSE(loop.plannedRoute().has_value());
+  loop.setRoadmapBeingAnalysed(false);
+  ASSERT_TRUE(loop.plannedRoute().has_value()) << loop.lastPlanError();
+  EXPECT_EQ(loop.routeStatus(), "route planned on the roadmap");
+  EXPECT_TRUE(loop.servo().hasRoute());
+  EXPECT_FALSE(loop.plannedRoute()->bifurcations.empty());
+}
+
+struct NullSink : OutputSink {};
+
+TEST(RoadmapInAuto, ARoadmapAnalysedOnTheWorkerIsSwappedInWhileTheAdvanceGoesOn) {
+  spdlog::set_level(spdlog::level::warn);
+  const core::ConfigDocument servo_doc = shipped("servo.yaml"), sim_doc = shipped("sim.yaml");
+  const harness::RunSettings settings = harness::runSettingsFromConfig(servo_doc, sim_doc);
+  core::SimulatedClock clock(core::monotonicUtime(), core::wallUtime());
+  harness::VirtualSlave slave(axes::AxesConfig::fromConfig(shipped("axes.yaml")), clock);
+  NullSink sink;
+  harness::ClosedLoopRun run(sim_doc, servo_doc, shipped("supervisor.yaml"), shipped("tracker.yaml"), settings,
+                             harness::mainJobScript(settings.duration_s), slave.axes(), slave.clock(), sink);
+  const RoadmapConfig config = roadmapConfig(servo_doc);
+  // The worker's analysis is held until the loop has run this many periods in auto beside it.
+  constexpr int kPeriodsWhileAnalysing = 40;
+  std::mutex m;
+  std::condition_variable cv;
+  bool release = false;
+  RoadmapWorker worker(config, [&](const cv::Mat& image, int64_t utime, double spacing) {
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return release; });
+    return analyseRoadmap(config, image, utime, spacing);
+  });
+  bool submitted = false, adopted = false;
+  int periods_analysing = 0, periods_not_in_auto = 0;
+  const roadmap::VesselMap* first_map = nullptr;
+  run.setHook([&](harness::RunContext& ctx) {
+    ControlLoop& loop = run.loop();
+    if (!submitted && loop.state() == supervisor::State::kAuto && ctx.t_s > 3.0) {
+      first_map = loop.vesselMap();
+      worker.submit(run.roadmapImage(), run.wallUtime(), run.simulator().mapping().mm_per_px);
+      submitted = true;
+    }
+    if (!submitted || adopted) return;
+    if (periods_analysing < kPeriodsWhileAnalysing) {
+      ASSERT_TRUE(worker.busy());
+      loop.setRoadmapBeingAnalysed(true);
+      if (loop.state() != supervisor::State::kAuto) ++periods_not_in_auto;
+      if (++periods_analysing == kPeriodsWhileAnalysing) {
+        std::lock_guard<std::mutex> lock(m);
+        release = true;
+        cv.notify_all();
+      }
+      return;
+    }
+    // In simulated time the step waits for the result, so the run stays repeatable.
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (worker.busy() && std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    auto result = worker.takeResult();
+    ASSERT_TRUE(result);
+    worker.retire(loop.adoptRoadmap(std::move(*result)));
+    loop.setRoadmapBeingAnalysed(false);
+    adopted = true;
+  });
+  const harness::RunResult result = run.run();
+  EXPECT_TRUE(submitted);
+  EXPECT_TRUE(adopted);
+  EXPECT_EQ(periods_analysing, kPeriodsWhileAnalysing);
+  EXPECT_EQ(periods_not_in_auto, 0);
+  EXPECT_NE(run.loop().vesselMap(), first_map);  // the new roadmap is the loop's
+  EXPECT_TRUE(result.arrived);
+  EXPECT_TRUE(result.stops.empty());
+}
+
+}  // namespace
+}  // namespace endoservo::control
