@@ -15,11 +15,13 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <opencv2/videoio.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "endoservo/control/periodic_runner.hpp"
 #include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/control/terminal.hpp"
 #include "endoservo/harness/closed_loop_run.hpp"
@@ -240,14 +242,23 @@ int runReplay(Docs& docs, const std::string& prefix) {
     loop_now_utime = m.utime;
     loop.onForce(m, m.utime);
   });
+  // Each recorded axis_state is one recorded period: the loop steps at its time, and the
+  // terminal's runner measures how late the recorded periods were against their deadlines.
+  std::optional<control::PeriodicRunner> recorded_periods;
   bus.subscribe<endoservo_lcm::axis_state_t>(msg.channels.axis_state, [&](const auto& m, const auto&) {
     axes.setRecorded(m);
     loop_now_utime = m.utime;
-    loop.step(m.utime);
+    if (!recorded_periods) recorded_periods.emplace(loop.config().control_period_us, m.utime);
+    loop.step(recorded_periods->begin(m.utime).now_utime);
   });
   spdlog::info("replay: waiting for a recorded session on LCM ({}); outputs on {}*", bus.url(), prefix);
   (void)route_set;
   while (!g_stop) bus.handle(100);
+  if (recorded_periods) {
+    const control::LatencyHistogram& late = recorded_periods->lateness();
+    spdlog::info("replay: {} recorded periods, late by p50 {} / p99 {} / max {} us", late.count(),
+                 late.percentileUs(0.5), late.percentileUs(0.99), late.maxUs());
+  }
   return 0;
 }
 

@@ -1,8 +1,10 @@
 # control: the control terminal's loop, tracker -> visual servo -> safety supervisor -> slave
-# axes, with LCM in and out (ControlLoop), the LCM output sink and the replay axes. This is what
-# runs on the terminal: it uses only what the terminal sees (frames, master, force, axes) and
-# never links the simulated world (libs/sim, libs/vdrive, libs/harness); the check below fails
-# the configure step if it ever does.
+# axes, with LCM in and out (ControlLoop); the terminal that runs it with each job on its own
+# thread (Terminal: control, LCM in, roadmap worker, output publisher, live view, and the
+# lock-free hand-offs between them); the periodic runner; the LCM output sink and the replay
+# axes. This is what runs on the terminal: it uses only what the terminal sees (frames, master,
+# force, axes) and never links the simulated world (libs/sim, libs/vdrive, libs/harness); the
+# check below fails the configure step if it ever does.
 add_library(endoservo_control
   src/control_loop.cpp
   src/handoff.cpp

@@ -21,9 +21,11 @@ OutputPublisher::~OutputPublisher() {
 
 template <typename T>
 void OutputPublisher::enqueue(Message::Kind kind, T Message::*field, const T& m) {
-  staging_.kind = kind;
-  staging_.*field = m;
-  if (!queue_.push(staging_)) {
+  const bool queued = queue_.pushWith([&](Message& slot) {
+    slot.kind = kind;
+    slot.*field = m;
+  });
+  if (!queued) {
     ++dropped_;
     return;
   }

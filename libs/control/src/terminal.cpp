@@ -1,7 +1,6 @@
 #include "endoservo/control/terminal.hpp"
 
 #include <chrono>
-#include <cstring>
 
 #include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/core/clock.hpp"
@@ -23,7 +22,7 @@ constexpr size_t kPrefaultStackBytes = 256 * 1024;
 
 void prefaultStack() {
   volatile unsigned char stack[kPrefaultStackBytes];
-  std::memset(const_cast<unsigned char*>(stack), 0, sizeof stack);
+  for (size_t i = 0; i < sizeof stack; i += 4096) stack[i] = 0;  // one write per page
 }
 
 tracking::ImageView viewOfInput(const cv::Mat& image, tracking::PixelFormat format) {

@@ -55,10 +55,16 @@ class BoundedQueue {
   explicit BoundedQueue(size_t capacity) : slots_(capacity + 1) {}
   /// Producer: copies `item` in; false (nothing changed) when the queue is full.
   bool push(const T& item) {
+    return pushWith([&item](T& slot) { slot = item; });
+  }
+  /// Producer: `fill(slot)` writes the item into its slot in place; false (fill not called)
+  /// when the queue is full.
+  template <typename Fill>
+  bool pushWith(Fill&& fill) {
     const size_t head = head_.load(std::memory_order_relaxed);
     const size_t next = (head + 1) % slots_.size();
     if (next == tail_.load(std::memory_order_acquire)) return false;
-    slots_[head] = item;
+    fill(slots_[head]);
     head_.store(next, std::memory_order_release);
     return true;
   }

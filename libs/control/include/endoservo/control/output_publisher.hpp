@@ -39,8 +39,8 @@ class OutputPublisher : public OutputSink {
   uint64_t published() const { return published_.load(); }
 
  private:
-  /// One queued message: every kind has its own field, so that a slot's strings keep their
-  /// capacity from one message of a kind to the next.
+  /// One queued message, written in place into its slot: every kind has its own field, so
+  /// that a slot's strings keep their capacity from one message of a kind to the next.
   struct Message {
     enum class Kind { kTipTrack, kAxisCommand, kAxisState, kServoStatus, kForceFeedback } kind = Kind::kTipTrack;
     endoservo_lcm::tip_track_t tip_track{};
@@ -57,7 +57,6 @@ class OutputPublisher : public OutputSink {
 
   OutputSink& downstream_;
   BoundedQueue<Message> queue_;
-  Message staging_;  ///< the control thread's: filled, then copied into the queue
   Wakeup wake_;
   std::atomic<bool> stop_{false};
   std::atomic<uint64_t> dropped_{0}, failed_{0}, published_{0};
