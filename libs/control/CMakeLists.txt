@@ -1,18 +1,26 @@
 # control: the control terminal's loop, tracker -> visual servo -> safety supervisor -> slave
-# axes, with LCM in and out (ControlLoop), the LCM output sink and the replay axes. This is what
-# runs on the terminal: it uses only what the terminal sees (frames, master, force, axes) and
-# never links the simulated world (libs/sim, libs/vdrive, libs/harness); the check below fails
-# the configure step if it ever does.
+# axes, with LCM in and out (ControlLoop); the terminal that runs it with each job on its own
+# thread (Terminal: control, LCM in, roadmap worker, output publisher, live view, and the
+# lock-free hand-offs between them); the periodic runner; the LCM output sink and the replay
+# axes. This is what runs on the terminal: it uses only what the terminal sees (frames, master,
+# force, axes) and never links the simulated world (libs/sim, libs/vdrive, libs/harness); the
+# check below fails the configure step if it ever does.
 add_library(endoservo_control
   src/control_loop.cpp
+  src/handoff.cpp
+  src/live_view.cpp
   src/loop_stages.cpp
-  src/realtime_loop.cpp)
+  src/output_publisher.cpp
+  src/periodic_runner.cpp
+  src/realtime_loop.cpp
+  src/roadmap_worker.cpp
+  src/terminal.cpp)
 add_library(endoservo::control ALIAS endoservo_control)
 target_include_directories(endoservo_control PUBLIC include)
 target_link_libraries(endoservo_control
   PUBLIC endoservo::servo endoservo::supervisor endoservo::tracking endoservo::axes endoservo::lcm_convert endoservo::roadmap
          endoservo::can endoservo::messaging endoservo::lcm_types endoservo::opencv endoservo::core
-  PRIVATE endoservo::warnings)
+  PRIVATE endoservo::warnings Threads::Threads)
 
 # The layout rule, checked on the link closure once every target is defined (deferred to the
 # end of the top-level directory): the terminal's loop must not reach the simulated world
