@@ -72,6 +72,84 @@ TEST(RoadmapWhileAnalysed, ATargetWaitsForTheRoadmapAndIsPlannedOnItWhenReady) {
   EXPECT_FALSE(loop.plannedRoute()->bifurcations.empty());
 }
 
+/// A loop on the paper's phantom at 512 px with its roadmap adopted and the tip tracked.
+struct PlannedScene {
+  core::ConfigDocument servo_doc = shipped("servo.yaml");
+  ReplayAxes axes;
+  OutputSink sink;
+  ControlLoop loop{LoopConfig::fromConfig(servo_doc.section("servo_app")),
+                   supervisor::Limits::fromConfig(shipped("supervisor.yaml").section("supervisor")),
+                   servo::ServoParams::fromConfig(servo_doc.section("servo")),
+                   tracking::TrackerParams::fromConfig(shipped("tracker.yaml").section("tracker")), axes, sink,
+                   [] { return int64_t{0}; }};
+  sim::Simulator sim{sim::test::builtInPhantom("paper_cerebral.yaml"), sim::test::quietParams(512, 512, false, false)};
+  endoservo_lcm::target_t target{};
+
+  PlannedScene() {
+    const RoadmapConfig config = roadmapConfig(servo_doc);
+    loop.setRoadmapConfig(config);
+    cv::Mat roadmap_image, frame;
+    sim.renderRoadmap(roadmap_image);
+    const sim::RenderTruth truth = sim.render(frame);
+    loop.adoptRoadmap(analyseRoadmap(config, roadmap_image, 1, sim.mapping().mm_per_px));
+    const cv::Rect2d b = truth.tip_box_px;
+    loop.onTrackerInit(tracking::Box::fromCorner(b.x, b.y, b.width, b.height));
+    loop.onFrame(tracking::viewOf(frame), 2, 0, 2);
+    const sim::Route route = sim.phantom().route("task_a");
+    const sim::Vec2 p = sim.mapping().toPx(route.centreline_mm.pointAt(route.centreline_mm.length() - 8.0));
+    target.action = endoservo_lcm::target_t::ACTION_SET;
+    target.x_px = p.x();
+    target.y_px = p.y();
+    target.tolerance_px = 2.0;
+  }
+};
+
+TEST(PlanOnTheWorker, ARouteIsPlannedElsewhereAndSetWhenItsOutcomeIsAdopted) {
+  spdlog::set_level(spdlog::level::warn);
+  PlannedScene scene;
+  scene.loop.setPlanElsewhere(true);
+  scene.loop.onTarget(scene.target);
+  EXPECT_FALSE(scene.loop.servo().hasRoute());  // not planned on the loop's thread
+  EXPECT_EQ(scene.loop.routeStatus(), "route being planned on the roadmap");
+  std::optional<PlanRequest> request = scene.loop.takePlanRequest();
+  ASSERT_TRUE(request);
+  EXPECT_FALSE(scene.loop.takePlanRequest());  // handed over once
+  RoadmapWorker worker(roadmapConfig(scene.servo_doc));
+  worker.submitPlan(*request);
+  std::unique_ptr<RoadmapWorker::PlanDone> done;
+  for (int i = 0; i < 2000 && !done; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    done = worker.takePlan();
+  }
+  ASSERT_TRUE(done) << "the worker planned nothing within 10 s";
+  ASSERT_TRUE(done->outcome.route) << done->outcome.error;
+  scene.loop.adoptPlan(done->request, std::move(done->outcome));
+  EXPECT_TRUE(scene.loop.servo().hasRoute());
+  EXPECT_EQ(scene.loop.routeStatus(), "route planned on the roadmap");
+  EXPECT_FALSE(scene.loop.plannedRoute()->bifurcations.empty());
+}
+
+TEST(PlanOnTheWorker, APlanOutdatedByANewerTargetOrAClearIsNotSet) {
+  spdlog::set_level(spdlog::level::warn);
+  PlannedScene scene;
+  scene.loop.setPlanElsewhere(true);
+  scene.loop.onTarget(scene.target);
+  const std::optional<PlanRequest> first = scene.loop.takePlanRequest();
+  ASSERT_TRUE(first);
+  endoservo_lcm::target_t clear{};
+  clear.action = endoservo_lcm::target_t::ACTION_CLEAR;
+  scene.loop.onTarget(clear);
+  scene.loop.adoptPlan(*first, planRoute(*first));
+  EXPECT_FALSE(scene.loop.servo().hasRoute());  // the operator cleared it meanwhile
+  scene.loop.onTarget(scene.target);
+  const std::optional<PlanRequest> second = scene.loop.takePlanRequest();
+  ASSERT_TRUE(second);
+  scene.loop.adoptPlan(*first, planRoute(*first));  // late, of the cleared target
+  EXPECT_FALSE(scene.loop.servo().hasRoute());
+  scene.loop.adoptPlan(*second, planRoute(*second));
+  EXPECT_TRUE(scene.loop.servo().hasRoute());
+}
+
 struct NullSink : OutputSink {};
 
 TEST(RoadmapInAuto, ARoadmapAnalysedOnTheWorkerIsSwappedInWhileTheAdvanceGoesOn) {

@@ -103,10 +103,13 @@ void ControlLoop::onForce(const endoservo_lcm::force_reading_t& f, int64_t now_u
 }
 
 void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
+  ++target_generation_;
+  plan_request_.reset();
   if (t.action == endoservo_lcm::target_t::ACTION_CLEAR) {
     servo_.clearRoute();
     pending_target_.reset();
     route_in_roadmap_ = false;
+    route_status_.clear();
     spdlog::info("target cleared");
     return;
   }
@@ -200,44 +203,89 @@ void ControlLoop::updateMotion(const tracking::ImageView& frame, int64_t now_uti
   }
 }
 
+PlanOutcome planRoute(const PlanRequest& r) {
+  PlanOutcome out;
+  try {
+    out.route = r.map->plan(r.tip_px, r.target_px, r.hints_px);
+  } catch (const roadmap::RoadmapError& e) {
+    out.error = e.what();
+  }
+  return out;
+}
+
+PlanRequest ControlLoop::makePlanRequest(const endoservo_lcm::target_t& t) const {
+  const roadmap::Motion m = anatomyMotion();
+  PlanRequest r;
+  r.map = vessel_map_;
+  r.target = t;
+  r.generation = target_generation_;
+  // The operator clicked on a live frame and the tip is tracked in one: both into the roadmap.
+  r.tip_px = m.toRoadmap(roadmap::PointPx(track_->box.cx, track_->box.cy));
+  r.target_px = m.toRoadmap(roadmap::PointPx(t.x_px, t.y_px));
+  for (int i = 0; i < t.num_waypoints; ++i)
+    r.hints_px.push_back(m.toRoadmap(roadmap::PointPx(t.waypoint_x_px[static_cast<size_t>(i)],
+                                                      t.waypoint_y_px[static_cast<size_t>(i)])));
+  r.tolerance_px = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
+  return r;
+}
+
 void ControlLoop::planPendingTarget() {
   if (!pending_target_ || !vessel_map_ || !track_ || roadmap_being_analysed_) return;
-  const endoservo_lcm::target_t t = *pending_target_;
+  PlanRequest request = makePlanRequest(*pending_target_);
   pending_target_.reset();
-  const roadmap::Motion m = anatomyMotion();
-  // The operator clicked on a live frame and the tip is tracked in one: both into the roadmap.
-  const roadmap::PointPx tip = m.toRoadmap(roadmap::PointPx(track_->box.cx, track_->box.cy));
-  const roadmap::PointPx target = m.toRoadmap(roadmap::PointPx(t.x_px, t.y_px));
-  std::vector<roadmap::PointPx> hints;
-  for (int i = 0; i < t.num_waypoints; ++i)
-    hints.push_back(m.toRoadmap(roadmap::PointPx(t.waypoint_x_px[static_cast<size_t>(i)],
-                                                 t.waypoint_y_px[static_cast<size_t>(i)])));
-  const double tol = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
-  try {
-    roadmap::PlannedRoute p = vessel_map_->plan(tip, target, hints);
-    std::vector<servo::RouteBifurcation> bifs;
-    for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side});
-    servo_.setRoute(servo::Route::through(p.points_px, tol, std::move(bifs)));
-    route_in_roadmap_ = true;
-    plan_error_.clear();
-    route_status_ = "route planned on the roadmap";
-    spdlog::info("route planned on the roadmap: {} points ({:.0f} px) from the tip ({:.1f}, {:.1f}) to the target "
-                 "({:.1f}, {:.1f}) px (click moved {:.1f} px onto the centreline), {} bifurcation(s), {} hint(s)",
-                 p.points_px.size(), p.length_px, tip.x(), tip.y(), p.target_px.x(), p.target_px.y(),
-                 p.target_snap_px, p.bifurcations.size(), hints.size());
-    for (const auto& b : p.bifurcations)
-      spdlog::info("  bifurcation at {:.0f} px along the route ({:.1f}, {:.1f}): branch on the {}", b.at_px,
-                   b.where_px.x(), b.where_px.y(), b.side > 0 ? "right" : "left");
-    planned_ = std::move(p);
-  } catch (const roadmap::RoadmapError& e) {
+  if (!plan_elsewhere_) {
+    const PlanOutcome outcome = planRoute(request);
+    applyPlan(request, outcome);
+    return;
+  }
+  route_status_ = "route being planned on the roadmap";
+  plan_request_ = std::move(request);
+}
+
+std::optional<PlanRequest> ControlLoop::takePlanRequest() {
+  std::optional<PlanRequest> r = std::move(plan_request_);
+  plan_request_.reset();
+  return r;
+}
+
+void ControlLoop::adoptPlan(const PlanRequest& request, PlanOutcome outcome) {
+  if (request.generation != target_generation_) return;  // a newer target (or a clear) came meanwhile
+  if (request.map != vessel_map_) {
+    // A newer roadmap came meanwhile: the target is planned on it, at the next tracked tip.
+    pending_target_ = request.target;
+    route_status_ = "target planned once the tip is tracked";
+    return;
+  }
+  applyPlan(request, std::move(outcome));
+}
+
+void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
+  const endoservo_lcm::target_t& t = request.target;
+  if (!outcome.route) {
     // No route: the servo has nothing to follow and the supervisor will not enter auto.
-    plan_error_ = e.what();
+    plan_error_ = outcome.error;
     route_status_ = "target rejected: " + plan_error_;
     planned_.reset();
     servo_.clearRoute();
     route_in_roadmap_ = false;
-    spdlog::error("target ({:.1f}, {:.1f}) px rejected: {}", t.x_px, t.y_px, e.what());
+    spdlog::error("target ({:.1f}, {:.1f}) px rejected: {}", t.x_px, t.y_px, plan_error_);
+    return;
   }
+  roadmap::PlannedRoute& p = *outcome.route;
+  std::vector<servo::RouteBifurcation> bifs;
+  for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side});
+  servo_.setRoute(servo::Route::through(p.points_px, request.tolerance_px, std::move(bifs)));
+  route_in_roadmap_ = true;
+  plan_error_.clear();
+  route_status_ = "route planned on the roadmap";
+  spdlog::info("route planned on the roadmap: {} points ({:.0f} px) from the tip ({:.1f}, {:.1f}) to the target "
+               "({:.1f}, {:.1f}) px (click moved {:.1f} px onto the centreline), {} bifurcation(s), {} hint(s)",
+               p.points_px.size(), p.length_px, request.tip_px.x(), request.tip_px.y(), p.target_px.x(),
+               p.target_px.y(), p.target_snap_px, p.bifurcations.size(), request.hints_px.size());
+  for (const auto& b : p.bifurcations)
+    spdlog::info("  bifurcation at {:.0f} px along the route ({:.1f}, {:.1f}): branch on the {}", b.at_px,
+                 b.where_px.x(), b.where_px.y(), b.side > 0 ? "right" : "left");
+  planned_ = std::move(p);
 }
 
 void ControlLoop::setRoute(const servo::Route& route) {
@@ -324,7 +372,7 @@ void ControlLoop::publish(int64_t now_utime, const axes::CommandResult& sent, bo
 
 void ControlLoop::publishStatus(bool force) {
   if (!statusDue(period_count_, config_.status_every_periods, force)) return;
-  const StatusFacts facts{supervisor_.state(), last_transition_, shutting_down_, command_.speed_scale};
+  const StatusFacts facts{supervisor_.state(), last_transition_, shutting_down_, command_.speed_scale, route_status_};
   sink_.servoStatus(servoStatusMessage(facts, servo_.route(), servo_stage_.last(), wall_clock_()));
 }
 

@@ -278,6 +278,7 @@ endoservo_lcm::servo_status_t servoStatusMessage(const StatusFacts& f, const ser
   m.route_index = routeIndexAhead(route, out.progress_px);
   m.arrived = out.arrived;
   m.speed_scale = f.speed_scale;
+  m.route_status = f.route_status;
   return m;
 }
 

@@ -52,6 +52,11 @@ PeriodicRunner::Tick PeriodicRunner::begin(int64_t now_utime) {
   t.now_utime = now_utime;
   t.late_us = now_utime - next_due_utime_;
   lateness_.record(t.late_us);
+  if (ticks_ == 0 || t.late_us > latest_tick_.late_us) {
+    latest_tick_ = t;
+    latest_tick_index_ = ticks_;
+  }
+  ++ticks_;
   next_due_utime_ += period_us_;
   if (next_due_utime_ <= now_utime) next_due_utime_ = now_utime + period_us_;
   return t;

@@ -1,5 +1,7 @@
 #include "endoservo/control/roadmap_worker.hpp"
 
+#include <chrono>
+
 #include "endoservo/core/log.hpp"
 
 namespace endoservo::control {
@@ -40,6 +42,21 @@ RoadmapWorker::~RoadmapWorker() {
   thread_.join();
   delete ready_.exchange(nullptr);
   delete retired_.exchange(nullptr);
+  delete plan_request_.exchange(nullptr);
+  delete plan_done_.exchange(nullptr);
+}
+
+void RoadmapWorker::submitPlan(PlanRequest request) {
+  delete plan_request_.exchange(new PlanRequest(std::move(request)), std::memory_order_acq_rel);
+}
+
+void RoadmapWorker::planIfAsked() {
+  std::unique_ptr<PlanRequest> request(plan_request_.exchange(nullptr, std::memory_order_acq_rel));
+  if (!request) return;
+  auto done = std::make_unique<PlanDone>();
+  done->outcome = planRoute(*request);
+  done->request = std::move(*request);
+  delete plan_done_.exchange(done.release(), std::memory_order_acq_rel);  // an untaken older one goes
 }
 
 void RoadmapWorker::retire(RoadmapAnalysis&& old) {
@@ -64,8 +81,14 @@ void RoadmapWorker::run() {
     Job job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [this] { return stop_ || job_; });
+      const auto asked = [this] { return stop_ || job_ || plan_request_.load(std::memory_order_acquire); };
+      while (!asked()) wake_.wait_for(lock, std::chrono::milliseconds(kPlanPollMs));
       if (stop_) return;
+      if (!job_) {
+        lock.unlock();
+        planIfAsked();
+        continue;
+      }
       job = std::move(*job_);
       job_.reset();
     }

@@ -52,9 +52,9 @@ std::string describe(const TerminalTimings& t) {
   auto figures = [](const LatencyHistogram& h) {
     return fmt::format("p50 {} / p99 {} / max {} us", h.percentileUs(0.5), h.percentileUs(0.99), h.maxUs());
   };
-  return fmt::format("{} periodic steps, late by {}; {} frame steps, frame to step done {}; dropped: {} frames "
+  return fmt::format("{} periodic steps, late by {} (the latest: period {}); {} frame steps, frame to step done {}; dropped: {} frames "
                      "replaced, {} events, {} outputs; {} roadmaps adopted",
-                     t.periodic_steps, figures(t.period_lateness_us), t.frame_steps, figures(t.frame_to_step_done_us),
+                     t.periodic_steps, figures(t.period_lateness_us), t.latest_period_index, t.frame_steps, figures(t.frame_to_step_done_us),
                      t.frames_replaced, t.events_dropped, t.outputs_dropped, t.roadmaps_adopted);
 }
 
@@ -70,7 +70,9 @@ Terminal::Terminal(const TerminalSettings& settings, axes::SlaveAxes& axes, cons
       lcm_events_(kEventQueueCapacity),
       view_events_(kEventQueueCapacity) {
   lcm_sink_.addBus(&bus_);
+  timings_.frame_steps_log.reserve(settings.frame_step_log_capacity);
   loop_.keepSamples(false);
+  loop_.setPlanElsewhere(true);  // on the roadmap worker
   loop_.setRoadmapConfig(settings.roadmap);
   subscribe();
 }
@@ -244,6 +246,7 @@ void Terminal::controlThread() {
     failed_ = true;
   }
   timings_.period_lateness_us = runner.lateness();
+  timings_.latest_period_index = runner.latestTickIndex();
   loop_.shutdown(core::monotonicUtime());
 }
 
@@ -253,6 +256,7 @@ void Terminal::periodStep(const PeriodicRunner::Tick& tick) {
   takeEvents(view_events_);
   takeInputs();
   loop_.step(tick.now_utime);
+  handOverPlan();
   ++timings_.periodic_steps;
   afterStep(tick.now_utime);
 }
@@ -261,6 +265,7 @@ void Terminal::onWake() {
   // The e-stop first: the supervisor latches it at this very step.
   if (estop_.exchange(false, std::memory_order_acq_rel)) loop_.requestEStop();
   frame_waiting_.store(false, std::memory_order_release);
+  const int64_t start_utime = core::monotonicUtime();
   const bool frame = frames_.take();
   if (frame) {
     const FrameInput& f = frames_.readSlot();
@@ -269,10 +274,15 @@ void Terminal::onWake() {
   takeInputs();
   // A frame's velocity reaches the drives now, not at the next period.
   loop_.step(core::monotonicUtime());
-  if (frame) {
-    timings_.frame_to_step_done_us.record(core::monotonicUtime() - frames_.readSlot().arrival_utime);
-    ++timings_.frame_steps;
-  }
+  handOverPlan();
+  if (frame) recordFrameStep(frames_.readSlot(), start_utime, core::monotonicUtime());
+}
+
+void Terminal::recordFrameStep(const FrameInput& f, int64_t start_utime, int64_t done_utime) {
+  timings_.frame_to_step_done_us.record(done_utime - f.arrival_utime);
+  ++timings_.frame_steps;
+  auto& log = timings_.frame_steps_log;
+  if (log.size() < log.capacity()) log.push_back({f.sequence, f.arrival_utime, start_utime, done_utime});
 }
 
 void Terminal::takeInputs() {
@@ -303,6 +313,12 @@ void Terminal::adoptRoadmap() {
     ++timings_.roadmaps_adopted;
   }
   loop_.setRoadmapBeingAnalysed(analysing);
+  if (auto plan = roadmap_worker_.takePlan()) loop_.adoptPlan(plan->request, std::move(plan->outcome));
+}
+
+void Terminal::handOverPlan() {
+  // A target met a tracked tip during this step: its route is planned on the worker.
+  if (auto request = loop_.takePlanRequest()) roadmap_worker_.submitPlan(std::move(*request));
 }
 
 void Terminal::afterStep(int64_t now_utime) {

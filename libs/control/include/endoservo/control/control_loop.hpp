@@ -51,6 +51,26 @@ struct RoadmapConfig {
 
 struct RoadmapAnalysis;  // roadmap_worker.hpp
 
+/// A route to plan on a roadmap, from the tracked tip to a target (both in roadmap px): made on
+/// the loop's thread, planned there (planRoute) or on a worker (ControlLoop::setPlanElsewhere).
+struct PlanRequest {
+  std::shared_ptr<const roadmap::VesselMap> map;  ///< the roadmap it is planned on
+  roadmap::PointPx tip_px, target_px;
+  std::vector<roadmap::PointPx> hints_px;
+  double tolerance_px = 0.0;
+  endoservo_lcm::target_t target{};  ///< the operator's target, as it came
+  uint64_t generation = 0;  ///< the loop's count of targets when it was made: a later target outdates it
+};
+
+/// A route planned, or why it could not be.
+struct PlanOutcome {
+  std::optional<roadmap::PlannedRoute> route;
+  std::string error;  ///< roadmap::RoadmapError's text when there is no route
+};
+
+/// Plans `request` on its map. Thread-safe: it reads only its argument.
+PlanOutcome planRoute(const PlanRequest& request);
+
 /// Where the loop's messages go.
 class OutputSink {
  public:
@@ -215,9 +235,24 @@ class ControlLoop {
   bool roadmapBeingAnalysed() const { return roadmap_being_analysed_; }
   /// What became of the last target, in words (for the status line, the view and the log).
   const std::string& routeStatus() const { return route_status_; }
+  /// With true, a target is not planned on this thread: takePlanRequest() gives the request
+  /// for a worker, and adoptPlan() takes its outcome (a plan takes milliseconds at 1024 px,
+  /// more than a control period may spend).
+  void setPlanElsewhere(bool elsewhere) { plan_elsewhere_ = elsewhere; }
+  /// The plan waiting for a worker, if any (once).
+  std::optional<PlanRequest> takePlanRequest();
+  /// A worker's outcome of `request`: the route is set, or the target rejected. A roadmap
+  /// adopted since the request makes the target wait for a plan on the new one instead.
+  void adoptPlan(const PlanRequest& request, PlanOutcome outcome);
 
  private:
+  PlanRequest makePlanRequest(const endoservo_lcm::target_t& t) const;
+  void applyPlan(const PlanRequest& request, PlanOutcome outcome);
+
   bool roadmap_being_analysed_ = false;
+  bool plan_elsewhere_ = false;
+  std::optional<PlanRequest> plan_request_;
+  uint64_t target_generation_ = 0;  ///< targets (and clears) received: outdates plans still out
   std::string route_status_;
 };
 

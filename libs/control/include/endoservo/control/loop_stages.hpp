@@ -143,6 +143,7 @@ struct StatusFacts {
   supervisor::Transition last_transition;  ///< its utime is wall time
   bool shutting_down = false;
   double speed_scale = 1.0;
+  std::string route_status;  ///< ControlLoop::routeStatus()
 };
 endoservo_lcm::servo_status_t servoStatusMessage(const StatusFacts& f, const servo::Route& route,
                                                  const servo::ServoOutput& out, int64_t utime);

@@ -76,11 +76,18 @@ class PeriodicRunner {
   /// Every period's lateness so far, microseconds.
   const LatencyHistogram& lateness() const { return lateness_; }
   LatencyHistogram& lateness() { return lateness_; }
+  /// The latest-starting period so far, and how many periods came before it (where in a run the
+  /// worst one was: at start-up, or in the middle).
+  const Tick& latestTick() const { return latest_tick_; }
+  uint64_t latestTickIndex() const { return latest_tick_index_; }
 
  private:
   int64_t period_us_;
   int64_t next_due_utime_;
   LatencyHistogram lateness_{kLatenessBucketUs, kMaxLatenessUs};
+  Tick latest_tick_;
+  uint64_t latest_tick_index_ = 0;
+  uint64_t ticks_ = 0;
 };
 
 }  // namespace endoservo::control

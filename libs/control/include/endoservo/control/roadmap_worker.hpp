@@ -4,7 +4,8 @@
 // guest, while the drives stop after 150 ms without the loop's heartbeat. A worker at normal
 // priority analyses each roadmap handed to it; the control thread takes the result, whole, at
 // the start of a step (ControlLoop::adoptRoadmap). While one is being analysed, a target waits
-// for it (ControlLoop::setRoadmapBeingAnalysed).
+// for it (ControlLoop::setRoadmapBeingAnalysed). The same worker plans the routes on the
+// roadmap (ControlLoop::takePlanRequest / adoptPlan): milliseconds per target at 1024 px.
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -58,6 +59,21 @@ class RoadmapWorker {
   /// return), freed by the worker at its next roadmap or at its end rather than on the control
   /// thread (a map is megabytes).
   void retire(RoadmapAnalysis&& old);
+  /// The control thread: a route to plan (lock-free: an atomic exchange; a request not yet
+  /// taken is replaced). The worker looks for one at least every kPlanPollMs.
+  void submitPlan(PlanRequest request);
+  /// A plan done, with its request.
+  struct PlanDone {
+    PlanRequest request;
+    PlanOutcome outcome;
+  };
+  /// The control thread: the newest plan done, if one is ready (lock-free).
+  std::unique_ptr<PlanDone> takePlan() {
+    return std::unique_ptr<PlanDone>(plan_done_.exchange(nullptr, std::memory_order_acq_rel));
+  }
+  /// How often the worker looks for a plan request, ms: the control thread never takes the
+  /// worker's lock, so it cannot wake it; a plan is asked for once per target.
+  static constexpr int kPlanPollMs = 5;
   /// Roadmaps analysed so far and rejected so far.
   uint64_t analysed() const { return analysed_.load(); }
   uint64_t rejected() const { return rejected_.load(); }
@@ -70,6 +86,7 @@ class RoadmapWorker {
   };
   void run();
   void analyse(const Job& job);
+  void planIfAsked();
 
   Analyser analyser_;
   std::mutex mutex_;  ///< guards job_ and stop_ (the submitter and the worker; never the control thread)
@@ -79,6 +96,8 @@ class RoadmapWorker {
   std::atomic<int> outstanding_{0};
   std::atomic<RoadmapAnalysis*> ready_{nullptr};
   std::atomic<RoadmapAnalysis*> retired_{nullptr};
+  std::atomic<PlanRequest*> plan_request_{nullptr};
+  std::atomic<PlanDone*> plan_done_{nullptr};
   std::atomic<uint64_t> analysed_{0}, rejected_{0};
   std::thread thread_;
 };

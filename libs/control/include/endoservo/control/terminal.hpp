@@ -9,7 +9,8 @@
 //             hands it on with its arrival time: frames, master commands and force readings
 //             through latest-value slots, targets and tracker inits through a bounded queue,
 //             roadmaps to the roadmap worker.
-//   roadmap   normal priority: analyses a roadmap; the loop swaps the result in at a step.
+//   roadmap   normal priority: analyses a roadmap, and plans a target's route on it; the loop
+//             swaps the result in at a step.
 //   output    normal priority: publishes what the loop queued (it never waits on LCM).
 //   view      normal priority, with a live view: draws a snapshot the control thread fills
 //             and hands the operator's clicks, boxes and e-stop key back (the e-stop first).
@@ -21,6 +22,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -54,12 +56,24 @@ struct TerminalSettings {
   bool realtime = true;
   /// The view's snapshot every this many control periods (6 x 5 ms: 33 per second).
   int view_every_periods = 6;
+  /// Frame steps whose times are kept one by one (TerminalTimings::frame_steps_log), reserved
+  /// at construction so that the control thread never allocates: 0 for none (a benchmark
+  /// matching frames to their CAN frames sets it).
+  size_t frame_step_log_capacity = 0;
 
   /// From config/servo.yaml (servo_app, servo, roadmap, roadmap_motion), supervisor.yaml,
   /// tracker.yaml and messaging.yaml (channels).
   static TerminalSettings fromConfig(const core::ConfigDocument& servo_doc, const core::ConfigDocument& supervisor_doc,
                                      const core::ConfigDocument& tracker_doc,
                                      const core::ConfigDocument& messaging_doc);
+};
+
+/// The step that consumed a frame (monotonic utime).
+struct FrameStepTimes {
+  int64_t sequence = -1;
+  int64_t arrival_utime = 0;     ///< handed over, decoded
+  int64_t step_start_utime = 0;  ///< the control thread took it
+  int64_t step_done_utime = 0;   ///< the step's CAN writes returned
 };
 
 /// The terminal's timing, recorded on the control thread without allocating.
@@ -69,11 +83,14 @@ struct TerminalTimings {
   /// A frame's arrival (handed over, decoded) to the end of the step that used it, us.
   LatencyHistogram frame_to_step_done_us{PeriodicRunner::kLatenessBucketUs, PeriodicRunner::kMaxLatenessUs};
   uint64_t periodic_steps = 0;
+  uint64_t latest_period_index = 0;  ///< the latest-starting period came after this many others
   uint64_t frame_steps = 0;
   uint64_t frames_replaced = 0;     ///< frames that a newer one replaced before the loop took them
   uint64_t events_dropped = 0;      ///< targets, tracker inits, view clicks refused by a full queue
   uint64_t outputs_dropped = 0;     ///< outgoing messages refused by a full queue
   uint64_t roadmaps_adopted = 0;
+  /// The first TerminalSettings::frame_step_log_capacity frame steps, in order.
+  std::vector<FrameStepTimes> frame_steps_log;
 };
 
 /// One line of the timings: counts, and lateness and frame latency as p50 / p99 / max.
@@ -144,9 +161,11 @@ class Terminal {
   void controlThread();
   void periodStep(const PeriodicRunner::Tick& tick);
   void onWake();
+  void recordFrameStep(const FrameInput& f, int64_t start_utime, int64_t done_utime);
   void takeInputs();
   void takeEvents(BoundedQueue<Event>& queue);
   void adoptRoadmap();
+  void handOverPlan();
   void afterStep(int64_t now_utime);
   void viewEvents(const ViewEvents& ev);
   bool pushEvent(BoundedQueue<Event>& queue, const Event& e);
