@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Kill-to-stop at production limits (issue 11, item 3; a benchmark, not a CI test): on vcan0
+# Kill-to-stop at production limits (a benchmark, not a CI test): on vcan0
 # inside the qemu guest (scripts/vcan-guest.sh, two emulated CPUs by default here, KILL_TO_STOP_CPUS), two
 # virtual drives (endoservo-vdrive, one process per node) and the terminal (endoservo-axes jog:
 # the push-pull axis at 4 mm/s, the rotation axis enabled at rest) with config/axes.yaml as
@@ -8,9 +8,9 @@
 # hardware of their own, and on the guest's two emulated CPUs their 1 kHz ticks must not starve
 # the terminal's heartbeat, which is what would otherwise be measured; candump's timestamps are
 # the kernel's, taken when a frame is sent, whatever candump's priority). qemu runs at normal
-# priority on the host: at SCHED_FIFO its two vCPU threads took both host cores and starved the
-# machine (even this script's own timeout), so on a loaded host the guest's CPUs lose time to
-# the host's other processes, which the figures then show. While the push-pull drive moves, the
+# priority on the host: at SCHED_FIFO its two vCPU threads would take both host cores and starve
+# the machine (this script's own timeout included); so on a loaded host the guest's CPUs lose
+# time to the host's other processes, which the figures then show. While the push-pull drive moves, the
 # terminal is killed with SIGKILL; candump's kernel receive timestamps (candump -L) then give,
 # per drive, the time from the terminal's last heartbeat and from the kill to the drive's EMCY
 # 0x8130 (its heartbeat consumer fired and it quick-stopped) and, for the moving drive, to its
@@ -41,7 +41,7 @@ if [ "${1:-}" != --in-guest ]; then
   cpus=${KILL_TO_STOP_CPUS:-2}
   guest_args=()
   guest_args=(--cpus "$cpus")
-  # One engineer's guest at a time on the shared machine (the lock all guest users take).
+  # One such guest at a time on the machine (the lock every timing-sensitive guest user takes).
   echo "host: $(nproc) CPUs, load $(cut -d' ' -f1-3 /proc/loadavg) (the guest's vCPUs are host threads at nice ${KILL_TO_STOP_NICE:--5})"
   exec flock /tmp/es-guest.lock nice -n "${KILL_TO_STOP_NICE:--5}" "$here/scripts/vcan-guest.sh" "${guest_args[@]}" --cwd "$out" --timeout $((120 + kills * 60)) -- \
     "$here/scripts/bench-kill-to-stop.sh" --in-guest "$build_dir" "$kills" "$out"

@@ -5,11 +5,14 @@
 # the real CANopen master; the tracker follows the wire tip, the visual servo advances it
 # semi-autonomously (the simulated operator holds the dead-man) through the bifurcation into
 # the chosen branch to a target, under the safety supervisor. Real time: about a minute.
+# Environment: BUILD_DIR (build folder), SKIP_SETUP=1 (no install, no build), OUT (output
+# folder), FAST=1 (simulated time), ROUTE (task_a or task_b).
 #
 # Prints a summary (time to target, final error in px, largest force, any stop and why) and
-# writes, in ${OUT:-closed-loop-run}/: summary.txt, plots.png (tip error, force, axis velocities
-# over time) and run.lcmlog (every message of the run, LCM log format: lcm-logplayer replays
-# it, lcm-spy decodes it with the project's jar, see the README).
+# writes, in ${OUT:-closed-loop-run}/: summary.txt, plots.png with samples.csv, marks.csv and
+# plots.gp beside it (tip error, force, axis velocities over time, stops and bifurcations
+# marked) and run.lcmlog (every message of the run, LCM log format: lcm-logplayer replays it,
+# lcm-spy decodes it with the project's jar, see docs/messaging.md).
 #
 #   scripts/run-closed-loop.sh                       # upper branch (task A)
 #   ROUTE=task_b scripts/run-closed-loop.sh          # lower branch (task B)
@@ -18,8 +21,10 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 if [ -z "${SKIP_SETUP:-}" ]; then
-  "$here/scripts/install-deps.sh"
-  "$here/scripts/build.sh"
+  "$here/scripts/install-deps.sh" main
+  configure=()
+  command -v javac >/dev/null || configure+=(-DENDOSERVO_LCM_JAVA=OFF)  # the lcm-spy jar needs a JDK
+  BUILD_TARGETS=endoservo-servo "$here/scripts/build.sh" "${configure[@]}"
 fi
 build_dir=${BUILD_DIR:-$here/build}
 app="$build_dir/bin/endoservo-servo"

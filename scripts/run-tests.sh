@@ -12,13 +12,14 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 "$here/scripts/install-deps.sh"
 sanitize=${SANITIZE:-}
-configure=()
+# The lcm-spy jar is part of the tests (a build folder first configured by run-main.sh has it off).
+configure=(-DENDOSERVO_LCM_JAVA=ON)
 if [ -n "$sanitize" ]; then
   case "$sanitize" in
     thread) export BUILD_DIR=${BUILD_DIR:-$here/build-tsan} ;;
     *) export BUILD_DIR=${BUILD_DIR:-$here/build-asan} ;;
   esac
-  configure=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENDOSERVO_SANITIZE="$sanitize")
+  configure+=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DENDOSERVO_SANITIZE="$sanitize")
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1}
   export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$here/tests/sanitizers/lsan.supp:print_suppressions=0}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}

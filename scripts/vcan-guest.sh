@@ -14,6 +14,10 @@
 #
 #   --cwd DIR     working directory of CMD in the guest (default: the current one)
 #   --share DIR   share DIR read-write at the same path (repeatable; default: the --cwd folder)
+#   --show DIR    show DIR read-only at the same path (repeatable): for a folder under /tmp or
+#                 /run, which the guest's own tmpfs would hide. The source tree this script
+#                 belongs to and ${ENDOSERVO_CONFIG_DIR} are shown always (the tests read
+#                 config/ there), so a checkout under /tmp works as one anywhere else.
 #   --timeout S   power the guest off after S seconds and exit 124 (default 300)
 #   --cpus N      emulated CPUs (default 1), each on its own host thread (multi-threaded TCG):
 #                 for a command whose several processes must each keep a period
@@ -174,6 +178,7 @@ prepare() {
 # --- arguments -------------------------------------------------------------------------------
 cwd=$PWD
 shares=()
+shows=()
 timeout_s=$default_timeout_s
 cpus=$default_cpus
 memory_mb=$default_memory_mb
@@ -183,6 +188,7 @@ while (($#)); do
   case "$1" in
     --cwd) cwd=$2; shift 2 ;;
     --share) shares+=("$2"); shift 2 ;;
+    --show) shows+=("$2"); shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     --cpus) cpus=$2; shift 2 ;;
     --memory) memory_mb=$2; shift 2 ;;
@@ -240,15 +246,35 @@ quote() {
 
 virtfs=(-virtfs "local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap"
         -virtfs "local,path=$state,mount_tag=state,security_model=none,multidevs=remap")
+# The guest mounts its own tmpfs on /tmp and /run: a folder there is seen only as a share.
+# Folders to be read are shared read-only (the 9p server refuses writes); folders to be written
+# read-write. Mounted shortest path first, so a share inside another stacks on it.
+hidden_in_guest() {
+  case "$1/" in /tmp/*|/run/*) return 0 ;; *) return 1 ;; esac
+}
+source_tree=$(cd "$here/.." && pwd)
+shows+=("$source_tree")
+[ -z "${ENDOSERVO_CONFIG_DIR:-}" ] || shows+=("$ENDOSERVO_CONFIG_DIR")
+share_list=()
+for share in "${shares[@]}"; do
+  share=$(cd "$share" 2>/dev/null && pwd) || die "no such folder to share: $share"
+  share_list+=("rw $share")
+done
+for show in "${shows[@]}"; do
+  show=$(cd "$show" 2>/dev/null && pwd) || die "no such folder to show: $show"
+  hidden_in_guest "$show" || continue
+  [[ " ${share_list[*]} " == *" rw $show "* ]] || share_list+=("ro $show")  # written: stays rw
+done
 : >"$state/mounts"
 index=0
-while IFS= read -r share; do
+while read -r mode share; do
   [ -n "$share" ] || continue
-  share=$(cd "$share" 2>/dev/null && pwd) || die "no such folder to share: $share"
-  virtfs+=(-virtfs "local,path=$share,mount_tag=share$index,security_model=none,multidevs=remap")
+  options="local,path=$share,mount_tag=share$index,security_model=none,multidevs=remap"
+  [ "$mode" = rw ] || options+=",readonly=on"
+  virtfs+=(-virtfs "$options")
   echo "share$index $share" >>"$state/mounts"
   index=$((index + 1))
-done < <(printf '%s\n' "${shares[@]}" | awk '{ print length($0) "\t" $0 }' | sort -n | cut -f2-)
+done < <(printf '%s\n' "${share_list[@]}" | awk '{ print length($0) "\t" $0 }' | sort -n | cut -f2- | uniq)
 
 accel=tcg
 ((cpus == 1)) || accel=tcg,thread=multi  # one host thread per emulated CPU

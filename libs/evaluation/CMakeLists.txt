@@ -1,5 +1,5 @@
 # evaluation: what judges the tracker offline: sequence folders and videos, ground-truth box
-# files, the OTB metrics (precision, success, AUC), precision and success plots (PNG, CSV), and
+# files, the OTB metrics (precision, success, AUC), precision and success plots (CSV, drawn into PNG by gnuplot), and
 # a synthetic sequence generator with exact ground truth.
 add_library(endoservo_evaluation
   src/errors.cpp
@@ -7,6 +7,7 @@ add_library(endoservo_evaluation
   src/metrics.cpp
   src/sequence.cpp
   src/plots.cpp
+  src/gnuplot.cpp
   src/synthetic.cpp
   src/run.cpp)
 add_library(endoservo::evaluation ALIAS endoservo_evaluation)

@@ -10,10 +10,11 @@ add_library(endoservo_harness
   src/virtual_slave.cpp
   src/world_scheduler.cpp
   src/closed_loop_run.cpp
-  src/main_job.cpp)
+  src/main_job.cpp
+  src/run_plots.cpp)
 add_library(endoservo::harness ALIAS endoservo_harness)
 target_include_directories(endoservo_harness PUBLIC include)
 target_link_libraries(endoservo_harness
   PUBLIC endoservo::control endoservo::sim endoservo::vdrive endoservo::axes endoservo::can endoservo::lcm_convert
          endoservo::messaging endoservo::lcm_types endoservo::opencv endoservo::core
-  PRIVATE endoservo::warnings)
+  PRIVATE endoservo::evaluation endoservo::warnings)

@@ -26,3 +26,11 @@ set_tests_properties(vcan_guest_script PROPERTIES
 # guest with `scripts/vcan-guest.sh -- <build>/bin/bench_can vcan0`).
 add_executable(bench_can bench_can.cpp)
 target_link_libraries(bench_can PRIVATE endoservo::can endoservo::warnings)
+
+# A checkout under /tmp (hidden in the guest by its own tmpfs) works as one anywhere else.
+# (test_shipped_config is defined in tests/config; the generator expression resolves it later.)
+add_test(NAME vcan_guest_checkout_tmp
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/test_vcan_guest_checkout_tmp.sh" "${CMAKE_SOURCE_DIR}"
+          $<TARGET_FILE:test_shipped_config>)
+set_tests_properties(vcan_guest_checkout_tmp PROPERTIES
+  LABELS vcan TIMEOUT 180 FIXTURES_REQUIRED endoservo_vcan_guest)

@@ -7,12 +7,8 @@
 set -uo pipefail
 guest=$1
 scratch=$2
-failures=0
-check() {  # check <description> <command...>
-  local what=$1
-  shift
-  if "$@"; then echo "ok: $what"; else echo "FAILED: $what"; failures=$((failures + 1)); fi
-}
+# shellcheck source=check.sh
+. "$(dirname "${BASH_SOURCE[0]}")/check.sh"
 
 rm -rf "$scratch"
 mkdir -p "$scratch/work"

@@ -33,5 +33,5 @@ target_compile_definitions(test_e2e_replay PRIVATE
   ENDOSERVO_SERVO_APP="$<TARGET_FILE:endoservo-servo>")
 add_dependencies(test_e2e_replay endoservo-servo)
 # Label deadline: the live loop's periods must keep to the recorded stamps within 2 % of the
-# commands, which ASan's slowdown does not (546 of 621 equal under ASan at stop 14).
+# commands, which a sanitized build's slowdown does not keep.
 gtest_discover_tests(test_e2e_replay DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS deadline)

@@ -1,12 +1,14 @@
-// Precision and success plots: PNG drawn, CSV holding the curves.
+// Precision and success plots: CSV holding the curves, PNG drawn from it by gnuplot.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
 
 #include "endoservo/evaluation/errors.hpp"
+#include "endoservo/evaluation/gnuplot.hpp"
 #include "endoservo/evaluation/plots.hpp"
 #include "test_support.hpp"
 
@@ -71,16 +73,24 @@ TEST(Plots, WritesPngAndCsv) {
   const auto success = lines(files[3]);
   ASSERT_EQ(success.size(), 22u);  // header + 21 thresholds
   EXPECT_EQ(success[11], "0.5,0.500000,1.000000");
+  // The script that drew each PNG stays beside it, naming its CSV.
+  const auto script = lines(tmp / "plots" / "crossing_precision.gp");
+  EXPECT_NE(std::find(script.begin(), script.end(), "set output 'crossing_precision.png'"), script.end());
+}
+
+TEST(Plots, GnuplotStringsKeepQuotes) {
+  EXPECT_EQ(ev::gnuplotString("it's"), "'it''s'");
+  EXPECT_EQ(ev::gnuplotString("[0.5] a,b"), "'[0.5] a,b'");
 }
 
 TEST(Plots, RejectsCurvesOfTheWrongLength) {
   ev::Plot p;
   p.x = {0, 1, 2};
   p.curves.push_back({"short", {0.5, 0.5}});
-  EXPECT_THROW(ev::renderPlot(p), std::invalid_argument);
+  EXPECT_THROW(ev::gnuplotScript(p, "p.csv", "p.png"), std::invalid_argument);
   p.x.clear();
   p.curves.clear();
-  EXPECT_THROW(ev::renderPlot(p), std::invalid_argument);
+  EXPECT_THROW(ev::gnuplotScript(p, "p.csv", "p.png"), std::invalid_argument);
 }
 
 TEST(Plots, UnwritableFolder) {

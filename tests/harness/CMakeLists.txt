@@ -6,3 +6,9 @@ add_executable(test_harness
 target_include_directories(test_harness PRIVATE ${CMAKE_SOURCE_DIR}/tests/sim)
 target_link_libraries(test_harness PRIVATE endoservo::harness GTest::gtest_main endoservo::warnings)
 gtest_discover_tests(test_harness DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The main job's plots (CSV beside the PNG; gnuplot draws it).
+add_executable(test_run_plots test_run_plots.cpp)
+target_link_libraries(test_run_plots PRIVATE endoservo::harness endoservo::evaluation endoservo::opencv
+                      GTest::gtest_main endoservo::warnings)
+gtest_discover_tests(test_run_plots)

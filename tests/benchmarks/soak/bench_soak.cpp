@@ -1,4 +1,4 @@
-// The soak (issue 11): the main job in real time (the simulated world, the terminal's loop at
+// The soak: the main job in real time (the simulated world, the terminal's loop at
 // SCHED_FIFO where allowed, the real CANopen master on two virtual drives running on their own
 // threads) with one random fault of the matrix every slot (a minute by default), for as many
 // slots as asked, all in one process. Prints one line per fault and then the counts: faults by

@@ -10,7 +10,7 @@ add_test(NAME bench_tracking_smoke
           --benchmark_repetitions=1)
 set_tests_properties(bench_tracking_smoke PROPERTIES TIMEOUT 120)
 
-# The ablation over every world (issue 8): prints tables, asserts nothing.
+# The ablation over every world: prints tables, asserts nothing.
 add_executable(bench_tracking_ablation bench_tracking_ablation.cpp)
 target_link_libraries(bench_tracking_ablation PRIVATE endoservo_tracking_worlds endoservo::warnings)
 target_compile_definitions(bench_tracking_ablation PRIVATE

@@ -1,4 +1,4 @@
-// The tracker's ablation over every world at once (issue 8): the default configuration, the
+// The tracker's ablation over every world at once: the default configuration, the
 // paper's plain method, and each robustness addition switched off (and on, where it is off by
 // default), on the shared sequences (public and the other renderer's, grey) and on the
 // simulator's variations. Prints P@5 / S@0.5 per sequence and configuration as a Markdown

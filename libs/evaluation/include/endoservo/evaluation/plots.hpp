@@ -1,11 +1,9 @@
 #pragma once
-// Precision and success plots like the paper's Fig. 5 and Fig. 6 (and OTB's), drawn with
-// OpenCV into PNG files, and the same curves as CSV for any other plotting tool.
+// Precision and success plots like the paper's Fig. 5 and Fig. 6 (and OTB's): the curves as
+// CSV, drawn into PNG files by gnuplot (endoservo/evaluation/gnuplot.hpp).
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "endoservo/evaluation/metrics.hpp"
 
@@ -17,25 +15,21 @@ struct PlotCurve {
   std::vector<double> y;
 };
 
-/// Where the legend goes. kAuto picks the inner corner of the axes that the curves cross least
-/// (precision curves rise and usually leave the bottom right free, success curves fall and
-/// usually leave the bottom left free, but a poor tracker's curves do not).
-enum class LegendCorner { kAuto, kBottomRight, kBottomLeft, kTopRight, kTopLeft };
-
 /// A whole plot: shared x values, axes labels, curves (y in [0, 1]).
 struct Plot {
   std::string title;
-  LegendCorner legend = LegendCorner::kAuto;
   std::string x_label;
   std::string y_label;
   std::vector<double> x;
   std::vector<PlotCurve> curves;
 };
 
-/// Draws the plot (axes, ticks, tick labels, axis labels, title, legend) on a white image.
-/// Throws std::invalid_argument if a curve's length differs from x's or x is empty.
-cv::Mat renderPlot(const Plot& plot, int width_px = 800, int height_px = 600);
-/// renderPlot() into a PNG file; throws WriteError when it cannot be written.
+/// The gnuplot script that draws `plot` from `csv_name` (as writePlotCsv writes it) into
+/// `png_name`: axes with ticks, grid, title, and the legend outside the axes. Throws
+/// std::invalid_argument if a curve's length differs from x's or x is empty.
+std::string gnuplotScript(const Plot& plot, const std::string& csv_name, const std::string& png_name);
+/// The plot as `file` (PNG, 800x600), drawn by gnuplot from the CSV written beside it (same
+/// name, .csv), with the script kept beside them (.gp). Throws WriteError or PlotError.
 void writePlotPng(const std::filesystem::path& file, const Plot& plot);
 /// CSV: a header "<x_label>,<label 1>,<label 2>..." then one row per x; throws WriteError.
 void writePlotCsv(const std::filesystem::path& file, const Plot& plot);
