@@ -6,8 +6,8 @@ messaging:
   # host). For 1024x1024 frames at 60 fps add &recv_buf_size=4194304 (the net.core.rmem_max of
   # these machines; the kernel doubles it to 8 MiB = 8 frames): a frame is 16 UDP fragments of
   # 64 KiB, and the default 208 KiB buffer cannot hold even one while the receiver is
-  # descheduled. Measured (bench_messaging_transport, 60 s): no drop at a load average of 5;
-  # at a load of 10 on 2 cores 14 of 3600 frames dropped unless the processes ran SCHED_FIFO.
+  # descheduled. On a loaded machine, run publisher and subscriber SCHED_FIFO as well
+  # (docs/results/transport.md has the drops and latencies measured).
   lcm_url: ""
   # One channel per message type (keys are the lcm_types/ type names without _t). Plain names
   # only: LCM treats a subscription's channel as a regular expression.
@@ -29,6 +29,7 @@ messaging:
 camera:
   # Publishing rate, frames per second (paced in real time against the monotonic clock).
   # 30 fps is a typical fluoroscopy rate and what the paper's camera gives.
+  # Range 0.1..1000.
   rate_fps: 30.0
   # raw (uncompressed, what the tracker reads without a decode) or jpeg (about 10x smaller on
   # camera images: for recording long sessions or a slow link).
@@ -44,6 +45,7 @@ camera:
 trackd:
   # Frames kept so that a tracker_init message can name the frame the box was drawn on,
   # count: at 30 fps, 60 frames = 2 s of operator reaction time.
+  # Range 1..1000.
   init_frame_history: 60
   # The box of a tracker_init message may not exceed this share of the frame's area: a box
   # bigger than that is a mis-drag, not a wire tip.

@@ -117,77 +117,97 @@ servo:
   stall_turn_deg: 90.0
   stall_max_retries: 3
 
-# Route planning on the roadmap (libs/roadmap): the route from the tracked tip to the
-# operator's target along the vessel centrelines, planned at each new target on the latest
-# roadmap. Sizes in px of a 1024x1024 frame of the paper's phantom (vessels 20-26 px wide).
+# Route planning on the roadmap (libs/roadmap, docs/roadmap.md): the route from the tracked tip
+# to the operator's target along the vessel centrelines, planned at each new target on the
+# latest roadmap. Sizes in px of the reference pixel spacing below (the paper's phantom at
+# 1024 px: vessels 20-26 px wide); a roadmap of another spacing scales them.
 roadmap:
-  # X-ray contrast and dyed phantom lumens are darker than the background.
+  # Which way the vessels differ from the background: dark (X-ray contrast, dyed phantom
+  # lumens) or bright.
   vessel_polarity: dark
-  # Vesselness at half size: 10 px wide vessels are still 5 px there, and it costs a quarter.
+  # Vesselness computed at 1/downsample size (integer, 1..8): 2 keeps a 10 px vessel 5 px wide
+  # and costs a quarter of full size.
   downsample: 2
-  # Hessian scales (Gaussian sigma, px): about a third of the widths from a 0.9 mm wire-sized
-  # vessel to the 4.4 mm trunk (Frangi's multi-scale rule).
+  # Hessian scales, Gaussian sigma in px (each 0.5..50): about a third of the vessel widths,
+  # from a wire-sized 0.9 mm vessel to the 4.4 mm trunk (Frangi's multi-scale rule).
   scales_px: [3.0, 4.5, 6.0, 8.0, 10.0]
-  # Frangi's blob suppression beta and structure term c (a fraction of the strongest Hessian).
+  # Frangi's blob suppression beta (0.05..5) and structure term c as a fraction of the
+  # strongest Hessian (0.01..5): the usual 0.5 for both.
   frangi_beta: 0.5
   frangi_c_fraction: 0.5
-  # Vessel where the vesselness reaches this share of its 99.5th percentile.
+  # Vessel where the vesselness reaches this share of its 99.5th percentile (0.01..0.99): low
+  # enough to keep thin branches, high enough to leave the background's shading out.
   threshold_fraction: 0.15
-  # Vessel parts smaller than this (px^2, ~ a 20 px long piece of a thin vessel) are noise.
+  # Vessel parts smaller than this are noise, px^2 (0..1e7): about a 20 px long piece of a thin
+  # vessel.
   min_part_area_px: 400.0
-  # Holes up to this area (px^2, a disc of 30 px radius) are filled: Frangi's vesselness is low
-  # in the blob-like middle of a junction or an aneurysm, and a hole would make a loop.
+  # Holes up to this area are filled, px^2 (0..1e7; a disc of 30 px radius): the vesselness is
+  # low in the blob-like middle of a junction or an aneurysm, and a hole would make a loop.
   max_hole_area_px: 3000.0
-  # Skeleton end branches shorter than this (or than 1.5 junction radii) are spurs of a wall.
+  # Skeleton end branches shorter than this (or than 1.5 junction radii) are spurs of a wall,
+  # px (0..1000).
   spur_max_px: 30.0
   # A click farther than this from every centreline and outside the vessels is not a vessel
-  # target (about two lumen radii: a click on the wall still counts).
+  # target, px (0.5..1000): about two lumen radii, so a click on the wall still counts.
   snap_max_px: 25.0
-  # The tracked tip may lie on the outer wall of a bend; farther than this it is not in a vessel.
+  # The tracked tip may lie on the outer wall of a bend; farther than this from a centreline it
+  # is not in a vessel, px (0.5..1000).
   tip_snap_max_px: 40.0
-  # Route points every 2 px (the servo's lookahead is 40 px); path smoothing sigma 4 px.
+  # Route points every step_px (0.25..20; the servo looks 40 px ahead), the path smoothed with a
+  # Gaussian of smoothing_px (0..50) so the lookahead point does not jitter.
   step_px: 2.0
   smoothing_px: 4.0
-  # A branch's side is judged 40 px (~7 mm) into it, beyond the junction's widening.
+  # A branch's side is judged this far into it, px (2.5..1000; ~7 mm), beyond the junction's
+  # widening.
   side_probe_px: 40.0
-  # The px sizes above (and in roadmap_motion) are for this pixel spacing (mm in the vessels'
-  # plane: the paper's phantom at 1024 px); a roadmap of another spacing scales them.
+  # The pixel spacing the px sizes above (and in roadmap_motion) are for, mm in the vessels'
+  # plane (0.001..10): the paper's phantom at 1024 px.
   reference_pixel_spacing_mm: 0.166
 
 # Motion of the anatomy (breathing) between the roadmap and each live frame, estimated on the
 # background with the vessels masked out (Gauss-Newton registration, shift + scale); the route
-# and target move with it.
+# and target move with it (docs/roadmap.md).
 roadmap_motion:
+  # false: the route stays where the roadmap put it (for a fixed phantom).
   enabled: true
-  # Compared at 1/8 size (128x128 of 1024): the background's shading, the clip and the lead
-  # wire are coarse; finer sizes converged less well from the last frame's estimate.
+  # Compared at 1/downsample size (integer, 1..16; 8 gives 128x128 of 1024): the background's
+  # shading, the clip and the lead wire are coarse, and a coarse image converges from the last
+  # frame's estimate.
   downsample: 8
+  # Gaussian smoothing of the compared images, px of the compared size (0..20).
   smoothing_px: 1.0
-  # Vessels grown by 24 px (4 mm: breathing moves them up to 2 mm) before masking them out.
+  # Vessels grown by this before masking them out, px (0..200; 24 px = 4 mm): breathing moves
+  # them up to 2 mm, and where the roadmap's contrast and the live wire lie the images differ.
   mask_dilate_px: 24.0
-  # Gauss-Newton steps per estimate (warm-started from the last one) and the step, in compared
-  # px (0.01 = 0.08 px of the frame), below which it has converged.
+  # Gauss-Newton steps per estimate (1..1000; warm-started from the last one), and the step
+  # below which it has converged, in compared px (1e-8..0.5; 0.01 = 0.08 px of the frame).
   max_iterations: 20
   epsilon: 0.01
-  # A shift beyond 80 px (13 mm) or a scale change beyond 5 % is not breathing: estimate kept.
+  # A shift beyond max_shift_px (1..10000; 80 px = 13 mm) or a scale change beyond
+  # max_scale_change (0.001..0.45) is not breathing: the last estimate is kept.
   max_shift_px: 80.0
   max_scale_change: 0.05
-  # Estimate on every live frame (breathing moves 3 px per frame at most at 30 fps).
+  # Estimate on every n-th live frame (1..1000): breathing moves the anatomy up to 3 px per
+  # frame at 30 fps, so every frame.
   every_frames: 1
 
-# The servo app's control loop (apps/endoservo-servo).
+# The servo app's control loop (apps/endoservo-servo, libs/control; docs/architecture.md).
 servo_app:
-  # 200 Hz: the supervisor's stops take effect within 5 ms, well inside one 33 ms frame, and
-  # the drives' RPDOs stay far below the bus load a 1 Mbit/s CAN carries.
+  # Control period, ms (0.5..100): 200 Hz, so the supervisor's stops take effect within 5 ms,
+  # well inside one 33 ms frame, and the drives' RPDOs stay far below what a 1 Mbit/s CAN
+  # carries.
   control_period_ms: 5.0
-  # Arrival tolerance of a target set without one (px): the task asks for 3 px, keep margin.
+  # Arrival tolerance of a target sent without one, px (0.1..100): the task asks for 3 px; 2
+  # keeps a margin.
   target_tolerance_px: 2.0
-  # Force feedback to the master's MR brake: its off-state drag, the cap for this session, and
-  # the force rendered at the cap (the supervisor's hard limit, so the hand feels the stop coming).
+  # Force feedback to the master's MR brake, levels 0..1: its off-state drag (min, at most max),
+  # the cap for this session (max), and the force rendered at the cap, N (0.01..50): above the
+  # supervisor's 1.5 N hard limit, so the resistance still grows while the stop comes near.
   feedback_min_level: 0.05
   feedback_max_level: 0.8
   feedback_force_at_max_n: 2.0
-  # servo_status every 10 periods (20 Hz, enough for a display) and on every transition.
+  # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
+  # every transition.
   status_every_periods: 10
 
 # The closed-loop run with the simulator (--sim): the main job and the end-to-end scenarios.

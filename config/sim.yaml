@@ -18,57 +18,80 @@ sim:
   master_rate_hz: 100.0          # master commands per second (the paper's master samples ~100 Hz)
 
 wire:
-  tip_length_mm: 4.0             # J hook length of a 0.035" wire (3-6 mm)
+  tip_length_mm: 4.0             # J hook length of a 0.035" wire (3-6 mm) (range 0.5..30)
+  # Range 0..120.
   tip_bend_deg: 60.0
-  diameter_mm: 0.9               # 0.035" = 0.89 mm
+  diameter_mm: 0.9               # 0.035" = 0.89 mm (range 0.1..3)
+  # Range 0..0.95.
   straight_cos_max: 0.3          # |cos(rotation)| below: the tip points out of plane, goes straight
+  # Range 0..1.
   side_entry_cos_min: 0.9        # a side-wall aneurysm catches a tip pointing at it this squarely
   outer_wall_curvature_rad_mm: 0.05  # bend of 20 mm radius: the wire lies on the outer wall
-  wobble_fraction: 0.3           # lateral wander in straight parts, share of the play
+  wobble_fraction: 0.3           # lateral wander in straight parts, share of the play (range 0..1)
+  # Range 1..1000.
   wobble_wavelength_mm: 18.0
+  # Range 0..1000.
   initial_inserted_mm: 5.0       # inserted length at push-pull 0 mm: the tip just inside the entry
 
 force:
-  friction_base_n: 0.02          # introducer sheath and haemostatic valve
-  friction_per_mm_n: 0.0015      # wire on silicone with saline: 0.3 N over 200 mm
-  friction_per_turning_rad: 0.35 # capstan-like growth with the path's total turning
+  friction_base_n: 0.02          # introducer sheath and haemostatic valve (range 0..5)
+  friction_per_mm_n: 0.0015      # wire on silicone with saline: 0.3 N over 200 mm (range 0..1)
+  friction_per_turning_rad: 0.35 # capstan-like growth with the path's total turning (range 0..10)
   sliding_velocity_mm_s: 0.3     # below this the wire sticks rather than slides
   contact_stiffness_n_mm: 0.25   # buckling wire behind a stopped tip: 0.25 N per mm pushed
   contact_hardening_mm: 2.0      # doubles the rise after 2 mm: the wall pushes back harder
-  noise_sd_n: 0.005              # load cell noise (a 10 N cell with a 16-bit amplifier)
+  noise_sd_n: 0.005              # load cell noise (a 10 N cell with a 16-bit amplifier) (range 0..1)
+  # Range 0.1..1000.
   range_n: 5.0                   # measuring range; beyond it the reading is clipped and flagged
 
 render:
   style: fluoroscopy             # fluoroscopy (grey) or camera (colour, camera on the phantom)
   contrast: none                 # live frames: none (no contrast: vessels seen on the roadmap
                                  # only, which is always filled), faint (washed out) or filled
+  # Range 0..255.
   background_grey: 170.0
+  # Range 0..100.
   background_variation_grey: 16.0
+  # Range 0..255.
   vessel_filled_grey: 125.0
+  # Range 0..255.
   vessel_faint_grey: 158.0
+  # Range 0..255.
   wire_grey: 85.0
-  tip_grey: 40.0                 # the radiopaque tip coil is darker than the wire
+  tip_grey: 40.0                 # the radiopaque tip coil is darker than the wire (range 0..255)
+  # Range 0.05..5.
   wire_width_mm: 0.9
+  # Range 0.05..5.
   tip_width_mm: 1.3
+  # Range 0.1..30.
   tip_marker_mm: 2.5             # radiopaque coil at the wire's end: the "tip" one sees and marks
+  # Range 0..5.
   vessel_edge_mm: 0.5
-  noise_sd_grey: 7.0             # quantum noise at mid grey; halved in the camera style
-  exposure_s: 0.015              # tip motion during a 15 ms exposure is its blur
+  noise_sd_grey: 7.0             # quantum noise at mid grey; halved in the camera style (range 0..60)
+  exposure_s: 0.015              # tip motion during a 15 ms exposure is its blur (range 0..0.5)
+  # Range 0..200.
   motion_blur_max_px: 25.0
   breathing:
-    period_s: 4.0                # 15 breaths a minute
+    period_s: 4.0                # 15 breaths a minute (range 0.1..60)
     amplitude_mm: [0.0, 2.0]     # cranio-caudal shift; a head phantom barely moves
+    # Range 0..0.2.
     scale: 0.01
   distractors:
     - kind: clip                 # an aneurysm clip near the route: dark metal, not the tip
       position_mm: [60.0, 100.0]
+      # Range -360..360.
       angle_deg: 30.0
+      # Range 1..500.
       length_mm: 7.0
     - kind: lead_wire            # a wire whose end looks like a tip
       position_mm: [120.0, 110.0]
+      # Range -360..360.
       angle_deg: -10.0
+      # Range 1..500.
       length_mm: 45.0
+  # Range 0.5..50.
   tip_box_mm: 4.0                # side of the true tip box (never less than the marker needs)
+  # Range 2..200.
   tip_box_min_px: 8.0
 
 # Scripted master commands (teleoperation scenarios), published when sim.scenario names one
