@@ -66,7 +66,7 @@ std::string gnuplotScript(const Plot& plot, const std::string& csv_name, const s
      << "set xrange [" << plot.x.front() << ":" << plot.x.back() << "]\n"
      << "set yrange [0:1.02]\nset ytics 0.1\nset grid\n"
      // OTB's legend: one line per tracker, its figure in brackets; outside, so it hides no curve.
-     << "set key outside right top vertical Left reverse noenhanced title 'tracker [figure]'\n"
+     << "set key outside right top vertical Left reverse noenhanced title " << gnuplotString(plot.legend_title) << "\n"
      << "set border 3\nset tics nomirror\n";
   if (plot.curves.empty()) {
     gp << "plot " << gnuplotString(csv_name) << " using 1:(NaN) notitle\n";
@@ -129,15 +129,14 @@ void addRuns(Plot& plot, const std::vector<ScoredRun>& runs, Figure figure, Curv
 }  // namespace
 
 Plot precisionPlot(const std::vector<ScoredRun>& runs) {
-  Plot plot{"Precision plot", "Location error threshold (px)",
-            "Precision", precisionThresholdsPx(), {}};
+  Plot plot{"Precision plot", "Location error threshold (px)", "Precision", precisionThresholdsPx(), {},
+            "[precision at 20 px] run"};
   addRuns(plot, runs, [](const FrameScores& s) { return precisionAt(s, 20.0); }, precisionCurve);
   return plot;
 }
 
 Plot successPlot(const std::vector<ScoredRun>& runs) {
-  Plot plot{"Success plot", "Overlap threshold", "Success rate",
-            successThresholds(), {}};
+  Plot plot{"Success plot", "Overlap threshold", "Success rate", successThresholds(), {}, "[AUC] run"};
   addRuns(plot, runs, successAuc, successCurve);
   return plot;
 }

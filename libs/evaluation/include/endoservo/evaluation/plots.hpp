@@ -22,6 +22,7 @@ struct Plot {
   std::string y_label;
   std::vector<double> x;
   std::vector<PlotCurve> curves;
+  std::string legend_title;  ///< above the legend: what the bracketed figure of each label is
 };
 
 /// The gnuplot script that draws `plot` from `csv_name` (as writePlotCsv writes it) into
