@@ -40,7 +40,10 @@ if ((${#missing[@]})); then
   SUDO=""
   [ "$(id -u)" -eq 0 ] || SUDO=sudo
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${apt_options[@]}" "${missing[@]}"
+  # force-unsafe-io: dpkg unpacks without an fsync per file (as Debian's container images do),
+  # several times faster on a busy disk; a power cut during the install is then the only risk.
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq -o Dpkg::Options::=--force-unsafe-io \
+    "${apt_options[@]}" "${missing[@]}"
 else
   echo "install-deps: all packages present"
 fi
