@@ -10,6 +10,7 @@
 #   BUILD_DIR=build OUT=docs/results   # the build folder (built here unless SKIP_BUILD=1) and output
 #
 # The benchmarks and their settings, short / long:
+#   accuracy   endoservo-track on the shared sequences: OTB figures, colour and grey (ENDOSERVO_DATA_DIR)
 #   tracking   bench_tracking: ASMS, KCF, CSRT per frame        1 repetition / 5
 #   ablation   bench_tracking_ablation: every world, each addition switched   (long only)
 #   servo      bench_servo: frame -> RPDO latency, loop CPU      3 s per rate / 10 s
@@ -22,6 +23,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${BUILD_DIR:-$here/build}
 out=${OUT:-$here/docs/results}
+data_dir=${ENDOSERVO_DATA_DIR:-$(cd "$here/.." && pwd)/shared/data}
 long=0
 only=""
 while (($#)); do
@@ -33,7 +35,7 @@ while (($#)); do
   esac
 done
 
-all=(tracking ablation servo axes transport arrival soak kill)
+all=(accuracy tracking ablation servo axes transport arrival soak kill)
 long_only=" ablation soak kill "
 selected=()
 for name in "${all[@]}"; do
@@ -47,7 +49,7 @@ done
 
 target_of() {
   case "$1" in
-    tracking) echo bench_tracking ;; ablation) echo bench_tracking_ablation ;;
+    accuracy) echo endoservo-track ;; tracking) echo bench_tracking ;; ablation) echo bench_tracking_ablation ;;
     servo) echo bench_servo ;; axes) echo bench_axes ;; transport) echo bench_messaging_transport ;;
     arrival) echo bench_arrival ;; soak) echo bench_soak ;; kill) echo "endoservo-vdrive endoservo-axes" ;;
   esac
@@ -62,6 +64,7 @@ fi
 command_of() {
   local bin=$build_dir/bin
   case "$1" in
+    accuracy) echo "$bin/endoservo-track $data_dir && echo && echo grey: && $bin/endoservo-track $data_dir --grey" ;;
     tracking) if ((long)); then echo "$bin/bench_tracking"; else echo "$bin/bench_tracking --benchmark_repetitions=1 --benchmark_min_time=0.05"; fi ;;
     ablation) echo "$bin/bench_tracking_ablation" ;;
     servo) echo "$bin/bench_servo $( ((long)) && echo 10 || echo 3)" ;;
@@ -92,8 +95,7 @@ for name in "${selected[@]}"; do
   start=$(date +%s)
   rc=0
   log=$(mktemp)
-  # shellcheck disable=SC2086  # the command is words
-  $cmd >"$log" 2>&1 || rc=$?
+  bash -c "$cmd" >"$log" 2>&1 || rc=$?
   {
     echo "# $name"
     echo
@@ -104,7 +106,8 @@ for name in "${selected[@]}"; do
     echo "| machine | $machine |"
     echo "| load average (1, 5, 15 min) | before $load_before, after $(load) |"
     echo "| settings | $settings |"
-    echo "| command | \`${cmd//$here\//}\` |"
+    shown=${cmd//$here\//}
+    echo "| command | \`${shown//$data_dir/\$ENDOSERVO_DATA_DIR}\` |"
     echo "| took | $(( $(date +%s) - start )) s, exit status $rc |"
     echo
     echo "What the benchmark measures and how to read its output: [docs/benchmarks.md](../benchmarks.md)."
