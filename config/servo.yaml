@@ -227,32 +227,3 @@ servo_app:
   # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
   # every transition.
   status_every_periods: 10
-
-# The closed-loop run with the simulator (--sim): the main job and the end-to-end scenarios.
-closed_loop:
-  # Phantom route (task_a = upper branch, task_b = lower) the target is chosen on.
-  route: task_a
-  # The target sits this far before the branch end, so reaching it does not push into the end.
-  target_before_end_mm: 8.0
-  # Give up after this long (s): the route is ~200 mm at a few mm/s.
-  duration_s: 150.0
-  # Keep the renderer's breathing motion (config/sim.yaml render.breathing): the terminal
-  # measures the anatomy's motion against the roadmap and moves the route and target with it.
-  breathing: true
-  # End the run this long after the arrival (s), to show the hold in the plots.
-  settle_after_arrival_s: 0.5
-  # End the run this long after any other stop (hold, fault, e-stop), when the operator does
-  # not resume it (s): the main job's operator only holds the dead-man.
-  end_after_stop_s: 2.0
-  # After a stop caused by the image (tracker low confidence or lost, stale frames), the
-  # simulated operator looks, releases the dead-man for 0.3 s and presses it again, at most this
-  # many times per run (the supervisor re-enters auto only on a good track). Where the wire
-  # crosses the contrast-filled bifurcation the tracker's similarity dips below the
-  # low-confidence threshold for a second or two, several times in a row: 20 lets the operator
-  # carry on as the end-to-end tests do; every one of those stops is still in the summary.
-  operator_resumes: 20
-  # Frames recorded into the LCM log: every 3rd (JPEG), to keep the log small.
-  log_frames_every: 3
-  # jpeg (quality 85, ~10x smaller) or raw (exact pixels: a replay through the tracker then
-  # reproduces the run's commands exactly).
-  log_frame_encoding: jpeg

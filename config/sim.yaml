@@ -122,3 +122,30 @@ scenarios:
       - {duration_s: 5.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
       - {duration_s: 2.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: false}
       - {duration_s: 5.0, push_mm_s: 7.5, rotate_deg_s: 0.0, deadman: true}
+
+# The closed-loop run of the simulated world with the terminal (endoservo-servo --sim): the main
+# job, the end-to-end scenarios and the benchmarks.
+closed_loop:
+  # The phantom's route the target is on: task_a (upper branch) or task_b (lower); set by
+  # ROUTE (scripts/run-main.sh) and --route.
+  route: task_a
+  # mm (0..100) before the branch end: reaching the target does not push into the end.
+  target_before_end_mm: 8.0
+  # s (0.1..3600) before the run gives up: the route is about 200 mm at the 6 mm/s push cap.
+  duration_s: 150.0
+  # The renderer's breathing stays on (render.breathing_*): the terminal measures the anatomy's
+  # motion against the roadmap and moves the route and the target with it.
+  breathing: true
+  # s (0..60) the run goes on after the arrival, so that the plots show the hold.
+  settle_after_arrival_s: 0.5
+  # s (-1..3600; negative: never) the run goes on after a stop the operator does not resume.
+  end_after_stop_s: 2.0
+  # 0..1000 times the simulated operator, after a stop caused by the image (tracker low
+  # confidence or lost, stale frames), releases the dead-man for 0.3 s and presses it again
+  # (the supervisor re-enters auto only on a good track); each of those stops stays in the summary.
+  operator_resumes: 20
+  # 0..1000: every n-th frame goes into the LCM log (0: none), to keep the log small.
+  log_frames_every: 3
+  # jpeg (about 10x smaller) or raw (exact pixels: a replay through the tracker then
+  # reproduces the run's commands exactly).
+  log_frame_encoding: jpeg

@@ -25,6 +25,7 @@
 #include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/control/terminal.hpp"
 #include "endoservo/harness/closed_loop_run.hpp"
+#include "endoservo/harness/run_plots.hpp"
 #include "endoservo/harness/main_job.hpp"
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/axes/axes_config.hpp"
@@ -80,7 +81,7 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     live = std::make_unique<messaging::Bus>(msg.lcm_url);
     sink.addBus(live.get());
   }
-  const harness::RunSettings settings = harness::runSettingsFromConfig(docs.servo, docs.sim);
+  const harness::RunSettings settings = harness::runSettingsFromConfig(docs.sim);
   // The slave: virtual CiA 402 drives on an in-process CAN bus under the real CANopen master,
   // in real time (the loop at real-time priority where allowed, the drives on their own
   // threads above it) or in simulated time (the same stack, stepped by the simulated clock).
@@ -96,12 +97,16 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   }
   harness::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
                              harness::mainJobScript(settings.duration_s), slave->axes(), slave->clock(), sink);
+  harness::SegmentWatch passages;  // the true tip's bifurcation passages, for the plots
   run.setInputLogger([&](const endoservo_lcm::frame_t* f, const endoservo_lcm::master_command_t* m,
                          const endoservo_lcm::force_reading_t* fr, const endoservo_lcm::tip_truth_t* t) {
     if (f) sink.publish(msg.channels.frame, *f);
     if (m) sink.publish(msg.channels.master_command, *m);
     if (fr) sink.publish(msg.channels.force_reading, *fr);
-    if (t) sink.publish(msg.channels.tip_truth, *t);
+    if (t) {
+      sink.publish(msg.channels.tip_truth, *t);
+      passages.observe((run.nowUtime() - run.startUtime()) * 1e-6, t->segment_name);
+    }
   });
   // The roadmap acquired at the start and the operator's click on the target go into the log
   // as the terminal received them (the route is planned by the loop on the roadmap).
@@ -130,7 +135,9 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   const std::string summary = harness::summarize(result);
   std::cout << summary << std::flush;
   std::ofstream(out_dir + "/summary.txt") << summary;
-  harness::writePlots(run.loop().samples(), run.loop().supervisor().limits(), out_dir + "/plots.png");
+  std::vector<harness::PlotMark> marks = harness::stopMarks(run.loop().events(), run.startUtime());
+  marks.insert(marks.end(), passages.passages().begin(), passages.passages().end());
+  harness::writeRunPlots(out_dir, run.loop().samples(), marks, run.loop().supervisor().limits(), run.startUtime());
   std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
   return result.arrived ? 0 : 1;
 }
@@ -303,7 +310,7 @@ int main(int argc, char** argv) {
     Docs docs{core::ConfigDocument::load(servo_cfg),     core::ConfigDocument::load(sup_cfg),
               core::ConfigDocument::load(tracker_cfg),   core::ConfigDocument::load(msg_cfg),
               core::ConfigDocument::load(axes_cfg),      core::ConfigDocument::load(sim_cfg)};
-    if (!route.empty()) docs.servo.applyOverride("closed_loop.route=" + route);
+    if (!route.empty()) docs.sim.applyOverride("closed_loop.route=" + route);
     core::applyOverrides({&docs.servo, &docs.supervisor, &docs.tracker, &docs.messaging, &docs.axes, &docs.sim},
                          overrides);
     std::signal(SIGINT, onSignal);

@@ -97,7 +97,7 @@ int run(const Options& o) {
   core::ConfigDocument messaging_doc = core::ConfigDocument::load(o.messaging_config);
   core::ConfigDocument axes_doc = core::ConfigDocument::load(o.axes_config);
   core::applyOverrides({&sim_doc, &messaging_doc, &axes_doc}, o.overrides);
-  sim_doc.root().checkOnlyKeys({"sim", "wire", "force", "render", "scenarios"});
+  sim_doc.root().checkOnlyKeys({"sim", "wire", "force", "render", "scenarios", "closed_loop"});
   const AppSettings app = AppSettings::fromConfig(sim_doc);
   const auto mcfg = msg::MessagingConfig::fromConfig(messaging_doc.section("messaging"));
 

@@ -155,7 +155,7 @@ struct NullSink : OutputSink {};
 TEST(RoadmapInAuto, ARoadmapAnalysedOnTheWorkerIsSwappedInWhileTheAdvanceGoesOn) {
   spdlog::set_level(spdlog::level::warn);
   const core::ConfigDocument servo_doc = shipped("servo.yaml"), sim_doc = shipped("sim.yaml");
-  const harness::RunSettings settings = harness::runSettingsFromConfig(servo_doc, sim_doc);
+  const harness::RunSettings settings = harness::runSettingsFromConfig(sim_doc);
   core::SimulatedClock clock(core::monotonicUtime(), core::wallUtime());
   harness::VirtualSlave slave(axes::AxesConfig::fromConfig(shipped("axes.yaml")), clock);
   NullSink sink;

@@ -4,8 +4,8 @@
 
 namespace endoservo::harness {
 
-RunSettings runSettingsFromConfig(const core::ConfigDocument& servo_doc, const core::ConfigDocument& sim_doc) {
-  const auto c = servo_doc.section("closed_loop");
+RunSettings runSettingsFromConfig(const core::ConfigDocument& sim_doc) {
+  const auto c = sim_doc.section("closed_loop");
   c.checkOnlyKeys({"route", "target_before_end_mm", "duration_s", "breathing",
                    "settle_after_arrival_s", "end_after_stop_s", "operator_resumes",
                    "log_frames_every", "log_frame_encoding"});

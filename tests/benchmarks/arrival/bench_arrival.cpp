@@ -113,10 +113,10 @@ double percentile(std::vector<double> v, double p) {
 
 Run runOnce(Docs docs, const std::string& kind, const std::string& route, int seed, double noise_grey,
             double press_after_s) {
-  docs.servo.applyOverride("closed_loop.route=" + route);
+  docs.sim.applyOverride("closed_loop.route=" + route);
   docs.sim.applyOverride("sim.seed=" + std::to_string(seed));
   docs.sim.applyOverride("render.noise_sd_grey=" + std::to_string(noise_grey));
-  harness::RunSettings settings = harness::runSettingsFromConfig(docs.servo, docs.sim);
+  harness::RunSettings settings = harness::runSettingsFromConfig(docs.sim);
   settings.log_frames_every = 0;
   const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
   std::unique_ptr<core::SimulatedClock> clock;

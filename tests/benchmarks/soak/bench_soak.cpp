@@ -188,7 +188,7 @@ Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std:
   o.kind = kind;
   o.inject_s = inject_s;
   const Expected want = expectedFor(kind);
-  harness::RunSettings settings = harness::runSettingsFromConfig(docs.servo, docs.sim);
+  harness::RunSettings settings = harness::runSettingsFromConfig(docs.sim);
   settings.log_frames_every = 0;
   settings.duration_s = inject_s + (want.stops ? 20.0 : kWatchS);
   const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);

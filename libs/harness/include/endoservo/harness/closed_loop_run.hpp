@@ -29,7 +29,7 @@
 
 namespace endoservo::harness {
 
-/// The settings of a closed-loop run (section `servo_app.run` of config/servo.yaml, and the
+/// The settings of a closed-loop run (section `closed_loop` of config/sim.yaml, and the
 /// `sim` section of config/sim.yaml for rates and size).
 struct RunSettings {
   std::string route = "task_a";       ///< the phantom's route (branch) to the target
@@ -202,9 +202,5 @@ class ClosedLoopRun {
 
 /// Text summary of a run (one line per item), as the main job prints it.
 std::string summarize(const RunResult& r);
-/// Writes the plots of a run (tip error, force with its limits, axis velocities over time) as
-/// one PNG drawn with OpenCV; throws std::runtime_error naming the file if it cannot be written.
-void writePlots(const std::vector<control::Sample>& samples, const supervisor::Limits& limits,
-                const std::string& png_path);
 
 }  // namespace endoservo::harness

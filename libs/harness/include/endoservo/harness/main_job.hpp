@@ -7,9 +7,9 @@
 
 namespace endoservo::harness {
 
-/// The run's settings: section `closed_loop` of config/servo.yaml (every key required, unknown
+/// The run's settings: section `closed_loop` of config/sim.yaml (every key required, unknown
 /// keys are errors, values range-checked) and the rates of section `sim` of config/sim.yaml.
-RunSettings runSettingsFromConfig(const core::ConfigDocument& servo_doc, const core::ConfigDocument& sim_doc);
+RunSettings runSettingsFromConfig(const core::ConfigDocument& sim_doc);
 
 /// The main job's operator: presses the dead-man after `press_after_s` and asks for auto, and
 /// holds it for the rest of the run (`duration_s`; the supervisor stops at arrival).
