@@ -10,6 +10,7 @@ add_library(endoservo_control
   src/handoff.cpp
   src/live_view.cpp
   src/loop_stages.cpp
+  src/motion_worker.cpp
   src/output_publisher.cpp
   src/periodic_runner.cpp
   src/realtime_loop.cpp

@@ -8,7 +8,10 @@
 #include <mutex>
 #include <thread>
 
+#include <opencv2/imgproc.hpp>
+
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/motion_worker.hpp"
 #include "endoservo/control/replay_axes.hpp"
 #include "endoservo/control/roadmap_worker.hpp"
 #include "endoservo/core/clock.hpp"
@@ -148,6 +151,32 @@ TEST(PlanOnTheWorker, APlanOutdatedByANewerTargetOrAClearIsNotSet) {
   EXPECT_FALSE(scene.loop.servo().hasRoute());
   scene.loop.adoptPlan(*second, planRoute(*second));
   EXPECT_TRUE(scene.loop.servo().hasRoute());
+}
+
+TEST(MotionOnTheWorker, ALiveFrameShiftedAgainstTheRoadmapIsEstimatedWithItsRoadmapsNumber) {
+  spdlog::set_level(spdlog::level::warn);
+  PlannedScene scene;
+  const RoadmapConfig config = roadmapConfig(scene.servo_doc);
+  cv::Mat roadmap_image, live;
+  scene.sim.renderRoadmap(roadmap_image);
+  RoadmapAnalysis analysis = analyseRoadmap(config, roadmap_image, 1, scene.sim.mapping().mm_per_px);
+  MotionWorker worker;
+  worker.adopt(std::move(analysis.motion), 7);
+  // The roadmap itself moved by (6, -4) px: breathing's shift, as the estimator sees it.
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, -4);
+  cv::warpAffine(roadmap_image, live, shift, roadmap_image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  std::optional<MotionWorker::Estimate> last;
+  for (int i = 0; i < 400 && worker.estimated() < 3; ++i) {
+    worker.offerFrame(live);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (auto e = worker.takeEstimate()) last = e;
+  }
+  if (auto e = worker.takeEstimate()) last = e;
+  ASSERT_GE(worker.estimated(), 3u) << worker.failed() << " estimates failed";
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->roadmap_number, 7u);
+  EXPECT_NEAR(std::abs(last->motion.t_px.x()), 6.0, 1.0);
+  EXPECT_NEAR(std::abs(last->motion.t_px.y()), 4.0, 1.0);
 }
 
 struct NullSink : OutputSink {};

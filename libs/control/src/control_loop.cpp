@@ -170,7 +170,9 @@ bool ControlLoop::onRoadmap(const cv::Mat& image, int64_t utime, double pixel_sp
 }
 
 roadmap::Motion ControlLoop::anatomyMotion() const {
-  return motion_ && roadmap_config_ && roadmap_config_->motion.enabled ? motion_->motion() : roadmap::Motion{};
+  if (!roadmap_config_ || !roadmap_config_->motion.enabled) return roadmap::Motion{};
+  if (motion_elsewhere_) return vessel_map_ ? external_motion_ : roadmap::Motion{};
+  return motion_ ? motion_->motion() : roadmap::Motion{};
 }
 
 servo::Route ControlLoop::routeInLiveFrame() const {
@@ -184,7 +186,7 @@ servo::Route ControlLoop::routeInLiveFrame() const {
 }
 
 void ControlLoop::updateMotion(const tracking::ImageView& frame, int64_t now_utime) {
-  if (!motion_ || !roadmap_config_ || !roadmap_config_->motion.enabled) return;
+  if (motion_elsewhere_ || !motion_ || !roadmap_config_ || !roadmap_config_->motion.enabled) return;
   int type = -1;
   if (frame.format == tracking::PixelFormat::kGrey8) type = CV_8UC1;
   else if (frame.format == tracking::PixelFormat::kBgr8 || frame.format == tracking::PixelFormat::kRgb8) type = CV_8UC3;
@@ -395,6 +397,7 @@ RoadmapAnalysis ControlLoop::adoptRoadmap(RoadmapAnalysis&& analysis) {
   previous.motion = std::move(motion_);
   vessel_map_ = std::move(analysis.map);
   motion_ = std::move(analysis.motion);
+  external_motion_ = roadmap::Motion{};  // no motion against a new roadmap yet
   return previous;
 }
 

@@ -52,9 +52,10 @@ std::string describe(const TerminalTimings& t) {
   auto figures = [](const LatencyHistogram& h) {
     return fmt::format("p50 {} / p99 {} / max {} us", h.percentileUs(0.5), h.percentileUs(0.99), h.maxUs());
   };
-  return fmt::format("{} periodic steps, late by {} (the latest: period {}); {} frame steps, frame to step done {}; dropped: {} frames "
+  return fmt::format("{} periodic steps, late by {} (the latest: period {}; in auto: {}); {} frame steps, frame to step done {}; dropped: {} frames "
                      "replaced, {} events, {} outputs; {} roadmaps adopted",
-                     t.periodic_steps, figures(t.period_lateness_us), t.latest_period_index, t.frame_steps, figures(t.frame_to_step_done_us),
+                     t.periodic_steps, figures(t.period_lateness_us), t.latest_period_index,
+                     figures(t.period_lateness_in_auto_us), t.frame_steps, figures(t.frame_to_step_done_us),
                      t.frames_replaced, t.events_dropped, t.outputs_dropped, t.roadmaps_adopted);
 }
 
@@ -72,7 +73,8 @@ Terminal::Terminal(const TerminalSettings& settings, axes::SlaveAxes& axes, cons
   lcm_sink_.addBus(&bus_);
   timings_.frame_steps_log.reserve(settings.frame_step_log_capacity);
   loop_.keepSamples(false);
-  loop_.setPlanElsewhere(true);  // on the roadmap worker
+  loop_.setPlanElsewhere(true);    // on the roadmap worker
+  loop_.setMotionElsewhere(true);  // on the motion worker
   loop_.setRoadmapConfig(settings.roadmap);
   subscribe();
 }
@@ -113,7 +115,8 @@ void Terminal::subscribe() {
 void Terminal::offerFrame(const tracking::ImageView& frame, int64_t frame_utime, int64_t sequence) {
   FrameInput& slot = frames_.writeSlot();
   const int type = CV_8UC(tracking::bytesPerPixel(frame.format));
-  cv::Mat(frame.height, frame.width, type, const_cast<uint8_t*>(frame.data), frame.stride_bytes).copyTo(slot.image);
+  const cv::Mat image(frame.height, frame.width, type, const_cast<uint8_t*>(frame.data), frame.stride_bytes);
+  image.copyTo(slot.image);
   slot.format = frame.format;
   slot.frame_utime = frame_utime;
   slot.sequence = sequence;
@@ -121,6 +124,8 @@ void Terminal::offerFrame(const tracking::ImageView& frame, int64_t frame_utime,
   frames_.publish();
   if (frame_waiting_.exchange(true, std::memory_order_acq_rel)) ++frames_replaced_;
   wake_.post();
+  // The motion worker's copy after the control thread has the frame: it must not wait for it.
+  if (settings_.roadmap.motion.enabled) motion_worker_.offerFrame(image);
 }
 
 void Terminal::offerMaster(const endoservo_lcm::master_command_t& m) {
@@ -251,6 +256,8 @@ void Terminal::controlThread() {
 }
 
 void Terminal::periodStep(const PeriodicRunner::Tick& tick) {
+  // In auto the servo moves the wire: the figures that matter most are those of these periods.
+  if (loop_.state() == supervisor::State::kAuto) timings_.period_lateness_in_auto_us.record(tick.late_us);
   adoptRoadmap();
   takeEvents(lcm_events_);
   takeEvents(view_events_);
@@ -266,6 +273,7 @@ void Terminal::onWake() {
   if (estop_.exchange(false, std::memory_order_acq_rel)) loop_.requestEStop();
   frame_waiting_.store(false, std::memory_order_release);
   const int64_t start_utime = core::monotonicUtime();
+  const bool in_auto = loop_.state() == supervisor::State::kAuto;
   const bool frame = frames_.take();
   if (frame) {
     const FrameInput& f = frames_.readSlot();
@@ -275,18 +283,20 @@ void Terminal::onWake() {
   // A frame's velocity reaches the drives now, not at the next period.
   loop_.step(core::monotonicUtime());
   handOverPlan();
-  if (frame) recordFrameStep(frames_.readSlot(), start_utime, core::monotonicUtime());
+  if (frame) recordFrameStep(frames_.readSlot(), start_utime, core::monotonicUtime(), in_auto);
 }
 
-void Terminal::recordFrameStep(const FrameInput& f, int64_t start_utime, int64_t done_utime) {
+void Terminal::recordFrameStep(const FrameInput& f, int64_t start_utime, int64_t done_utime, bool in_auto) {
   timings_.frame_to_step_done_us.record(done_utime - f.arrival_utime);
   ++timings_.frame_steps;
   auto& log = timings_.frame_steps_log;
-  if (log.size() < log.capacity()) log.push_back({f.sequence, f.arrival_utime, start_utime, done_utime});
+  if (log.size() < log.capacity()) log.push_back({f.sequence, f.arrival_utime, start_utime, done_utime, in_auto});
 }
 
 void Terminal::takeInputs() {
   if (estop_.exchange(false, std::memory_order_acq_rel)) loop_.requestEStop();
+  if (const auto e = motion_worker_.takeEstimate(); e && e->roadmap_number == roadmap_number_)
+    loop_.setAnatomyMotion(e->motion);
   if (master_.take()) loop_.onMasterCommand(master_.readSlot().value, master_.readSlot().arrival_utime);
   if (force_.take()) loop_.onForce(force_.readSlot().value, force_.readSlot().arrival_utime);
 }
@@ -309,6 +319,7 @@ void Terminal::adoptRoadmap() {
   // target is never handled between the two as if no roadmap were coming.
   const bool analysing = roadmap_worker_.busy();
   if (auto result = roadmap_worker_.takeResult()) {
+    motion_worker_.adopt(std::move(result->motion), ++roadmap_number_);
     roadmap_worker_.retire(loop_.adoptRoadmap(std::move(*result)));
     ++timings_.roadmaps_adopted;
   }

@@ -58,11 +58,15 @@ int64_t rpdoOf(const bench::FrameStep& s, const bench::CanListener& can) {
   return rpdo >= 0 && rpdo <= s.step_done_utime + kRpdoAfterStepUs ? rpdo : -1;
 }
 
-/// frame -> RPDO: from the frame in the terminal's hands (received and decoded) to its RPDO.
-std::vector<double> frameToRpdoMs(const bench::TerminalTiming& timing, const bench::CanListener& can) {
+/// frame -> RPDO: from the frame in the terminal's hands (received and decoded) to its RPDO, of
+/// the frames stepped in auto (`in_auto_only`) or of all.
+std::vector<double> frameToRpdoMs(const bench::TerminalTiming& timing, const bench::CanListener& can,
+                                  bool in_auto_only) {
   std::vector<double> out;
-  for (const bench::FrameStep& s : timing.frame_steps)
+  for (const bench::FrameStep& s : timing.frame_steps) {
+    if (in_auto_only && !s.in_auto) continue;
     if (const int64_t rpdo = rpdoOf(s, can); rpdo >= 0) out.push_back((rpdo - s.arrival_utime) / 1000.0);
+  }
   return out;
 }
 
@@ -134,16 +138,21 @@ int run(int seconds) {
   can.stop();
   const bool hogs_ran = hogs != nullptr;
   hogs.reset();
-  const bench::Percentiles& late = timing.lateness_ms;
-  const bench::Percentiles f2r = bench::percentilesOf(frameToRpdoMs(timing, can));
+  // The headline figures are those of auto, where the servo moves the wire; arming (the CiA 402
+  // enable waits for the drives) and the tracker's start come before it.
+  const bench::Percentiles& late = timing.lateness_in_auto_ms;
+  const bench::Percentiles f2r = bench::percentilesOf(frameToRpdoMs(timing, can, true));
+  const bench::Percentiles f2r_all = bench::percentilesOf(frameToRpdoMs(timing, can, false));
   const bench::Percentiles p2r = bench::percentilesOf(publishedToRpdoMs(timing, load, can));
   std::printf("bench_terminal: %d s, period %.1f ms, view %s, hogs %s; %lld frames, %lld roadmaps published; "
               "%lld of %lld servo_status messages in auto\n",
               seconds, period_us / 1000.0, display ? "open (Xvfb)" : "off", hogs_ran ? "one per core" : "off",
               static_cast<long long>(load.framesPublished()), static_cast<long long>(load.roadmapsPublished()),
               static_cast<long long>(load.statusInAuto()), static_cast<long long>(load.statusTotal()));
-  printFigures("period lateness", late);
-  printFigures("frame (decoded) -> RPDO on the bus", f2r);
+  printFigures("period lateness, in auto", late);
+  printFigures("period lateness, every period", timing.lateness_ms);
+  printFigures("frame (decoded) -> RPDO, in auto", f2r);
+  printFigures("frame (decoded) -> RPDO, every frame", f2r_all);
   printFigures("frame published on LCM -> RPDO", p2r);
   std::printf("  heartbeat: %lld losses, longest gap %.1f ms (drives stop after %d ms)\n",
               static_cast<long long>(can.heartbeatLosses()), can.longestHeartbeatGapMs(),

@@ -19,10 +19,12 @@ struct FrameStep {
   int64_t arrival_utime = 0;
   int64_t step_start_utime = 0;
   int64_t step_done_utime = 0;
+  bool in_auto = false;  ///< the supervisor was in auto when the step began
 };
 
 struct TerminalTiming {
   Percentiles lateness_ms;             ///< per control period: start of the step minus its deadline
+  Percentiles lateness_in_auto_ms;     ///< the same, of the periods that began in auto
   std::vector<FrameStep> frame_steps;  ///< in order
 };
 

@@ -23,18 +23,24 @@ class ThreadedTerminal : public TerminalUnderTest {
     const control::TerminalTimings& t = terminal_.timings();
     std::printf("  terminal's own figures: %s\n", control::describe(t).c_str());
     TerminalTiming out;
-    const control::LatencyHistogram& h = t.period_lateness_us;
-    out.lateness_ms.count = h.count();
-    out.lateness_ms.p50 = h.percentileUs(0.5) / 1000.0;
-    out.lateness_ms.p99 = h.percentileUs(0.99) / 1000.0;
-    out.lateness_ms.p9999 = h.percentileUs(0.9999) / 1000.0;
-    out.lateness_ms.max = h.maxUs() / 1000.0;
+    out.lateness_ms = percentilesMs(t.period_lateness_us);
+    out.lateness_in_auto_ms = percentilesMs(t.period_lateness_in_auto_us);
     for (const control::FrameStepTimes& f : t.frame_steps_log)
-      out.frame_steps.push_back({f.sequence, f.arrival_utime, f.step_start_utime, f.step_done_utime});
+      out.frame_steps.push_back({f.sequence, f.arrival_utime, f.step_start_utime, f.step_done_utime, f.in_auto});
     return out;
   }
 
  private:
+  static Percentiles percentilesMs(const control::LatencyHistogram& h) {
+    Percentiles p;
+    p.count = h.count();
+    p.p50 = h.percentileUs(0.5) / 1000.0;
+    p.p99 = h.percentileUs(0.99) / 1000.0;
+    p.p9999 = h.percentileUs(0.9999) / 1000.0;
+    p.max = h.maxUs() / 1000.0;
+    return p;
+  }
+
   static control::TerminalSettings settings(const TerminalDocs& docs) {
     control::TerminalSettings s =
         control::TerminalSettings::fromConfig(docs.servo, docs.supervisor, docs.tracker, docs.messaging);

@@ -239,6 +239,10 @@ class ControlLoop {
   /// for a worker, and adoptPlan() takes its outcome (a plan takes milliseconds at 1024 px,
   /// more than a control period may spend).
   void setPlanElsewhere(bool elsewhere) { plan_elsewhere_ = elsewhere; }
+  /// With true, the anatomy's motion is not estimated here (onFrame): a worker estimates it
+  /// (MotionWorker) and setAnatomyMotion() hands each estimate in; adoptRoadmap() resets it.
+  void setMotionElsewhere(bool elsewhere) { motion_elsewhere_ = elsewhere; }
+  void setAnatomyMotion(const roadmap::Motion& motion) { external_motion_ = motion; }
   /// The plan waiting for a worker, if any (once).
   std::optional<PlanRequest> takePlanRequest();
   /// A worker's outcome of `request`: the route is set, or the target rejected. A roadmap
@@ -251,6 +255,8 @@ class ControlLoop {
 
   bool roadmap_being_analysed_ = false;
   bool plan_elsewhere_ = false;
+  bool motion_elsewhere_ = false;
+  roadmap::Motion external_motion_;  ///< the worker's latest estimate, with motion_elsewhere_
   std::optional<PlanRequest> plan_request_;
   uint64_t target_generation_ = 0;  ///< targets (and clears) received: outdates plans still out
   std::string route_status_;

@@ -11,6 +11,8 @@
 //             roadmaps to the roadmap worker.
 //   roadmap   normal priority: analyses a roadmap, and plans a target's route on it; the loop
 //             swaps the result in at a step.
+//   motion    normal priority: estimates the anatomy's motion against the roadmap on the newest
+//             frame; the loop takes the newest estimate at a step.
 //   output    normal priority: publishes what the loop queued (it never waits on LCM).
 //   view      normal priority, with a live view: draws a snapshot the control thread fills
 //             and hands the operator's clicks, boxes and e-stop key back (the e-stop first).
@@ -31,6 +33,7 @@
 #include "endoservo/control/handoff.hpp"
 #include "endoservo/control/lcm_sink.hpp"
 #include "endoservo/control/live_view.hpp"
+#include "endoservo/control/motion_worker.hpp"
 #include "endoservo/control/output_publisher.hpp"
 #include "endoservo/control/periodic_runner.hpp"
 #include "endoservo/control/roadmap_worker.hpp"
@@ -74,12 +77,15 @@ struct FrameStepTimes {
   int64_t arrival_utime = 0;     ///< handed over, decoded
   int64_t step_start_utime = 0;  ///< the control thread took it
   int64_t step_done_utime = 0;   ///< the step's CAN writes returned
+  bool in_auto = false;          ///< the supervisor was in auto when the step began
 };
 
 /// The terminal's timing, recorded on the control thread without allocating.
 struct TerminalTimings {
   /// Each periodic step's start minus its deadline, us.
   LatencyHistogram period_lateness_us{PeriodicRunner::kLatenessBucketUs, PeriodicRunner::kMaxLatenessUs};
+  /// The same, of the periods that began in auto.
+  LatencyHistogram period_lateness_in_auto_us{PeriodicRunner::kLatenessBucketUs, PeriodicRunner::kMaxLatenessUs};
   /// A frame's arrival (handed over, decoded) to the end of the step that used it, us.
   LatencyHistogram frame_to_step_done_us{PeriodicRunner::kLatenessBucketUs, PeriodicRunner::kMaxLatenessUs};
   uint64_t periodic_steps = 0;
@@ -161,7 +167,7 @@ class Terminal {
   void controlThread();
   void periodStep(const PeriodicRunner::Tick& tick);
   void onWake();
-  void recordFrameStep(const FrameInput& f, int64_t start_utime, int64_t done_utime);
+  void recordFrameStep(const FrameInput& f, int64_t start_utime, int64_t done_utime, bool in_auto);
   void takeInputs();
   void takeEvents(BoundedQueue<Event>& queue);
   void adoptRoadmap();
@@ -176,6 +182,8 @@ class Terminal {
   OutputPublisher publisher_;
   ControlLoop loop_;
   RoadmapWorker roadmap_worker_;
+  MotionWorker motion_worker_;
+  uint64_t roadmap_number_ = 0;  ///< roadmaps adopted: numbers the motion estimates
   LiveView* view_ = nullptr;
 
   LatestSlot<FrameInput> frames_;
