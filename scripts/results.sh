@@ -14,6 +14,7 @@
 #   tracking   bench_tracking: ASMS, KCF, CSRT per frame        1 repetition / 5
 #   ablation   bench_tracking_ablation: every world, each addition switched   (long only)
 #   servo      bench_servo: frame -> RPDO latency, loop CPU      3 s per rate / 10 s
+#   terminal   bench_terminal: lateness, frame -> RPDO, heartbeat under load, beside cyclictest   60 s / 600 s
 #   axes       bench_axes: command -> bus latency, 1 kHz gaps    1 s / 3 s
 #   transport  bench_messaging_transport over UDP multicast      640x480 30 fps 5 s / 1024x1024 60 fps 60 s
 #   arrival    bench_arrival: the main job many times            2 simulated runs / 50 simulated + 20 real time
@@ -35,7 +36,7 @@ while (($#)); do
   esac
 done
 
-all=(accuracy tracking ablation servo axes transport arrival soak kill)
+all=(accuracy tracking ablation servo terminal axes transport arrival soak kill)
 long_only=" ablation soak kill "
 selected=()
 for name in "${all[@]}"; do
@@ -50,7 +51,7 @@ done
 target_of() {
   case "$1" in
     accuracy) echo endoservo-track ;; tracking) echo bench_tracking ;; ablation) echo bench_tracking_ablation ;;
-    servo) echo bench_servo ;; axes) echo bench_axes ;; transport) echo bench_messaging_transport ;;
+    servo) echo bench_servo ;; terminal) echo bench_terminal ;; axes) echo bench_axes ;; transport) echo bench_messaging_transport ;;
     arrival) echo bench_arrival ;; soak) echo bench_soak ;; kill) echo "endoservo-vdrive endoservo-axes" ;;
   esac
 }
@@ -68,6 +69,7 @@ command_of() {
     tracking) if ((long)); then echo "$bin/bench_tracking"; else echo "$bin/bench_tracking --benchmark_repetitions=1 --benchmark_min_time=0.05"; fi ;;
     ablation) echo "$bin/bench_tracking_ablation" ;;
     servo) echo "$bin/bench_servo $( ((long)) && echo 10 || echo 3)" ;;
+    terminal) echo "$here/scripts/netns-run.sh $bin/bench_terminal $( ((long)) && echo 600 || echo 60)" ;;
     axes) echo "$bin/bench_axes --seconds $( ((long)) && echo 3 || echo 1)" ;;
     transport) if ((long)); then echo "$here/scripts/netns-run.sh $bin/bench_messaging_transport --size 1024x1024 --fps 60 --duration-s 60";
                else echo "$here/scripts/netns-run.sh $bin/bench_messaging_transport --size 640x480 --fps 30 --duration-s 5"; fi ;;

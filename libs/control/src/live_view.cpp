@@ -38,10 +38,22 @@ LiveViewThread::~LiveViewThread() {
   thread_.join();
 }
 
+void LiveViewThread::offerFrame(const cv::Mat& frame) {
+  frame.copyTo(frames_.writeSlot());
+  frames_.publish();
+  frames_offered_.store(true, std::memory_order_release);
+}
+
 void LiveViewThread::run() {
   bool have = false;
   while (!stop_.load(std::memory_order_relaxed)) {
     if (slot_.take()) have = true;
+    // The newest offered frame under the snapshot (a header: the pixels stay in the frame
+    // slot, which only this thread reads).
+    if (frames_offered_.load(std::memory_order_acquire)) {
+      frames_.take();
+      slot_.readSlot().frame = frames_.readSlot();
+    }
     if (have && !slot_.readSlot().frame.empty()) {
       try {
         const ViewEvents ev = view_.show(slot_.readSlot());

@@ -124,8 +124,9 @@ void Terminal::offerFrame(const tracking::ImageView& frame, int64_t frame_utime,
   frames_.publish();
   if (frame_waiting_.exchange(true, std::memory_order_acq_rel)) ++frames_replaced_;
   wake_.post();
-  // The motion worker's copy after the control thread has the frame: it must not wait for it.
+  // The workers' copies after the control thread has the frame: it must not wait for them.
   if (settings_.roadmap.motion.enabled) motion_worker_.offerFrame(image);
+  if (view_thread_) view_thread_->offerFrame(image);
 }
 
 void Terminal::offerMaster(const endoservo_lcm::master_command_t& m) {
@@ -188,8 +189,8 @@ void Terminal::stop() {
   stop_ = true;
   wake_.post();
   control_thread_.join();  // it shuts the loop down: the drives stop first
+  lcm_thread_.join();      // before the view goes: the LCM thread hands it frames
   view_thread_.reset();
-  lcm_thread_.join();
   timings_.frames_replaced = frames_replaced_.load();
   timings_.events_dropped = events_dropped_.load();
   timings_.outputs_dropped = publisher_.dropped();
@@ -337,7 +338,8 @@ void Terminal::afterStep(int64_t now_utime) {
   if (!view_thread_ || ++periods_since_snapshot_ < settings_.view_every_periods) return;
   periods_since_snapshot_ = 0;
   if (!frames_.readSlot().image.empty()) {
-    fillSnapshot(view_thread_->snapshot(), loop_, frames_.readSlot().image, loop_.routeInLiveFrame());
+    // The view has its frames from the LCM thread (offerFrame): no image is copied here.
+    fillSnapshot(view_thread_->snapshot(), loop_, cv::Mat(), loop_.routeInLiveFrame());
     view_thread_->publish();
   }
 }

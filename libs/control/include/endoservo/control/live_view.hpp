@@ -72,12 +72,18 @@ class LiveViewThread {
   /// The loop's thread: the snapshot to fill, then publish().
   ViewSnapshot& snapshot() { return slot_.writeSlot(); }
   void publish() { slot_.publish(); }
+  /// One other thread (the terminal's LCM thread): the latest frame, copied. Once frames come
+  /// this way, the view draws the newest of them under each snapshot, and the loop's thread
+  /// copies no image (fillSnapshot with an empty frame).
+  void offerFrame(const cv::Mat& frame);
 
  private:
   void run();
   LiveView& view_;
   OnEvents on_events_;
   LatestSlot<ViewSnapshot> slot_;
+  LatestSlot<cv::Mat> frames_;
+  std::atomic<bool> frames_offered_{false};
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
