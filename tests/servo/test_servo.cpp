@@ -345,7 +345,7 @@ TEST(TipServo, TheTipStopsForItsSweepBeforeACarinaThatLiesBeforeTheMarkedBifurca
     EXPECT_EQ(r.stalls, 0) << "side " << side;
     EXPECT_TRUE(r.arrived) << "side " << side << ": final error " << r.final_error_px << ", " << r.note;
   }
-  // The plant does show the effect: a 12 px gate (stop 14's) lets the tip slide onto the carina
+  // The plant does show the effect: a 12 px gate lets the tip slide onto the carina
   // before the sweep, into the branch its J tip points to then (its start rotation points right).
   ServoParams short_gate = defaults();
   short_gate.bifurcation.gate_px = 12.0;

@@ -1,10 +1,14 @@
 #include "endoservo/control/roadmap_worker.hpp"
 
-#include <chrono>
-
+#include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
 
 namespace endoservo::control {
+
+namespace {
+/// The worker looks for a stop at least this often while nothing is asked of it, us.
+constexpr int64_t kStopPollUs = 50'000;
+}  // namespace
 
 RoadmapAnalysis analyseRoadmap(const RoadmapConfig& config, const cv::Mat& image, int64_t utime,
                                double pixel_spacing_mm) {
@@ -34,11 +38,8 @@ RoadmapWorker::RoadmapWorker(const RoadmapConfig& config, Analyser analyser) : a
 }
 
 RoadmapWorker::~RoadmapWorker() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-  }
-  wake_.notify_one();
+  stop_ = true;
+  wake_.post();
   thread_.join();
   delete ready_.exchange(nullptr);
   delete retired_.exchange(nullptr);
@@ -48,6 +49,7 @@ RoadmapWorker::~RoadmapWorker() {
 
 void RoadmapWorker::submitPlan(PlanRequest request) {
   delete plan_request_.exchange(new PlanRequest(std::move(request)), std::memory_order_acq_rel);
+  wake_.post();
 }
 
 void RoadmapWorker::planIfAsked() {
@@ -73,27 +75,22 @@ void RoadmapWorker::submit(const cv::Mat& image, int64_t utime, double pixel_spa
     if (!job_) outstanding_.fetch_add(1, std::memory_order_acq_rel);  // a waiting one is replaced
     job_ = std::move(job);
   }
-  wake_.notify_one();
+  wake_.post();
 }
 
 void RoadmapWorker::run() {
-  for (;;) {
-    Job job;
+  while (!stop_.load(std::memory_order_acquire)) {
+    wake_.waitUntil(core::monotonicUtime() + kStopPollUs);
+    if (stop_.load(std::memory_order_acquire)) return;
+    planIfAsked();
+    std::optional<Job> job;
     {
-      std::unique_lock<std::mutex> lock(mutex_);
-      const auto asked = [this] { return stop_ || job_ || plan_request_.load(std::memory_order_acquire); };
-      while (!asked()) wake_.wait_for(lock, std::chrono::milliseconds(kPlanPollMs));
-      if (stop_) return;
-      if (!job_) {
-        lock.unlock();
-        planIfAsked();
-        continue;
-      }
-      job = std::move(*job_);
-      job_.reset();
+      std::lock_guard<std::mutex> lock(mutex_);
+      job.swap(job_);
     }
+    if (!job) continue;
     delete retired_.exchange(nullptr, std::memory_order_acq_rel);
-    analyse(job);
+    analyse(*job);
     outstanding_.fetch_sub(1, std::memory_order_acq_rel);
   }
 }

@@ -7,7 +7,6 @@
 // for it (ControlLoop::setRoadmapBeingAnalysed). The same worker plans the routes on the
 // roadmap (ControlLoop::takePlanRequest / adoptPlan): milliseconds per target at 1024 px.
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -18,6 +17,7 @@
 #include <opencv2/core.hpp>
 
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/handoff.hpp"
 
 namespace endoservo::control {
 
@@ -59,8 +59,8 @@ class RoadmapWorker {
   /// return), freed by the worker at its next roadmap or at its end rather than on the control
   /// thread (a map is megabytes).
   void retire(RoadmapAnalysis&& old);
-  /// The control thread: a route to plan (lock-free: an atomic exchange; a request not yet
-  /// taken is replaced). The worker looks for one at least every kPlanPollMs.
+  /// The control thread: a route to plan (lock-free: an atomic exchange and a semaphore post;
+  /// a request not yet taken is replaced).
   void submitPlan(PlanRequest request);
   /// A plan done, with its request.
   struct PlanDone {
@@ -71,9 +71,6 @@ class RoadmapWorker {
   std::unique_ptr<PlanDone> takePlan() {
     return std::unique_ptr<PlanDone>(plan_done_.exchange(nullptr, std::memory_order_acq_rel));
   }
-  /// How often the worker looks for a plan request, ms: the control thread never takes the
-  /// worker's lock, so it cannot wake it; a plan is asked for once per target.
-  static constexpr int kPlanPollMs = 5;
   /// Roadmaps analysed so far and rejected so far.
   uint64_t analysed() const { return analysed_.load(); }
   uint64_t rejected() const { return rejected_.load(); }
@@ -89,10 +86,10 @@ class RoadmapWorker {
   void planIfAsked();
 
   Analyser analyser_;
-  std::mutex mutex_;  ///< guards job_ and stop_ (the submitter and the worker; never the control thread)
-  std::condition_variable wake_;
+  std::mutex mutex_;  ///< guards job_ (the submitter and the worker; never the control thread)
+  Wakeup wake_;       ///< a roadmap or a plan to do, or the stop: posted without a lock
   std::optional<Job> job_;
-  bool stop_ = false;
+  std::atomic<bool> stop_{false};
   std::atomic<int> outstanding_{0};
   std::atomic<RoadmapAnalysis*> ready_{nullptr};
   std::atomic<RoadmapAnalysis*> retired_{nullptr};
