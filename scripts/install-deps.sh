@@ -15,11 +15,11 @@ main_packages=(
   gnuplot-nox fonts-dejavu-core
 )
 # The tests beyond that: the lcm-spy jar (Java), the real-bus tests' qemu guest and CAN tools,
-# the live view's X11 tests, the fuzz targets (libFuzzer from clang, with ASan/UBSan; ViSP adds
-# -fopenmp).
+# cyclictest (rt-tests: the machine's own timing floor beside bench_terminal), the live view's
+# X11 tests, the fuzz targets (libFuzzer from clang, with ASan/UBSan; ViSP adds -fopenmp).
 test_packages=(
   liblcm-java libjchart2d-java default-jdk-headless
-  can-utils iproute2 qemu-system-x86 busybox-static xz-utils
+  can-utils iproute2 qemu-system-x86 busybox-static xz-utils rt-tests
   xvfb xdotool x11-apps
   clang libclang-rt-14-dev libomp-dev
 )
