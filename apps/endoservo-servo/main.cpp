@@ -21,6 +21,7 @@
 #include <opencv2/videoio.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "endoservo/control/output_publisher.hpp"
 #include "endoservo/control/periodic_runner.hpp"
 #include "endoservo/control/realtime_loop.hpp"
 #include "endoservo/control/terminal.hpp"
@@ -95,8 +96,16 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     control::enterLoopRealtime("endoservo-servo loop");
     slave = std::make_unique<harness::VirtualSlave>(axes_cfg);
   }
+  // In real time the loop's outputs leave its thread through a queue (as the terminal's do):
+  // it never waits on the log's lock, which the world's thread takes for the inputs.
+  std::unique_ptr<control::OutputPublisher> publisher;
+  if (!sim_time) publisher = std::make_unique<control::OutputPublisher>(sink);
+  control::OutputSink& loop_sink = publisher ? static_cast<control::OutputSink&>(*publisher) : sink;
   harness::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
-                             harness::mainJobScript(settings.duration_s), slave->axes(), slave->clock(), sink);
+                             harness::mainJobScript(settings.duration_s), slave->axes(), slave->clock(), loop_sink);
+  // In real time the world (physics, frames, master, force) runs on its own thread, as the real
+  // slave and camera do, its wire moved by the drives' own positions.
+  if (!sim_time) run.runWorldOnItsOwnThread([&slave] { return slave->drives().positions(); });
   harness::SegmentWatch passages;  // the true tip's bifurcation passages, for the plots
   run.setInputLogger([&](const endoservo_lcm::frame_t* f, const endoservo_lcm::master_command_t* m,
                          const endoservo_lcm::force_reading_t* fr, const endoservo_lcm::tip_truth_t* t) {
@@ -105,7 +114,8 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
     if (fr) sink.publish(msg.channels.force_reading, *fr);
     if (t) {
       sink.publish(msg.channels.tip_truth, *t);
-      passages.observe((run.nowUtime() - run.startUtime()) * 1e-6, t->segment_name);
+      // The world's thread, in real time: its own stamp, not the loop's time.
+      passages.observe((t->utime - run.wallAt(run.startUtime())) * 1e-6, t->segment_name);
     }
   });
   // The roadmap acquired at the start and the operator's click on the target go into the log
@@ -114,15 +124,17 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   run.setTargetLogger([&](const endoservo_lcm::target_t& t) { sink.publish(msg.channels.target, t); });
   run.setInitLogger([&](const endoservo_lcm::tracker_init_t& t) { sink.publish(msg.channels.tracker_init, t); });
   // The live view draws on its own thread from a snapshot the loop's thread fills (15 per
-  // second); the operator's input is the script's, so what the view reports is not used.
+  // second), over the frames the world hands it; the operator's input is the script's, so what
+  // the view reports is not used.
   std::unique_ptr<control::ServoDisplay> view;
   std::unique_ptr<control::LiveViewThread> view_thread;
   if (display) {
     view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
     view_thread = std::make_unique<control::LiveViewThread>(*view, nullptr);
+    run.setFrameObserver([&](const cv::Mat& frame) { view_thread->offerFrame(frame); });
     run.setHook([&](harness::RunContext& ctx) {
       if (!run.lastFrame().empty() && static_cast<int64_t>(ctx.t_s * 30) % 2 == 0) {
-        control::fillSnapshot(view_thread->snapshot(), run.loop(), run.lastFrame(), run.loop().routeInLiveFrame());
+        control::fillSnapshot(view_thread->snapshot(), run.loop(), cv::Mat(), run.loop().routeInLiveFrame());
         view_thread->publish();
       }
     });

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "endoservo/core/log.hpp"
+#include "endoservo/control/motion_worker.hpp"
 #include "endoservo/control/roadmap_worker.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 
@@ -50,7 +51,7 @@ ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& lim
       wall_clock_(std::move(wall_clock)) {}
 
 void ControlLoop::initTracker(const tracking::ImageView& frame, const tracking::Box& box) {
-  track_ = initTrack(tracker_, frame, box);
+  inputs_.track = initTrack(tracker_, frame, box);
   pending_init_.reset();
 }
 
@@ -58,27 +59,27 @@ void ControlLoop::onTrackerInit(const tracking::Box& box) { pending_init_ = box;
 
 void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime, int64_t sequence,
                           int64_t now_utime) {
-  has_frame_ = true;
-  frame_arrival_utime_ = now_utime;
+  inputs_.has_frame = true;
+  inputs_.frame_arrival_utime = now_utime;
   updateMotion(frame, now_utime);
   const std::optional<tracking::TrackResult> tracked = trackFrame(tracker_, pending_init_, frame, now_utime);
   if (!tracked) return;
   const tracking::TrackResult& r = *tracked;
-  track_ = r;
-  track_arrival_utime_ = now_utime;
+  inputs_.track = r;
+  inputs_.track_arrival_utime = now_utime;
   if (pending_target_) planPendingTarget();
   const endoservo_lcm::tip_track_t t = lcm_convert::toTipTrack(r, wall_clock_(), frame_utime, sequence);
   sink_.tipTrack(t);
 }
 
 void ControlLoop::onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime) {
-  master_ = m;
-  master_arrival_utime_ = now_utime;
+  inputs_.master = m;
+  inputs_.master_arrival_utime = now_utime;
 }
 
 void ControlLoop::onForce(const endoservo_lcm::force_reading_t& f, int64_t now_utime) {
-  force_ = f;
-  force_arrival_utime_ = now_utime;
+  inputs_.force = f;
+  inputs_.force_arrival_utime = now_utime;
   // The master's MR brake: resistance grows linearly with the pushing force up to its cap; a
   // stale or bad reading leaves it at its minimum rather than at a level nobody measured.
   endoservo_lcm::force_feedback_t fb{};
@@ -128,7 +129,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     servo_.clearRoute();
     route_in_roadmap_ = false;
     route_status_ = "target planned once the tip is tracked";
-    if (track_ && tracker_.initialised()) planPendingTarget();
+    if (inputs_.track && tracker_.initialised()) planPendingTarget();
     else spdlog::info("target ({:.1f}, {:.1f}) px: planned once the tip is tracked", t.x_px, t.y_px);
     return;
   }
@@ -190,19 +191,15 @@ void ControlLoop::updateMotion(const tracking::ImageView& frame, int64_t now_uti
   int type = -1;
   if (frame.format == tracking::PixelFormat::kGrey8) type = CV_8UC1;
   else if (frame.format == tracking::PixelFormat::kBgr8 || frame.format == tracking::PixelFormat::kRgb8) type = CV_8UC3;
-  std::string why;
-  bool ok = false;
-  if (type >= 0 && frame.data) {
-    const cv::Mat live(frame.height, frame.width, type, const_cast<uint8_t*>(frame.data), frame.stride_bytes);
-    ok = motion_->update(live, &why);
-  } else {
-    why = std::string("frame format ") + tracking::toString(frame.format) + " is not grey or 3-channel";
-  }
-  if (!ok) {
-    // The last estimate is kept: breathing moves a few px per frame, one missed frame is harmless.
+  if (type < 0 || !frame.data) {
     static core::RateLimitedCounter reports;
-    if (uint64_t n = reports.countAndCheck(now_utime)) spdlog::warn("anatomy motion not updated: {} ({}x)", why, n);
+    if (uint64_t n = reports.countAndCheck(now_utime))
+      spdlog::warn("anatomy motion not updated: frame format {} is not grey or 3-channel ({}x)",
+                   tracking::toString(frame.format), n);
+    return;
   }
+  const cv::Mat live(frame.height, frame.width, type, const_cast<uint8_t*>(frame.data), frame.stride_bytes);
+  updateMotionEstimate(*motion_, live, now_utime);
 }
 
 PlanOutcome planRoute(const PlanRequest& r) {
@@ -222,7 +219,7 @@ PlanRequest ControlLoop::makePlanRequest(const endoservo_lcm::target_t& t) const
   r.target = t;
   r.generation = target_generation_;
   // The operator clicked on a live frame and the tip is tracked in one: both into the roadmap.
-  r.tip_px = m.toRoadmap(roadmap::PointPx(track_->box.cx, track_->box.cy));
+  r.tip_px = m.toRoadmap(roadmap::PointPx(inputs_.track->box.cx, inputs_.track->box.cy));
   r.target_px = m.toRoadmap(roadmap::PointPx(t.x_px, t.y_px));
   for (int i = 0; i < t.num_waypoints; ++i)
     r.hints_px.push_back(m.toRoadmap(roadmap::PointPx(t.waypoint_x_px[static_cast<size_t>(i)],
@@ -232,7 +229,7 @@ PlanRequest ControlLoop::makePlanRequest(const endoservo_lcm::target_t& t) const
 }
 
 void ControlLoop::planPendingTarget() {
-  if (!pending_target_ || !vessel_map_ || !track_ || roadmap_being_analysed_) return;
+  if (!pending_target_ || !vessel_map_ || !inputs_.track || roadmap_being_analysed_) return;
   PlanRequest request = makePlanRequest(*pending_target_);
   pending_target_.reset();
   if (!plan_elsewhere_) {
@@ -300,21 +297,12 @@ void ControlLoop::setRoute(const servo::Route& route) {
 }
 
 InputSnapshot ControlLoop::takeSnapshot(int64_t now_utime) {
-  InputSnapshot s;
-  s.now_utime = now_utime;
-  s.master = master_;
-  s.master_arrival_utime = master_arrival_utime_;
-  s.force = force_;
-  s.force_arrival_utime = force_arrival_utime_;
-  s.has_frame = has_frame_;
-  s.frame_arrival_utime = frame_arrival_utime_;
-  s.track = track_;
-  s.tracker_initialised = tracker_.initialised();
-  s.track_arrival_utime = track_arrival_utime_;
-  s.estop_requested = estop_requested_;
-  estop_requested_ = false;
-  s.slave = axes_stage_.slave();
-  s.axes_error = axes_stage_.error();
+  inputs_.now_utime = now_utime;
+  inputs_.tracker_initialised = tracker_.initialised();
+  inputs_.slave = axes_stage_.slave();
+  inputs_.axes_error = axes_stage_.error();
+  InputSnapshot s = inputs_;
+  inputs_.estop_requested = false;  // this period has it
   return s;
 }
 
@@ -364,7 +352,7 @@ void ControlLoop::publish(int64_t now_utime, const axes::CommandResult& sent, bo
   s.utime = now_utime;
   s.state = command_.state;
   s.target_error_px = servo_.hasRoute() && tip_valid ? servo_stage_.last().target_error_px : -1.0;
-  s.force_n = force_ ? force_->proximal_force_n : 0.0;
+  s.force_n = inputs_.force ? inputs_.force->proximal_force_n : 0.0;
   s.push_mm_s = ac.push_pull_velocity_mm_s;
   s.rotation_deg_s = ac.rotation_velocity_deg_s;
   s.push_position_mm = slave.push_pull.position;

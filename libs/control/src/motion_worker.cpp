@@ -48,13 +48,17 @@ void MotionWorker::run() {
   }
 }
 
-void MotionWorker::estimate(const cv::Mat& frame) {
+bool updateMotionEstimate(roadmap::MotionEstimator& estimator, const cv::Mat& frame, int64_t now_utime) {
   std::string why;
-  if (!current_.estimator->update(frame, &why)) {
-    // The last estimate is kept: breathing moves a few px per frame, one missed frame is harmless.
+  if (estimator.update(frame, &why)) return true;
+  static core::RateLimitedCounter reports;
+  if (uint64_t n = reports.countAndCheck(now_utime)) spdlog::warn("anatomy motion not updated: {} ({}x)", why, n);
+  return false;
+}
+
+void MotionWorker::estimate(const cv::Mat& frame) {
+  if (!updateMotionEstimate(*current_.estimator, frame, core::monotonicUtime())) {
     ++failed_;
-    static core::RateLimitedCounter reports;
-    if (uint64_t n = reports.countAndCheck(core::monotonicUtime())) spdlog::warn("anatomy motion not updated: {} ({}x)", why, n);
     return;
   }
   ++estimated_;

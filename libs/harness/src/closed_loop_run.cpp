@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -104,6 +105,7 @@ void ClosedLoopRun::acquireRoadmap() {
   // filled. The terminal gets it as the roadmap_t message carries it (a frame and geometry).
   sim_->renderRoadmap(roadmap_);
   roadmap_time_s_ = sim_->state().time_s;
+  roadmap_target_px_ = sim_->renderer().toFramePx(target_mm_, roadmap_time_s_);
   endoservo_lcm::roadmap_t m{};
   m.utime = wallUtime();
   m.sequence = 0;
@@ -166,51 +168,305 @@ void ClosedLoopRun::judgeRoute(RunResult& result) const {
     result.route_sides_right = planned->bifurcations[i].side == route_.bifurcations()[i].side;
 }
 
-void ClosedLoopRun::renderAndDeliver(double t_s, bool deliver) {
-  truth_ = sim_->render(frame_);
-  if (frame_hook_) frame_hook_(t_s, frame_);
+// ---- the terminal's side: run()'s thread ----
+
+RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
+  if (drive_positions_ && &clock_ != &core::steadyClock())
+    throw sim::SimError("closed loop: the world runs on its own thread only in real time (the steady clock)");
+  RunResult result;
+  stop_flag_ = stop_flag;
+  start_utime_ = clock_.monotonicUtime();
+  now_utime_ = start_utime_;
+  wall_start_utime_ = clock_.wallUtime();
+  axes_state_ = axes_.state();
+  world_ = std::make_unique<WorldScheduler>(settings_.rates, worldTasks());
+  progress_ = Progress{};
+  progress_.end_s = std::min(settings_.duration_s, script_.duration_s() > 0 ? script_.duration_s()
+                                                                            : settings_.duration_s);
+  startWithMarkedTip();
+  result.route_to_target_mm =
+      (route_.length() - route_.project(lastTruth().tip_px, 0.0, route_.length(), nullptr)) * sim_->mapping().mm_per_px;
+  if (drive_positions_)
+    runThreaded(result);
+  else
+    runStepped(result);
+  finish(result);
+  return result;
+}
+
+void ClosedLoopRun::startWithMarkedTip() {
+  acquireRoadmap();
+  // The operator marks the tip on the first frame (as in the paper, by dragging a box): the
+  // box goes in as a tracker init, so that a recorded run holds it too.
+  renderFrame(now_utime_);
+  frames_.take();
+  const FrameInput& first = frames_.readSlot();
+  const cv::Rect2d b = first.truth.tip_box_px;
+  const tracking::Box box = tracking::Box::fromCorner(b.x, b.y, b.width, b.height);
+  loop_->onTrackerInit(box);
+  if (init_logger_) init_logger_(lcm_convert::toTrackerInit(box, first.stamp_utime, first.stamp_utime, first.sequence));
+  deliverFrame(first);
+  // With the tip marked, the operator clicks the target: the terminal plans on the roadmap.
+  sendTarget();
+  // The run's time starts now: the roadmap's analysis takes 0.2-0.5 s here and seconds in an
+  // emulated guest, which the operator's script must not lose.
+  const int64_t setup_us = clock_.monotonicUtime() - start_utime_;
+  start_utime_ += setup_us;
+  wall_start_utime_ += setup_us;
+  now_utime_ = start_utime_;
+  world_->start(start_utime_, /*frame_done=*/true);
+}
+
+void ClosedLoopRun::runStepped(RunResult& result) {
+  control::PeriodicRunner runner(loop_->config().control_period_us, start_utime_);
+  while (period(runner.waitNext(clock_), result)) {
+  }
+}
+
+void ClosedLoopRun::runThreaded(RunResult& result) {
+  // The terminal's periods on the steady clock, and a step at once when a frame arrives, as
+  // control::Terminal steps; the world meanwhile runs on its own thread.
+  std::atomic<bool> done{false};
+  std::thread world([this, &done] { worldThread(done); });
+  control::PeriodicRunner runner(loop_->config().control_period_us, start_utime_);
+  try {
+    runner.runUntil(
+        done, [&](const control::PeriodicRunner::Tick& tick) { done = done || !period(tick, result); },
+        [this](int64_t due_utime) { return frame_wake_.waitUntil(due_utime); },
+        [this] {
+          now_utime_ = clock_.monotonicUtime();
+          takeInputs();
+          loop_->step(now_utime_);
+        });
+  } catch (...) {
+    done = true;
+    world.join();
+    throw;
+  }
+  done = true;
+  world.join();
+  result.world_error = world_error_;
+}
+
+bool ClosedLoopRun::period(const control::PeriodicRunner::Tick& tick, RunResult& result) {
+  now_utime_ = tick.now_utime;
+  const double t_s = (now_utime_ - start_utime_) * 1e-6;
+  if ((stop_flag_ && *stop_flag_) || t_s > progress_.end_s || world_failed_.load()) return false;
+  const bool stepped = !drive_positions_;
+  if (stepped) {
+    axes_state_ = axes_.state();
+    world_->runPhysics(now_utime_);
+  }
+  const int64_t physics_done_utime = clock_.monotonicUtime();
+  RunContext ctx(t_s, *this);
+  operatorResume(ctx);
+  if (hook_) hook_(ctx);
+  publishControls(ctx);
+  if (stepped) world_->runEvents(now_utime_);
+  const int64_t events_done_utime = clock_.monotonicUtime();
+  takeInputs();
+  loop_->step(now_utime_);
+  recordPeriod(tick, physics_done_utime, events_done_utime, result);
+  return watchEvents(t_s, result);
+}
+
+void ClosedLoopRun::operatorResume(RunContext& ctx) {
+  if (loop_->state() == State::kHold && release_until_s_ < 0 && resumes_done_ < settings_.operator_resumes) {
+    const Reason r = loop_->supervisor().lastReason();
+    if (r == Reason::kTrackLowConfidence || r == Reason::kTrackLost || r == Reason::kFrameStale ||
+        r == Reason::kTrackStale) {
+      ++resumes_done_;
+      release_until_s_ = ctx.t_s + 0.3;
+      spdlog::info("operator: stopped ({}), releasing the dead-man and pressing it again", supervisor::toString(r));
+    }
+  }
+  if (release_until_s_ < 0) return;
+  if (ctx.t_s < release_until_s_)
+    ctx.master_override = endoservo_lcm::master_command_t{};  // released, nothing asked
+  else
+    release_until_s_ = -1.0;
+}
+
+void ClosedLoopRun::publishControls(const RunContext& ctx) {
+  WorldControls& c = controls_.writeSlot();
+  c.deliver_frames = ctx.deliver_frames;
+  c.deliver_force = ctx.deliver_force;
+  c.deliver_master = ctx.deliver_master;
+  c.master_override = ctx.master_override;
+  controls_.publish();
+}
+
+void ClosedLoopRun::takeInputs() {
+  if (masters_.take()) loop_->onMasterCommand(masters_.readSlot().value, masters_.readSlot().arrival_utime);
+  if (forces_.take()) loop_->onForce(forces_.readSlot().value, forces_.readSlot().arrival_utime);
+  if (frames_.take()) deliverFrame(frames_.readSlot());
+}
+
+void ClosedLoopRun::deliverFrame(const FrameInput& f) {
+  loop_->onFrame(tracking::viewOf(f.image), f.stamp_utime, f.sequence, f.arrival_utime);
+  if (settings_.breathing && loop_->hasRoadmap()) {
+    // How well the terminal follows the anatomy: its estimate of the target's place now.
+    const double e = (loop_->anatomyMotion().toLive(roadmap_target_px_) - f.target_px).norm();
+    motion_max_error_px_ = std::max(motion_max_error_px_, e);
+  }
+}
+
+void ClosedLoopRun::recordPeriod(const control::PeriodicRunner::Tick& tick, int64_t physics_done_utime,
+                                 int64_t events_done_utime, RunResult& result) const {
+  // How long the period's work took and how late it started, once in auto (the drives watch
+  // the heartbeat this loop sends, and stop after 150 ms without one; before, the axes'
+  // bring-up waits on the clock by design).
+  if (progress_.auto_since_s < 0) return;
+  const int64_t done_utime = clock_.monotonicUtime();
+  const double late_ms = tick.late_us * 1e-3, work_ms = (done_utime - tick.now_utime) * 1e-3;
+  result.loop_max_late_ms = std::max(result.loop_max_late_ms, late_ms);
+  result.loop_max_work_ms = std::max(result.loop_max_work_ms, work_ms);
+  if (late_ms + work_ms > kLongPeriodMs)
+    spdlog::warn("closed loop at {:.2f} s: period {:.1f} ms late, work {:.1f} ms (physics {:.1f}, events {:.1f}, "
+                 "loop step {:.1f})", (tick.now_utime - start_utime_) * 1e-6, late_ms, work_ms,
+                 (physics_done_utime - tick.now_utime) * 1e-3, (events_done_utime - physics_done_utime) * 1e-3,
+                 (done_utime - events_done_utime) * 1e-3);
+}
+
+bool ClosedLoopRun::watchEvents(double t_s, RunResult& result) {
+  Progress& p = progress_;
+  const auto& events = loop_->events();
+  const sim::RenderTruth& truth = lastTruth();
+  for (; p.events_seen < events.size(); ++p.events_seen) {
+    const control::Event& e = events[p.events_seen];
+    if (e.transition.to == State::kAuto && p.auto_since_s < 0) p.auto_since_s = t_s;
+    if (e.transition.reason == Reason::kArrived && p.arrived_at_s < 0) p.arrived_at_s = t_s;
+    const bool tracker_hold = e.transition.to == State::kHold && (e.transition.reason == Reason::kTrackLowConfidence ||
+                                                                  e.transition.reason == Reason::kTrackLost);
+    if (const auto tr = loop_->lastTrack(); tracker_hold && tr &&
+        std::fabs(truth.tip_px.x() - tr->box.cx) <= 0.5 * tr->box.width &&
+        std::fabs(truth.tip_px.y() - tr->box.cy) <= 0.5 * tr->box.height)
+      ++result.holds_box_right;
+  }
+  if (p.arrived_at_s >= 0 && settings_.stop_at_arrival && t_s >= p.arrived_at_s + settings_.settle_after_arrival_s)
+    return false;
+  const State st = loop_->state();
+  const bool stopped = st == State::kHold || st == State::kFault || st == State::kEStop;
+  if (!stopped || p.arrived_at_s >= 0) {
+    p.stopped_since_s = -1.0;
+  } else if (p.stopped_since_s < 0) {
+    p.stopped_since_s = t_s;
+  } else if (settings_.end_after_stop_s >= 0 && t_s >= p.stopped_since_s + settings_.end_after_stop_s) {
+    return false;
+  }
+  return true;
+}
+
+void ClosedLoopRun::finish(RunResult& result) {
+  result.duration_s = (now_utime_ - start_utime_) * 1e-6;
+  result.arrived = progress_.arrived_at_s >= 0;
+  if (result.arrived && progress_.auto_since_s >= 0) result.time_to_target_s = progress_.arrived_at_s - progress_.auto_since_s;
+  result.max_force_n = max_force_n_;
+  // The true tip is what the simulator publishes as truth (the radiopaque marker's centre, the
+  // part the operator marks and the tracker follows), not the wire's bare end behind it.
+  // The target where it is in the last frame (breathing moves it with the anatomy).
+  const servo::PointPx target_now = targetPx();
+  result.final_error_px = (world_truth_.tip_px - target_now).norm();
+  if (auto tr = loop_->lastTrack())
+    result.final_tracked_error_px = (servo::PointPx(tr->box.cx, tr->box.cy) - target_now).norm();
+  judgeRoute(result);
+  result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
+  result.final_state = loop_->state();
+  result.stalls = loop_->servo().stalls();
+  result.events = loop_->events();
+  for (const control::Event& e : result.events) {
+    const State to = e.transition.to;
+    if ((to == State::kHold || to == State::kFault || to == State::kEStop) && e.transition.reason != Reason::kArrived)
+      result.stops.push_back(e);
+    if (to == State::kHold && e.transition.reason != Reason::kArrived) ++result.holds;
+  }
+}
+
+// ---- the world's side: its own thread, or run()'s before each period ----
+
+WorldScheduler::Tasks ClosedLoopRun::worldTasks() {
+  WorldScheduler::Tasks tasks;
+  tasks.physics = [this](int64_t end_utime, double dt_s) {
+    const AxisPositions p = drive_positions_ ? drive_positions_() : reportedPositions(end_utime);
+    sim_->step(dt_s, p.push_pull_mm, p.rotation_deg);
+  };
+  tasks.master = [this](int64_t now_utime) { sendMaster(now_utime); };
+  tasks.force = [this](int64_t now_utime) { sendForce(now_utime); };
+  tasks.frame = [this](int64_t now_utime) { renderFrame(now_utime); };
+  return tasks;
+}
+
+void ClosedLoopRun::worldThread(std::atomic<bool>& done) {
+  try {
+    while (!done.load()) {
+      const int64_t now_utime = core::monotonicUtime();
+      world_->runPhysics(now_utime);
+      world_->runEvents(now_utime);
+      core::sleepUntilMonotonic(world_->nextDueUtime());
+    }
+  } catch (const std::exception& e) {
+    // The terminal's side sees the flag at its next period and ends the run; the loop is then
+    // shut down by the run's owner, which stops the drives.
+    world_error_ = e.what();
+    spdlog::error("closed loop: the simulated world failed: {}", e.what());
+    world_failed_ = true;
+    done = true;
+  }
+}
+
+void ClosedLoopRun::takeControls() {
+  if (controls_.take()) world_controls_ = controls_.readSlot();
+}
+
+AxisPositions ClosedLoopRun::reportedPositions(int64_t utime) const {
+  // The drives report their position by TPDO every few ms; between two reports the wire
+  // keeps moving at the reported velocity (else the physics would see it stop and start,
+  // and the velocity-dependent friction would flicker).
+  auto at = [utime](const axes::AxisState& a) {
+    if (a.update_utime <= 0 || utime <= a.update_utime) return a.position;
+    return a.position + a.velocity * std::min<int64_t>(utime - a.update_utime, 50'000) * 1e-6;
+  };
+  return AxisPositions{at(axes_state_.push_pull), at(axes_state_.rotation)};
+}
+
+void ClosedLoopRun::renderFrame(int64_t now_utime) {
+  takeControls();
+  FrameInput& f = frames_.writeSlot();
+  world_truth_ = sim_->render(f.image);
+  if (frame_hook_) frame_hook_((now_utime - start_utime_) * 1e-6, f.image);
   const int64_t seq = frame_count_++;
-  if (init_pending_) {
-    init_pending_ = false;
-    const cv::Rect2d b = truth_.tip_box_px;
-    const tracking::Box box = tracking::Box::fromCorner(b.x, b.y, b.width, b.height);
-    loop_->onTrackerInit(box);
-    if (init_logger_) {
-      const endoservo_lcm::tracker_init_t ti =
-          lcm_convert::toTrackerInit(box, wallUtime(), wallUtime(), seq);
-      init_logger_(ti);
-    }
-  }
-  if (deliver) {
-    loop_->onFrame(tracking::viewOf(frame_), wallUtime(), seq, now_utime_);
-    if (settings_.breathing && loop_->hasRoadmap()) {
-      // How well the terminal follows the anatomy: its estimate of the target's place now.
-      const servo::PointPx roadmap_target = sim_->renderer().toFramePx(target_mm_, roadmap_time_s_);
-      const double e = (loop_->anatomyMotion().toLive(roadmap_target) - targetPx()).norm();
-      motion_max_error_px_ = std::max(motion_max_error_px_, e);
-    }
-  }
+  const bool deliver = world_controls_.deliver_frames;
   if (input_logger_) {
-    const endoservo_lcm::tip_truth_t tt = tipTruthMessage(*sim_, truth_, wallUtime(), seq);
+    const endoservo_lcm::tip_truth_t tt = tipTruthMessage(*sim_, world_truth_, wallAt(now_utime), seq);
     if (deliver && settings_.log_frames_every > 0 && seq % settings_.log_frames_every == 0) {
-      endoservo_lcm::frame_t f;
+      endoservo_lcm::frame_t m;
       messaging::FrameEncodeOptions opt;
       opt.encoding = settings_.log_frames_raw ? messaging::FrameEncoding::kRaw : messaging::FrameEncoding::kJpeg;
       opt.jpeg_quality = 85;
-      messaging::encodeFrame(frame_, wallUtime(), seq, "endoservo-servo --sim", opt, f);
-      input_logger_(&f, nullptr, nullptr, &tt);
+      messaging::encodeFrame(f.image, wallAt(now_utime), seq, "endoservo-servo --sim", opt, m);
+      input_logger_(&m, nullptr, nullptr, &tt);
     } else {
       input_logger_(nullptr, nullptr, nullptr, &tt);
     }
   }
+  if (!deliver) return;  // the camera died: rendered for the truth, never handed over
+  if (frame_observer_) frame_observer_(f.image);
+  f.truth = world_truth_;
+  f.sequence = seq;
+  f.stamp_utime = wallAt(now_utime);
+  f.arrival_utime = now_utime;
+  f.target_px = targetPx();
+  frames_.publish();
+  if (drive_positions_) frame_wake_.post();  // the terminal's side waits on it only then
 }
 
-void ClosedLoopRun::sendMaster(double t_s) {
+void ClosedLoopRun::sendMaster(int64_t now_utime) {
+  takeControls();
   endoservo_lcm::master_command_t mc{};
-  if (context_->master_override) {
-    mc = *context_->master_override;
+  if (world_controls_.master_override) {
+    mc = *world_controls_.master_override;
   } else {
-    const sim::ScriptedCommand sc = script_.at(t_s);
+    const sim::ScriptedCommand sc = script_.at((now_utime - start_utime_) * 1e-6);
     mc.push_pull_velocity_mm_s = sc.push_pull_mm_s;
     mc.rotation_velocity_deg_s = sc.rotation_deg_s;
     mc.deadman_pressed = sc.deadman_pressed;
@@ -220,171 +476,32 @@ void ClosedLoopRun::sendMaster(double t_s) {
                                                   : endoservo_lcm::master_command_t::MODE_NO_CHANGE;
     last_segment_ = sc.segment;
   }
-  mc.utime = wallUtime();
+  mc.utime = wallAt(now_utime);
   mc.sequence = master_sequence_++;
-  if (context_->deliver_master) {
-    loop_->onMasterCommand(mc, now_utime_);
-    if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
-  }
+  if (!world_controls_.deliver_master) return;
+  auto& slot = masters_.writeSlot();
+  slot.value = mc;
+  slot.arrival_utime = now_utime;
+  masters_.publish();
+  if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
 }
 
-void ClosedLoopRun::sendForce(RunResult& result) {
+void ClosedLoopRun::sendForce(int64_t now_utime) {
+  takeControls();
   const sim::ForceSample& fs = sim_->state().force;
   endoservo_lcm::force_reading_t fr{};
-  fr.utime = wallUtime();
+  fr.utime = wallAt(now_utime);
   fr.sequence = force_sequence_++;
   fr.proximal_force_n = fs.measured_n;
   fr.status = fs.overrange ? endoservo_lcm::force_reading_t::STATUS_OVERRANGE
                            : endoservo_lcm::force_reading_t::STATUS_OK;
-  if (context_->deliver_force) {
-    loop_->onForce(fr, now_utime_);
-    if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);
-    result.max_force_n = std::max(result.max_force_n, fr.proximal_force_n);
-  }
-}
-
-RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
-  RunResult result;
-  const int64_t period = loop_->config().control_period_us;
-  start_utime_ = clock_.monotonicUtime();
-  now_utime_ = start_utime_;
-  wall_start_utime_ = clock_.wallUtime();
-  axes::SlaveState axes_state = axes_.state();
-  // The drives report their position by TPDO every few ms; between two reports the wire
-  // keeps moving at the reported velocity (else the physics would see it stop and start,
-  // and the velocity-dependent friction would flicker).
-  auto position_at = [](const axes::AxisState& a, int64_t t) {
-    if (a.update_utime <= 0 || t <= a.update_utime) return a.position;
-    return a.position + a.velocity * std::min<int64_t>(t - a.update_utime, 50'000) * 1e-6;
-  };
-  WorldScheduler::Tasks tasks;
-  tasks.physics = [&](int64_t end_utime, double dt_s) {
-    sim_->step(dt_s, position_at(axes_state.push_pull, end_utime), position_at(axes_state.rotation, end_utime));
-  };
-  tasks.master = [&](int64_t) { sendMaster((now_utime_ - start_utime_) * 1e-6); };
-  tasks.force = [&](int64_t) { sendForce(result); };
-  tasks.frame = [&](int64_t) {
-    renderAndDeliver((now_utime_ - start_utime_) * 1e-6, context_->deliver_frames);
-  };
-  WorldScheduler world(settings_.rates, std::move(tasks));
-  const double end_s = std::min(settings_.duration_s, script_.duration_s() > 0 ? script_.duration_s()
-                                                                               : settings_.duration_s);
-  // The operator marks the tip on the first frame (as in the paper, by dragging a box): the
-  // box goes in as a tracker init, so that a recorded run holds it too.
-  acquireRoadmap();
-  init_pending_ = true;
-  renderAndDeliver(0.0, true);
-  // With the tip marked, the operator clicks the target: the terminal plans on the roadmap.
-  sendTarget();
-  // The run's time starts now: the roadmap's analysis takes 0.2-0.5 s here and seconds in an
-  // emulated guest, which the operator's script must not lose.
-  const int64_t setup_us = clock_.monotonicUtime() - start_utime_;
-  start_utime_ += setup_us;
-  wall_start_utime_ += setup_us;
-  now_utime_ = start_utime_;
-  world.start(start_utime_, /*frame_done=*/true);
-  result.route_to_target_mm =
-      (route_.length() - route_.project(truth_.tip_px, 0.0, route_.length(), nullptr)) * sim_->mapping().mm_per_px;
-  double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
-  size_t events_seen = 0;
-  // The terminal's periodic runner, on the run's clock: a period the axes' own waits (bring-up)
-  // overran is not made up in a burst.
-  control::PeriodicRunner runner(period, start_utime_);
-  for (;;) {
-    if (stop_flag && *stop_flag) break;
-    const control::PeriodicRunner::Tick tick = runner.waitNext(clock_);
-    const int64_t due_utime = tick.due_utime;
-    now_utime_ = tick.now_utime;
-    const double t_s = (now_utime_ - start_utime_) * 1e-6;
-    if (t_s > end_s) break;
-    axes_state = axes_.state();
-    world.runPhysics(now_utime_);
-    const int64_t physics_done_utime = clock_.monotonicUtime();
-    RunContext ctx(t_s, *this);
-    if (loop_->state() == State::kHold && release_until_s_ < 0 && resumes_done_ < settings_.operator_resumes) {
-      const Reason r = loop_->supervisor().lastReason();
-      if (r == Reason::kTrackLowConfidence || r == Reason::kTrackLost || r == Reason::kFrameStale ||
-          r == Reason::kTrackStale) {
-        ++resumes_done_;
-        release_until_s_ = t_s + 0.3;
-        spdlog::info("operator: stopped ({}), releasing the dead-man and pressing it again", supervisor::toString(r));
-      }
-    }
-    if (release_until_s_ >= 0) {
-      if (t_s < release_until_s_) {
-        endoservo_lcm::master_command_t released{};
-        ctx.master_override = released;
-      } else {
-        release_until_s_ = -1.0;
-      }
-    }
-    if (hook_) hook_(ctx);
-    context_ = &ctx;
-    world.runEvents(now_utime_);
-    context_ = nullptr;
-    const int64_t events_done_utime = clock_.monotonicUtime();
-    loop_->step(now_utime_);
-    if (auto_since_s >= 0) {
-      // How long the period's work took and how late it started, once in auto (the drives
-      // watch the heartbeat this loop sends, and stop after 150 ms without one; before, the
-      // axes' bring-up waits on the clock by design).
-      const int64_t done_utime = clock_.monotonicUtime();
-      const double late_ms = (now_utime_ - due_utime) * 1e-3, work_ms = (done_utime - now_utime_) * 1e-3;
-      result.loop_max_late_ms = std::max(result.loop_max_late_ms, late_ms);
-      result.loop_max_work_ms = std::max(result.loop_max_work_ms, work_ms);
-      if (late_ms + work_ms > kLongPeriodMs)
-        spdlog::warn("closed loop at {:.2f} s: period {:.1f} ms late, work {:.1f} ms (physics {:.1f}, events {:.1f}, "
-                     "loop step {:.1f})", t_s, late_ms, work_ms, (physics_done_utime - now_utime_) * 1e-3,
-                     (events_done_utime - physics_done_utime) * 1e-3, (done_utime - events_done_utime) * 1e-3);
-    }
-    const auto& events = loop_->events();
-    for (; events_seen < events.size(); ++events_seen) {
-      const control::Event& e = events[events_seen];
-      if (e.transition.to == State::kAuto && auto_since_s < 0) auto_since_s = t_s;
-      if (e.transition.reason == Reason::kArrived && arrived_at_s < 0) arrived_at_s = t_s;
-      const bool tracker_hold = e.transition.to == State::kHold &&
-                                (e.transition.reason == Reason::kTrackLowConfidence ||
-                                 e.transition.reason == Reason::kTrackLost);
-      if (const auto tr = loop_->lastTrack(); tracker_hold && tr &&
-          std::fabs(truth_.tip_px.x() - tr->box.cx) <= 0.5 * tr->box.width &&
-          std::fabs(truth_.tip_px.y() - tr->box.cy) <= 0.5 * tr->box.height)
-        ++result.holds_box_right;
-    }
-    if (arrived_at_s >= 0 && settings_.stop_at_arrival && t_s >= arrived_at_s + settings_.settle_after_arrival_s)
-      break;
-    const State st = loop_->state();
-    const bool stopped = st == State::kHold || st == State::kFault || st == State::kEStop;
-    if (!stopped || arrived_at_s >= 0) {
-      stopped_since_s = -1.0;
-    } else if (stopped_since_s < 0) {
-      stopped_since_s = t_s;
-    } else if (settings_.end_after_stop_s >= 0 && t_s >= stopped_since_s + settings_.end_after_stop_s) {
-      break;
-    }
-  }
-  result.duration_s = (now_utime_ - start_utime_) * 1e-6;
-  result.arrived = arrived_at_s >= 0;
-  if (result.arrived && auto_since_s >= 0) result.time_to_target_s = arrived_at_s - auto_since_s;
-  // The true tip is what the simulator publishes as truth (the radiopaque marker's centre, the
-  // part the operator marks and the tracker follows), not the wire's bare end behind it.
-  // The target where it is in the last frame (breathing moves it with the anatomy).
-  const servo::PointPx target_now = targetPx();
-  result.final_error_px = (truth_.tip_px - target_now).norm();
-  if (auto tr = loop_->lastTrack()) result.final_tracked_error_px =
-      (servo::PointPx(tr->box.cx, tr->box.cy) - target_now).norm();
-  judgeRoute(result);
-  result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
-  result.final_state = loop_->state();
-  result.stalls = loop_->servo().stalls();
-  result.events = loop_->events();
-  for (const control::Event& e : result.events) {
-    const State to = e.transition.to;
-    if ((to == State::kHold || to == State::kFault || to == State::kEStop) &&
-        e.transition.reason != Reason::kArrived)
-      result.stops.push_back(e);
-    if (to == State::kHold && e.transition.reason != Reason::kArrived) ++result.holds;
-  }
-  return result;
+  if (!world_controls_.deliver_force) return;
+  auto& slot = forces_.writeSlot();
+  slot.value = fr;
+  slot.arrival_utime = now_utime;
+  forces_.publish();
+  if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);
+  max_force_n_ = std::max(max_force_n_, fr.proximal_force_n);
 }
 
 std::string summarize(const RunResult& r) {
@@ -418,6 +535,7 @@ std::string summarize(const RunResult& r) {
   } else {
     os << "breathing: off\n";
   }
+  if (!r.world_error.empty()) os << "world: failed (" << r.world_error << ")\n";
   if (r.stops.empty()) os << "stops: none\n";
   for (const control::Event& e : r.stops)
     os << "stop: " << supervisor::toString(e.transition.from) << " -> "

@@ -132,6 +132,8 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
                              harness::mainJobScript(settings.duration_s, press_after_s), slave->axes(),
                              slave->clock(), sink);
   run.loop().keepSamples(false);
+  // In real time as the main job runs: the world on its own thread, moved by the drives.
+  if (kind != "simulated") run.runWorldOnItsOwnThread([&slave] { return slave->drives().positions(); });
   Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0};
   run.loop().shutdown(run.nowUtime());
   const double cap_mm_s = servo::ServoParams::fromConfig(docs.servo.section("servo")).limits.max_push_mm_s;

@@ -197,6 +197,8 @@ Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std:
   harness::ClosedLoopRun run(docs.sim, docs.servo, docs.supervisor, docs.tracker, settings,
                              harness::mainJobScript(settings.duration_s), slave.axes(), slave.clock(), sink);
   run.loop().keepSamples(false);
+  // As the main job runs in real time: the world on its own thread, moved by the drives.
+  run.runWorldOnItsOwnThread([&slave] { return slave.drives().positions(); });
 
   // The loop's LCM inputs as the app subscribes them, on an in-process LCM (memq): what a
   // malformed message on the network reaches first.

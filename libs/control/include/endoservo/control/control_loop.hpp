@@ -137,9 +137,9 @@ class ControlLoop {
   void onTrackerInit(const tracking::Box& box);
   /// An e-stop from the terminal itself (the live view's e-stop key): the next step() sees
   /// the e-stop pressed, which latches e-stop in the supervisor until an operator reset.
-  void requestEStop() { estop_requested_ = true; }
+  void requestEStop() { inputs_.estop_requested = true; }
   /// The latest force reading received (for the live view), if any.
-  const std::optional<endoservo_lcm::force_reading_t>& lastForce() const { return force_; }
+  const std::optional<endoservo_lcm::force_reading_t>& lastForce() const { return inputs_.force; }
   const axes::SlaveState& lastSlaveState() const { return axes_stage_.slave(); }
   void initTracker(const tracking::ImageView& frame, const tracking::Box& box);
 
@@ -154,7 +154,7 @@ class ControlLoop {
   const servo::TipServo& servo() const { return servo_; }
   const servo::ServoOutput& lastServoOutput() const { return servo_stage_.last(); }
   const supervisor::Command& lastCommand() const { return command_; }
-  std::optional<tracking::TrackResult> lastTrack() const { return track_; }
+  std::optional<tracking::TrackResult> lastTrack() const { return inputs_.track; }
   const std::vector<Sample>& samples() const { return samples_; }
   const std::vector<Event>& events() const { return events_; }
   void keepSamples(bool keep) { keep_samples_ = keep; }
@@ -193,22 +193,15 @@ class ControlLoop {
   std::function<int64_t()> wall_clock_;
 
   std::optional<tracking::Box> pending_init_;
-  std::optional<tracking::TrackResult> track_;
-  int64_t track_arrival_utime_ = 0;
-  int64_t frame_arrival_utime_ = 0;
-  bool has_frame_ = false;
-
-  std::optional<endoservo_lcm::master_command_t> master_;
-  int64_t master_arrival_utime_ = 0;
-  std::optional<endoservo_lcm::force_reading_t> force_;
-  int64_t force_arrival_utime_ = 0;
+  /// The latest inputs with their arrival times (on*() write them, the track on each frame);
+  /// a period's snapshot is a copy taken at its start with the axes' state.
+  InputSnapshot inputs_;
 
   supervisor::Command command_;
   int64_t sequence_ = 0;
   int64_t period_count_ = 0;
   supervisor::Transition last_transition_;
   bool keep_samples_ = true;
-  bool estop_requested_ = false;
   bool shutting_down_ = false;
   std::vector<Sample> samples_;
   std::vector<Event> events_;

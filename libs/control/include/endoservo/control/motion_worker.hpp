@@ -19,6 +19,11 @@
 
 namespace endoservo::control {
 
+/// Updates `estimator` on the live `frame`; a frame it cannot use keeps the last estimate (a
+/// missed frame is harmless: breathing moves a few px per frame) and is logged, rate-limited.
+/// False then. The loop's own estimate and the worker's both go through it.
+bool updateMotionEstimate(roadmap::MotionEstimator& estimator, const cv::Mat& frame, int64_t now_utime);
+
 class MotionWorker {
  public:
   struct Estimate {

@@ -9,7 +9,13 @@
 // stack on drives running on their own threads), or a core::SimulatedClock (every control
 // period advances it, the same CANopen stack on drives stepped by the clock's ticks: a 60 s
 // run takes a few seconds of CPU and is exactly repeatable). The world's physics, master,
-// force and frames run on the one WorldScheduler.
+// force and frames run on the one WorldScheduler: in real time on a thread of their own
+// (runWorldOnItsOwnThread), as the real slave, camera and master console run beside the
+// terminal; otherwise stepped before each control period in run()'s thread.
+//
+// The world hands its frames, master commands and force readings to the terminal's side
+// through latest-value slots (control/handoff.hpp), as the terminal's LCM thread does; the
+// terminal's side hands the world the period's switches (RunContext) the same way.
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -21,8 +27,11 @@
 #include <opencv2/core.hpp>
 
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/handoff.hpp"
+#include "endoservo/control/periodic_runner.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
+#include "endoservo/harness/simulated_slave.hpp"
 #include "endoservo/harness/world_scheduler.hpp"
 #include "endoservo/sim/master_script.hpp"
 #include "endoservo/sim/simulator.hpp"
@@ -88,11 +97,15 @@ struct RunResult {
   /// The anatomy's motion the terminal estimated against the truth, over the live frames:
   /// largest error of the estimated position of the target, px (-1 without breathing).
   double motion_max_error_px = -1.0;
+  /// Why the simulated world's thread ended the run early (empty: it did not).
+  std::string world_error;
 };
 
 class ClosedLoopRun;
 
-/// What a hook may look at and change, called once per control period before the loop steps.
+/// What a hook may look at and change, called once per control period (in run()'s thread)
+/// before the loop steps. The switches reach the world as it makes its next frame, master
+/// command and force reading (at once when it is stepped, within its own period on its thread).
 struct RunContext {
   RunContext(double t, ClosedLoopRun& r) : t_s(t), run(r) {}
   double t_s = 0.0;
@@ -118,7 +131,20 @@ class ClosedLoopRun {
   ~ClosedLoopRun();
 
   void setHook(Hook h) { hook_ = std::move(h); }
+  /// Called with each frame as rendered, before it is delivered (on the world's thread when it
+  /// has one): a fault may change it.
   void setFrameHook(FrameHook h) { frame_hook_ = std::move(h); }
+  /// Called with each frame delivered to the terminal (on the world's thread when it has one):
+  /// the live view's frames.
+  void setFrameObserver(std::function<void(const cv::Mat&)> f) { frame_observer_ = std::move(f); }
+  /// The wire's axes as the drives hold them (push-pull mm, rotation deg); thread-safe.
+  using DrivePositions = std::function<AxisPositions()>;
+  /// Real time only (the steady clock): during run() the world runs on a thread of its own,
+  /// its physics reading the wire's positions from `drives`, and run()'s thread only takes the
+  /// world's newest inputs, steps the loop (every period, and at once on a frame) and judges.
+  /// Without it the world is stepped in run()'s thread before each period, its physics reading
+  /// the axes' reported state: deterministic on a simulated clock.
+  void runWorldOnItsOwnThread(DrivePositions drives) { drive_positions_ = std::move(drives); }
   /// Extra sink for the inputs (frames, master commands, force readings, tip truth) so that
   /// the LCM log holds the whole run.
   void setInputLogger(std::function<void(const endoservo_lcm::frame_t*, const endoservo_lcm::master_command_t*,
@@ -144,26 +170,73 @@ class ClosedLoopRun {
   /// Loop time of the run's start (microseconds) and the current loop time.
   int64_t startUtime() const { return start_utime_; }
   int64_t nowUtime() const { return now_utime_; }
-  /// Wall-clock utime for message stamps (start wall time + elapsed loop time).
   /// Wall-clock utime for message stamps: the clock's wall time at the start plus the elapsed
   /// loop time, so that the stamps' differences are the loop's own periods (a replay of the
   /// log then steps the loop with exactly the periods it had).
-  int64_t wallUtime() const { return wall_start_utime_ + (now_utime_ - start_utime_); }
+  int64_t wallUtime() const { return wallAt(now_utime_); }
+  /// The wall-clock stamp of loop time `utime`.
+  int64_t wallAt(int64_t utime) const { return wall_start_utime_ + (utime - start_utime_); }
   core::Clock& clock() { return clock_; }
-  const cv::Mat& lastFrame() const { return frame_; }
-  const sim::RenderTruth& lastTruth() const { return truth_; }
-  /// The true target where it is in the current frame (it moves with breathing).
+  /// The frame the loop had last, and its truth.
+  const cv::Mat& lastFrame() const { return frames_.readSlot().image; }
+  const sim::RenderTruth& lastTruth() const { return frames_.readSlot().truth; }
+  /// The true target where it is in the world's current frame (it moves with breathing); the
+  /// world's thread's, while it has one.
   servo::PointPx targetPx() const;
   const cv::Mat& roadmapImage() const { return roadmap_; }
 
  private:
+  /// The period's switches (RunContext) as the world takes them.
+  struct WorldControls {
+    bool deliver_frames = true, deliver_force = true, deliver_master = true;
+    std::optional<endoservo_lcm::master_command_t> master_override;
+  };
+  /// A frame as the world hands it to the terminal's side.
+  struct FrameInput {
+    cv::Mat image;
+    sim::RenderTruth truth;
+    int64_t sequence = 0;
+    int64_t stamp_utime = 0;    ///< wall clock, as the frame message carries it
+    int64_t arrival_utime = 0;  ///< loop time it was handed over
+    servo::PointPx target_px = servo::PointPx::Zero();  ///< the true target in this frame
+  };
+  template <typename T>
+  struct Arrived {
+    T value{};
+    int64_t arrival_utime = 0;  ///< loop time
+  };
+  /// What the run has seen so far, for its end and its result.
+  struct Progress {
+    double end_s = 0.0;
+    double auto_since_s = -1.0, arrived_at_s = -1.0, stopped_since_s = -1.0;
+    size_t events_seen = 0;
+  };
+
   void buildRoute(double tolerance_px);
   void acquireRoadmap();
+  void startWithMarkedTip();
   void sendTarget();
   void judgeRoute(RunResult& result) const;
-  void renderAndDeliver(double t_s, bool deliver);
-  void sendMaster(double t_s);
-  void sendForce(RunResult& result);
+  void finish(RunResult& result);
+  // The terminal's side (run()'s thread).
+  void runStepped(RunResult& result);
+  void runThreaded(RunResult& result);
+  bool period(const control::PeriodicRunner::Tick& tick, RunResult& result);
+  void operatorResume(RunContext& ctx);
+  void publishControls(const RunContext& ctx);
+  void takeInputs();
+  void deliverFrame(const FrameInput& f);
+  void recordPeriod(const control::PeriodicRunner::Tick& tick, int64_t physics_done_utime,
+                    int64_t events_done_utime, RunResult& result) const;
+  bool watchEvents(double t_s, RunResult& result);
+  // The world's side (its own thread, or run()'s before each period).
+  WorldScheduler::Tasks worldTasks();
+  void worldThread(std::atomic<bool>& done);
+  void takeControls();
+  AxisPositions reportedPositions(int64_t utime) const;
+  void renderFrame(int64_t now_utime);
+  void sendMaster(int64_t now_utime);
+  void sendForce(int64_t now_utime);
 
   RunSettings settings_;
   sim::MasterScript script_;
@@ -175,29 +248,48 @@ class ClosedLoopRun {
   servo::Route route_;
   Hook hook_;
   FrameHook frame_hook_;
+  std::function<void(const cv::Mat&)> frame_observer_;
+  DrivePositions drive_positions_;
   std::function<void(const endoservo_lcm::frame_t*, const endoservo_lcm::master_command_t*,
                      const endoservo_lcm::force_reading_t*, const endoservo_lcm::tip_truth_t*)>
       input_logger_;
-  cv::Mat frame_;
-  sim::RenderTruth truth_;
+  std::function<void(const endoservo_lcm::tracker_init_t&)> init_logger_;
+  std::function<void(const endoservo_lcm::roadmap_t&)> roadmap_logger_;
+  std::function<void(const endoservo_lcm::target_t&)> target_logger_;
   int64_t start_utime_ = 0;
-  int64_t now_utime_ = 0;
   int64_t wall_start_utime_ = 0;
-  RunContext* context_ = nullptr;  ///< the current period's, while the world's tasks run
+  sim::Vec2 target_mm_ = sim::Vec2::Zero();  ///< the true target in the phantom's plane
+  cv::Mat roadmap_;
+  double roadmap_time_s_ = 0.0;              ///< simulated time of the roadmap
+  servo::PointPx roadmap_target_px_ = servo::PointPx::Zero();  ///< the true target in the roadmap
+
+  // Hand-offs between the world and the terminal's side.
+  control::LatestSlot<FrameInput> frames_;
+  control::LatestSlot<Arrived<endoservo_lcm::master_command_t>> masters_;
+  control::LatestSlot<Arrived<endoservo_lcm::force_reading_t>> forces_;
+  control::LatestSlot<WorldControls> controls_;
+  control::Wakeup frame_wake_;  ///< a frame for the terminal's side (world thread only)
+
+  // The terminal's side.
+  const std::atomic<bool>* stop_flag_ = nullptr;
+  std::unique_ptr<WorldScheduler> world_;
+  int64_t now_utime_ = 0;
+  axes::SlaveState axes_state_;  ///< the axes' reported state this period (stepped world)
+  Progress progress_;
+  int resumes_done_ = 0;
+  double release_until_s_ = -1.0;
+  double motion_max_error_px_ = -1.0;
+
+  // The world's side.
+  WorldControls world_controls_;
+  sim::RenderTruth world_truth_;  ///< of the frame rendered last
   int64_t frame_count_ = 0;
   int64_t master_sequence_ = 0;
   int64_t force_sequence_ = 0;
   int last_segment_ = -2;
-  int resumes_done_ = 0;
-  bool init_pending_ = false;
-  std::function<void(const endoservo_lcm::tracker_init_t&)> init_logger_;
-  std::function<void(const endoservo_lcm::roadmap_t&)> roadmap_logger_;
-  std::function<void(const endoservo_lcm::target_t&)> target_logger_;
-  sim::Vec2 target_mm_ = sim::Vec2::Zero();  ///< the true target in the phantom's plane
-  cv::Mat roadmap_;
-  double roadmap_time_s_ = 0.0;              ///< simulated time of the roadmap
-  double motion_max_error_px_ = -1.0;
-  double release_until_s_ = -1.0;
+  double max_force_n_ = 0.0;
+  std::string world_error_;
+  std::atomic<bool> world_failed_{false};
 };
 
 /// Text summary of a run (one line per item), as the main job prints it.
