@@ -3,8 +3,9 @@
 # fault matrix every minute, for MINUTES minutes (default 30), in one bench_soak process (see
 # tests/benchmarks/soak/bench_soak.cpp for the faults and what each must end in). Prints one
 # line per fault, then the counts by kind (state and reason as expected, the operator told:
-# y/n), errors and the RSS at the start, the end and its largest; then whether the process
-# crashed (killed by a signal) or not. Exit status: bench_soak's (0 = every fault as expected).
+# y/n), errors and the RSS at the start, the end and its largest, every period's lateness
+# beside cyclictest's floor measured at the same time (rt-tests; --no-floor without it); then
+# whether the process crashed (killed by a signal) or not. Exit status: bench_soak's (0 = every fault as expected).
 #   scripts/soak.sh [MINUTES]        BUILD_DIR (default build), SOAK_SEED (default 1),
 #                                    SOAK_SLOT_S (default 60), extra args to bench_soak after --.
 set -euo pipefail

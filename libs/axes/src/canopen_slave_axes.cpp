@@ -41,6 +41,12 @@ const char* unitOf(AxisId a) { return a == AxisId::kPushPull ? "mm" : "deg"; }
 CanopenSlaveAxes::CanopenSlaveAxes(can::Bus& bus, AxesConfig config, core::Clock& clock)
     : config_(std::move(config)), master_(makeMaster(bus, config_, clock)) {}
 
+namespace {
+/// enable() waits this much beyond the enable's own deadline, so that the error thrown is the
+/// enable's (with the drives' states), not the wait's.
+constexpr std::chrono::milliseconds kEnableWaitMargin{100};
+}  // namespace
+
 void CanopenSlaveAxes::rethrow(const std::string& action) const {
   try {
     throw;
@@ -72,7 +78,7 @@ void CanopenSlaveAxes::bringUp() {
   spdlog::info("axes: both drives operational");
 }
 
-void CanopenSlaveAxes::enable() {
+void CanopenSlaveAxes::beginEnable() {
   if (!brought_up_) bringUp();
   master_.poll();
   checkSafety();
@@ -87,29 +93,54 @@ void CanopenSlaveAxes::enable() {
       master_.setTargetVelocity(a->node_id, 0);
       master_.setGoal(a->node_id, Goal::kOperationEnabled);
     }
+  } catch (...) {
+    rethrow("enable");
+  }
+  enable_deadline_utime_ = master_.clock().monotonicUtime() + config_.state_timeout_ms * 1000;
+  followEnable();
+}
+
+void CanopenSlaveAxes::enable() {
+  beginEnable();
+  try {
     master_.waitUntil(
         [&] {
-          checkSafety();
-          if (!safety_stop_reason_.empty()) {
-            throw AxesError("axes: enable aborted: " + safety_stop_reason_);
-          }
-          return master_.node(config_.push_pull.node_id).goal_reached &&
-                 master_.node(config_.rotation.node_id).goal_reached;
+          followEnable();  // throws, with the drives' states, when out of time
+          if (!safety_stop_reason_.empty())
+            throw AxesError("axes: enable aborted: " + safety_stop_reason_ + driveStates());
+          return !enabling();
         },
-        milliseconds(config_.state_timeout_ms), "enable both drives");
+        milliseconds(config_.state_timeout_ms) + kEnableWaitMargin, "enable both drives");
   } catch (...) {
-    const std::string states =
-        std::string(" (push_pull: ") +
-        toString(master_.node(config_.push_pull.node_id).drive_state) + ", rotation: " +
-        toString(master_.node(config_.rotation.node_id).drive_state) + ")";
-    try {
-      rethrow("enable");
-    } catch (const AxesError& e) {
-      throw AxesError(e.what() + states);
-    }
+    enable_deadline_utime_ = 0;
+    rethrow("enable");
   }
-  last_command_utime_ = master_.clock().monotonicUtime();
-  spdlog::info("axes: both drives operation enabled");
+}
+
+void CanopenSlaveAxes::followEnable() {
+  if (!enabling()) return;
+  if (!safety_stop_reason_.empty()) {
+    enable_deadline_utime_ = 0;  // the stop says why
+    return;
+  }
+  const int64_t now = master_.clock().monotonicUtime();
+  if (master_.node(config_.push_pull.node_id).goal_reached && master_.node(config_.rotation.node_id).goal_reached) {
+    enable_deadline_utime_ = 0;
+    last_command_utime_ = now;
+    spdlog::info("axes: both drives operation enabled");
+    return;
+  }
+  if (now < enable_deadline_utime_) return;
+  enable_deadline_utime_ = 0;
+  const std::string why = "enable both drives: not done within " + std::to_string(config_.state_timeout_ms) +
+                          " ms" + driveStates();
+  latchSafetyStop(why);
+  throw AxesError("axes: " + why);
+}
+
+std::string CanopenSlaveAxes::driveStates() const {
+  return std::string(" (push_pull: ") + toString(master_.node(config_.push_pull.node_id).drive_state) +
+         ", rotation: " + toString(master_.node(config_.rotation.node_id).drive_state) + ")";
 }
 
 void CanopenSlaveAxes::stop() {
@@ -122,6 +153,7 @@ void CanopenSlaveAxes::stop() {
 }
 
 void CanopenSlaveAxes::quickStop() {
+  enable_deadline_utime_ = 0;  // an enable under way is cancelled
   for (const AxisConfig* a : {&config_.push_pull, &config_.rotation}) {
     master_.setGoal(a->node_id, Goal::kQuickStop);
   }
@@ -131,6 +163,7 @@ void CanopenSlaveAxes::quickStop() {
 
 void CanopenSlaveAxes::disable() {
   spdlog::info("axes: disable");
+  enable_deadline_utime_ = 0;  // an enable under way is cancelled
   for (const AxisConfig* a : {&config_.push_pull, &config_.rotation}) {
     master_.setTargetVelocity(a->node_id, 0);
     master_.setGoal(a->node_id, Goal::kSwitchOnDisabled);
@@ -259,6 +292,7 @@ void CanopenSlaveAxes::checkSafety() {
 SlaveState CanopenSlaveAxes::poll() {
   master_.poll();
   if (brought_up_) checkSafety();
+  followEnable();
   return state();
 }
 

@@ -331,7 +331,10 @@ supervisor::Command ControlLoop::supervise(const supervisor::Inputs& in, int64_t
     last_transition_.utime = wall_clock_();
     events_.push_back({now_utime, t});
   }
-  if (c.refused != Reason::kNone) {
+  // While the drives are being enabled, armed refuses the mode for drives not ready yet: that
+  // is the wait, not news.
+  const bool arming = c.refused == Reason::kDrivesNotReady && axes_stage_.enabling();
+  if (c.refused != Reason::kNone && !arming) {
     static core::RateLimitedCounter reports;
     if (uint64_t n = reports.countAndCheck(now_utime))
       spdlog::warn("supervisor refused a request: {} ({}) [{}x]", supervisor::toString(c.refused),

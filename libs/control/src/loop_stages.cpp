@@ -184,7 +184,8 @@ void AxesStage::applyAction(AxesAction action) {
   try {
     switch (action) {
       case AxesAction::kNone: break;
-      case AxesAction::kEnable: axes_.enable(); break;
+      // The drives get there in the next periods' polls: no period waits for them.
+      case AxesAction::kEnable: axes_.beginEnable(); break;
       case AxesAction::kStop: axes_.stop(); break;
       case AxesAction::kQuickStop: axes_.quickStop(); break;
       case AxesAction::kDisable: axes_.disable(); break;
@@ -212,6 +213,15 @@ axes::CommandResult AxesStage::apply(const supervisor::Command& c) {
     spdlog::error("axes: {}", error_);
   }
   return sent;
+}
+
+void AxesStage::bringUp() {
+  try {
+    axes_.bringUp();
+  } catch (const std::exception& e) {
+    error_ = std::string("bring-up failed: ") + e.what();
+    spdlog::error("axes: {}", error_);
+  }
 }
 
 void AxesStage::shutdown() {

@@ -22,6 +22,17 @@ void LatencyHistogram::record(int64_t us) {
   max_us_seen_ = std::max(max_us_seen_, clamped);
 }
 
+void LatencyHistogram::merge(const LatencyHistogram& other) {
+  if (other.bucket_us_ != bucket_us_ || other.buckets_.size() != buckets_.size())
+    throw std::invalid_argument("LatencyHistogram: cannot merge buckets of " + std::to_string(other.bucket_us_) +
+                                " us x " + std::to_string(other.buckets_.size()) + " into " +
+                                std::to_string(bucket_us_) + " us x " + std::to_string(buckets_.size()));
+  for (size_t i = 0; i < buckets_.size(); ++i) buckets_[i] += other.buckets_[i];
+  count_ += other.count_;
+  sum_us_ += other.sum_us_;
+  max_us_seen_ = std::max(max_us_seen_, other.max_us_seen_);
+}
+
 int64_t LatencyHistogram::percentileUs(double p) const {
   if (count_ == 0) return 0;
   const auto wanted = static_cast<uint64_t>(std::clamp(p, 0.0, 1.0) * static_cast<double>(count_) + 0.5);

@@ -241,6 +241,8 @@ void Terminal::controlThread() {
   // staleness checks: real-time priority, or a loud warning saying it could not have it.
   if (settings_.realtime) enterLoopRealtime("endoservo-servo loop");
   prefaultStack();
+  // The drives' bring-up waits for them (NMT, SDO setup): before the first period, not in one.
+  loop_.bringUpAxes();
   PeriodicRunner runner(settings_.loop.control_period_us, core::monotonicUtime() + settings_.loop.control_period_us);
   try {
     runner.runUntil(

@@ -208,6 +208,9 @@ void ClosedLoopRun::startWithMarkedTip() {
   deliverFrame(first);
   // With the tip marked, the operator clicks the target: the terminal plans on the roadmap.
   sendTarget();
+  // The drives come up as the terminal starts (their bring-up waits for them); from now on
+  // they watch its heartbeat, which every period sends.
+  loop_->bringUpAxes();
   // The run's time starts now: the roadmap's analysis takes 0.2-0.5 s here and seconds in an
   // emulated guest, which the operator's script must not lose.
   const int64_t setup_us = clock_.monotonicUtime() - start_utime_;
@@ -250,6 +253,7 @@ void ClosedLoopRun::runThreaded(RunResult& result) {
 
 bool ClosedLoopRun::period(const control::PeriodicRunner::Tick& tick, RunResult& result) {
   now_utime_ = tick.now_utime;
+  period_lateness_us_.record(tick.late_us);
   const double t_s = (now_utime_ - start_utime_) * 1e-6;
   if ((stop_flag_ && *stop_flag_) || t_s > progress_.end_s || world_failed_.load()) return false;
   const bool stepped = !drive_positions_;

@@ -37,6 +37,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <random>
 #include <string>
 #include <thread>
@@ -53,6 +54,7 @@
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
+#include "machine_floor.hpp"
 
 using namespace endoservo;
 using supervisor::Reason;
@@ -73,6 +75,9 @@ constexpr double kBurstS = 1.0;
 constexpr int kPerPeriod = 4;
 /// A fault that must not stop the run is watched this long after its start, s.
 constexpr double kWatchS = 3.0;
+/// No period may start later than the floor's latest wake-up plus this, ms: what the
+/// machine itself cannot do is not the loop's.
+constexpr double kLatenessMarginMs = 1.0;
 
 struct Expected {
   bool stops = true;
@@ -171,6 +176,8 @@ struct Outcome {
   /// A stop before the fault (the run was no longer moving, so the fault was not tested):
   /// its state and reason, e.g. a drive lost on a machine that stood still for 100 ms.
   std::string stopped_before;
+  double late_max_ms = 0.0;          ///< the run's latest period start (bring-up, arming included)
+  uint64_t periods = 0;
   bool tested() const { return stopped_before.empty(); }
   bool ok() const { return error.empty() && state_ok && reason_ok && operator_told; }
 };
@@ -183,7 +190,8 @@ struct Docs {
         axes(load("axes.yaml")), sim(load("sim.yaml")), messaging(load("messaging.yaml")) {}
 };
 
-Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std::mt19937& rng) {
+Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std::mt19937& rng,
+               control::LatencyHistogram& lateness) {
   Outcome o;
   o.kind = kind;
   o.inject_s = inject_s;
@@ -273,6 +281,9 @@ Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std:
     });
 
   const harness::RunResult r = run.run();
+  lateness.merge(run.periodLateness());
+  o.late_max_ms = run.periodLateness().maxUs() * 1e-3;
+  o.periods = run.periodLateness().count();
   const int64_t inject_utime = run.startUtime() + static_cast<int64_t>(inject_s * 1e6);
   run.loop().shutdown(run.nowUtime());
   o.malformed_dropped = lcm_bus.stats(master_sub).dropped + lcm_bus.stats(force_sub).dropped;
@@ -319,6 +330,23 @@ Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std:
   return o;
 }
 
+/// The periods' lateness over the whole soak beside the machine's floor, and whether any
+/// period started later than the floor's latest wake-up plus kLatenessMarginMs.
+void printLateness(const control::LatencyHistogram& late, bench::Cyclictest* cyclictest) {
+  std::printf("lateness: %llu periods (bring-up and arming included), late by p50 %.2f / p99 %.2f / p99.99 %.2f / "
+              "max %.2f ms\n",
+              static_cast<unsigned long long>(late.count()), late.percentileUs(0.5) * 1e-3,
+              late.percentileUs(0.99) * 1e-3, late.percentileUs(0.9999) * 1e-3, late.maxUs() * 1e-3);
+  if (!cyclictest) return;
+  const bench::Cyclictest::Result floor = cyclictest->finish();
+  const double bound_ms = floor.max_ms + kLatenessMarginMs;
+  std::printf("cyclictest: %llu wake-ups, avg %.3f / p99.99 %.2f / max %.2f ms%s\n",
+              static_cast<unsigned long long>(floor.samples), floor.avg_ms, floor.p9999_ms, floor.max_ms,
+              floor.overflows ? " (some beyond the histogram)" : "");
+  std::printf("soak lateness: latest period %.2f ms late, cyclictest max + %.0f ms = %.2f ms: %s\n",
+              late.maxUs() * 1e-3, kLatenessMarginMs, bound_ms, late.maxUs() * 1e-3 <= bound_ms ? "within" : "NOT WITHIN");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -329,6 +357,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides;
   std::string level = "error";
   std::vector<std::string> kinds = kKinds;
+  bool floor = true;
+  cli.add_flag("--floor,!--no-floor", floor, "measure the machine's floor beside the soak (cyclictest, rt-tests)");
   cli.add_option("--kinds", kinds, "only these kinds of fault (default: all)")->delimiter(',')->check(CLI::IsMember(kKinds));
   cli.add_option("--slots", slots, "faults (one per slot)")->check(CLI::Range(1, 100000));
   cli.add_option("--slot-s", slot_s, "length of a slot, s (a fault each)")->check(CLI::Range(20.0, 3600.0));
@@ -347,6 +377,15 @@ int main(int argc, char** argv) {
                 rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked");
     std::fflush(stdout);
     std::mt19937 rng(seed);
+    // The machine's own wake-up floor over the whole soak, at the loop's priority and period.
+    std::unique_ptr<bench::Cyclictest> cyclictest;
+    const std::string floor_path = "/tmp/bench_soak_cyclictest." + std::to_string(::getpid());
+    if (floor)
+      cyclictest = std::make_unique<bench::Cyclictest>(
+          core::kTerminalLoopPriority,
+          static_cast<int>(control::LoopConfig::fromConfig(docs.servo.section("servo_app")).control_period_us),
+                                                       static_cast<int>(std::ceil(slots * slot_s)), floor_path);
+    control::LatencyHistogram lateness(control::PeriodicRunner::kLatenessBucketUs, control::PeriodicRunner::kMaxLatenessUs);
     std::vector<std::string> deck;
     std::vector<Outcome> outcomes;
     const double rss_start = rssMb();
@@ -363,7 +402,7 @@ int main(int argc, char** argv) {
       const double inject_s = std::uniform_real_distribution<double>(4.0, 12.0)(rng);
       Outcome o;
       try {
-        o = runSlot(docs, kind, inject_s, rng);
+        o = runSlot(docs, kind, inject_s, rng, lateness);
       } catch (const std::exception& e) {
         o.kind = kind;
         o.error = e.what();
@@ -372,11 +411,13 @@ int main(int argc, char** argv) {
       rss_max = std::max(rss_max, rss);
       if (i == 0) rss_after_first = rss;  // after the first run's one-time allocations
       const double t_min = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / 60.0;
-      std::printf("%5.1f min %2d/%d %-14s at %4.1f s%s: %s %s, %s after %.3f s -> %s (rss %.1f MB)%s%s\n", t_min,
+      std::printf("%5.1f min %2d/%d %-14s at %4.1f s%s: %s %s, %s after %.3f s -> %s (rss %.1f MB, %llu periods, "
+                  "latest %.2f ms late)%s%s\n", t_min,
                   i + 1, slots, kind.c_str(), o.inject_s, o.moving_at_fault ? " moving" : " NOT MOVING",
                   o.stopped ? "stopped" : "no stop", supervisor::toString(o.state), supervisor::toString(o.reason),
                   o.stop_after_s, o.ok() ? "ok" : o.tested() ? "NOT AS EXPECTED" : "NOT TESTED", rss,
-                  o.error.empty() ? "" : " error: ", o.error.c_str());
+                  static_cast<unsigned long long>(o.periods), o.late_max_ms, o.error.empty() ? "" : " error: ",
+                  o.error.c_str());
       if (!o.tested()) std::printf("      the run had stopped before the fault: %s\n", o.stopped_before.c_str());
       if (o.kind == "malformed_lcm")
         std::printf("      malformed LCM: %llu sent, %llu dropped by the receive path, %llu reached the loop\n",
@@ -416,6 +457,7 @@ int main(int argc, char** argv) {
                   c[0] - c[2], c[3], c[0] - c[3]);
     std::printf("rss: start %.1f MB, after the first fault %.1f MB, end %.1f MB, max %.1f MB; cpu %.0f s over %.0f s wall (%.0f %% of one core)\n",
                 rss_start, rss_after_first, rssMb(), rss_max, cpu_s, wall_s, 100.0 * cpu_s / wall_s);
+    printLateness(lateness, cyclictest.get());
     return all_ok == static_cast<int>(tested) ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_soak: %s\n", e.what());

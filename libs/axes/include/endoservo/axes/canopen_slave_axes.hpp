@@ -4,7 +4,8 @@
 //
 //   can::SocketCanBus bus("can0");
 //   axes::CanopenSlaveAxes slave(bus, axes::AxesConfig::fromConfig(doc));
-//   slave.enable();                          // bring-up (NMT, SDO setup) on first use
+//   slave.bringUp();                         // NMT, SDO setup (enable() does it on first use)
+//   slave.beginEnable();                     // the drives to operation enabled, in poll()
 //   for (;;) {                               // every control period
 //     axes::SlaveState s = slave.poll();
 //     axes::CommandResult r = slave.setVelocity(v_mm_s, w_deg_s);   // limited, reported
@@ -32,12 +33,18 @@ class CanopenSlaveAxes : public SlaveAxes {
   CanopenSlaveAxes(can::Bus& bus, AxesConfig config, core::Clock& clock = core::steadyClock());
 
   /// NMT reset communication, boot-up of both drives, their SDO setup (heartbeats, PDO
-  /// mapping, profile velocity mode, ramps from the limits), NMT start. enable() does it on
-  /// first use. Throws AxesError naming the node and the object on failure.
-  void bringUp();
+  /// mapping, profile velocity mode, ramps from the limits), NMT start. enable() and
+  /// beginEnable() do it on first use. Throws AxesError naming the node and the object on
+  /// failure.
+  void bringUp() override;
   bool broughtUp() const { return brought_up_; }
 
+  /// beginEnable(), then waits until both drives are enabled (tools and tests).
   void enable() override;
+  /// Goals set to operation enabled; poll() steps the CiA 402 state machines there within
+  /// config's state_timeout_ms.
+  void beginEnable() override;
+  bool enabling() const override { return enable_deadline_utime_ > 0; }
   void stop() override;
   void quickStop() override;
   void disable() override;
@@ -59,6 +66,9 @@ class CanopenSlaveAxes : public SlaveAxes {
   };
   AxisState axisState(AxisId a) const;
   void checkSafety();
+  /// An enable under way: done, failed by a latched stop, or out of time (throws, once).
+  void followEnable();
+  std::string driveStates() const;
   void latchSafetyStop(const std::string& reason);
   [[noreturn]] void rethrow(const std::string& action) const;
 
@@ -70,6 +80,7 @@ class CanopenSlaveAxes : public SlaveAxes {
   std::string safety_stop_reason_;
   AxisRuntime runtime_[2];
   int64_t last_command_utime_ = 0;
+  int64_t enable_deadline_utime_ = 0;  ///< an enable under way must be done by then (0: none)
 };
 
 }  // namespace endoservo::axes

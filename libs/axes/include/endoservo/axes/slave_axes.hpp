@@ -62,6 +62,19 @@ class SlaveAxes {
   /// Brings both drives to operation enabled (profile velocity mode, zero velocity). Throws
   /// AxesError (naming the drive and why) when they do not get there, or a fault is latched.
   virtual void enable() = 0;
+  /// Makes the drives ready to be enabled (for CiA 402 drives: NMT reset, boot-up, SDO setup,
+  /// NMT start), waiting for them; the terminal calls it once before its first control period,
+  /// so that no period waits for it. Throws AxesError naming the drive and why. Default:
+  /// nothing to prepare.
+  virtual void bringUp() {}
+  /// Starts bringing both drives to operation enabled and returns at once; poll() follows them
+  /// there, and their state says when they are (AxisStatus::kEnabled). Drives that do not get
+  /// there in time latch a safety stop, and that poll() throws AxesError saying so, once. The
+  /// control loop arms with it, so that no period waits for the drives. Throws AxesError when
+  /// a fault is latched. Default: enable().
+  virtual void beginEnable() { enable(); }
+  /// An enable begun is still under way (neither done, nor failed, nor cancelled).
+  virtual bool enabling() const { return false; }
   /// Zero velocity, drives stay enabled.
   virtual void stop() = 0;
   /// CiA 402 quick stop on both drives (used for faults).

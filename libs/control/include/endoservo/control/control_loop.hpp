@@ -143,6 +143,10 @@ class ControlLoop {
   const axes::SlaveState& lastSlaveState() const { return axes_stage_.slave(); }
   void initTracker(const tracking::ImageView& frame, const tracking::Box& box);
 
+  /// Prepares the drives (SlaveAxes::bringUp: for CiA 402, NMT and SDO setup), waiting for
+  /// them: call it once before the first period, after which the drives watch the loop's
+  /// heartbeat. A failure is the axes' error: arming is then refused, saying why.
+  void bringUpAxes() { axes_stage_.bringUp(); }
   /// One control period at loop time `now_utime`.
   void step(int64_t now_utime);
   /// Stops and disables the drives (SIGINT/SIGTERM, end of run); publishes the last status.

@@ -110,6 +110,11 @@ class AxesStage {
   axes::CommandResult apply(const supervisor::Command& c);
   /// Stops and disables the drives (end of run); a failure is logged.
   void shutdown();
+  /// Prepares the drives (SlaveAxes::bringUp), waiting for them; a failure is the stage's
+  /// error, which the supervisor sees.
+  void bringUp();
+  /// The drives are on their way to operation enabled (an arming under way).
+  bool enabling() const { return axes_.enabling(); }
 
   const axes::SlaveState& slave() const { return slave_; }
   const std::string& error() const { return error_; }

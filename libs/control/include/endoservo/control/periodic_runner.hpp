@@ -23,6 +23,8 @@ class LatencyHistogram {
   /// largest is still kept exactly by maxUs()).
   LatencyHistogram(int64_t bucket_us, int64_t max_us);
   void record(int64_t us);
+  /// Adds `other`'s durations; throws std::invalid_argument when its buckets differ.
+  void merge(const LatencyHistogram& other);
   uint64_t count() const { return count_; }
   int64_t maxUs() const { return max_us_seen_; }
   double meanUs() const { return count_ ? static_cast<double>(sum_us_) / static_cast<double>(count_) : 0.0; }

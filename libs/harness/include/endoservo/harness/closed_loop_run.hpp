@@ -177,6 +177,9 @@ class ClosedLoopRun {
   /// The wall-clock stamp of loop time `utime`.
   int64_t wallAt(int64_t utime) const { return wall_start_utime_ + (utime - start_utime_); }
   core::Clock& clock() { return clock_; }
+  /// Every control period's start minus its deadline, us, from the run's start (bring-up and
+  /// arming included); the periods in auto are RunResult's loop_max_late_ms.
+  const control::LatencyHistogram& periodLateness() const { return period_lateness_us_; }
   /// The frame the loop had last, and its truth.
   const cv::Mat& lastFrame() const { return frames_.readSlot().image; }
   const sim::RenderTruth& lastTruth() const { return frames_.readSlot().truth; }
@@ -276,6 +279,8 @@ class ClosedLoopRun {
   int64_t now_utime_ = 0;
   axes::SlaveState axes_state_;  ///< the axes' reported state this period (stepped world)
   Progress progress_;
+  control::LatencyHistogram period_lateness_us_{control::PeriodicRunner::kLatenessBucketUs,
+                                                control::PeriodicRunner::kMaxLatenessUs};
   int resumes_done_ = 0;
   double release_until_s_ = -1.0;
   double motion_max_error_px_ = -1.0;
