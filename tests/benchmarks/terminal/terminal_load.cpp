@@ -153,7 +153,13 @@ CanListener::CanListener(std::unique_ptr<can::InProcessBus::Endpoint> endpoint, 
     while (!stop_) {
       const auto f = endpoint_->receive(std::chrono::milliseconds(20));
       if (!f || f->error) continue;
-      const int64_t t = core::monotonicUtime();
+      // The frame's time on the bus is the bus's stamp (the in-process bus stamps each frame as
+      // it broadcasts it, as the kernel stamps a SocketCAN frame on reception), in wall-clock
+      // time: on the monotonic clock by the two clocks' offset now. When this thread got to
+      // the frame is not the bus's business (under the hogs it may wait a scheduler slice).
+      const int64_t t = f->timestamp_utime > 0
+                            ? f->timestamp_utime - (core::wallUtime() - core::monotonicUtime())
+                            : core::monotonicUtime();
       if (f->id == heartbeat_id_) {
         if (last_heartbeat >= 0) {
           const int64_t gap = t - last_heartbeat;

@@ -67,7 +67,8 @@ class LoadPublisher {
   std::thread publisher_, listener_;
 };
 
-/// Times the terminal's heartbeat and the push-pull drive's RPDO1 on the slave's CAN bus.
+/// Times the terminal's heartbeat and the push-pull drive's RPDO1 on the slave's CAN bus, each at the
+/// bus's own stamp of the frame (its time on the bus).
 class CanListener {
  public:
   CanListener(std::unique_ptr<can::InProcessBus::Endpoint> endpoint, uint32_t heartbeat_id, uint32_t rpdo_id,
