@@ -12,6 +12,7 @@
 #include "endoservo/control/periodic_runner.hpp"
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/core/realtime.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "endoservo/sim/error.hpp"
@@ -401,6 +402,8 @@ WorldScheduler::Tasks ClosedLoopRun::worldTasks() {
 }
 
 void ClosedLoopRun::worldThread(std::atomic<bool>& done) {
+  // Stand-ins for hardware beside the terminal: a loaded machine must not starve them.
+  core::enterRealtime("simulated world", core::kSimulatedWorldPriority, /*lock_memory=*/false);
   try {
     while (!done.load()) {
       const int64_t now_utime = core::monotonicUtime();

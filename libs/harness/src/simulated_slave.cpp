@@ -74,8 +74,9 @@ void SimulatedSlave::poll(int64_t now_utime) {
 
 AxisPositions SimulatedSlave::positions() const {
   AxisPositions p;
-  p.push_pull_mm = toUnits(axes_.push_pull.scale, push_pull_->status().position_inc);
-  p.rotation_deg = toUnits(axes_.rotation.scale, rotation_->status().position_inc);
+  // Lock-free: the world's thread must never hold a drive's lock.
+  p.push_pull_mm = toUnits(axes_.push_pull.scale, push_pull_->positionIncrements());
+  p.rotation_deg = toUnits(axes_.rotation.scale, rotation_->positionIncrements());
   return p;
 }
 

@@ -96,6 +96,7 @@ VirtualDrive::VirtualDrive(can::Bus& bus, DriveConfig config)
     throw VdriveError("vdrive node " + std::to_string(config_.node_id) +
                       ": unsupported quick stop option code");
   motion_.position_inc = config_.initial_position_inc;
+  published_position_inc_.store(motion_.position_inc, std::memory_order_release);
   pdos_ = {
       PdoSlot{od::kRpdo1Communication, od::kRpdo1Mapping, true, {}, false, 0, 0, {}},
       PdoSlot{od::kTpdo1Communication, od::kTpdo1Mapping, false, {}, false, 0, 0, {}},
@@ -683,6 +684,7 @@ void VirtualDrive::updateProcessValues() {
   od_.setRaw(od::kStatusword, 0, word);
   od_.setRaw(od::kPositionActual, 0, static_cast<uint32_t>(reportedPosition(motion_.position_inc)));
   od_.setRaw(od::kVelocityActual, 0, static_cast<uint32_t>(reportedVelocity(v)));
+  published_position_inc_.store(motion_.position_inc, std::memory_order_release);
   od_.setRaw(od_sim::kSendFailures, 0, static_cast<uint32_t>(sendFailures()));
 }
 

@@ -18,6 +18,11 @@ constexpr int kTerminalLoopPriority = 60;
 /// The simulated world's drives, above the terminal's loop: real drives are separate hardware
 /// that the terminal can never starve, so their stand-ins must not be starved by it either.
 constexpr int kSimulatedDrivePriority = 70;
+/// The simulated world's camera, master console and load cell (physics, frames, commands,
+/// readings: harness::ClosedLoopRun's world thread in real time). They too are separate
+/// hardware that the terminal's other threads can never starve; below the terminal's loop,
+/// because a frame's rendering takes milliseconds, which the loop must never wait for.
+constexpr int kSimulatedWorldPriority = 55;
 
 /// What a thread got when it asked for real-time scheduling.
 struct RealtimeStatus {

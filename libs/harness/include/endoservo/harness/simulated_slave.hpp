@@ -50,7 +50,7 @@ class SimulatedSlave {
   SimulatedSlave& operator=(const SimulatedSlave&) = delete;
 
   /// Actual positions of the drives in physical units (not rounded to increments, so slow
-  /// motion stays smooth).
+  /// motion stays smooth); lock-free, from any thread.
   AxisPositions positions() const;
   /// The clamp relay's output (0x60FE bit of the clamp node), true = clamp closed.
   bool clampClosed() const;

@@ -18,6 +18,7 @@
 // on core::monotonicUtime() (do not mix it with another clock on the same drive).
 // Every public method is thread-safe.
 #include <chrono>
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -136,6 +137,10 @@ class VirtualDrive final : public VirtualNode {
   void clear(InjectedFault fault, int64_t now_utime);
 
   DriveStatus status() const;
+  /// The motor's actual position (increments), lock-free: the simulated world's physics reads
+  /// it from its own thread at its own rate, and must never hold the drive's lock (the drive's
+  /// real-time thread would wait for a thread of lower priority).
+  double positionIncrements() const { return published_position_inc_.load(std::memory_order_acquire); }
 
  private:
   // Everything below runs with mutex_ held.
@@ -198,6 +203,7 @@ class VirtualDrive final : public VirtualNode {
 
   int64_t last_motion_utime_ = 0;
   MotionState motion_;
+  std::atomic<double> published_position_inc_{0.0};  ///< motion_.position_inc, for positionIncrements()
   bool internal_limit_active_ = false;
   uint8_t fault_register_bits_ = 0;  ///< 0x1001 bits of the latched fault
   uint32_t last_outputs_ = 0;        ///< effective digital outputs, for the change log
