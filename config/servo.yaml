@@ -99,6 +99,14 @@ servo:
     # 5 deg per frame at 30 fps, since the tip stands still meanwhile. Also the turn while a
     # stall recovery pulls back.
     search_deg_s: 150.0  # deg/s, [0.1-1000], <= limits.max_rotation_deg_s
+    # The wire's twist: the J tip points the same way every 360 deg, but the twist adds up in
+    # the introducer (the supervisor stops the robot at +-1080 deg). Beyond free_twist_deg
+    # either way a sweep turns towards zero, and away from the bifurcations (not on the final
+    # approach) the rotation is unwound by whole turns to within +-180 deg; a sweep reaching
+    # max_twist_deg turns back. 180 deg: half a turn either way gives a sweep every direction;
+    # 540 deg: a sweep's full turn beyond that, still half the travel limit away.
+    free_twist_deg: 180.0  # deg, [180-720]
+    max_twist_deg: 540.0   # deg, [360-1000], >= free_twist_deg + 180, < the travel limit 1080
 
   # The final approach: past every bifurcation and within distance_px of the target, the J tip
   # is turned (reversing when the offset grows) until the tip sits within lateral_tolerance_px

@@ -42,6 +42,7 @@
 #include "endoservo/control/lcm_sink.hpp"
 #include "servo_display.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
+#include "endoservo/sim/anatomy.hpp"
 #include "endoservo/control/replay_axes.hpp"
 
 using namespace endoservo;
@@ -139,6 +140,10 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   marks.insert(marks.end(), passages.passages().begin(), passages.passages().end());
   harness::writeRunPlots(out_dir, run.loop().samples(), marks, run.loop().supervisor().limits(), run.startUtime());
   std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
+  if (!result.plan_failure.empty()) {
+    std::cout << "plan failed: " << result.plan_failure << std::endl;  // the last line says why
+    return 1;
+  }
   return result.arrived ? 0 : 1;
 }
 
@@ -294,6 +299,13 @@ int main(int argc, char** argv) {
   app.add_flag("--sim-time", sim_time, "with --sim: simulated time (fast, repeatable; the same CANopen "
                                        "stack on virtual drives stepped by the simulated clock)");
   app.add_option("--route", route, "with --sim: phantom route to the target (task_a, task_b, ...)");
+  uint64_t anatomy = 0;
+  std::string phantom_out;
+  auto* anatomy_opt = app.add_option("--anatomy", anatomy, "with --sim: a generated anatomy of this seed instead of "
+                                                           "sim.phantom (its phantom file: --write-phantom)");
+  app.add_option("--write-phantom", phantom_out, "with --anatomy: where its phantom file goes (default: "
+                                                 "OUT/anatomy_SEED.yaml, to run it again with --set sim.phantom=)")
+      ->needs(anatomy_opt);
   app.add_option("--out", out_dir, "with --sim: folder for summary.txt, plots.png, run.lcmlog");
   app.add_flag("--lcm", live_lcm, "with --sim: also publish live on LCM");
   app.add_option("--bus", bus_name, "SocketCAN interface of the drives (default: config/axes.yaml)");
@@ -313,6 +325,16 @@ int main(int argc, char** argv) {
     if (!route.empty()) docs.sim.applyOverride("closed_loop.route=" + route);
     core::applyOverrides({&docs.servo, &docs.supervisor, &docs.tracker, &docs.messaging, &docs.axes, &docs.sim},
                          overrides);
+    if (*anatomy_opt) {
+      // The generated tree as a phantom file like any other: sim.phantom names it.
+      if (phantom_out.empty()) {
+        std::filesystem::create_directories(out_dir);
+        phantom_out = out_dir + "/anatomy_" + std::to_string(anatomy) + ".yaml";
+      }
+      const sim::Anatomy a = sim::writeAnatomyPhantom(anatomy, phantom_out);
+      spdlog::info("{}: phantom file {}", sim::describe(a), phantom_out);
+      docs.sim.applyOverride("sim.phantom=" + phantom_out);
+    }
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     if (!replay_prefix.empty()) return runReplay(docs, replay_prefix);

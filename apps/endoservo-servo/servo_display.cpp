@@ -20,6 +20,7 @@ constexpr int kPanelWidth = 330;     ///< px: room for "reason: ..." lines of ~4
 constexpr int kPanelMinHeight = 300; ///< px: every line of the panel fits
 constexpr int kLine = 18;            ///< px per text line
 constexpr int kMargin = 12;
+constexpr size_t kPanelChars = 44;  ///< characters of a panel line that fit in kPanelWidth
 
 vpColor colour(const unsigned char (&c)[3]) { return vpColor(c[0], c[1], c[2]); }
 
@@ -161,6 +162,12 @@ DisplayEvents ServoDisplay::show(const ViewSnapshot& snap) {
   line("speed scale " + fixed(snap.speed_scale, 2), vpColor::white);
   line(std::string("servo ") + servo::toString(snap.servo_phase) + "  error " + fixed(snap.target_error_px, 1) + " px",
        vpColor::white);
+  if (!snap.route_status.empty()) {
+    // A rejected target (a plan that failed) in red, at once, with its reason in full.
+    const bool rejected = snap.route_status.rfind("target rejected", 0) == 0;
+    for (size_t at = 0; at < snap.route_status.size(); at += kPanelChars)
+      line((at == 0 ? "route: " : "  ") + snap.route_status.substr(at, kPanelChars), rejected ? vpColor::red : vpColor::white);
+  }
   row += kLine / 2;
   line("drag: mark the tip", vpColor::cyan);
   line("click: set the target", vpColor::cyan);

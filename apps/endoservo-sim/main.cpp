@@ -21,6 +21,8 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +41,7 @@
 #include "endoservo/harness/world_scheduler.hpp"
 #include "endoservo/sim/master_script.hpp"
 #include "endoservo/harness/simulated_slave.hpp"
+#include "endoservo/sim/anatomy.hpp"
 #include "endoservo/sim/simulator.hpp"
 #include "endoservo/harness/tip_truth_message.hpp"
 #include "endoservo_lcm/force_reading_t.hpp"
@@ -257,6 +260,14 @@ int main(int argc, char** argv) {
   cli.add_flag("--publish-master", publish_master, "publish the scenario on the master_command channel");
   cli.add_option("--phantom", phantom, "phantom file (config/phantoms/NAME or a path)");
   cli.add_option("--route", route, "route to report: a named route or a branch end");
+  uint64_t anatomy = 0;
+  std::string phantom_out;
+  auto* anatomy_opt = cli.add_option("--anatomy", anatomy,
+                                     "a generated anatomy of this seed instead of the phantom file (its file is "
+                                     "written: --write-phantom)");
+  cli.add_option("--write-phantom", phantom_out,
+                 "with --anatomy: where its phantom file goes (default: anatomy_SEED.yaml in the temp folder)")
+      ->needs(anatomy_opt);
   cli.add_option("--size", size, "frame size WIDTHxHEIGHT, e.g. 1024x1024");
   cli.add_option("--duration", duration, "stop after this many seconds (0 = until SIGINT)");
   cli.add_option("--log-level", o.log_level, "trace, debug, info, warn, error");
@@ -266,6 +277,22 @@ int main(int argc, char** argv) {
   if (!scenario.empty()) o.overrides.push_back("sim.scenario=" + scenario);
   if (publish_master) o.overrides.push_back("sim.publish_master=true");
   if (!phantom.empty()) o.overrides.push_back("sim.phantom=" + phantom);
+  if (*anatomy_opt) {
+    if (!phantom.empty()) {
+      std::fprintf(stderr, "--anatomy and --phantom name two phantoms: give one\n");
+      return 2;
+    }
+    if (phantom_out.empty())
+      phantom_out = (std::filesystem::temp_directory_path() / ("anatomy_" + std::to_string(anatomy) + ".yaml")).string();
+    try {
+      const sim::Anatomy a = sim::writeAnatomyPhantom(anatomy, phantom_out);
+      std::fprintf(stderr, "%s: phantom file %s\n", sim::describe(a).c_str(), phantom_out.c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "--anatomy: %s\n", e.what());
+      return 2;
+    }
+    o.overrides.push_back("sim.phantom=" + phantom_out);
+  }
   if (!route.empty()) o.overrides.push_back("sim.route=" + route);
   if (duration >= 0) o.overrides.push_back("sim.duration_s=" + std::to_string(duration));
   if (!size.empty()) {

@@ -9,7 +9,8 @@ add_library(endoservo_sim
   src/force_model.cpp
   src/renderer.cpp
   src/simulator.cpp
-  src/master_script.cpp)
+  src/master_script.cpp
+  src/anatomy.cpp)
 add_library(endoservo::sim ALIAS endoservo_sim)
 target_include_directories(endoservo_sim PUBLIC include)
 target_link_libraries(endoservo_sim

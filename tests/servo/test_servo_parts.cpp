@@ -243,4 +243,105 @@ TEST(StallRecovery, MoreStallsThanTheRetriesFail) {
   EXPECT_NE(seen.failure->find("stalled " + std::to_string(sp.stall.max_retries + 1) + " times"), std::string::npos);
 }
 
+// A J tip at bifurcation after bifurcation: its sideways offset goes with sin(rotation), the
+// sweep's command turns it (one period at 30 fps each), and between the bifurcations the
+// servo unwinds it. Returns the largest |rotation| seen, and in `at_gates_deg` the largest
+// with which a sweep started.
+double sweepThrough(BifurcationSweep& sweep, const BifurcationParams& p, const Route& route, bool unwind,
+                    double& at_gates_deg) {
+  constexpr double kDtS = 1.0 / 30.0;
+  double rotation_deg = 0.0, largest = 0.0;
+  at_gates_deg = 0.0;
+  int n = 0;
+  for (const RouteBifurcation& b : route.bifurcations()) {
+    const double s = b.at_px - 0.5 * p.gate_px;
+    at_gates_deg = std::max(at_gates_deg, std::fabs(rotation_deg));
+    bool gated = true;
+    for (int period = 0; gated && period < 3000; ++period) {
+      const PointPx tip = route.pointAt(s) + 5.0 * std::sin(rotation_deg * M_PI / 180.0) * PointPx(0.0, 1.0);
+      const BranchSight sight = sweep.look(route, s, s + 40.0, route.pointAt(s + 40.0), tip, rotation_deg);
+      gated = sight.gated;
+      rotation_deg += sweep.command(Eigen::Vector2d(3.0, 0.0), gated)[1] * kDtS;
+      largest = std::max(largest, std::fabs(rotation_deg));
+    }
+    EXPECT_FALSE(gated) << "bifurcation at " << b.at_px << " px never passed";
+    // Past the zone, before the next one: the route allows an unwinding.
+    const double between = b.at_px + p.pass_px + 5.0;
+    sweep.look(route, between, between + 40.0, route.pointAt(between + 40.0), route.pointAt(between), rotation_deg);
+    for (int period = 0; unwind && period < 3000; ++period) {
+      const double w = sweep.unwindDegS(route, between, rotation_deg);
+      if (w == 0.0) break;
+      rotation_deg += w * kDtS;
+      largest = std::max(largest, std::fabs(rotation_deg));
+    }
+    if (++n % 3 == 0) sweep.reverse();  // as a stall recovery does now and then
+  }
+  return largest;
+}
+
+Route manyBifurcations() {
+  std::vector<RouteBifurcation> forks;
+  const int sides[12] = {+1, +1, -1, +1, +1, +1, -1, -1, +1, -1, +1, +1};
+  for (int i = 0; i < 12; ++i) forks.push_back({200.0 + 200.0 * i, sides[i]});
+  return Route::through({{0, 0}, {2800, 0}}, 2.0, forks);
+}
+
+TEST(BifurcationSweep, TheTwistStaysWithinItsLimitThroughManyBifurcations) {
+  const BifurcationParams p = shipped().bifurcation;
+  BifurcationSweep sweep(p);
+  double at_gates = 0.0;
+  const double largest = sweepThrough(sweep, p, manyBifurcations(), true, at_gates);
+  // A sweep turns at most to max_twist_deg and back, less a frame's overshoot.
+  EXPECT_LE(largest, p.max_twist_deg + p.search_deg_s / 30.0 + 1e-9);
+  // Unwound between the bifurcations: every sweep starts within half a turn (and a frame's).
+  EXPECT_LE(at_gates, p.free_twist_deg + 20.0);
+}
+
+TEST(BifurcationSweep, WithoutTheTwistRulesTheTwistAddsUp) {
+  // The same bifurcations with the rules set out of reach: the sweeps, each turning by at least
+  // sweep_deg, wind the wire far beyond what the rules allow.
+  const double allowed_deg = shipped().bifurcation.max_twist_deg + shipped().bifurcation.search_deg_s / 30.0;
+  BifurcationParams p = shipped().bifurcation;
+  p.free_twist_deg = 1e6;
+  p.max_twist_deg = 1e6;
+  BifurcationSweep sweep(p);
+  double at_gates = 0.0;
+  EXPECT_GT(sweepThrough(sweep, p, manyBifurcations(), false, at_gates), allowed_deg + 180.0);
+}
+
+TEST(BifurcationSweep, ATwistedWireIsSweptTowardsZero) {
+  const BifurcationParams p = shipped().bifurcation;
+  const Route route = Route::through({{0, 0}, {400, 0}}, 2.0, {{200.0, +1}});
+  const double s = 200.0 - 0.5 * p.gate_px;
+  for (const double start : {p.free_twist_deg + 40.0, -(p.free_twist_deg + 40.0)}) {
+    BifurcationSweep sweep(p);
+    const BranchSight sight = sweep.look(route, s, s + 40.0, route.pointAt(s + 40.0), route.pointAt(s), start);
+    ASSERT_TRUE(sight.gated);
+    EXPECT_LT(sweep.command(Eigen::Vector2d(3.0, 0.0), true)[1] * start, 0.0) << start;
+  }
+  // Within free_twist_deg the sweep keeps its own way round (+ to start with).
+  BifurcationSweep sweep(p);
+  sweep.look(route, s, s + 40.0, route.pointAt(s + 40.0), route.pointAt(s), -30.0);
+  EXPECT_GT(sweep.command(Eigen::Vector2d(3.0, 0.0), true)[1], 0.0);
+}
+
+TEST(BifurcationSweep, UnwindsByWholeTurnsOnlyBeyondTheFreeTwist) {
+  const BifurcationParams p = shipped().bifurcation;
+  BifurcationSweep sweep(p);
+  const Route route = Route::through({{0, 0}, {400, 0}}, 2.0, {{300.0, +1}});
+  EXPECT_EQ(sweep.unwindDegS(route, 100.0, p.free_twist_deg - 1.0), 0.0);
+  EXPECT_EQ(sweep.unwindDegS(route, 100.0, -(p.free_twist_deg - 1.0)), 0.0);
+  // Past the last bifurcation no sweep adds to the twist: it is left as it is.
+  EXPECT_EQ(sweep.unwindDegS(route, 350.0, 400.0), 0.0);
+  double rotation = 400.0;  // unwound to 40 deg: the J tip points as before
+  for (int period = 0; period < 1000; ++period) {
+    const double w = sweep.unwindDegS(route, 100.0, rotation);
+    if (w == 0.0) break;
+    EXPECT_LT(w, 0.0);
+    rotation += w / 30.0;
+  }
+  EXPECT_FALSE(sweep.unwinding());
+  EXPECT_NEAR(rotation, 40.0, 20.0);
+}
+
 }  // namespace

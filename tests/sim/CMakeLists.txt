@@ -7,7 +7,8 @@ add_executable(test_sim
   test_force_model.cpp
   test_renderer.cpp
   test_master_script.cpp
-  test_tracking_on_sim.cpp)
+  test_tracking_on_sim.cpp
+  test_anatomy.cpp)
 target_link_libraries(test_sim PRIVATE endoservo::sim endoservo::tracking GTest::gtest_main
                       endoservo::warnings)
 gtest_discover_tests(test_sim DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

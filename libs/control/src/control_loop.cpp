@@ -9,6 +9,12 @@
 
 namespace endoservo::control {
 
+namespace {
+// The route status of a target whose plan failed, before the reason (the servo status, the
+// live view and the main job's last line show it).
+const std::string kTargetRejected = "target rejected: ";
+}  // namespace
+
 using supervisor::Reason;
 using supervisor::State;
 
@@ -144,7 +150,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     spdlog::info("target ({:.1f}, {:.1f}) px, tolerance {:.1f} px, {} waypoint(s)", t.x_px, t.y_px,
                  tol, t.num_waypoints);
   } catch (const servo::ServoError& e) {
-    route_status_ = std::string("target rejected: ") + e.what();
+    route_status_ = kTargetRejected + e.what();
     spdlog::error("target rejected: {}", e.what());
   }
 }
@@ -261,12 +267,14 @@ void ControlLoop::adoptPlan(const PlanRequest& request, PlanOutcome outcome) {
   applyPlan(request, std::move(outcome));
 }
 
+bool ControlLoop::targetRejected() const { return route_status_.rfind(kTargetRejected, 0) == 0; }
+
 void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
   const endoservo_lcm::target_t& t = request.target;
   if (!outcome.route) {
     // No route: the servo has nothing to follow and the supervisor will not enter auto.
     plan_error_ = outcome.error;
-    route_status_ = "target rejected: " + plan_error_;
+    route_status_ = kTargetRejected + plan_error_;
     planned_.reset();
     servo_.clearRoute();
     route_in_roadmap_ = false;

@@ -350,6 +350,10 @@ RunResult ClosedLoopRun::run(const std::atomic<bool>* stop_flag) {
           std::fabs(truth_.tip_px.y() - tr->box.cy) <= 0.5 * tr->box.height)
         ++result.holds_box_right;
     }
+    if (loop_->targetRejected()) {  // a plan that failed: nothing will move, said at once
+      result.plan_failure = loop_->routeStatus();
+      break;
+    }
     if (arrived_at_s >= 0 && settings_.stop_at_arrival && t_s >= arrived_at_s + settings_.settle_after_arrival_s)
       break;
     const State st = loop_->state();

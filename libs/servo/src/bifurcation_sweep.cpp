@@ -1,8 +1,16 @@
 #include "endoservo/servo/bifurcation_sweep.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace endoservo::servo {
+
+namespace {
+// An unwinding ends this close to its whole turn: the turn of one frame at the slowest frame
+// rate (7.5 fps) at a search speed of 150 deg/s, as the command changes once a frame; the J
+// tip's direction this far off is immaterial away from a bifurcation.
+constexpr double kUnwoundWithinDeg = 20.0;
+}  // namespace
 
 bool BifurcationSweep::inZone(const RouteBifurcation& b, double s_px) const {
   return s_px >= b.at_px - params_.approach_px && s_px <= b.at_px + params_.pass_px;
@@ -40,12 +48,15 @@ BranchSight BifurcationSweep::look(const Route& route, double s_px, double s_nex
     sweep(b, route.lateralOffset(tip_px, s_px), rotation_deg, sight);
   }
   if (!sight.in_zone) state_ = State::kIdle;
+  if (sight.in_zone) unwinding_ = false;  // the sweep turns the wire there
   return sight;
 }
 
 void BifurcationSweep::sweep(const RouteBifurcation& b, double offset_px, double rotation_deg,
                              BranchSight& sight) {
   if (state_ == State::kIdle) {
+    // The shorter way: a twisted wire is swept back towards zero.
+    if (std::fabs(rotation_deg) > params_.free_twist_deg) direction_ = rotation_deg > 0 ? -1.0 : 1.0;
     state_ = State::kSweeping;
     offset_min_px_ = offset_max_px_ = offset_px;
     rotation_min_deg_ = rotation_max_deg_ = rotation_deg;
@@ -54,6 +65,8 @@ void BifurcationSweep::sweep(const RouteBifurcation& b, double offset_px, double
   offset_max_px_ = std::max(offset_max_px_, offset_px);
   rotation_min_deg_ = std::min(rotation_min_deg_, rotation_deg);
   rotation_max_deg_ = std::max(rotation_max_deg_, rotation_deg);
+  // Turned as far as the twist may go: back the other way (the range seen so far stays).
+  if (std::fabs(rotation_deg) >= params_.max_twist_deg && direction_ * rotation_deg > 0) direction_ = -direction_;
   const double half_range = 0.5 * (offset_max_px_ - offset_min_px_);
   const bool range_known = rotation_max_deg_ - rotation_min_deg_ >= params_.sweep_deg &&
                            2.0 * half_range >= params_.gate_offset_px;
@@ -65,6 +78,23 @@ void BifurcationSweep::sweep(const RouteBifurcation& b, double offset_px, double
   } else {
     sight.gated = true;
   }
+}
+
+double BifurcationSweep::unwindDegS(const Route& route, double s_px, double rotation_deg) {
+  bool ahead = false;
+  for (const auto& b : route.bifurcations()) ahead = ahead || b.at_px > s_px;
+  if (!ahead) unwinding_ = false;
+  if (ahead && !unwinding_ && std::fabs(rotation_deg) > params_.free_twist_deg) {
+    unwinding_ = true;
+    unwind_to_deg_ = rotation_deg - 360.0 * std::round(rotation_deg / 360.0);
+  }
+  if (!unwinding_) return 0.0;
+  const double left_deg = unwind_to_deg_ - rotation_deg;
+  if (std::fabs(left_deg) <= kUnwoundWithinDeg) {
+    unwinding_ = false;
+    return 0.0;
+  }
+  return std::copysign(params_.search_deg_s, left_deg);
 }
 
 Eigen::Vector2d BifurcationSweep::command(const Eigen::Vector2d& wanted, bool gated) const {

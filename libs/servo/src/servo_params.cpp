@@ -121,11 +121,13 @@ JacobianParams JacobianParams::fromConfig(const core::ConfigNode& s) {
 void BifurcationParams::validate() const {
   need(approach_px >= gate_px, "need bifurcation.approach_px >= bifurcation.gate_px");
   need(search_deg_s > 0, "bifurcation.search_deg_s must be > 0");
+  need(max_twist_deg >= free_twist_deg + 180.0,
+       "need bifurcation.max_twist_deg >= bifurcation.free_twist_deg + 180 (a sweep needs half a turn)");
 }
 
 BifurcationParams BifurcationParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"lateral_px", "approach_px", "pass_px", "gate_px", "gate_offset_px", "side_fraction",
-                   "sweep_deg", "search_deg_s"});
+                   "sweep_deg", "search_deg_s", "free_twist_deg", "max_twist_deg"});
   BifurcationParams p{};
   p.lateral_px = s.getInRange("lateral_px", 0, 100);
   p.approach_px = s.getInRange("approach_px", 0, 1000);
@@ -135,6 +137,8 @@ BifurcationParams BifurcationParams::fromConfig(const core::ConfigNode& s) {
   p.side_fraction = s.getInRange("side_fraction", 0.05, 0.95);
   p.sweep_deg = s.getInRange("sweep_deg", 0, 720);
   p.search_deg_s = s.getInRange("search_deg_s", 0.1, 1000);
+  p.free_twist_deg = s.getInRange("free_twist_deg", 180, 720);
+  p.max_twist_deg = s.getInRange("max_twist_deg", 360, 1000);
   return checked(s, p);
 }
 

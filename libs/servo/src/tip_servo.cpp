@@ -216,6 +216,9 @@ void TipServo::servo(const ServoInputs& in, bool new_tip, ServoOutput& out) {
       wanted_ = sweep_.command(wanted_, out.gated);
     } else if (out.in_final_approach) {
       wanted_[1] = final_.rotationDegS(out.lateral_offset_px);
+    } else if (const double unwind = sweep_.unwindDegS(route_, progress_px_, in.rotation_position_deg);
+               unwind != 0.0) {
+      wanted_[1] = unwind;  // the route allows: the wire's twist undone by whole turns
     }
   }
   out.gain = (*gain_)(out.feature_error_px.cwiseAbs().maxCoeff());

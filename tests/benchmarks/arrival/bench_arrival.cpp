@@ -3,12 +3,20 @@
 // happened.
 //
 //   bench_arrival [--sim-runs 50] [--first-sim-run 1] [--realtime-runs 20] [--hogs N] [--set section.key=value]...
+//   bench_arrival --anatomies N [--first-anatomy 1001] [--set section.key=value]...
 //
 // Simulated time: run i takes route task_a or task_b in turn, seed i+1, the renderer's quantum
 // noise at 5, 7 or 9 grey levels, and the operator presses the dead-man 0.5 s + (i mod 8) x
 // 0.5 s after the start, so that the advance meets the breathing (4 s period) at 8 phases.
 // Real time: the default main job on both routes in turn (seed i+1), with the loop at real-time priority where allowed (as the
 // app runs it) and `--hogs` busy-looping processes (default: one per core) at normal priority.
+//
+// Generated anatomies (--anatomies N, instead of the runs above): every branch end of the trees
+// of seeds --first-anatomy.. (1001 on: the tests use 1-80) is a target, in simulated time with
+// breathing on, the k-th target of the benchmark at 512, 768, 1024 px (k mod 3) and 7.5, 15,
+// 30 fps ((k / 3) mod 3), the main job's own operator and noise, sim.seed = the anatomy's seed.
+// Per frame size and frame rate and in all: the summary below, plan failures and travel-limit
+// stops; then one line per failure with the endoservo-servo command that runs it alone.
 //
 // Per run: arrived, time from entering auto to arrival over the speed-limit bound (the route
 // length from the tip at the start to the target over the servo's push speed cap), final error
@@ -25,6 +33,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -41,6 +50,7 @@
 #include "endoservo/harness/main_job.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
 #include "endoservo/servo/tip_servo.hpp"
+#include "endoservo/sim/anatomy.hpp"
 
 using namespace endoservo;
 
@@ -70,6 +80,7 @@ struct Run {
   double noise_grey = 0.0, press_after_s = 0.0;
   harness::RunResult result;
   double bound_s = 0.0;
+  std::string extra;  ///< appended to the run's line (a generated anatomy's size and rate)
 };
 
 /// Busy-looping child processes, killed (by pid) when this goes out of scope.
@@ -121,7 +132,7 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
   const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
   std::unique_ptr<core::SimulatedClock> clock;
   std::unique_ptr<harness::VirtualSlave> slave;
-  if (kind == "simulated") {
+  if (kind != "real-time") {  // simulated and anatomy runs: simulated time
     clock = std::make_unique<core::SimulatedClock>(core::monotonicUtime(), core::wallUtime());
     slave = std::make_unique<harness::VirtualSlave>(axes_cfg, *clock);
   } else {
@@ -132,28 +143,35 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
                              harness::mainJobScript(settings.duration_s, press_after_s), slave->axes(),
                              slave->clock(), sink);
   run.loop().keepSamples(false);
-  Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0};
+  Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0, ""};
   run.loop().shutdown(run.nowUtime());
   const double cap_mm_s = servo::ServoParams::fromConfig(docs.servo.section("servo")).limits.max_push_mm_s;
   r.bound_s = r.result.route_to_target_mm / cap_mm_s;
   return r;
 }
 
-void printRun(const Run& r, size_t i, size_t n) {
-  const harness::RunResult& x = r.result;
+/// The run's stops, with their reasons, in one line.
+std::string stopsText(const harness::RunResult& x) {
   std::string stops;
   for (const auto& e : x.stops) {
     if (!stops.empty()) stops += ", ";
     stops += supervisor::toString(e.transition.reason);
     if (!e.transition.text.empty()) stops += " (" + e.transition.text + ")";
   }
+  return stops;
+}
+
+void printRun(const Run& r, size_t i, size_t n) {
+  const harness::RunResult& x = r.result;
+  const std::string stops = stopsText(x);
   std::printf("%-9s %2zu/%zu %s seed %3d noise %.0f press %.1f s: %s time %6.1f s bound %5.1f s (x%.2f) "
-              "error %.2f px holds %d (box right %d) stalls %d route %s mean %.2f / max %.2f px, target followed within %.2f px%s%s\n",
+              "error %.2f px holds %d (box right %d) stalls %d route %s mean %.2f / max %.2f px, target followed within %.2f px%s%s%s\n",
               r.kind.c_str(), i + 1, n, r.route.c_str(), r.seed, r.noise_grey, r.press_after_s,
               x.arrived ? "arrived " : "NOT ARRIVED", x.time_to_target_s, r.bound_s,
               x.arrived && r.bound_s > 0 ? x.time_to_target_s / r.bound_s : -1.0, x.final_error_px, x.holds, x.holds_box_right, x.stalls,
               x.route_planned ? (x.route_sides_right ? "planned" : "planned, SIDES WRONG") : "NOT PLANNED",
-              x.route_mean_px, x.route_max_px, x.motion_max_error_px, stops.empty() ? "" : "; stops: ", stops.c_str());
+              x.route_mean_px, x.route_max_px, x.motion_max_error_px, stops.empty() ? "" : "; stops: ", stops.c_str(),
+              r.extra.c_str());
   std::fflush(stdout);
 }
 
@@ -179,6 +197,79 @@ void printSummary(const std::string& label, const std::vector<const Run*>& runs)
               percentile(error, 0.5), percentile(error, 0.95), holds_sum / runs.size(), holds_max, box_right, stalls);
 }
 
+/// Why a run did not arrive, in one line.
+std::string failureReason(const harness::RunResult& x) {
+  if (!x.plan_failure.empty()) return "plan failed: " + x.plan_failure;
+  const std::string why = stopsText(x);
+  char tail[160];
+  std::snprintf(tail, sizeof tail, "%sfinal error %.1f px, %d stalls, final branch %s, state %s", why.empty() ? "" : "; ",
+                x.final_error_px, x.stalls, x.final_branch.c_str(), supervisor::toString(x.final_state));
+  return why + tail;
+}
+
+bool travelLimitStop(const harness::RunResult& x) {
+  for (const auto& e : x.stops)
+    if (e.transition.reason == supervisor::Reason::kTravelLimit) return true;
+  return false;
+}
+
+/// Every branch end of the anatomies of seeds first..first+n-1 as a target (see the header).
+int runAnatomies(const Docs& docs, int first, int n) {
+  const int sizes[3] = {512, 768, 1024};
+  const char* rates[3] = {"7.5", "15", "30"};
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "bench_arrival_anatomies";
+  std::filesystem::create_directories(dir);
+  std::vector<Run> runs;
+  std::vector<std::string> failures;
+  int k = 0, plan_failures = 0, travel_stops = 0;
+  std::map<std::string, std::vector<size_t>> groups;
+  std::vector<std::pair<std::string, sim::Anatomy>> trees;
+  size_t targets = 0;
+  for (int seed = first; seed < first + n; ++seed) {
+    const std::string file = (dir / ("anatomy_" + std::to_string(seed) + ".yaml")).string();
+    trees.emplace_back(file, sim::writeAnatomyPhantom(static_cast<uint64_t>(seed), file));
+    targets += trees.back().second.phantom.branchEnds().size();
+  }
+  for (const auto& [file, a] : trees) {
+    const int seed = static_cast<int>(a.seed);
+    std::printf("%s\n", sim::describe(a).c_str());
+    for (const std::string& branch : a.phantom.branchEnds()) {
+      const int size = sizes[k % 3];
+      const std::string rate = rates[(k / 3) % 3];
+      const std::vector<std::string> sets = {"sim.width_px=" + std::to_string(size), "sim.height_px=" + std::to_string(size),
+                                             "sim.frame_rate_hz=" + rate, "closed_loop.breathing=true"};
+      Docs d = docs;
+      d.sim.applyOverride("sim.phantom=" + file);
+      for (const auto& o : sets) d.sim.applyOverride(o);
+      Run r = runOnce(d, "anatomy", branch, seed, d.sim.section("render").get<double>("noise_sd_grey"), 0.5);
+      r.extra = " | anatomy " + std::to_string(seed) + " " + std::to_string(size) + " px " + rate + " fps";
+      printRun(r, static_cast<size_t>(k), targets);
+      const std::string size_label = "anatomy " + std::to_string(size) + " px", rate_label = "anatomy " + rate + " fps";
+      for (const std::string& g : {std::string("anatomy all"), size_label, rate_label}) groups[g].push_back(runs.size());
+      if (!r.result.plan_failure.empty()) ++plan_failures;
+      if (travelLimitStop(r.result)) ++travel_stops;
+      if (!r.result.arrived) {
+        std::string cmd = "endoservo-servo --sim --sim-time --anatomy " + std::to_string(seed) + " --route " + branch +
+                          " --set sim.seed=" + std::to_string(seed);
+        for (const auto& o : sets) cmd += " --set " + o;
+        failures.push_back(cmd + "  # " + failureReason(r.result));
+      }
+      runs.push_back(std::move(r));
+      ++k;
+    }
+  }
+  std::printf("\n");
+  for (const auto& [label, idx] : groups) {
+    std::vector<const Run*> g;
+    for (size_t i : idx) g.push_back(&runs[i]);
+    printSummary(label, g);
+  }
+  std::printf("anatomies %d (seeds %d-%d), targets %zu: plan failures %d, travel-limit stops %d\n", n, first,
+              first + n - 1, runs.size(), plan_failures, travel_stops);
+  for (const std::string& f : failures) std::printf("failure: %s\n", f.c_str());
+  return failures.empty() ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -195,6 +286,12 @@ int main(int argc, char** argv) {
   cli.add_option("--realtime-runs", rt_runs, "real-time runs under the CPU hogs")->check(CLI::Range(0, 1000));
   cli.add_option("--hogs", hogs, "busy-looping processes during the real-time runs (default: one per core)")
       ->check(CLI::Range(0, 256));
+  int anatomies = 0, first_anatomy = 1001;
+  cli.add_option("--anatomies", anatomies,
+                 "instead of the runs above: every branch end of this many generated anatomies, simulated time")
+      ->check(CLI::Range(0, 10000));
+  cli.add_option("--first-anatomy", first_anatomy, "seed of the first generated anatomy (the tests use 1-80)")
+      ->check(CLI::Range(1, 1000000));
   cli.add_option("--set", overrides, "override a config value: section.key=value");
   cli.add_option("--log-level", level, "trace, debug, info, warn, error");
   CLI11_PARSE(cli, argc, argv);
@@ -202,6 +299,7 @@ int main(int argc, char** argv) {
     core::setupLogging("bench_arrival", level);
     Docs docs;
     for (const auto& o : overrides) docs.applyOverride(o);
+    if (anatomies > 0) return runAnatomies(docs, first_anatomy, anatomies);
     std::vector<Run> runs;
     const double noise[3] = {5.0, 7.0, 9.0};
     for (int i = first_sim_run - 1; i < sim_runs; ++i) {

@@ -235,6 +235,8 @@ class ControlLoop {
   bool roadmapBeingAnalysed() const { return roadmap_being_analysed_; }
   /// What became of the last target, in words (for the status line, the view and the log).
   const std::string& routeStatus() const { return route_status_; }
+  /// Whether the last target was rejected (its plan failed; routeStatus() says why).
+  bool targetRejected() const;
   /// With true, a target is not planned on this thread: takePlanRequest() gives the request
   /// for a worker, and adoptPlan() takes its outcome (a plan takes milliseconds at 1024 px,
   /// more than a control period may spend).

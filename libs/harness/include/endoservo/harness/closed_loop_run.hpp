@@ -77,6 +77,9 @@ struct RunResult {
   // The route the terminal planned on the roadmap, judged against the phantom's true one.
   bool route_planned = false;
   std::string route_error;            ///< why it could not be planned
+  /// The terminal rejected the target (its plan failed), in the route status's words; the
+  /// run ends at once then.
+  std::string plan_failure;
   int route_points = 0;
   int route_bifurcations = 0;
   int route_bifurcations_true = 0;    ///< on the phantom's route

@@ -7,6 +7,10 @@
 // The J tip's sideways offset follows cos(rotation) around a middle that bends shift (the wire
 // rarely lies centred: bends push it to the outer wall), so "on the chosen side" is judged
 // against the middle of the range seen while turning.
+//
+// The J tip's direction is periodic in 360 deg: a sweep beyond free_twist_deg turns towards
+// zero, one that reaches max_twist_deg turns back, and away from the bifurcations the wire is
+// unwound by whole turns, so that its twist never accumulates to the rotation's travel limit.
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -45,8 +49,18 @@ class BifurcationSweep {
   /// advance.
   Eigen::Vector2d command(const Eigen::Vector2d& wanted, bool gated) const;
 
+  /// Away from the bifurcations, with one still ahead at `s_px`: the rotation (deg/s) that
+  /// unwinds a wire twisted beyond free_twist_deg by whole turns, to the same J tip direction
+  /// within +-180 deg; 0 otherwise (past the last bifurcation no sweep adds to the twist).
+  double unwindDegS(const Route& route, double s_px, double rotation_deg);
+  /// Whether an unwinding is under way.
+  bool unwinding() const { return unwinding_; }
+
   /// Forgets the side chosen (a new route, or a stall recovery: the J tip is swept again).
-  void forget() { state_ = State::kIdle; }
+  void forget() {
+    state_ = State::kIdle;
+    unwinding_ = false;
+  }
   /// The next sweep turns the other way round.
   void reverse() { direction_ = -direction_; }
 
@@ -69,6 +83,8 @@ class BifurcationSweep {
   double direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
   double offset_min_px_ = 0.0, offset_max_px_ = 0.0;
   double rotation_min_deg_ = 0.0, rotation_max_deg_ = 0.0;
+  bool unwinding_ = false;
+  double unwind_to_deg_ = 0.0;  ///< the rotation an unwinding ends at
 };
 
 }  // namespace endoservo::servo

@@ -94,6 +94,12 @@ struct BifurcationParams {
   /// offset goes with cos(rotation), so its gradient vanishes where the tip points squarely to
   /// one side: a gradient step cannot leave that side, a constant-speed turn can.
   double search_deg_s;
+  /// The J tip's direction is periodic in 360 deg, the wire's twist is not: beyond
+  /// free_twist_deg either way a sweep turns towards zero, and away from the bifurcations
+  /// the rotation is unwound by whole turns to within it. A sweep that reaches max_twist_deg
+  /// turns back, so the twist stays far inside the rotation axis's travel.
+  double free_twist_deg;
+  double max_twist_deg;
 
   void validate() const;
   static BifurcationParams fromConfig(const core::ConfigNode& section);
