@@ -119,6 +119,11 @@ servo:
     # Below the cap, as the tip still advances meanwhile and the offset is judged on each frame
     # (4 deg a frame at 30 fps).
     search_deg_s: 120.0        # deg/s, [0.1-1000], <= limits.max_rotation_deg_s
+    # An offset that never gets within the tolerance (the wire's body on the outer wall of a
+    # curve) would have the J tip turned on and on: the turn reverses, towards zero, at this
+    # rotation either way. 900 deg: the supervisor's travel limit of 1080 deg less half a
+    # turn of margin, beyond the 540-720 deg a final approach after a sweep reaches.
+    max_twist_deg: 900.0       # deg, [180-1000]
 
   # Stall: servoing this long (a sweep at a bifurcation's gate, the final approach's turning of
   # the J tip and pauses do not count) without the tip gaining min_progress_px along the route

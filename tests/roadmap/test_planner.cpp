@@ -83,8 +83,15 @@ TEST(Planner, TargetInAnUnconnectedVesselIsAnErrorNamingWhy) {
   EXPECT_EQ(planWhy(m, {540, 200}, {520, 340}), PlanError::Why::kNotConnected);
   try {
     m.plan({540, 200}, {520, 340});
+    ADD_FAILURE() << "planned between unconnected vessels";
   } catch (const PlanError& e) {
-    EXPECT_NE(std::string(e.what()).find("not connected"), std::string::npos) << e.what();
+    const std::string what = e.what();
+    EXPECT_NE(what.find("not connected"), std::string::npos) << what;
+    // Where the vessels break: the trunk (y 200) comes within 140 px of the lone vessel (y 340).
+    const size_t at = what.find(" px short of it, between (");
+    ASSERT_NE(at, std::string::npos) << what;
+    const size_t from = what.rfind(' ', at - 1) + 1;
+    EXPECT_NEAR(std::stod(what.substr(from, at - from)), 140.0, 10.0) << what;
   }
 }
 

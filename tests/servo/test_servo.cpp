@@ -457,4 +457,32 @@ TEST(TipServo, StallConfigIsChecked) {
   }
 }
 
+// A target the tip cannot quite reach (the J tip's body on the outer wall of a curve): the
+// tip gets within 2.5 px (or 5 px), twice the tolerance being 4 px, and no closer.
+void unreachableByPx(double short_px, RunResult& r) {
+  const Eigen::Matrix2d A = (Eigen::Matrix2d() << 3.0, 0.06, 1.0, -0.08).finished();
+  const PointPx p0(200, 300);
+  const PointPx target = p0 + A * Eigen::Vector2d(20.0, 30.0);
+  Plant plant;
+  plant.tip = [&](double push, double rot) {
+    PointPx p = p0 + A * Eigen::Vector2d(push, rot);
+    p.y() = std::min(p.y(), target.y() - short_px);
+    return p;
+  };
+  TipServo servo(defaults());
+  servo.setRoute(Route::toTarget(target, 2.0));
+  r = run(servo, plant, 40.0);
+}
+
+TEST(TipServo, ATipThatGetsNoCloserWithinTwiceTheToleranceHasArrived) {
+  RunResult r;
+  unreachableByPx(2.5, r);
+  EXPECT_TRUE(r.arrived) << "final error " << r.final_error_px << ", note " << r.note;
+  EXPECT_LE(r.final_error_px, 4.0);
+  EXPECT_FALSE(r.failed);
+  // Farther than twice the tolerance it is not an arrival.
+  unreachableByPx(5.0, r);
+  EXPECT_FALSE(r.arrived) << "final error " << r.final_error_px;
+}
+
 }  // namespace

@@ -344,4 +344,17 @@ TEST(BifurcationSweep, UnwindsByWholeTurnsOnlyBeyondTheFreeTwist) {
   EXPECT_NEAR(rotation, 40.0, 20.0);
 }
 
+TEST(FinalApproach, TurnsBackAtTheTwistLimit) {
+  const FinalApproachParams p = shipped().final_approach;
+  const double max_twist = p.max_twist_deg;
+  FinalApproach fa(p);
+  // An offset that never gets small: turning on, the J tip would wind the wire up.
+  const double first = fa.rotationDegS(6.0, 0.0);
+  ASSERT_NE(first, 0.0);
+  const double sign = first > 0 ? 1.0 : -1.0;
+  EXPECT_EQ(fa.rotationDegS(6.0, sign * (max_twist - 10.0)), first);
+  EXPECT_EQ(fa.rotationDegS(6.0, sign * max_twist), -first);  // back towards zero
+  EXPECT_EQ(fa.rotationDegS(6.0, sign * (max_twist + 5.0)), -first);
+}
+
 }  // namespace

@@ -42,6 +42,29 @@ int componentOf(const CentrelineGraph& g, const OnEdge& o) {
   return g.component[static_cast<size_t>(g.edges[static_cast<size_t>(o.edge)].a)];
 }
 
+/// Where the vessels of two parts come closest: the break a plan between them meets (the point
+/// of part `a`, of part `b`, their distance).
+std::string breakBetween(const CentrelineGraph& g, int a, int b) {
+  double best = 1e300;
+  PointPx pa = PointPx::Zero(), pb = PointPx::Zero();
+  for (const auto& ea : g.edges) {
+    if (g.component[static_cast<size_t>(ea.a)] != a) continue;
+    for (const auto& eb : g.edges) {
+      if (g.component[static_cast<size_t>(eb.a)] != b) continue;
+      for (const PointPx& p : ea.points)
+        for (const PointPx& q : eb.points)
+          if ((p - q).squaredNorm() < best) {
+            best = (p - q).squaredNorm();
+            pa = p;
+            pb = q;
+          }
+    }
+  }
+  if (best >= 1e300) return "";
+  return "; the tip's vessel ends " + num(std::sqrt(best)) + " px short of it, between " + fmt(pa) + " px and " +
+         fmt(pb) + " px (the vessel is broken there in the roadmap)";
+}
+
 void requireConnected(const CentrelineGraph& g, const SnappedStops& s, const PointPx& tip_px,
                       const PointPx& target_px, const std::vector<PointPx>& hints_px) {
   const int tip_comp = componentOf(g, s.tip);
@@ -52,7 +75,7 @@ void requireConnected(const CentrelineGraph& g, const SnappedStops& s, const Poi
     throw PlanError(PlanError::Why::kNotConnected, q, s.stops[i].distance,
                     "roadmap plan: the " + std::string(is_target ? "target " : "waypoint ") + fmt(q) +
                         " px lies in a vessel that is not connected to the one the tip " + fmt(tip_px) +
-                        " px is in");
+                        " px is in" + breakBetween(g, tip_comp, componentOf(g, s.stops[i])));
   }
 }
 

@@ -14,7 +14,7 @@ constexpr double kRecentreShare = 2.0;
 constexpr double kReverseShare = 2.0;
 }  // namespace
 
-double FinalApproach::rotationDegS(double lateral_offset_px) {
+double FinalApproach::rotationDegS(double lateral_offset_px, double rotation_deg) {
   const double a = std::fabs(lateral_offset_px);
   // Centred once within tolerance, and only off again well beyond it: the offset the tip is
   // judged on jitters by about a pixel (tracking, breathing compensation), and turning again at
@@ -29,6 +29,11 @@ double FinalApproach::rotationDegS(double lateral_offset_px) {
     return 0.0;
   }
   if (a > best_offset_px_ + kReverseShare * params_.lateral_tolerance_px) {
+    direction_ = -direction_;
+    best_offset_px_ = a;
+  }
+  if (std::fabs(rotation_deg) >= params_.max_twist_deg && direction_ * rotation_deg > 0) {
+    // An offset that never gets small must not wind the wire to its travel limit.
     direction_ = -direction_;
     best_offset_px_ = a;
   }

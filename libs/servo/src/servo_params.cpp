@@ -147,11 +147,12 @@ void FinalApproachParams::validate() const {
 }
 
 FinalApproachParams FinalApproachParams::fromConfig(const core::ConfigNode& s) {
-  s.checkOnlyKeys({"distance_px", "lateral_tolerance_px", "search_deg_s"});
+  s.checkOnlyKeys({"distance_px", "lateral_tolerance_px", "search_deg_s", "max_twist_deg"});
   FinalApproachParams p{};
   p.distance_px = s.getInRange("distance_px", 0, 1000);
   p.lateral_tolerance_px = s.getInRange("lateral_tolerance_px", 0.01, 100);
   p.search_deg_s = s.getInRange("search_deg_s", 0.1, 1000);
+  p.max_twist_deg = s.getInRange("max_twist_deg", 180, 1000);
   return checked(s, p);
 }
 

@@ -20,6 +20,11 @@ constexpr double kMaxStepS = 0.1;
 // The tip's projection on the route is searched within this many lookaheads of the last one,
 // so that a route that folds back near itself does not make the projection jump ahead.
 constexpr double kProjectionWindowLookaheads = 3.0;
+// Within this multiple of the route's tolerance a tip that gets no closer has arrived as near
+// as the lumen allows (the issue of the field: no route given up within twice the tolerance).
+constexpr double kSettledToleranceShare = 2.0;
+// Closer by this much (px, above the tracked tip's jitter) is still getting closer.
+constexpr double kSettledGainPx = 0.5;
 }  // namespace
 
 TipServo::TipServo(const ServoParams& params)
@@ -57,6 +62,7 @@ void TipServo::setRoute(const Route& route) {
   failure_.reset();
   progress_px_ = 0.0;
   within_since_utime_ = INT64_MIN;
+  near_since_utime_ = INT64_MIN;
   wanted_.setZero();
   sweep_.forget();
   stall_.newRoute();
@@ -109,7 +115,7 @@ PhaseEvents TipServo::events(const ServoInputs& in) const {
 void TipServo::watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& out, PhaseEvents& e) {
   const PointPx forward = JacobianEstimator::forwardAt(route_, progress_px_);
   if (new_tip) estimator_.learn(in.tip_px, in.tip_utime, forward);
-  e.arrived = dwelt(in.now_utime, out.target_error_px);
+  e.arrived = dwelt(in.now_utime, out.target_error_px) || settledNear(in.now_utime, out.target_error_px);
   if (e.arrived) return;  // an arrived tip is not watched for stalls
   e.pulling_back = watchStall(in, forward, out);
   e.failure = failure_.has_value();
@@ -124,11 +130,26 @@ bool TipServo::dwelt(int64_t now_utime, double target_error_px) {
   return now_utime - within_since_utime_ >= static_cast<int64_t>(params_.route.arrival_dwell_us);
 }
 
+bool TipServo::settledNear(int64_t now_utime, double target_error_px) {
+  if (!(target_error_px <= kSettledToleranceShare * route_.tolerancePx())) {
+    near_since_utime_ = INT64_MIN;
+    return false;
+  }
+  if (near_since_utime_ == INT64_MIN || target_error_px < near_best_px_ - kSettledGainPx) {
+    near_since_utime_ = now_utime;
+    near_best_px_ = target_error_px;
+    return false;
+  }
+  return now_utime - near_since_utime_ >= params_.stall.time_us;
+}
+
 bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out) {
   if (!stall_.pullingBack()) {
     // Standing still while gated is the sweep at a bifurcation, and gaining little while the
     // final approach turns the J tip onto the centreline is its search.
-    const bool excused = out.gated || (out.in_final_approach && final_.turning());
+    // Within twice the tolerance the route is never given up: there it ends as settledNear().
+    const bool excused = out.gated || (out.in_final_approach && final_.turning()) ||
+                         out.target_error_px <= kSettledToleranceShare * route_.tolerancePx();
     const StallSeen seen =
         stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(), excused);
     if (!seen.stalled) return false;
@@ -172,7 +193,7 @@ void TipServo::command(const ServoInputs& in, bool new_tip, ServoOutput& out) {
     case Phase::kPaused:
       // Not allowed to move, or blind: zero now, and start any probe again from its beginning.
       estimator_.pause();
-      within_since_utime_ = INT64_MIN;
+      within_since_utime_ = near_since_utime_ = INT64_MIN;
       stall_.restartWatch();  // a pause is not a stall; a recovery goes on where it was
       return hold(out);
     case Phase::kArrived:
@@ -215,7 +236,7 @@ void TipServo::servo(const ServoInputs& in, bool new_tip, ServoOutput& out) {
     if (out.in_branch_zone) {
       wanted_ = sweep_.command(wanted_, out.gated);
     } else if (out.in_final_approach) {
-      wanted_[1] = final_.rotationDegS(out.lateral_offset_px);
+      wanted_[1] = final_.rotationDegS(out.lateral_offset_px, in.rotation_position_deg);
     } else if (const double unwind = sweep_.unwindDegS(route_, progress_px_, in.rotation_position_deg);
                unwind != 0.0) {
       wanted_[1] = unwind;  // the route allows: the wire's twist undone by whole turns

@@ -17,7 +17,7 @@ class FinalApproach {
     return past_bifurcations && to_target_px <= params_.distance_px && on_route;
   }
   /// One new tip measurement: the rotation speed (deg/s) that nulls `lateral_offset_px`.
-  double rotationDegS(double lateral_offset_px);
+  double rotationDegS(double lateral_offset_px, double rotation_deg = 0.0);
   /// Still turning the J tip towards the centreline (not centred).
   bool turning() const { return !centred_; }
 

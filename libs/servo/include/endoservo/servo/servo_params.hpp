@@ -112,6 +112,7 @@ struct FinalApproachParams {
   double distance_px;
   double lateral_tolerance_px;  ///< sideways offset small enough: stop turning
   double search_deg_s;          ///< turning speed while nulling it
+  double max_twist_deg;         ///< the turn reverses (towards zero) at this rotation, either way
 
   void validate() const;
   static FinalApproachParams fromConfig(const core::ConfigNode& section);

@@ -103,6 +103,10 @@ class TipServo {
   void watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& out, PhaseEvents& e);
   /// Within the route's tolerance for the dwell time.
   bool dwelt(int64_t now_utime, double target_error_px);
+  /// Within twice the tolerance and no closer for the stall time: as close as the lumen lets
+  /// the J tip come (its body on the outer wall of a curve), which ends the route as an arrival
+  /// instead of turning the J tip until the run's time is up.
+  bool settledNear(int64_t now_utime, double target_error_px);
   /// The stall watch, or a recovery's pull back: true while pulling back.
   bool watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out);
   /// The command of the phase's part.
@@ -133,6 +137,8 @@ class TipServo {
   int64_t last_tip_utime_ = INT64_MIN;
   int64_t last_update_utime_ = INT64_MIN;
   int64_t within_since_utime_ = INT64_MIN;  ///< within the route's tolerance since (arrival)
+  int64_t near_since_utime_ = INT64_MIN;    ///< within twice the tolerance, no closer, since
+  double near_best_px_ = 0.0;               ///< the smallest error since near_since_utime_
   double progress_px_ = 0.0;
   Eigen::Vector2d wanted_ = Eigen::Vector2d::Zero();  ///< from the latest law or pull back
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
