@@ -138,12 +138,14 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   std::ofstream(out_dir + "/summary.txt") << summary;
   std::vector<harness::PlotMark> marks = harness::stopMarks(run.loop().events(), run.startUtime());
   marks.insert(marks.end(), passages.passages().begin(), passages.passages().end());
-  harness::writeRunPlots(out_dir, run.loop().samples(), marks, run.loop().supervisor().limits(), run.startUtime());
-  std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
   if (!result.plan_failure.empty()) {
+    // Nothing moved: no plots to draw (gnuplot has no samples), the reason is what matters.
+    std::cout << "lcm_log: " << log_path << "\n";
     std::cout << "plan failed: " << result.plan_failure << std::endl;  // the last line says why
     return 1;
   }
+  harness::writeRunPlots(out_dir, run.loop().samples(), marks, run.loop().supervisor().limits(), run.startUtime());
+  std::cout << "plots: " << out_dir << "/plots.png\nlcm_log: " << log_path << "\n";
   return result.arrived ? 0 : 1;
 }
 

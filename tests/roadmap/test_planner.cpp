@@ -88,7 +88,7 @@ TEST(Planner, TargetInAnUnconnectedVesselIsAnErrorNamingWhy) {
     const std::string what = e.what();
     EXPECT_NE(what.find("not connected"), std::string::npos) << what;
     // Where the vessels break: the trunk (y 200) comes within 140 px of the lone vessel (y 340).
-    const size_t at = what.find(" px short of it, between (");
+    const size_t at = what.find(" px, between (");
     ASSERT_NE(at, std::string::npos) << what;
     const size_t from = what.rfind(' ', at - 1) + 1;
     EXPECT_NEAR(std::stod(what.substr(from, at - from)), 140.0, 10.0) << what;

@@ -42,8 +42,8 @@ int componentOf(const CentrelineGraph& g, const OnEdge& o) {
   return g.component[static_cast<size_t>(g.edges[static_cast<size_t>(o.edge)].a)];
 }
 
-/// Where the vessels of two parts come closest: the break a plan between them meets (the point
-/// of part `a`, of part `b`, their distance).
+/// Where the vessels of two parts come closest (the point of part `a`, of part `b`, their
+/// distance): near there a vessel broken in the analysis would join them.
 std::string breakBetween(const CentrelineGraph& g, int a, int b) {
   double best = 1e300;
   PointPx pa = PointPx::Zero(), pb = PointPx::Zero();
@@ -61,8 +61,8 @@ std::string breakBetween(const CentrelineGraph& g, int a, int b) {
     }
   }
   if (best >= 1e300) return "";
-  return "; the tip's vessel ends " + num(std::sqrt(best)) + " px short of it, between " + fmt(pa) + " px and " +
-         fmt(pb) + " px (the vessel is broken there in the roadmap)";
+  return "; the tip's vessels come no nearer to the target's than " + num(std::sqrt(best)) + " px, between " +
+         fmt(pa) + " px and " + fmt(pb) + " px (a vessel broken in the roadmap's analysis near there, or apart)";
 }
 
 void requireConnected(const CentrelineGraph& g, const SnappedStops& s, const PointPx& tip_px,
