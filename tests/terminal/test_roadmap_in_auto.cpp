@@ -244,4 +244,21 @@ TEST(RoadmapInAuto, ARoadmapAnalysedOnTheWorkerIsSwappedInWhileTheAdvanceGoesOn)
 }
 
 }  // namespace
+TEST(PlanOnTheLoop, ARejectedTargetIsSaidAtOnceAndANewTargetClearsIt) {
+  spdlog::set_level(spdlog::level::off);
+  PlannedScene scene;
+  EXPECT_FALSE(scene.loop.targetRejected());
+  endoservo_lcm::target_t outside = scene.target;
+  outside.x_px = 3.0;  // the image's corner: no vessel there
+  outside.y_px = 3.0;
+  scene.loop.onTarget(outside);
+  EXPECT_TRUE(scene.loop.targetRejected());
+  EXPECT_EQ(scene.loop.routeStatus().rfind("target rejected: ", 0), 0u) << scene.loop.routeStatus();
+  EXPECT_NE(scene.loop.routeStatus().find("not in a vessel"), std::string::npos) << scene.loop.routeStatus();
+  EXPECT_FALSE(scene.loop.servo().hasRoute());
+  scene.loop.onTarget(scene.target);
+  EXPECT_FALSE(scene.loop.targetRejected()) << scene.loop.routeStatus();
+  EXPECT_TRUE(scene.loop.servo().hasRoute());
+}
+
 }  // namespace endoservo::control
