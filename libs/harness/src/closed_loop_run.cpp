@@ -348,6 +348,10 @@ bool ClosedLoopRun::watchEvents(double t_s, RunResult& result) {
         std::fabs(truth.tip_px.y() - tr->box.cy) <= 0.5 * tr->box.height)
       ++result.holds_box_right;
   }
+  if (loop_->targetRejected()) {  // a plan that failed: nothing will move, said at once
+    result.plan_failure = loop_->routeStatus();
+    return false;
+  }
   if (p.arrived_at_s >= 0 && settings_.stop_at_arrival && t_s >= p.arrived_at_s + settings_.settle_after_arrival_s)
     return false;
   const State st = loop_->state();
