@@ -11,7 +11,8 @@ add_library(endoservo_tracking
   src/wire_tip_locator.cpp
   src/asms_tracker.cpp
   src/marker.cpp
-  src/wire_tip.cpp)
+  src/wire_tip.cpp
+  src/wire_trace.cpp)
 add_library(endoservo::tracking ALIAS endoservo_tracking)
 target_include_directories(endoservo_tracking PUBLIC include)
 target_link_libraries(endoservo_tracking

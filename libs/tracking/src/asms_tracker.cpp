@@ -79,13 +79,15 @@ struct AsmsTracker::Impl {
     return vis >= params.min_visible_fraction && !leaving;
   }
 
-  TrackResult makeResult(double similarity, TrackStatus status, int iterations) const {
+  TrackResult makeResult(double similarity, TrackStatus status, int iterations,
+                         const char* why) const {
     TrackResult r;
     r.box = search.boxAt(state.pose);
     r.scale = state.pose.s;
     r.similarity = std::clamp(std::isfinite(similarity) ? similarity : 0.0, 0.0, 1.0);
     r.status = status;
     r.iterations = iterations;
+    r.status_text = why != nullptr ? why : "";
     return r;
   }
 
@@ -116,7 +118,7 @@ void AsmsTracker::init(const ImageView& frame, const Box& box) {
   m.frames_lost = 0;
   m.chooseLocator(frame, inside);
   m.initialised = true;
-  m.last = m.makeResult(1.0, TrackStatus::kTracking, 0);
+  m.last = m.makeResult(1.0, TrackStatus::kTracking, 0, "initialised");
 }
 
 TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
@@ -134,24 +136,28 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     state.pose = r.pose;
     if (status == TrackStatus::kTracking) search.learn(frame, state.pose, sc);
   }
-  return makeResult(sc.similarity, status, r.iterations);
+  const char* why = status == TrackStatus::kLost ? "lost: no target where the motion allows" : r.why;
+  return makeResult(sc.similarity, status, r.iterations, why);
 }
 
 TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
   if (!params.reacquire) {
-    return makeResult(search.score(frame, state.pose).similarity, TrackStatus::kLost, 0);
+    return makeResult(search.score(frame, state.pose).similarity, TrackStatus::kLost, 0,
+                      "lost (re-acquisition off)");
   }
   // The search radius grows by one box size a frame, up to reacquire_radius.
   const double radius = std::min(params.reacquire_radius, 1.0 + frames_lost);
   const MeanShift::Search found = locator->reacquire(frame, state.pose, radius);
   if (!found.found) {
     ++frames_lost;
-    return makeResult(found.similarity, TrackStatus::kLost, found.iterations);
+    return makeResult(found.similarity, TrackStatus::kLost, found.iterations,
+                      "lost: no candidate in the search");
   }
   lost = false;
   frames_lost = 0;
   state = TargetState{found.pose, 0.0, 0.0};
-  return makeResult(found.similarity, TrackStatus::kTracking, found.iterations);
+  return makeResult(found.similarity, TrackStatus::kTracking, found.iterations,
+                    "re-found after a loss");
 }
 
 TrackResult AsmsTracker::update(const ImageView& frame) {

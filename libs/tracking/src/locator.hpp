@@ -22,6 +22,8 @@ struct LocatorResult {
   double strength = 1.0;   ///< how marker- or tip-like the fix is, in [0, 1] (1: histogram)
   bool doubtful = false;   ///< scale check failed, marker jumped, or tip walk clamped
   int iterations = 0;      ///< mean-shift iterations
+  /// How the fix was found, or why a candidate was refused (a string literal: no allocation).
+  const char* why = "";
 };
 
 /// The mean-shift's step as a locator's result: its mode, scale check and iterations.

@@ -41,6 +41,10 @@ constexpr double kCentreStopPx = 0.25;
 // search radius must be darker by this share of the marker's contrast to win (a dark clip or
 // a bone edge farther away is not the tip that moved a little).
 constexpr double kSearchDistancePenalty = 0.5;
+// The blob's thresholds, as shares of the model's threshold share, tried in turn until the
+// blob at the start stands alone in the window (a marker over a lead parts from it at a
+// darker threshold).
+constexpr double kBlobThresholdScales[] = {1.0, 0.6, 0.35};
 
 /// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
 /// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
@@ -53,6 +57,85 @@ double smoothLevel(const ImageView& f, bool dark, int x, int y) {
       ++n;
     }
   return s / n;
+}
+
+
+/// The pixels past a threshold in a window that form the blob at the start (the component
+/// nearest it), weighted by how far past the threshold each is.
+struct Blob {
+  double weight = 0.0, sx = 0.0, sy = 0.0;  ///< sum of weights and of weighted coordinates
+  int pixels = 0;
+  bool touches_border = false;  ///< runs on out of the window: a lead or the shaft, or merged with one
+};
+
+/// The blob at (x, y) in window `w` at the threshold marker level + share * contrast: of the
+/// connected components (8-neighbours) of pixels past the threshold with at least the
+/// marker's least pixel count, the one nearest (x, y), preferring those inside the window. A
+/// lead wire or a clip beside the marker is another component and does not pull the
+/// centroid; where the marker touches a lead (its component runs out of the window), a darker
+/// threshold parts them.
+Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x, double y,
+            double marker_level, double contrast) {
+  const int ww = w.width(), hh = w.height();
+  thread_local std::vector<double> lv;
+  thread_local std::vector<uint8_t> seen;
+  thread_local std::vector<int> stack;
+  lv.resize(static_cast<size_t>(ww) * hh);
+  for (int yy = 0; yy < hh; ++yy) {
+    for (int xx = 0; xx < ww; ++xx) {
+      lv[static_cast<size_t>(yy) * ww + xx] = level(f, m.dark, w.x0 + xx, w.y0 + yy);
+    }
+  }
+  const double lx = x - w.x0, ly = y - w.y0;
+  const int min_pixels = static_cast<int>(std::ceil(kMinPixelShare * m.pixel_count));
+  Blob out;
+  for (const double share_scale : kBlobThresholdScales) {
+    const double threshold = marker_level + share_scale * m.threshold_share * contrast;
+    seen.assign(lv.size(), 0);
+    Blob best;
+    double best_key = 1e300;
+    for (size_t start = 0; start < lv.size(); ++start) {
+      if (seen[start] || lv[start] >= threshold) continue;
+      Blob b;
+      double nearest = 1e300;
+      stack.clear();
+      stack.push_back(static_cast<int>(start));
+      seen[start] = 1;
+      while (!stack.empty()) {
+        const int p = stack.back();
+        stack.pop_back();
+        const int px = p % ww, py = p / ww;
+        const double d = threshold - lv[static_cast<size_t>(p)];
+        b.weight += d;
+        b.sx += d * (w.x0 + px + 0.5);
+        b.sy += d * (w.y0 + py + 0.5);
+        ++b.pixels;
+        nearest = std::min(nearest, std::hypot(px + 0.5 - lx, py + 0.5 - ly));
+        if (px == 0 || py == 0 || px == ww - 1 || py == hh - 1) b.touches_border = true;
+        for (int j = -1; j <= 1; ++j) {
+          for (int i = -1; i <= 1; ++i) {
+            const int nx = px + i, ny = py + j;
+            if (nx < 0 || ny < 0 || nx >= ww || ny >= hh) continue;
+            const size_t n = static_cast<size_t>(ny) * ww + nx;
+            if (seen[n] || lv[n] >= threshold) continue;
+            seen[n] = 1;
+            stack.push_back(static_cast<int>(n));
+          }
+        }
+      }
+      if (b.pixels < min_pixels) continue;
+      // Inside the window first, then the nearest.
+      const double key = nearest + (b.touches_border ? 1e6 : 0.0);
+      if (key < best_key) {
+        best_key = key;
+        best = b;
+      }
+    }
+    if (best.pixels == 0) return out;
+    out = best;
+    if (!best.touches_border) break;
+  }
+  return out;
 }
 
 }  // namespace
@@ -161,20 +244,9 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     const double marker_level = dark_sum / std::max(taken, 1);
     const double contrast = median - marker_level;
     if (contrast < kMinContrastShare * m.contrast) return fix;
-    const double threshold = marker_level + m.threshold_share * contrast;
-    double sw = 0, sx = 0, sy = 0;
-    int count = 0;
-    for (int yy = w.y0; yy < w.y1; ++yy) {
-      const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
-      for (int xx = w.x0; xx < w.x1; ++xx) {
-        const double d = threshold - levelAt(row, xx, yy);
-        if (d <= 0.0) continue;
-        sw += d;
-        sx += d * (xx + 0.5);
-        sy += d * (yy + 0.5);
-        ++count;
-      }
-    }
+    const Blob blob = blobAt(f, m, w, cx, cy, marker_level, contrast);
+    const double sw = blob.weight, sx = blob.sx, sy = blob.sy;
+    const int count = blob.pixels;
     if (count < kMinPixelShare * m.pixel_count || !(sw > 0.0)) return fix;
     const double nx = sx / sw, ny = sy / sw;
     const double shift = std::hypot(nx - cx, ny - cy);
@@ -185,6 +257,7 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     fix.y = cy;
     fix.contrast = contrast;
     fix.pixels = count;
+    fix.standalone = !blob.touches_border;
     fix.strength = std::min(1.0, contrast / m.contrast) *
                    std::min(1.0, static_cast<double>(count) / m.pixel_count);
     if (shift < kCentreStopPx) break;

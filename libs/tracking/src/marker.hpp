@@ -38,6 +38,9 @@ struct MarkerFix {
   /// contrast / model contrast, times the share of the model's pixel count seen (capped at 1):
   /// how marker-like the window's blob is, in [0, 1].
   double strength = 0.0;
+  /// The blob lies inside the centring window: not a lead or the shaft running through it, nor
+  /// merged with one.
+  bool standalone = false;
 };
 
 /// Iterates the blob centroid from (x, y) in a square window of half side `radius_px`.

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pixel_levels.hpp"
+#include "wire_trace.hpp"
+
 namespace endoservo::tracking {
 
 namespace {
@@ -20,9 +23,10 @@ constexpr double kMarkerLowStrength = 0.5;
 constexpr double kMarkerJumpStrength = 0.45;
 // The predicted start replaces the mean-shift start only when its blob is this much stronger.
 constexpr double kMarkerStartGain = 0.1;
-// The predicted start is worth a second centring only when it is farther than this (px) plus
-// a quarter of the window from the mode: nearer, it is the same window.
-constexpr double kMinPredictionPx = 1.0;
+// Ranking the blobs from the three starts: a blob standing alone in its window gains this
+// much strength, and one a box size from the prediction loses this much.
+constexpr double kStandaloneBonus = 0.2;
+constexpr double kPredictionDistanceCost = 0.5;
 // A fix with less than this share of the marker's contrast is checked by the wide search: a
 // sharp marker keeps ~1, the shaft alone on a bare background has ~0.65 (config/sim.yaml's
 // wire 85 and coil 40 on 170), a blurred marker ~0.5.
@@ -31,12 +35,93 @@ constexpr double kMarkerDoubtContrastShare = 0.9;
 constexpr double kMarkerSameBlobSpreads = 2.0;
 // A blob elsewhere with this much more contrast than a doubtful fix is the marker.
 constexpr double kMarkerDarkerGain = 1.15;
+// The shaft: the darkest of this many directions on a circle this many marker spreads plus
+// px from the marker's centroid (beyond its end), at least this much darker than the circle's
+// median; the wire's threshold lies this share of that contrast above the darkest level.
+constexpr int kShaftSamples = 32;
+constexpr double kShaftRadiusSpreads = 2.5;
+constexpr double kShaftRadiusPx = 3.0;
+constexpr double kMinShaftContrastGrey = 10.0;
+constexpr double kShaftThresholdShare = 0.5;
+// A blob is on the traced wire when within this many marker spreads plus px of the walk.
+constexpr double kOnWireSpreads = 2.0;
+constexpr double kOnWirePx = 3.0;
+// The walks back along the shafts go this many box sizes past the distance between the blobs.
+constexpr double kShaftWalkBoxes = 1.5;
 
 }  // namespace
 
 bool MarkerLocator::init(const ImageView& frame, const Box& box) {
   model_ = marker::detect(frame, box, params_.background_margin);
+  shaft_ = Shaft{};
+  if (model_.present) lookForShaft(frame, box.cx - model_.offset_x, box.cy - model_.offset_y);
   return model_.present;
+}
+
+/// The wire leaving the marker at (mx, my): the darkest direction on a circle just beyond the
+/// marker, when it is darker than the circle's median by a wire's contrast.
+MarkerLocator::Shaft MarkerLocator::shaftAt(const ImageView& frame, double mx,
+                                            double my) const {
+  Shaft found;
+  const double radius = kShaftRadiusSpreads * model_.spread_px + kShaftRadiusPx;
+  double levels_on_circle[kShaftSamples];
+  double darkest = 1e300;
+  int darkest_k = -1;
+  for (int k = 0; k < kShaftSamples; ++k) {
+    const double a = 2.0 * M_PI * k / kShaftSamples;
+    const int x = static_cast<int>(std::floor(mx + radius * std::cos(a)));
+    const int y = static_cast<int>(std::floor(my + radius * std::sin(a)));
+    if (x < 0 || y < 0 || x >= frame.width || y >= frame.height) return found;
+    levels_on_circle[k] = wire_trace::crossLevel(frame, model_.dark, x, y);
+    if (levels_on_circle[k] < darkest) {
+      darkest = levels_on_circle[k];
+      darkest_k = k;
+    }
+  }
+  double sorted[kShaftSamples];
+  std::copy(levels_on_circle, levels_on_circle + kShaftSamples, sorted);
+  std::nth_element(sorted, sorted + kShaftSamples / 2, sorted + kShaftSamples);
+  const double median = sorted[kShaftSamples / 2];
+  if (darkest_k < 0 || median - darkest < kMinShaftContrastGrey) return found;
+  const double a = 2.0 * M_PI * darkest_k / kShaftSamples;
+  found.known = true;
+  found.dx = std::cos(a);
+  found.dy = std::sin(a);
+  found.threshold = darkest + kShaftThresholdShare * (median - darkest);
+  return found;
+}
+
+void MarkerLocator::lookForShaft(const ImageView& frame, double mx, double my) {
+  const Shaft s = shaftAt(frame, mx, my);
+  if (s.known) shaft_ = s;
+}
+
+/// Whether the blob at (x, y) (box centre) is joined to the wire the tip was on: the walk back
+/// along its own shaft meets the walk back along the last tip's shaft (a J tip's hook moves off
+/// the old tip's place, the shaft behind it stays in the vessel). A clip has no shaft, and a
+/// lead's shaft runs elsewhere.
+bool MarkerLocator::onWireFromLastTip(const ImageView& frame, const Pose& last, double x,
+                                      double y) const {
+  if (!shaft_.known) return false;
+  const double mx = last.cx - last.s * model_.offset_x, my = last.cy - last.s * model_.offset_y;
+  const double tx = x - last.s * model_.offset_x, ty = y - last.s * model_.offset_y;
+  const Shaft theirs = shaftAt(frame, tx, ty);
+  if (!theirs.known) return false;
+  const double side = last.s * 2.0 * std::max(search_.a0(), search_.b0());
+  const double tolerance = kOnWireSpreads * model_.spread_px + kOnWirePx;
+  const wire_trace::Trace old_shaft = wire_trace::walk(
+      frame, model_.dark, mx, my, shaft_.dx, shaft_.dy, shaft_.threshold, kShaftWalkBoxes * side);
+  const wire_trace::Trace new_shaft =
+      wire_trace::walk(frame, model_.dark, tx, ty, theirs.dx, theirs.dy, theirs.threshold,
+                       std::hypot(tx - mx, ty - my) + kShaftWalkBoxes * side);
+  for (int i = 0; i < new_shaft.count; ++i) {
+    const wire_trace::Point& p = new_shaft.points[static_cast<size_t>(i)];
+    if (std::hypot(p.x - mx, p.y - my) <= tolerance ||
+        wire_trace::distanceTo(old_shaft, p.x, p.y) <= tolerance) {
+      return true;
+    }
+  }
+  return false;
 }
 
 double MarkerLocator::windowPx(double s) const {
@@ -69,8 +154,14 @@ LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& l
   search_.refine(frame, r.pose);
   r.doubtful = false;
   const double px = last.pose.cx + last.vx_px, py = last.pose.cy + last.vy_px;
-  marker::MarkerFix fix = fromModeOrPrediction(frame, r.pose, px, py);
-  if (params_.reacquire) fix = checkForJump(frame, r.pose.s, px, py, fix, r.doubtful);
+  marker::MarkerFix fix = fromModeOrPrediction(frame, r.pose, last.pose, px, py);
+  r.why = "marker centred";
+  if (params_.reacquire) {
+    fix = checkForJump(frame, r.pose.s, last.pose, px, py, fix, r.doubtful, r.why);
+  }
+  if (fix.found && !r.doubtful && fix.strength >= kMarkerLowStrength) {
+    lookForShaft(frame, fix.x - r.pose.s * model_.offset_x, fix.y - r.pose.s * model_.offset_y);
+  }
   r.found = fix.found;
   r.strength = fix.strength;
   if (fix.found) {
@@ -81,26 +172,40 @@ LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& l
   return r;
 }
 
-/// The blob from the mean-shift mode and from the constant-velocity prediction (px, py).
+/// The blob from the constant-velocity prediction (px, py), the last place and the mean-shift
+/// mode: the most marker-like, standing alone in its window (not a lead running through it),
+/// nearest the prediction. The mode alone is pulled by leads and shadows around a box that is
+/// mostly background, so it is one start of three.
 marker::MarkerFix MarkerLocator::fromModeOrPrediction(const ImageView& frame, const Pose& mode,
-                                                      double px, double py) const {
+                                                      const Pose& last, double px,
+                                                      double py) const {
   const double r = windowPx(mode.s);
-  marker::MarkerFix fix = centre(frame, mode.s, mode.cx, mode.cy, r);
-  if (std::hypot(px - mode.cx, py - mode.cy) > kMinPredictionPx + 0.25 * r) {
-    const marker::MarkerFix predicted = centre(frame, mode.s, px, py, r);
-    if (predicted.found && (!fix.found || predicted.strength > fix.strength + kMarkerStartGain)) {
-      return predicted;
+  const double side = mode.s * 2.0 * std::max(search_.a0(), search_.b0());
+  const double starts[3][2] = {{px, py}, {last.cx, last.cy}, {mode.cx, mode.cy}};
+  marker::MarkerFix best;
+  double best_score = -1e300;
+  for (const auto& st : starts) {
+    const marker::MarkerFix f = centre(frame, mode.s, st[0], st[1], r);
+    if (!f.found) continue;
+    const double score = f.strength + (f.standalone ? kStandaloneBonus : 0.0) -
+                         kPredictionDistanceCost * std::hypot(f.x - px, f.y - py) / side;
+    if (score > best_score) {
+      best_score = score;
+      best = f;
     }
   }
-  return fix;
+  return best;
 }
 
 /// A fix well below the marker's contrast may be the shaft left behind after a jump (on a
 /// bare background the shaft alone has 2/3 of the marker's contrast): looks wider around the
-/// prediction (px, py) too, and takes a stronger blob, or a clearly darker one elsewhere.
-marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, double px,
-                                              double py, const marker::MarkerFix& fix,
-                                              bool& jumped) const {
+/// prediction (px, py) too, and takes a stronger blob, or a clearly darker one elsewhere, only
+/// when the wire traced from the last tip reaches it: a clip or a lead's crossing is not
+/// joined to the tip's wire, and never replaces a fix that is still on it.
+marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, const Pose& last,
+                                              double px, double py,
+                                              const marker::MarkerFix& fix, bool& jumped,
+                                              const char*& why) const {
   jumped = false;
   const bool weak = !fix.found || fix.strength < kMarkerLowStrength;
   const bool doubtful = fix.found && fix.contrast < kMarkerDoubtContrastShare * model_.contrast;
@@ -115,7 +220,25 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
   // many pixels give it a strength like a blurred marker's).
   const bool darker = doubtful && elsewhere && wide.contrast > kMarkerDarkerGain * fix.contrast;
   if (!wide.found || wide.strength < kMarkerJumpStrength || !(stronger || darker)) return fix;
-  jumped = elsewhere;
+  if (!elsewhere) {
+    why = "marker centred (wide search)";
+    return wide;
+  }
+  if (!onWireFromLastTip(frame, last, wide.x, wide.y)) {
+    // Not reached from the last tip's wire: taken only when the fix is weak (no marker where
+    // the motion puts it) and the blob ends a wire of its own, as the tip does and a clip
+    // does not.
+    const Shaft theirs = shaftAt(frame, wide.x - s * model_.offset_x, wide.y - s * model_.offset_y);
+    if (!weak || !theirs.known) {
+      why = "a marker-like blob refused: not on the wire from the last tip";
+      return fix;
+    }
+    jumped = true;
+    why = "jump: a marker ending a wire, the last tip's wire not traced to it";
+    return wide;
+  }
+  jumped = true;
+  why = "jump: a stronger marker on the wire from the last tip";
   return wide;
 }
 

@@ -27,14 +27,27 @@ class MarkerLocator : public Locator {
                            double radius) const;
   marker::MarkerFix search(const ImageView& frame, double s, double x, double y,
                            double radius) const;
-  marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode, double px,
-                                         double py) const;
-  marker::MarkerFix checkForJump(const ImageView& frame, double s, double px, double py,
-                                 const marker::MarkerFix& fix, bool& jumped) const;
+  marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode,
+                                         const Pose& last, double px, double py) const;
+  marker::MarkerFix checkForJump(const ImageView& frame, double s, const Pose& last, double px,
+                                 double py, const marker::MarkerFix& fix, bool& jumped,
+                                 const char*& why) const;
+
+  /// The wire leaving the marker: its direction from the marker (unit) and the level below
+  /// which a pixel (5-point mean) is on it.
+  struct Shaft {
+    bool known = false;
+    double dx = 0.0, dy = 0.0;
+    double threshold = 0.0;
+  };
+  Shaft shaftAt(const ImageView& frame, double mx, double my) const;
+  void lookForShaft(const ImageView& frame, double mx, double my);
+  bool onWireFromLastTip(const ImageView& frame, const Pose& last, double x, double y) const;
 
   TrackerParams params_;
   MeanShift& search_;
   marker::MarkerModel model_;
+  Shaft shaft_;  ///< as last seen on a confident frame
 };
 
 }  // namespace endoservo::tracking

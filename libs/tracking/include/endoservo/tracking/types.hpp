@@ -49,6 +49,9 @@ struct TrackResult {
   double similarity = 0.0;  ///< Bhattacharyya coefficient in [0, 1]
   TrackStatus status = TrackStatus::kLost;
   int iterations = 0;       ///< mean-shift iterations used this frame
+  /// Why this status: how the fix was found, or which candidate was refused and why (a
+  /// string literal, never null; no allocation per frame).
+  const char* status_text = "";
 };
 
 /// Pixel layouts the tracker reads. kBgra8 is OpenCV's 4-channel order (CV_8UC4).
