@@ -13,7 +13,7 @@ gtest_discover_tests(test_tracking PROPERTIES TIMEOUT 120)
 
 # The worlds the defaults are chosen on (shared/data and the simulator's variations), shared by
 # the world tests below and the ablation benchmark (tests/benchmarks/tracking).
-add_library(endoservo_tracking_worlds STATIC worlds/world_sequences.cpp)
+add_library(endoservo_tracking_worlds STATIC worlds/world_sequences.cpp worlds/hard_worlds.cpp)
 target_include_directories(endoservo_tracking_worlds PUBLIC worlds)
 target_link_libraries(endoservo_tracking_worlds
   PUBLIC endoservo::tracking endoservo::evaluation endoservo::sim endoservo::core endoservo::opencv

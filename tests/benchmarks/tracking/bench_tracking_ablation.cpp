@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "hard_worlds.hpp"
 #include "world_sequences.hpp"
 
 namespace w = endoservo::worlds;
@@ -111,6 +112,9 @@ int main(int argc, char** argv) {
   for (const auto& v : w::standardSimVariants()) {
     if (wanted(v.name)) seqs.push_back(w::renderSimVariant(v));
   }
+  for (const auto& h : w::hardWorlds()) {
+    if (wanted(h.name)) seqs.push_back(w::renderHardWorld(h));
+  }
 
   std::vector<Config> configs = ablations();
   if (!tries.empty()) {
@@ -141,9 +145,9 @@ int main(int argc, char** argv) {
       sums[c.name].second += r.success_at_0_5;
       if (&c == &configs.front()) {
         char buf[256];
-        std::snprintf(buf, sizeof buf, "| %s | %d | %.2f | %d | %.2f | %.3f |", s.name.c_str(),
-                      r.flagged, r.flag_precision, r.wrong_10px, r.flag_recall,
-                      r.median_update_ms);
+        std::snprintf(buf, sizeof buf, "| %s | %d | %.2f | %d | %.2f | %d | %.3f |",
+                      s.name.c_str(), r.flagged, r.flag_precision, r.wrong_10px, r.flag_recall,
+                      r.hidden_not_lost, r.median_update_ms);
         conf_rows.push_back(buf);
         // A 1 px shift of the init box (as reading 0-based boxes as 1-based does).
         endoservo::tracking::Box shifted = s.truth[0];
@@ -165,7 +169,7 @@ int main(int argc, char** argv) {
   std::printf("\n\nConfidence of `%s` (flagged = status not tracking; precision: flagged frames "
               "with error > 5 px; recall: frames with error > 10 px that are flagged):\n\n",
               configs.front().name.c_str());
-  std::printf("| sequence | flagged | precision | wrong > 10 px | recall | median ms |\n|---|---|---|---|---|---|\n");
+  std::printf("| sequence | flagged | precision | wrong > 10 px | recall | hidden, not lost | median ms |\n|---|---|---|---|---|---|---|\n");
   for (const auto& r : conf_rows) std::printf("%s\n", r.c_str());
   std::printf("\nInit box shifted by (+1, +1) px, P@5:\n\n| sequence | P@5 | shifted | change |\n|---|---|---|---|\n");
   for (const auto& r : shift_rows) std::printf("%s\n", r.c_str());

@@ -302,11 +302,29 @@ PassScores runPass(const Sequence& seq, const tracking::TrackerParams& params,
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                      .count());
   }
-  std::vector<tracking::Box> boxes;
-  for (const auto& r : out.results) boxes.push_back(r.box);
-  const ev::FrameScores scores = ev::scoreFrames(boxes, seq.truth);
-  out.precision_at_5 = ev::precisionAt(scores, 5.0);
-  out.success_at_0_5 = ev::successAt(scores, 0.5);
+  // Hidden frames are not scored: the tracker must say lost there.
+  std::vector<tracking::Box> boxes, truth;
+  std::vector<size_t> scored;
+  for (size_t i = 0; i < out.results.size(); ++i) {
+    if (!seq.visible.empty() && !seq.visible[i]) {
+      if (out.results[i].status != tracking::TrackStatus::kLost) ++out.hidden_not_lost;
+      continue;
+    }
+    boxes.push_back(out.results[i].box);
+    truth.push_back(seq.truth[i]);
+    scored.push_back(i);
+  }
+  const ev::FrameScores visible_scores = ev::scoreFrames(boxes, truth);
+  // Per frame of the sequence (hidden frames: no error).
+  ev::FrameScores scores;
+  scores.centre_error_px.assign(out.results.size(), 0.0);
+  scores.iou.assign(out.results.size(), 1.0);
+  for (size_t k = 0; k < scored.size(); ++k) {
+    scores.centre_error_px[scored[k]] = visible_scores.centre_error_px[k];
+    scores.iou[scored[k]] = visible_scores.iou[k];
+  }
+  out.precision_at_5 = ev::precisionAt(visible_scores, 5.0);
+  out.success_at_0_5 = ev::successAt(visible_scores, 0.5);
   out.centre_error_px = scores.centre_error_px;
   out.median_update_ms = ev::median(ms);
   int flagged_wrong = 0, wrong_flagged = 0;

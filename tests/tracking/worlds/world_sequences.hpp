@@ -24,6 +24,9 @@ struct Sequence {
   std::string world;               ///< "public", "val" (the other renderer) or "sim"
   std::vector<cv::Mat> frames;     ///< CV_8UC1
   std::vector<tracking::Box> truth;  ///< one per frame, 0-based pixel-corner convention
+  /// One per frame: the target is in view (empty: always). Hidden frames are not scored; the
+  /// tracker must report them lost.
+  std::vector<bool> visible;
 };
 
 /// The shared/data sequences, grey. `names` empty: all six. Throws evaluation errors (missing
@@ -73,6 +76,8 @@ struct PassScores {
   double flag_recall = -1.0;
   int flagged = 0;
   int wrong_10px = 0;
+  /// Frames where the target is hidden (Sequence::visible) and the tracker did not say lost.
+  int hidden_not_lost = 0;
   double median_update_ms = 0.0;
   std::vector<double> centre_error_px;
   std::vector<tracking::TrackResult> results;
