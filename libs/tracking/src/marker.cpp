@@ -45,6 +45,9 @@ constexpr double kSearchDistancePenalty = 0.5;
 // blob at the start stands alone in the window (a marker over a lead parts from it at a
 // darker threshold).
 constexpr double kBlobThresholdScales[] = {1.0, 0.6, 0.35};
+// The threshold lies at least this share of the init's contrast past the marker's init level
+// (seen from the window's median), so that a marker paler than a clip beside it passes.
+constexpr double kModelThresholdShare = 0.6;
 
 /// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
 /// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
@@ -90,7 +93,12 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
   const int min_pixels = static_cast<int>(std::ceil(kMinPixelShare * m.pixel_count));
   Blob out;
   for (const double share_scale : kBlobThresholdScales) {
-    const double threshold = marker_level + share_scale * m.threshold_share * contrast;
+    // From the window's darkest pixels, but never below the marker's own contrast at init
+    // seen from the window's median: a clip darker than the marker sets the darkest level.
+    const double median = marker_level + contrast;
+    const double threshold =
+        std::max(marker_level + share_scale * m.threshold_share * contrast,
+                 median - (1.0 - share_scale * kModelThresholdShare) * m.contrast);
     seen.assign(lv.size(), 0);
     Blob best;
     double best_key = 1e300;

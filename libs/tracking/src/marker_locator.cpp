@@ -43,6 +43,14 @@ constexpr double kShaftRadiusSpreads = 2.5;
 constexpr double kShaftRadiusPx = 3.0;
 constexpr double kMinShaftContrastGrey = 10.0;
 constexpr double kShaftThresholdShare = 0.5;
+// The far side of a blob: the samples within this many of the opposite of its shaft (45 deg).
+constexpr int kFarSideSamples = 4;
+// A wire on the far side is nearly as dark as the shaft: within this share of the contrast
+// (a contrast-filled lumen there is not a wire).
+constexpr double kFarSideWireShare = 0.3;
+// A walk back from a blob reaches the tip's wire when this many of its points in a row lie on
+// the last tip's shaft walk: running along it (a crossing lead meets it at one or two).
+constexpr int kMergePoints = 4;
 // A blob is on the traced wire when within this many marker spreads plus px of the walk.
 constexpr double kOnWireSpreads = 2.0;
 constexpr double kOnWirePx = 3.0;
@@ -88,6 +96,15 @@ MarkerLocator::Shaft MarkerLocator::shaftAt(const ImageView& frame, double mx,
   found.dx = std::cos(a);
   found.dy = std::sin(a);
   found.threshold = darkest + kShaftThresholdShare * (median - darkest);
+  found.ends_wire = true;
+  for (int k = 0; k < kShaftSamples; ++k) {
+    const int apart = std::abs(k - darkest_k);
+    const int around = std::min(apart, kShaftSamples - apart);  // samples between the two
+    if (around >= kShaftSamples / 2 - kFarSideSamples &&
+        levels_on_circle[k] <= darkest + kFarSideWireShare * (median - darkest)) {
+      found.ends_wire = false;
+    }
+  }
   return found;
 }
 
@@ -106,7 +123,7 @@ bool MarkerLocator::onWireFromLastTip(const ImageView& frame, const Pose& last, 
   const double mx = last.cx - last.s * model_.offset_x, my = last.cy - last.s * model_.offset_y;
   const double tx = x - last.s * model_.offset_x, ty = y - last.s * model_.offset_y;
   const Shaft theirs = shaftAt(frame, tx, ty);
-  if (!theirs.known) return false;
+  if (!theirs.known || !theirs.ends_wire) return false;
   const double side = last.s * 2.0 * std::max(search_.a0(), search_.b0());
   const double tolerance = kOnWireSpreads * model_.spread_px + kOnWirePx;
   const wire_trace::Trace old_shaft = wire_trace::walk(
@@ -114,12 +131,13 @@ bool MarkerLocator::onWireFromLastTip(const ImageView& frame, const Pose& last, 
   const wire_trace::Trace new_shaft =
       wire_trace::walk(frame, model_.dark, tx, ty, theirs.dx, theirs.dy, theirs.threshold,
                        std::hypot(tx - mx, ty - my) + kShaftWalkBoxes * side);
+  int in_a_row = 0;
   for (int i = 0; i < new_shaft.count; ++i) {
     const wire_trace::Point& p = new_shaft.points[static_cast<size_t>(i)];
-    if (std::hypot(p.x - mx, p.y - my) <= tolerance ||
-        wire_trace::distanceTo(old_shaft, p.x, p.y) <= tolerance) {
-      return true;
-    }
+    const bool on = std::hypot(p.x - mx, p.y - my) <= tolerance ||
+                    wire_trace::distanceTo(old_shaft, p.x, p.y) <= tolerance;
+    in_a_row = on ? in_a_row + 1 : 0;
+    if (in_a_row >= kMergePoints) return true;
   }
   return false;
 }
@@ -229,7 +247,7 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
     // the motion puts it) and the blob ends a wire of its own, as the tip does and a clip
     // does not.
     const Shaft theirs = shaftAt(frame, wide.x - s * model_.offset_x, wide.y - s * model_.offset_y);
-    if (!weak || !theirs.known) {
+    if (!weak || !theirs.known || !theirs.ends_wire) {
       why = "a marker-like blob refused: not on the wire from the last tip";
       return fix;
     }

@@ -39,6 +39,9 @@ class MarkerLocator : public Locator {
     bool known = false;
     double dx = 0.0, dy = 0.0;
     double threshold = 0.0;
+    /// No wire on the far side: the blob ends its wire, as a tip does (a clip on a lead, or a
+    /// lead's crossing, has the lead on both sides).
+    bool ends_wire = false;
   };
   Shaft shaftAt(const ImageView& frame, double mx, double my) const;
   void lookForShaft(const ImageView& frame, double mx, double my);
