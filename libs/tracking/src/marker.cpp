@@ -68,20 +68,50 @@ double smoothLevel(const ImageView& f, bool dark, int x, int y) {
 struct Blob {
   double weight = 0.0, sx = 0.0, sy = 0.0;  ///< sum of weights and of weighted coordinates
   int pixels = 0;
-  bool touches_border = false;  ///< runs on out of the window: a lead or the shaft, or merged with one
+  bool touches_border = false;  ///< reaches the window's border
+  /// Leaves the window at two places or more: a lead passing through, or merged with one (the
+  /// marker with its own wire leaves at one).
+  bool passes_through = false;
 };
+
+/// Runs of pixels labelled `id` on the window's outermost ring, walked around it.
+int borderRuns(const std::vector<int>& label, int ww, int hh, int id) {
+  int runs = 0;
+  bool in_run = false, first_in = false;
+  const int perimeter = 2 * (ww + hh) - 4;
+  for (int k = 0; k < perimeter; ++k) {
+    int x = 0, y = 0;
+    if (k < ww) {
+      x = k;
+    } else if (k < ww + hh - 1) {
+      x = ww - 1;
+      y = k - ww + 1;
+    } else if (k < 2 * ww + hh - 2) {
+      x = ww - 1 - (k - (ww + hh - 1)) - 1;
+      y = hh - 1;
+    } else {
+      y = hh - 1 - (k - (2 * ww + hh - 2)) - 1;
+    }
+    const bool in = label[static_cast<size_t>(y) * ww + x] == id;
+    if (k == 0) first_in = in;
+    if (in && !in_run) ++runs;
+    in_run = in;
+  }
+  // The ring is a loop: a run through its start was counted twice.
+  if (runs > 1 && first_in && in_run) --runs;
+  return runs;
+}
 
 /// The blob at (x, y) in window `w` at the threshold marker level + share * contrast: of the
 /// connected components (8-neighbours) of pixels past the threshold with at least the
-/// marker's least pixel count, the one nearest (x, y), preferring those inside the window. A
-/// lead wire or a clip beside the marker is another component and does not pull the
-/// centroid; where the marker touches a lead (its component runs out of the window), a darker
-/// threshold parts them.
+/// marker's least pixel count, the one nearest (x, y). A lead wire or a clip beside the
+/// marker is another component and does not pull the centroid; where the marker's blob leaves
+/// the window (joined to its shaft or to a lead), a darker threshold parts them.
 Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x, double y,
             double marker_level, double contrast) {
   const int ww = w.width(), hh = w.height();
   thread_local std::vector<double> lv;
-  thread_local std::vector<uint8_t> seen;
+  thread_local std::vector<int> seen;  // component label + 1, 0: none
   thread_local std::vector<int> stack;
   lv.resize(static_cast<size_t>(ww) * hh);
   for (int yy = 0; yy < hh; ++yy) {
@@ -100,15 +130,17 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
         std::max(marker_level + share_scale * m.threshold_share * contrast,
                  median - (1.0 - share_scale * kModelThresholdShare) * m.contrast);
     seen.assign(lv.size(), 0);
+    int id = 0;
     Blob best;
     double best_key = 1e300;
     for (size_t start = 0; start < lv.size(); ++start) {
       if (seen[start] || lv[start] >= threshold) continue;
       Blob b;
       double nearest = 1e300;
+      ++id;
       stack.clear();
       stack.push_back(static_cast<int>(start));
-      seen[start] = 1;
+      seen[start] = id;
       while (!stack.empty()) {
         const int p = stack.back();
         stack.pop_back();
@@ -126,22 +158,24 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
             if (nx < 0 || ny < 0 || nx >= ww || ny >= hh) continue;
             const size_t n = static_cast<size_t>(ny) * ww + nx;
             if (seen[n] || lv[n] >= threshold) continue;
-            seen[n] = 1;
+            seen[n] = id;
             stack.push_back(static_cast<int>(n));
           }
         }
       }
       if (b.pixels < min_pixels) continue;
-      // Inside the window first, then the nearest.
-      const double key = nearest + (b.touches_border ? 1e6 : 0.0);
-      if (key < best_key) {
-        best_key = key;
+      b.passes_through = b.touches_border && borderRuns(seen, ww, hh, id) >= 2;
+      // The nearest: a tip moving as predicted is at the start, a clip beside it is not.
+      if (nearest < best_key) {
+        best_key = nearest;
         best = b;
       }
     }
     if (best.pixels == 0) return out;
+    // Leaving the window (the shaft or a lead joined to it): a darker threshold parts the
+    // marker from it; when none does, the darkest threshold's blob.
+    if (!best.touches_border) return best;
     out = best;
-    if (!best.touches_border) break;
   }
   return out;
 }
@@ -265,7 +299,7 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     fix.y = cy;
     fix.contrast = contrast;
     fix.pixels = count;
-    fix.standalone = !blob.touches_border;
+    fix.standalone = !blob.passes_through;
     fix.strength = std::min(1.0, contrast / m.contrast) *
                    std::min(1.0, static_cast<double>(count) / m.pixel_count);
     if (shift < kCentreStopPx) break;

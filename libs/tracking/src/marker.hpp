@@ -38,8 +38,8 @@ struct MarkerFix {
   /// contrast / model contrast, times the share of the model's pixel count seen (capped at 1):
   /// how marker-like the window's blob is, in [0, 1].
   double strength = 0.0;
-  /// The blob lies inside the centring window: not a lead or the shaft running through it, nor
-  /// merged with one.
+  /// The blob does not pass through the centring window: not a lead running through it, nor
+  /// merged with one (the marker's own wire leaves the window at one place).
   bool standalone = false;
 };
 

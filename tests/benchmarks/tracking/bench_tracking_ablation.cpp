@@ -7,14 +7,18 @@
 //
 //   bench_tracking_ablation [--data DIR] [--only NAME,...] [--config NAME] [--set k=v ...]
 //                           [--try NAME:k=v,k=v ...]   (these configurations instead)
+//                           [--dump DIR]   (each world as a sequence folder: img/ and groundtruth.txt)
 //
 // Not a test: it asserts nothing. The world tests (tests/tracking/test_worlds.cpp) hold the
 // floors.
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "hard_worlds.hpp"
 #include "world_sequences.hpp"
@@ -56,6 +60,7 @@ int main(int argc, char** argv) {
   std::string data_dir = ENDOSERVO_DATA_DIR;
   std::vector<std::string> only, extra;
   std::string only_config;
+  std::string dump_dir;  // --dump DIR: each world as a sequence folder
   std::vector<Config> tries;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -68,6 +73,8 @@ int main(int argc, char** argv) {
         only.push_back(list.substr(p, q == std::string::npos ? q : q - p));
         p = q == std::string::npos ? q : q + 1;
       }
+    } else if (a == "--dump" && i + 1 < argc) {
+      dump_dir = argv[++i];
     } else if (a == "--config" && i + 1 < argc) {
       only_config = argv[++i];
     } else if (a == "--set" && i + 1 < argc) {
@@ -87,7 +94,7 @@ int main(int argc, char** argv) {
       }
       tries.push_back(c);
     } else {
-      std::fprintf(stderr, "usage: %s [--data DIR] [--only NAME,...] [--config NAME] [--set k=v] [--try NAME:k=v,k=v]\n",
+      std::fprintf(stderr, "usage: %s [--data DIR] [--only NAME,...] [--config NAME] [--set k=v] [--try NAME:k=v,k=v] [--dump DIR]\n",
                    argv[0]);
       return 2;
     }
@@ -116,6 +123,22 @@ int main(int argc, char** argv) {
     if (wanted(h.name)) seqs.push_back(w::renderHardWorld(h));
   }
 
+  if (!dump_dir.empty()) {
+    // A sequence folder per world, as endoservo-track reads it (0-based boxes: --zero-based).
+    for (const auto& s : seqs) {
+      const std::filesystem::path folder = std::filesystem::path(dump_dir) / s.name;
+      std::filesystem::create_directories(folder / "img");
+      std::FILE* gt = std::fopen((folder / "groundtruth.txt").c_str(), "w");
+      for (size_t k = 0; k < s.frames.size(); ++k) {
+        char name[32];
+        std::snprintf(name, sizeof name, "%05zu.png", k);
+        cv::imwrite((folder / "img" / name).string(), s.frames[k]);
+        const auto& b = s.truth[k];
+        if (gt != nullptr) std::fprintf(gt, "%.2f,%.2f,%.2f,%.2f\n", b.left(), b.top(), b.width, b.height);
+      }
+      if (gt != nullptr) std::fclose(gt);
+    }
+  }
   std::vector<Config> configs = ablations();
   if (!tries.empty()) {
     configs = {Config{"default", {}}};

@@ -16,10 +16,11 @@ constexpr int kHeightPx = 480;
 // Grey levels of the fluoroscopy worlds: background, wire, tip marker, clips, leads.
 constexpr double kBackgroundGrey = 165.0;
 constexpr double kShadingGrey = 14.0;
-constexpr double kWireGrey = 100.0;
-constexpr double kMarkerGrey = 50.0;
-constexpr double kClipGrey = 40.0;   // as dark as the marker or darker: a histogram cannot tell
-constexpr double kLeadGrey = 85.0;
+constexpr double kWireGrey = 115.0;  // faint: a thin guidewire at low dose
+constexpr double kMarkerGrey = 45.0;
+constexpr double kMarkerFlickerGrey = 15.0;  // the marker's level varies by this much (dose, blur)
+constexpr double kClipGrey = 40.0;   // darker than the marker: a histogram cannot tell
+constexpr double kLeadGrey = 90.0;
 constexpr int kWireThicknessPx = 3;
 constexpr int kMarkerThicknessPx = 7;
 constexpr double kMarkerLengthPx = 14.0;
@@ -27,24 +28,27 @@ constexpr double kBoxSidePx = 32.0;
 constexpr int kJpegQuality = 88;
 // The tip's advance per frame at 30 fps (px) in the clutter worlds, and the pulsed worlds'
 // frame step (7.5 fps keeps every 4th frame).
-constexpr double kClutterSpeedPx = 4.0;
+constexpr double kClutterSpeedPx = 6.0;
 constexpr int kPulsedFrameStep = 4;
+// No clutter within this distance (px) of the first frame's tip.
+constexpr double kFirstTipClearancePx = 40.0;
 
 using Path = std::vector<cv::Point2d>;
 
 /// A vessel's centreline: 1 px steps from the right border, heading left, turning smoothly.
-Path vesselPath(std::mt19937& rng, double length_px) {
+Path vesselPath(std::mt19937& rng, double length_px, bool stay_in_frame) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   Path p;
   cv::Point2d at{kWidthPx - 1.0, 160.0 + 160.0 * u(rng)};
   double heading = M_PI + (u(rng) - 0.5) * 0.5;
-  const double a1 = 0.004 + 0.004 * u(rng), f1 = 0.004 + 0.006 * u(rng), ph = 6.28 * u(rng);
+  const double a1 = (stay_in_frame ? 0.004 : 0.0005) + 0.004 * u(rng), f1 = 0.004 + 0.006 * u(rng), ph = 6.28 * u(rng);
   for (double s = 0; s < length_px; s += 1.0) {
     p.push_back(at);
     heading += a1 * std::sin(f1 * s + ph);
     // Stay inside the frame: turn back towards its centre near the borders.
     const cv::Point2d to_centre{kWidthPx / 2.0 - at.x, kHeightPx / 2.0 - at.y};
-    const bool near_border = at.y < 60 || at.y > kHeightPx - 60 || at.x < 60;
+    const bool near_border =
+        stay_in_frame && (at.y < 60 || at.y > kHeightPx - 60 || at.x < 60);
     if (near_border) {
       const double want = std::atan2(to_centre.y, to_centre.x);
       heading += 0.02 * std::remainder(want - heading, 2.0 * M_PI);
@@ -77,24 +81,32 @@ Clutter clutterAlong(std::mt19937& rng, const Path& p, double s_from, double s_t
   Clutter c;
   for (int i = 0; i < 6; ++i) {
     const double s = s_from + (s_to - s_from) * (i + 0.5) / 6.0;
-    const double side = (u(rng) < 0.5 ? -1.0 : 1.0) * (9.0 + 12.0 * u(rng));
+    const double side = (u(rng) < 0.5 ? -1.0 : 1.0) * (10.0 + 10.0 * u(rng));
     const cv::Point2d at = pathAt(p, s) + side * normalAt(p, s);
     c.clips.emplace_back(cv::Point2f(static_cast<float>(at.x), static_cast<float>(at.y)),
                          cv::Size2f(15.0f, 7.0f), static_cast<float>(180.0 * u(rng)));
   }
-  for (int i = 0; i < 3; ++i) {
-    const double s = s_from + (s_to - s_from) * (i + 0.25 + 0.5 * u(rng)) / 3.0;
-    const cv::Point2d at = pathAt(p, s);
-    const cv::Point2d n = normalAt(p, s);
-    const double turn = (u(rng) - 0.5) * 0.8;  // rad off the normal: crossings at 45-90 deg
-    const cv::Point2d d{std::cos(turn) * n.x - std::sin(turn) * n.y,
-                        std::sin(turn) * n.x + std::cos(turn) * n.y};
-    std::vector<cv::Point> lead;
-    for (double t = -400; t <= 400; t += 12) {
-      const cv::Point2d q = at + t * d + (u(rng) - 0.5) * 6.0 * cv::Point2d{-d.y, d.x};
-      lead.emplace_back(static_cast<int>(q.x), static_cast<int>(q.y));
+  const cv::Point2d first_tip = pathAt(p, s_from - kFirstTipClearancePx);
+  for (int i = 0; i < 4; ++i) {
+    // Leads cross the way ahead, never through the first frame's box (the operator marks a
+    // tip that stands clear).
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      const double s = s_from + (s_to - s_from) * (i + 0.25 + 0.5 * u(rng)) / 4.0;
+      const cv::Point2d at = pathAt(p, s);
+      const cv::Point2d n = normalAt(p, s);
+      const double turn = (u(rng) - 0.5) * 0.8;  // rad off the normal: crossings at 65-90 deg
+      const cv::Point2d d{std::cos(turn) * n.x - std::sin(turn) * n.y,
+                          std::sin(turn) * n.x + std::cos(turn) * n.y};
+      const cv::Point2d rel = first_tip - at;
+      if (std::abs(rel.x * d.y - rel.y * d.x) < kFirstTipClearancePx) continue;
+      std::vector<cv::Point> lead;
+      for (double t = -400; t <= 400; t += 12) {
+        const cv::Point2d q = at + t * d + (u(rng) - 0.5) * 6.0 * cv::Point2d{-d.y, d.x};
+        lead.emplace_back(static_cast<int>(q.x), static_cast<int>(q.y));
+      }
+      c.leads.push_back(lead);
+      break;
     }
-    c.leads.push_back(lead);
   }
   return c;
 }
@@ -123,7 +135,7 @@ cv::Mat drawWireFrame(const cv::Mat& bg, const Path& p, double s, const Clutter&
                       double noise_sd, std::mt19937& rng) {
   cv::Mat f = bg.clone();
   for (const auto& lead : c.leads) {
-    cv::polylines(f, lead, false, cv::Scalar(kLeadGrey), 4, cv::LINE_AA);
+    cv::polylines(f, lead, false, cv::Scalar(kLeadGrey), 5, cv::LINE_AA);
   }
   for (const auto& clip : c.clips) cv::ellipse(f, clip, cv::Scalar(kClipGrey), cv::FILLED, cv::LINE_AA);
   std::vector<cv::Point> wire, marker;
@@ -134,12 +146,13 @@ cv::Mat drawWireFrame(const cv::Mat& bg, const Path& p, double s, const Clutter&
   }
   if (wire.size() > 1) cv::polylines(f, wire, false, cv::Scalar(kWireGrey), kWireThicknessPx, cv::LINE_AA);
   if (marker.size() > 1) {
-    cv::polylines(f, marker, false, cv::Scalar(kMarkerGrey), kMarkerThicknessPx, cv::LINE_AA);
+    std::uniform_real_distribution<double> flicker(0.0, kMarkerFlickerGrey);
+    cv::polylines(f, marker, false, cv::Scalar(kMarkerGrey + flicker(rng)), kMarkerThicknessPx,
+                  cv::LINE_AA);
   }
   cv::GaussianBlur(f, f, cv::Size(0, 0), 1.0);
   cv::Mat noise(f.size(), CV_32F);
   cv::randn(noise, 0.0, noise_sd);
-  (void)rng;
   f += noise;
   cv::Mat out;
   f.convertTo(out, CV_8U);
@@ -171,7 +184,7 @@ std::vector<double> tipArcs(const HardWorld& w, double start) {
         // Out and back: the push runs past the frame's edge, then the pull brings it back.
         const double half = 0.5 * w.frames;
         const double phase = k < half ? k : w.frames - 1 - k;
-        s.push_back(start + 9.0 * phase);
+        s.push_back(start + 10.0 * phase);
         break;
       }
       case HardWorld::Kind::kPerson:
@@ -184,11 +197,12 @@ std::vector<double> tipArcs(const HardWorld& w, double start) {
 
 Sequence renderWireWorld(const HardWorld& w) {
   std::mt19937 rng(w.seed);
-  const Path path = vesselPath(rng, 1400.0);
-  const std::vector<double> arcs = tipArcs(w, 150.0);
+  const Path path = vesselPath(rng, 1400.0, w.kind != HardWorld::Kind::kLeaveAndReturn);
+  const std::vector<double> arcs =
+      tipArcs(w, w.kind == HardWorld::Kind::kLeaveAndReturn ? 300.0 : 150.0);
   const double s_max = *std::max_element(arcs.begin(), arcs.end());
   Clutter clutter;
-  if (w.kind == HardWorld::Kind::kClutter) clutter = clutterAlong(rng, path, arcs.front() + 40, s_max);
+  if (w.kind == HardWorld::Kind::kClutter) clutter = clutterAlong(rng, path, arcs.front() + kFirstTipClearancePx, s_max);
   const cv::Mat bg = background(rng);
   Sequence seq;
   seq.name = w.name;
