@@ -26,3 +26,10 @@ target_link_libraries(test_tracking_worlds PRIVATE endoservo_tracking_worlds GTe
                       endoservo::warnings)
 target_compile_definitions(test_tracking_worlds PRIVATE ENDOSERVO_DATA_DIR="${ENDOSERVO_DATA_DIR}")
 gtest_discover_tests(test_tracking_worlds PROPERTIES TIMEOUT 300)
+
+# The worlds where X-ray is hard (issue 19): clips and crossing leads at three doses, jumps of
+# 2-4 box sizes at 7.5 fps, the tip leaving the frame, a person-like plain target.
+add_executable(test_tracking_hard_worlds test_hard_worlds.cpp)
+target_link_libraries(test_tracking_hard_worlds PRIVATE endoservo_tracking_worlds GTest::gtest_main
+                      endoservo::warnings)
+gtest_discover_tests(test_tracking_hard_worlds PROPERTIES TIMEOUT 300 LABELS tracking)

@@ -17,6 +17,10 @@ namespace endoservo::tracking {
 
 namespace {
 
+// Share of the last velocity kept when a frame's displacement updates it (px per frame).
+constexpr double kVelocityKeepTracking = 0.3;
+constexpr double kVelocityKeepDoubtful = 0.8;
+
 std::string boxText(const Box& b) {
   return "(cx=" + std::to_string(b.cx) + ", cy=" + std::to_string(b.cy) +
          ", w=" + std::to_string(b.width) + ", h=" + std::to_string(b.height) + ")";
@@ -131,8 +135,14 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     frames_lost = 1;
     state.vx_px = state.vy_px = 0.0;
   } else {
-    state.vx_px = r.pose.cx - state.pose.cx;
-    state.vy_px = r.pose.cy - state.pose.cy;
+    // On a low-confidence frame the fix may be pulled (a lead, a clip): the motion keeps most
+    // of what it was, so the next prediction still leads to the tip.
+    // A jump found by the search (r.doubtful) is the new motion.
+    const double keep = status == TrackStatus::kTracking ? kVelocityKeepTracking
+                        : r.doubtful                     ? 0.0
+                                                         : kVelocityKeepDoubtful;
+    state.vx_px = keep * state.vx_px + (1.0 - keep) * (r.pose.cx - state.pose.cx);
+    state.vy_px = keep * state.vy_px + (1.0 - keep) * (r.pose.cy - state.pose.cy);
     state.pose = r.pose;
     if (status == TrackStatus::kTracking) search.learn(frame, state.pose, sc);
   }

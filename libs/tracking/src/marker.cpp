@@ -41,6 +41,8 @@ constexpr double kCentreStopPx = 0.25;
 // search radius must be darker by this share of the marker's contrast to win (a dark clip or
 // a bone edge farther away is not the tip that moved a little).
 constexpr double kSearchDistancePenalty = 0.5;
+// Patches the wide search keeps, to try in turn when a blob is excluded.
+constexpr int kSearchCandidates = 4;
 // The blob's thresholds, as shares of the model's threshold share, tried in turn until the
 // blob at the start stands alone in the window (a marker over a lead parts from it at a
 // darker threshold).
@@ -308,7 +310,8 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
 }
 
 MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
-                 double radius_px, double centre_radius_px) {
+                 double radius_px, double centre_radius_px, double exclude_x, double exclude_y,
+                 double exclude_r_px) {
   MarkerFix none;
   if (!m.present) return none;
   const Window w = windowAt(f, x, y, radius_px, radius_px);
@@ -334,23 +337,53 @@ MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
     return integral[s1 + px + patch] - integral[s1 + px] - integral[s0 + px + patch] +
            integral[s0 + px];
   };
-  double best_sum = 1e300;
-  double bx = x, by = y;
+  // The best few patches, each a patch apart from the others: with a blob excluded, the
+  // centring from the best patch may slide back onto it, and the next is tried.
+  struct Patch {
+    double sum = 1e300, x = 0.0, y = 0.0;
+  };
+  Patch best[kSearchCandidates];
   const double area = static_cast<double>(patch) * patch;
   for (int py = 0; py + patch <= hh; py += step) {
     for (int px = 0; px + patch <= ww; px += step) {
-      const double d = std::hypot(w.x0 + px + 0.5 * patch - x, w.y0 + py + 0.5 * patch - y);
-      const double s = patchSum(px, py) +
-                       area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
-      if (s < best_sum) {
-        best_sum = s;
-        bx = w.x0 + px + 0.5 * patch;
-        by = w.y0 + py + 0.5 * patch;
+      const double cx = w.x0 + px + 0.5 * patch, cy = w.y0 + py + 0.5 * patch;
+      if (exclude_r_px > 0.0 && std::hypot(cx - exclude_x, cy - exclude_y) <= exclude_r_px) {
+        continue;
       }
+      const double d = std::hypot(cx - x, cy - y);
+      const double sum = patchSum(px, py) +
+                         area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
+      // Replaces a near patch it beats, else the worst when it beats that.
+      int slot = -1;
+      for (int k = 0; k < kSearchCandidates; ++k) {
+        if (best[k].sum < 1e300 && std::hypot(best[k].x - cx, best[k].y - cy) < patch) {
+          slot = sum < best[k].sum ? k : -2;
+          break;
+        }
+      }
+      if (slot == -2) continue;
+      if (slot < 0) {
+        slot = 0;
+        for (int k = 1; k < kSearchCandidates; ++k) {
+          if (best[k].sum > best[slot].sum) slot = k;
+        }
+        if (sum >= best[slot].sum) continue;
+      }
+      best[slot] = Patch{sum, cx, cy};
     }
   }
-  if (best_sum >= 1e300) return none;
-  return centre(f, m, bx, by, centre_radius_px);
+  std::sort(best, best + kSearchCandidates, [](const Patch& a, const Patch& b) { return a.sum < b.sum; });
+  if (best[0].sum >= 1e300) return none;
+  const int tries = exclude_r_px > 0.0 ? kSearchCandidates : 1;
+  for (int k = 0; k < tries && best[k].sum < 1e300; ++k) {
+    const MarkerFix fix = centre(f, m, best[k].x, best[k].y, centre_radius_px);
+    if (!fix.found) continue;
+    if (exclude_r_px > 0.0 && std::hypot(fix.x - exclude_x, fix.y - exclude_y) <= exclude_r_px) {
+      continue;
+    }
+    return fix;
+  }
+  return exclude_r_px > 0.0 ? none : centre(f, m, best[0].x, best[0].y, centre_radius_px);
 }
 
 }  // namespace endoservo::tracking::marker

@@ -49,8 +49,10 @@ MarkerFix centre(const ImageView& frame, const MarkerModel& model, double x, dou
 
 /// Searches a square window of half side `radius_px` around (x, y) for the most marker-like
 /// blob (the darkest marker-sized patch, nearer ones preferred), then centres on it with a
-/// window of half side `centre_radius_px` (as centre()).
+/// window of half side `centre_radius_px` (as centre()). Patches within `exclude_r_px` of
+/// (exclude_x, exclude_y) are not taken (a blob already judged, to look for another).
 MarkerFix search(const ImageView& frame, const MarkerModel& model, double x, double y,
-                 double radius_px, double centre_radius_px);
+                 double radius_px, double centre_radius_px, double exclude_x = 0.0,
+                 double exclude_y = 0.0, double exclude_r_px = 0.0);
 
 }  // namespace endoservo::tracking::marker

@@ -157,10 +157,15 @@ marker::MarkerFix MarkerLocator::centre(const ImageView& frame, double s, double
   return f;
 }
 
+/// The wide search in box-centre terms; `exclude`: a fix whose blob is not to be taken.
 marker::MarkerFix MarkerLocator::search(const ImageView& frame, double s, double x, double y,
-                                        double radius) const {
-  marker::MarkerFix f = marker::search(frame, model_, x - s * model_.offset_x,
-                                       y - s * model_.offset_y, radius, windowPx(s));
+                                        double radius, const marker::MarkerFix* exclude) const {
+  const double ox = s * model_.offset_x, oy = s * model_.offset_y;
+  marker::MarkerFix f =
+      exclude == nullptr
+          ? marker::search(frame, model_, x - ox, y - oy, radius, windowPx(s))
+          : marker::search(frame, model_, x - ox, y - oy, radius, windowPx(s), exclude->x - ox,
+                           exclude->y - oy, kMarkerSameBlobSpreads * model_.spread_px);
   f.x += s * model_.offset_x;
   f.y += s * model_.offset_y;
   return f;
@@ -228,8 +233,13 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
   const bool weak = !fix.found || fix.strength < kMarkerLowStrength;
   const bool doubtful = fix.found && fix.contrast < kMarkerDoubtContrastShare * model_.contrast;
   if (!weak && !doubtful) return fix;
-  const marker::MarkerFix wide = search(
-      frame, s, px, py, params_.reacquire_radius * s * 2.0 * std::max(search_.a0(), search_.b0()));
+  const double radius = params_.reacquire_radius * s * 2.0 * std::max(search_.a0(), search_.b0());
+  marker::MarkerFix wide = search(frame, s, px, py, radius);
+  if (weak && fix.found && std::hypot(wide.x - fix.x, wide.y - fix.y) <=
+                               kMarkerSameBlobSpreads * model_.spread_px) {
+    // The weak fix is the darkest blob around (a lead's crossing): the best other one.
+    wide = search(frame, s, px, py, radius, &fix);
+  }
   // Found elsewhere, not the same blob centred better: a jump, low confidence this frame.
   const bool elsewhere = !fix.found || std::hypot(wide.x - fix.x, wide.y - fix.y) >
                                            kMarkerSameBlobSpreads * model_.spread_px;

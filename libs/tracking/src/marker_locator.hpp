@@ -25,8 +25,8 @@ class MarkerLocator : public Locator {
   double windowPx(double s) const;
   marker::MarkerFix centre(const ImageView& frame, double s, double x, double y,
                            double radius) const;
-  marker::MarkerFix search(const ImageView& frame, double s, double x, double y,
-                           double radius) const;
+  marker::MarkerFix search(const ImageView& frame, double s, double x, double y, double radius,
+                           const marker::MarkerFix* exclude = nullptr) const;
   marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode,
                                          const Pose& last, double px, double py) const;
   marker::MarkerFix checkForJump(const ImageView& frame, double s, const Pose& last, double px,

@@ -211,7 +211,9 @@ Sequence renderWireWorld(const HardWorld& w) {
     seq.frames.push_back(drawWireFrame(bg, path, s, clutter, w.noise_sd_grey, rng));
     const cv::Point2d c = pathAt(path, s - 0.5 * kMarkerLengthPx);
     seq.truth.push_back(tracking::Box{c.x, c.y, kBoxSidePx, kBoxSidePx});
-    seq.visible.push_back(inside(c, 0.5 * kBoxSidePx));
+    // In view: at least half its box inside the image (the tracker's own test of a target
+    // that left).
+    seq.visible.push_back(inside(c, 0.0));
   }
   return seq;
 }
