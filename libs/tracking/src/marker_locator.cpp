@@ -56,6 +56,8 @@ constexpr double kOnWireSpreads = 2.0;
 constexpr double kOnWirePx = 3.0;
 // The walks back along the shafts go this many box sizes past the distance between the blobs.
 constexpr double kShaftWalkBoxes = 1.5;
+// A blob's own wire, walked from it, runs at least this many box sizes.
+constexpr double kOwnWireBoxes = 0.75;
 
 }  // namespace
 
@@ -256,8 +258,15 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
     // Not reached from the last tip's wire: taken only when the fix is weak (no marker where
     // the motion puts it) and the blob ends a wire of its own, as the tip does and a clip
     // does not.
-    const Shaft theirs = shaftAt(frame, wide.x - s * model_.offset_x, wide.y - s * model_.offset_y);
-    if (!weak || !theirs.known || !theirs.ends_wire) {
+    const double tx = wide.x - s * model_.offset_x, ty = wide.y - s * model_.offset_y;
+    const Shaft theirs = shaftAt(frame, tx, ty);
+    // Its wire runs on for most of a box (noise beside a clip makes a short one).
+    const double side = s * 2.0 * std::max(search_.a0(), search_.b0());
+    const bool long_wire =
+        theirs.known && wire_trace::walk(frame, model_.dark, tx, ty, theirs.dx, theirs.dy,
+                                         theirs.threshold, side)
+                                .length_px >= kOwnWireBoxes * side;
+    if (!weak || !theirs.known || !theirs.ends_wire || !long_wire) {
       why = "a marker-like blob refused: not on the wire from the last tip";
       return fix;
     }

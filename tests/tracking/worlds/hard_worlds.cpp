@@ -111,6 +111,16 @@ Clutter clutterAlong(std::mt19937& rng, const Path& p, double s_from, double s_t
   return c;
 }
 
+/// Fills `noise` with normal noise of sd `sd` from the world's own generator (OpenCV's
+/// cv::randn draws from a process-wide one, so a world would depend on what ran before it).
+void addNoise(cv::Mat& noise, double sd, std::mt19937& rng) {
+  std::normal_distribution<float> n(0.0f, static_cast<float>(sd));
+  for (int y = 0; y < noise.rows; ++y) {
+    float* row = noise.ptr<float>(y);
+    for (int x = 0; x < noise.cols; ++x) row[x] = n(rng);
+  }
+}
+
 cv::Mat background(std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   cv::Mat bg(kHeightPx, kWidthPx, CV_32F);
@@ -152,7 +162,7 @@ cv::Mat drawWireFrame(const cv::Mat& bg, const Path& p, double s, const Clutter&
   }
   cv::GaussianBlur(f, f, cv::Size(0, 0), 1.0);
   cv::Mat noise(f.size(), CV_32F);
-  cv::randn(noise, 0.0, noise_sd);
+  addNoise(noise, noise_sd, rng);
   f += noise;
   cv::Mat out;
   f.convertTo(out, CV_8U);
@@ -242,7 +252,7 @@ Sequence renderPerson(const HardWorld& w) {
     cv::rectangle(f, cv::Rect(static_cast<int>(x - 8), static_cast<int>(top + 12), 16, 30), cv::Scalar(75), cv::FILLED);
     cv::circle(f, {static_cast<int>(x), static_cast<int>(top + 6)}, 6, cv::Scalar(95), cv::FILLED, cv::LINE_AA);
     cv::Mat noise(f.size(), CV_32F);
-    cv::randn(noise, 0.0, w.noise_sd_grey);
+    addNoise(noise, w.noise_sd_grey, rng);
     f += noise;
     cv::Mat out;
     f.convertTo(out, CV_8U);
