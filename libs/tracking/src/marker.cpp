@@ -116,9 +116,13 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
   thread_local std::vector<int> seen;  // component label + 1, 0: none
   thread_local std::vector<int> stack;
   lv.resize(static_cast<size_t>(ww) * hh);
+  const bool direct = f.format == PixelFormat::kGrey8;
+  auto row = [&](int yy) { return f.data + static_cast<size_t>(w.y0 + yy) * f.stride_bytes; };
   for (int yy = 0; yy < hh; ++yy) {
     for (int xx = 0; xx < ww; ++xx) {
-      lv[static_cast<size_t>(yy) * ww + xx] = level(f, m.dark, w.x0 + xx, w.y0 + yy);
+      lv[static_cast<size_t>(yy) * ww + xx] =
+          direct ? (m.dark ? row(yy)[w.x0 + xx] : 255 - row(yy)[w.x0 + xx])
+                 : level(f, m.dark, w.x0 + xx, w.y0 + yy);
     }
   }
   const double lx = x - w.x0, ly = y - w.y0;
@@ -152,7 +156,8 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
         b.sx += d * (w.x0 + px + 0.5);
         b.sy += d * (w.y0 + py + 0.5);
         ++b.pixels;
-        nearest = std::min(nearest, std::hypot(px + 0.5 - lx, py + 0.5 - ly));
+        const double ex = px + 0.5 - lx, ey = py + 0.5 - ly;
+        nearest = std::min(nearest, ex * ex + ey * ey);  // squared: compared only
         if (px == 0 || py == 0 || px == ww - 1 || py == hh - 1) b.touches_border = true;
         for (int j = -1; j <= 1; ++j) {
           for (int i = -1; i <= 1; ++i) {

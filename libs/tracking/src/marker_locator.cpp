@@ -27,6 +27,8 @@ constexpr double kMarkerStartGain = 0.1;
 // much strength, and one a box size from the prediction loses this much.
 constexpr double kStandaloneBonus = 0.2;
 constexpr double kPredictionDistanceCost = 0.5;
+// A blob within this share of the centring window of the prediction is at the prediction.
+constexpr double kAtPredictionShare = 0.25;
 // A fix with less than this share of the marker's contrast is checked by the wide search: a
 // sharp marker keeps ~1, the shaft alone on a bare background has ~0.65 (config/sim.yaml's
 // wire 85 and coil 40 on 170), a blurred marker ~0.5.
@@ -212,6 +214,12 @@ marker::MarkerFix MarkerLocator::fromModeOrPrediction(const ImageView& frame, co
   for (const auto& st : starts) {
     const marker::MarkerFix f = centre(frame, mode.s, st[0], st[1], r);
     if (!f.found) continue;
+    // A strong blob standing alone at the prediction is the tip: the other starts are not
+    // needed (they cost two centrings a frame).
+    if (&st == &starts[0] && f.standalone && f.strength >= kMarkerLowStrength &&
+        std::hypot(f.x - px, f.y - py) <= kAtPredictionShare * r) {
+      return f;
+    }
     const double score = f.strength + (f.standalone ? kStandaloneBonus : 0.0) -
                          kPredictionDistanceCost * std::hypot(f.x - px, f.y - py) / side;
     if (score > best_score) {
