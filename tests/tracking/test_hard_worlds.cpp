@@ -8,6 +8,8 @@
 #include <map>
 #include <string>
 
+#include "endoservo/tracking/asms_tracker.hpp"
+#include "endoservo/tracking/image_view.hpp"
 #include "hard_worlds.hpp"
 
 namespace w = endoservo::worlds;
@@ -119,4 +121,44 @@ TEST(HardStatusText, EveryResultSaysWhy) {
     ASSERT_NE(r.results[i].status_text, nullptr) << "frame " << i;
     EXPECT_GT(std::string(r.results[i].status_text).size(), 0u) << "frame " << i;
   }
+}
+
+// The planned route as a prior: along the true way nothing changes; a route elsewhere refuses
+// the fix as off the route, and the track is lost (the supervisor holds).
+TEST(HardRoutePrior, OnTheRouteNothingChangesOffItTheFixIsRefused) {
+  const w::Sequence& s = world("hard_clutter_noise12_0");
+  const tr::TrackerParams params = w::paramsWith({});
+  std::vector<tr::PointPx> along, elsewhere;
+  for (const auto& b : s.truth) {
+    along.push_back({b.cx, b.cy});
+    elsewhere.push_back({b.cx + 1000.0, b.cy});  // out of the image: nowhere near the tip
+  }
+  tr::AsmsTracker free_tracker(params), on_route(params), off_route(params);
+  free_tracker.init(tr::viewOf(s.frames[0]), s.truth[0]);
+  on_route.init(tr::viewOf(s.frames[0]), s.truth[0]);
+  off_route.init(tr::viewOf(s.frames[0]), s.truth[0]);
+  on_route.setRoute(along, 20.0);
+  off_route.setRoute(elsewhere, 20.0);
+  for (size_t i = 1; i < s.frames.size(); ++i) {
+    const tr::TrackResult a = free_tracker.update(tr::viewOf(s.frames[i]));
+    const tr::TrackResult b = on_route.update(tr::viewOf(s.frames[i]));
+    EXPECT_EQ(a.box.cx, b.box.cx) << "frame " << i;
+    EXPECT_EQ(a.box.cy, b.box.cy) << "frame " << i;
+    const tr::TrackResult c = off_route.update(tr::viewOf(s.frames[i]));
+    EXPECT_EQ(c.status, tr::TrackStatus::kLost) << "frame " << i;
+    // The first refusal says why; after it the search may find no candidate at all.
+    if (i == 1) {
+      EXPECT_NE(std::string(c.status_text).find("off the planned route"), std::string::npos)
+          << c.status_text;
+    }
+  }
+}
+
+TEST(HardRoutePrior, BadRouteIsRefusedNamingWhat) {
+  tr::AsmsTracker t(w::paramsWith({}));
+  EXPECT_THROW(t.setRoute({{1.0, 2.0}}, 10.0), tr::InvalidInput);
+  EXPECT_THROW(t.setRoute({{1.0, 2.0}, {NAN, 3.0}}, 10.0), tr::InvalidInput);
+  EXPECT_THROW(t.setRoute({{1.0, 2.0}, {4.0, 3.0}}, 0.0), tr::InvalidInput);
+  EXPECT_NO_THROW(t.setRoute({{1.0, 2.0}, {4.0, 3.0}}, 10.0));
+  t.clearRoute();
 }

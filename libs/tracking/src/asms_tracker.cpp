@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "endoservo/tracking/image_view.hpp"
 #include "histogram_locator.hpp"
@@ -97,6 +98,27 @@ struct AsmsTracker::Impl {
 
   TrackResult track(const ImageView& frame);
   TrackResult searchAfterLoss(const ImageView& frame);
+
+  /// The planned route's centreline and the vessel's width, px; empty: none.
+  std::vector<PointPx> route;
+  double route_width_px = 0.0;
+  /// Whether a fix at `at` lies off the route: farther from its centreline than half the
+  /// vessel's width, the motion of the last frame and half the box.
+  bool offRoute(const Pose& at) const {
+    if (route.size() < 2) return false;
+    double best = 1e300;
+    for (size_t i = 1; i < route.size(); ++i) {
+      const double ax = route[i - 1].x, ay = route[i - 1].y;
+      const double dx = route[i].x - ax, dy = route[i].y - ay;
+      const double len2 = dx * dx + dy * dy;
+      const double t = len2 > 0.0 ? std::clamp(((at.cx - ax) * dx + (at.cy - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, std::hypot(at.cx - ax - t * dx, at.cy - ay - t * dy));
+    }
+    const Box b = search.boxAt(at);
+    const double allowed = 0.5 * route_width_px + std::hypot(state.vx_px, state.vy_px) +
+                           0.5 * std::max(b.width, b.height);
+    return best > allowed;
+  }
 };
 
 AsmsTracker::AsmsTracker(TrackerParams params) {
@@ -128,6 +150,14 @@ void AsmsTracker::init(const ImageView& frame, const Box& box) {
 TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   const LocatorResult r = locator->locate(frame, state);
   const MeanShift::Score sc = search.score(frame, r.pose);
+  if (offRoute(r.pose)) {
+    // Not the tip: the box stays at the last trusted place, and the supervisor holds.
+    lost = true;
+    frames_lost = 1;
+    state.vx_px = state.vy_px = 0.0;
+    return makeResult(sc.similarity, TrackStatus::kLost, r.iterations,
+                      "lost: the candidate was refused, off the planned route");
+  }
   const TrackStatus status = locator->status(r, sc.similarity, inView(r.pose));
   if (status == TrackStatus::kLost) {
     // Search from the last trusted place, not from where the failed frame ended.
@@ -163,6 +193,11 @@ TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
     return makeResult(found.similarity, TrackStatus::kLost, found.iterations,
                       "lost: no candidate in the search");
   }
+  if (offRoute(found.pose)) {
+    ++frames_lost;
+    return makeResult(found.similarity, TrackStatus::kLost, found.iterations,
+                      "lost: the candidate was refused, off the planned route");
+  }
   lost = false;
   frames_lost = 0;
   state = TargetState{found.pose, 0.0, 0.0};
@@ -186,6 +221,30 @@ TrackResult AsmsTracker::update(const ImageView& frame) {
   m.last = m.lost ? m.searchAfterLoss(frame) : m.track(frame);
   m.search.endFrame();
   return m.last;
+}
+
+void AsmsTracker::setRoute(const std::vector<PointPx>& centreline_px, double vessel_width_px) {
+  if (centreline_px.size() < 2) {
+    throw InvalidInput("AsmsTracker::setRoute: the route has " +
+                       std::to_string(centreline_px.size()) + " points, at least 2 needed");
+  }
+  for (size_t i = 0; i < centreline_px.size(); ++i) {
+    if (!std::isfinite(centreline_px[i].x) || !std::isfinite(centreline_px[i].y)) {
+      throw InvalidInput("AsmsTracker::setRoute: route point " + std::to_string(i) +
+                         " is not finite");
+    }
+  }
+  if (!std::isfinite(vessel_width_px) || !(vessel_width_px > 0.0)) {
+    throw InvalidInput("AsmsTracker::setRoute: vessel width " + std::to_string(vessel_width_px) +
+                       " px is not a positive number");
+  }
+  impl_->route = centreline_px;
+  impl_->route_width_px = vessel_width_px;
+}
+
+void AsmsTracker::clearRoute() {
+  impl_->route.clear();
+  impl_->route_width_px = 0.0;
 }
 
 bool AsmsTracker::initialised() const { return impl_->initialised; }

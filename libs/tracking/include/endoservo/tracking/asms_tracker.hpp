@@ -23,6 +23,7 @@
 //   for (...) { TrackResult r = tracker.update(viewOf(frame)); ... }
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "endoservo/core/config.hpp"
 #include "endoservo/tracking/types.hpp"
@@ -168,6 +169,14 @@ class AsmsTracker {
   /// Tracks into `frame` (same size and format as at init, else InvalidInput). The box is
   /// always finite and inside the image; a target that left the image is kLost.
   TrackResult update(const ImageView& frame);
+  /// The planned route as a prior: the tip lies in that vessel, so a fix farther from the
+  /// route's centreline (image px, at least two points) than half `vessel_width_px`, plus the
+  /// last frame's motion and half the box, is not the tip: it is refused, the status is kLost
+  /// and status_text says it was off the route. Throws InvalidInput for fewer than two points,
+  /// a non-finite point or a width that is not positive.
+  void setRoute(const std::vector<PointPx>& centreline_px, double vessel_width_px);
+  /// No route known: every candidate is judged on the image alone.
+  void clearRoute();
   bool initialised() const;
   const TrackerParams& params() const;
   /// The result of the last update (or the init box with similarity 1).

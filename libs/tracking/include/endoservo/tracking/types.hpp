@@ -35,6 +35,12 @@ struct Box {
   }
 };
 
+/// A point in the image, px (same convention as Box).
+struct PointPx {
+  double x = 0.0;
+  double y = 0.0;
+};
+
 enum class TrackStatus : uint8_t {
   kTracking = 0,       ///< similarity at or above the low-confidence threshold
   kLowConfidence = 1,  ///< similarity below it, or the scale check failed: do not servo on it
