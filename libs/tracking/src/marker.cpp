@@ -50,6 +50,8 @@ constexpr double kBlobThresholdScales[] = {1.0, 0.6, 0.35};
 // The threshold lies at least this share of the init's contrast past the marker's init level
 // (seen from the window's median), so that a marker paler than a clip beside it passes.
 constexpr double kModelThresholdShare = 0.6;
+// A marker is solid when its largest connected component holds this share of its pixels.
+constexpr double kSolidShare = 0.5;
 
 /// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
 /// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
@@ -132,9 +134,24 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
     // From the window's darkest pixels, but never below the marker's own contrast at init
     // seen from the window's median: a clip darker than the marker sets the darkest level.
     const double median = marker_level + contrast;
+    const double own = marker_level + share_scale * m.threshold_share * contrast;
     const double threshold =
-        std::max(marker_level + share_scale * m.threshold_share * contrast,
-                 median - (1.0 - share_scale * kModelThresholdShare) * m.contrast);
+        m.solid ? std::max(own, median - (1.0 - share_scale * kModelThresholdShare) * m.contrast)
+                : own;
+    if (!m.solid) {
+      // Not a solid marker (a dark texture's specks, not a coil): the centroid of every pixel
+      // past the threshold, as such a target's "marker" was seen at init.
+      Blob all;
+      for (size_t i = 0; i < lv.size(); ++i) {
+        const double d = threshold - lv[i];
+        if (d <= 0.0) continue;
+        all.weight += d;
+        all.sx += d * (w.x0 + static_cast<double>(i % static_cast<size_t>(ww)) + 0.5);
+        all.sy += d * (w.y0 + static_cast<double>(i / static_cast<size_t>(ww)) + 0.5);
+        ++all.pixels;
+      }
+      return all;
+    }
     seen.assign(lv.size(), 0);
     int id = 0;
     Blob best;
@@ -185,6 +202,47 @@ Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x,
     out = best;
   }
   return out;
+}
+
+/// The share of the pixels below `cut` (3x3 means) in window `w` that the largest connected
+/// component of them (8-neighbours) holds.
+double largestComponentShare(const ImageView& f, bool dark, const Window& w, double cut) {
+  const int ww = w.width(), hh = w.height();
+  std::vector<int> mark(static_cast<size_t>(ww) * hh, 0), stack;
+  int total = 0;
+  for (int y = 0; y < hh; ++y) {
+    for (int x = 0; x < ww; ++x) {
+      if (smoothLevel(f, dark, w.x0 + x, w.y0 + y) < cut) {
+        mark[static_cast<size_t>(y) * ww + x] = 1;
+        ++total;
+      }
+    }
+  }
+  int largest = 0;
+  for (size_t start = 0; start < mark.size(); ++start) {
+    if (mark[start] != 1) continue;
+    int size = 0;
+    stack.assign(1, static_cast<int>(start));
+    mark[start] = 2;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      ++size;
+      const int px = p % ww, py = p / ww;
+      for (int j = -1; j <= 1; ++j) {
+        for (int i = -1; i <= 1; ++i) {
+          const int nx = px + i, ny = py + j;
+          if (nx < 0 || ny < 0 || nx >= ww || ny >= hh) continue;
+          const size_t n = static_cast<size_t>(ny) * ww + nx;
+          if (mark[n] != 1) continue;
+          mark[n] = 2;
+          stack.push_back(static_cast<int>(n));
+        }
+      }
+    }
+    largest = std::max(largest, size);
+  }
+  return total > 0 ? static_cast<double>(largest) / total : 0.0;
 }
 
 }  // namespace
@@ -240,6 +298,7 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
     if (contrast < kMinMarkerContrastGrey) continue;
     if (best.present && contrast <= best.contrast) continue;
     best.present = true;
+    best.solid = largestComponentShare(f, dark, inner, cut) >= kSolidShare;
     best.dark = dark;
     best.pixel_count = static_cast<int>(n);
     best.contrast = contrast;

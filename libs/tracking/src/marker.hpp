@@ -22,6 +22,9 @@ struct MarkerModel {
   double spread_px = 0.0;      ///< sqrt of the larger eigenvalue of the marker's pixel spread
   double offset_x = 0.0;       ///< box centre minus marker centroid at init, px
   double offset_y = 0.0;
+  /// One connected blob holds most of the marker's pixels (a coil), not specks of a dark
+  /// texture: centring then follows that blob alone, apart from clips and leads beside it.
+  bool solid = false;
 };
 
 /// Looks for a marker in `box` (against the ring `ring_margin` box sizes wide around it):
