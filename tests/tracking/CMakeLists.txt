@@ -13,7 +13,7 @@ gtest_discover_tests(test_tracking PROPERTIES TIMEOUT 120)
 
 # The worlds the defaults are chosen on (shared/data and the simulator's variations), shared by
 # the world tests below and the ablation benchmark (tests/benchmarks/tracking).
-add_library(endoservo_tracking_worlds STATIC worlds/world_sequences.cpp)
+add_library(endoservo_tracking_worlds STATIC worlds/world_sequences.cpp worlds/hard_worlds.cpp)
 target_include_directories(endoservo_tracking_worlds PUBLIC worlds)
 target_link_libraries(endoservo_tracking_worlds
   PUBLIC endoservo::tracking endoservo::evaluation endoservo::sim endoservo::core endoservo::opencv
@@ -26,3 +26,10 @@ target_link_libraries(test_tracking_worlds PRIVATE endoservo_tracking_worlds GTe
                       endoservo::warnings)
 target_compile_definitions(test_tracking_worlds PRIVATE ENDOSERVO_DATA_DIR="${ENDOSERVO_DATA_DIR}")
 gtest_discover_tests(test_tracking_worlds PROPERTIES TIMEOUT 300)
+
+# The worlds where X-ray is hard (issue 19): clips and crossing leads at three doses, jumps of
+# 2-4 box sizes at 7.5 fps, the tip leaving the frame, a person-like plain target.
+add_executable(test_tracking_hard_worlds test_hard_worlds.cpp)
+target_link_libraries(test_tracking_hard_worlds PRIVATE endoservo_tracking_worlds GTest::gtest_main
+                      endoservo::warnings)
+gtest_discover_tests(test_tracking_hard_worlds PROPERTIES TIMEOUT 300 LABELS tracking)

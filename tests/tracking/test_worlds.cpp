@@ -110,14 +110,18 @@ std::vector<std::string> simNames() {
 INSTANTIATE_TEST_SUITE_P(All, SimulatorWorlds, ::testing::ValuesIn(simNames()), caseName);
 
 // A first box that is not fragile: a 1 px shift of the init box (either way, in x and in y)
-// changes P@5 by at most 0.03. Not met yet on two natural scenes, left out here and reported
-// in the README: otb_crossing (up to 0.075) and vot2014_car (up to 0.22), whose centre errors
-// lie around 5 px for much of the run, so that a sub-pixel change of the whole track moves
-// many frames across the threshold.
+// changes P@5 by at most 0.03. Two natural scenes do not meet that yet and are held to what
+// they do (docs/tracker.md): otb_crossing (up to 0.125) and vot2014_car (up to 0.22), whose
+// centre errors lie around 5 px for much of the run, so that a sub-pixel change of the whole
+// track moves many frames across the threshold.
+double initShiftBound(const std::string& world) {
+  if (world == "otb_crossing") return 0.15;
+  if (world == "vot2014_car") return 0.25;
+  return 0.03;
+}
+
 TEST_P(Worlds, OnePixelInitShiftChangesPrecisionByAtMost003) {
-  if (GetParam() == "otb_crossing" || GetParam() == "vot2014_car") {
-    GTEST_SKIP() << GetParam() << ": known not to meet the bound (README, tracker ablation)";
-  }
+  const double bound = initShiftBound(GetParam());
   const w::Sequence& s = sequence(GetParam());
   ASSERT_FALSE(s.frames.empty());
   const tr::TrackerParams params = w::paramsWith({});
@@ -127,7 +131,7 @@ TEST_P(Worlds, OnePixelInitShiftChangesPrecisionByAtMost003) {
     init.cx += d.first;
     init.cy += d.second;
     const double shifted = w::runPass(s, params, &init).precision_at_5;
-    EXPECT_LE(std::abs(shifted - base), 0.03 + 1e-9)
+    EXPECT_LE(std::abs(shifted - base), bound + 1e-9)
         << GetParam() << ": init shifted by (" << d.first << ", " << d.second << ") px: P@5 "
         << base << " -> " << shifted;
   }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "endoservo/tracking/image_view.hpp"
 #include "histogram_locator.hpp"
@@ -16,6 +17,10 @@
 namespace endoservo::tracking {
 
 namespace {
+
+// Share of the last velocity kept when a frame's displacement updates it (px per frame).
+constexpr double kVelocityKeepTracking = 0.3;
+constexpr double kVelocityKeepDoubtful = 0.8;
 
 std::string boxText(const Box& b) {
   return "(cx=" + std::to_string(b.cx) + ", cy=" + std::to_string(b.cy) +
@@ -79,18 +84,41 @@ struct AsmsTracker::Impl {
     return vis >= params.min_visible_fraction && !leaving;
   }
 
-  TrackResult makeResult(double similarity, TrackStatus status, int iterations) const {
+  TrackResult makeResult(double similarity, TrackStatus status, int iterations,
+                         const char* why) const {
     TrackResult r;
     r.box = search.boxAt(state.pose);
     r.scale = state.pose.s;
     r.similarity = std::clamp(std::isfinite(similarity) ? similarity : 0.0, 0.0, 1.0);
     r.status = status;
     r.iterations = iterations;
+    r.status_text = why != nullptr ? why : "";
     return r;
   }
 
   TrackResult track(const ImageView& frame);
   TrackResult searchAfterLoss(const ImageView& frame);
+
+  /// The planned route's centreline and the vessel's width, px; empty: none.
+  std::vector<PointPx> route;
+  double route_width_px = 0.0;
+  /// Whether a fix at `at` lies off the route: farther from its centreline than half the
+  /// vessel's width, the motion of the last frame and half the box.
+  bool offRoute(const Pose& at) const {
+    if (route.size() < 2) return false;
+    double best = 1e300;
+    for (size_t i = 1; i < route.size(); ++i) {
+      const double ax = route[i - 1].x, ay = route[i - 1].y;
+      const double dx = route[i].x - ax, dy = route[i].y - ay;
+      const double len2 = dx * dx + dy * dy;
+      const double t = len2 > 0.0 ? std::clamp(((at.cx - ax) * dx + (at.cy - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, std::hypot(at.cx - ax - t * dx, at.cy - ay - t * dy));
+    }
+    const Box b = search.boxAt(at);
+    const double allowed = 0.5 * route_width_px + std::hypot(state.vx_px, state.vy_px) +
+                           0.5 * std::max(b.width, b.height);
+    return best > allowed;
+  }
 };
 
 AsmsTracker::AsmsTracker(TrackerParams params) {
@@ -116,12 +144,20 @@ void AsmsTracker::init(const ImageView& frame, const Box& box) {
   m.frames_lost = 0;
   m.chooseLocator(frame, inside);
   m.initialised = true;
-  m.last = m.makeResult(1.0, TrackStatus::kTracking, 0);
+  m.last = m.makeResult(1.0, TrackStatus::kTracking, 0, "initialised");
 }
 
 TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
   const LocatorResult r = locator->locate(frame, state);
   const MeanShift::Score sc = search.score(frame, r.pose);
+  if (offRoute(r.pose)) {
+    // Not the tip: the box stays at the last trusted place, and the supervisor holds.
+    lost = true;
+    frames_lost = 1;
+    state.vx_px = state.vy_px = 0.0;
+    return makeResult(sc.similarity, TrackStatus::kLost, r.iterations,
+                      "lost: the candidate was refused, off the planned route");
+  }
   const TrackStatus status = locator->status(r, sc.similarity, inView(r.pose));
   if (status == TrackStatus::kLost) {
     // Search from the last trusted place, not from where the failed frame ended.
@@ -129,29 +165,44 @@ TrackResult AsmsTracker::Impl::track(const ImageView& frame) {
     frames_lost = 1;
     state.vx_px = state.vy_px = 0.0;
   } else {
-    state.vx_px = r.pose.cx - state.pose.cx;
-    state.vy_px = r.pose.cy - state.pose.cy;
+    // On a low-confidence frame the fix may be pulled (a lead, a clip): the motion keeps most
+    // of what it was, so the next prediction still leads to the tip.
+    // A jump found by the search (r.doubtful) is the new motion.
+    const double keep = status == TrackStatus::kTracking ? kVelocityKeepTracking
+                        : r.doubtful                     ? 0.0
+                                                         : kVelocityKeepDoubtful;
+    state.vx_px = keep * state.vx_px + (1.0 - keep) * (r.pose.cx - state.pose.cx);
+    state.vy_px = keep * state.vy_px + (1.0 - keep) * (r.pose.cy - state.pose.cy);
     state.pose = r.pose;
     if (status == TrackStatus::kTracking) search.learn(frame, state.pose, sc);
   }
-  return makeResult(sc.similarity, status, r.iterations);
+  const char* why = status == TrackStatus::kLost ? "lost: no target where the motion allows" : r.why;
+  return makeResult(sc.similarity, status, r.iterations, why);
 }
 
 TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
   if (!params.reacquire) {
-    return makeResult(search.score(frame, state.pose).similarity, TrackStatus::kLost, 0);
+    return makeResult(search.score(frame, state.pose).similarity, TrackStatus::kLost, 0,
+                      "lost (re-acquisition off)");
   }
   // The search radius grows by one box size a frame, up to reacquire_radius.
   const double radius = std::min(params.reacquire_radius, 1.0 + frames_lost);
   const MeanShift::Search found = locator->reacquire(frame, state.pose, radius);
   if (!found.found) {
     ++frames_lost;
-    return makeResult(found.similarity, TrackStatus::kLost, found.iterations);
+    return makeResult(found.similarity, TrackStatus::kLost, found.iterations,
+                      "lost: no candidate in the search");
+  }
+  if (offRoute(found.pose)) {
+    ++frames_lost;
+    return makeResult(found.similarity, TrackStatus::kLost, found.iterations,
+                      "lost: the candidate was refused, off the planned route");
   }
   lost = false;
   frames_lost = 0;
   state = TargetState{found.pose, 0.0, 0.0};
-  return makeResult(found.similarity, TrackStatus::kTracking, found.iterations);
+  return makeResult(found.similarity, TrackStatus::kTracking, found.iterations,
+                    "re-found after a loss");
 }
 
 TrackResult AsmsTracker::update(const ImageView& frame) {
@@ -170,6 +221,30 @@ TrackResult AsmsTracker::update(const ImageView& frame) {
   m.last = m.lost ? m.searchAfterLoss(frame) : m.track(frame);
   m.search.endFrame();
   return m.last;
+}
+
+void AsmsTracker::setRoute(const std::vector<PointPx>& centreline_px, double vessel_width_px) {
+  if (centreline_px.size() < 2) {
+    throw InvalidInput("AsmsTracker::setRoute: the route has " +
+                       std::to_string(centreline_px.size()) + " points, at least 2 needed");
+  }
+  for (size_t i = 0; i < centreline_px.size(); ++i) {
+    if (!std::isfinite(centreline_px[i].x) || !std::isfinite(centreline_px[i].y)) {
+      throw InvalidInput("AsmsTracker::setRoute: route point " + std::to_string(i) +
+                         " is not finite");
+    }
+  }
+  if (!std::isfinite(vessel_width_px) || !(vessel_width_px > 0.0)) {
+    throw InvalidInput("AsmsTracker::setRoute: vessel width " + std::to_string(vessel_width_px) +
+                       " px is not a positive number");
+  }
+  impl_->route = centreline_px;
+  impl_->route_width_px = vessel_width_px;
+}
+
+void AsmsTracker::clearRoute() {
+  impl_->route.clear();
+  impl_->route_width_px = 0.0;
 }
 
 bool AsmsTracker::initialised() const { return impl_->initialised; }

@@ -41,6 +41,17 @@ constexpr double kCentreStopPx = 0.25;
 // search radius must be darker by this share of the marker's contrast to win (a dark clip or
 // a bone edge farther away is not the tip that moved a little).
 constexpr double kSearchDistancePenalty = 0.5;
+// Patches the wide search keeps, to try in turn when a blob is excluded.
+constexpr int kSearchCandidates = 4;
+// The blob's thresholds, as shares of the model's threshold share, tried in turn until the
+// blob at the start stands alone in the window (a marker over a lead parts from it at a
+// darker threshold).
+constexpr double kBlobThresholdScales[] = {1.0, 0.6, 0.35};
+// The threshold lies at least this share of the init's contrast past the marker's init level
+// (seen from the window's median), so that a marker paler than a clip beside it passes.
+constexpr double kModelThresholdShare = 0.6;
+// A marker is solid when its largest connected component holds this share of its pixels.
+constexpr double kSolidShare = 0.5;
 
 /// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
 /// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
@@ -53,6 +64,185 @@ double smoothLevel(const ImageView& f, bool dark, int x, int y) {
       ++n;
     }
   return s / n;
+}
+
+
+/// The pixels past a threshold in a window that form the blob at the start (the component
+/// nearest it), weighted by how far past the threshold each is.
+struct Blob {
+  double weight = 0.0, sx = 0.0, sy = 0.0;  ///< sum of weights and of weighted coordinates
+  int pixels = 0;
+  bool touches_border = false;  ///< reaches the window's border
+  /// Leaves the window at two places or more: a lead passing through, or merged with one (the
+  /// marker with its own wire leaves at one).
+  bool passes_through = false;
+};
+
+/// Runs of pixels labelled `id` on the window's outermost ring, walked around it.
+int borderRuns(const std::vector<int>& label, int ww, int hh, int id) {
+  int runs = 0;
+  bool in_run = false, first_in = false;
+  const int perimeter = 2 * (ww + hh) - 4;
+  for (int k = 0; k < perimeter; ++k) {
+    int x = 0, y = 0;
+    if (k < ww) {
+      x = k;
+    } else if (k < ww + hh - 1) {
+      x = ww - 1;
+      y = k - ww + 1;
+    } else if (k < 2 * ww + hh - 2) {
+      x = ww - 1 - (k - (ww + hh - 1)) - 1;
+      y = hh - 1;
+    } else {
+      y = hh - 1 - (k - (2 * ww + hh - 2)) - 1;
+    }
+    const bool in = label[static_cast<size_t>(y) * ww + x] == id;
+    if (k == 0) first_in = in;
+    if (in && !in_run) ++runs;
+    in_run = in;
+  }
+  // The ring is a loop: a run through its start was counted twice.
+  if (runs > 1 && first_in && in_run) --runs;
+  return runs;
+}
+
+/// The blob at (x, y) in window `w` at the threshold marker level + share * contrast: of the
+/// connected components (8-neighbours) of pixels past the threshold with at least the
+/// marker's least pixel count, the one nearest (x, y). A lead wire or a clip beside the
+/// marker is another component and does not pull the centroid; where the marker's blob leaves
+/// the window (joined to its shaft or to a lead), a darker threshold parts them.
+Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x, double y,
+            double marker_level, double contrast) {
+  const int ww = w.width(), hh = w.height();
+  thread_local std::vector<double> lv;
+  thread_local std::vector<int> seen;  // component label + 1, 0: none
+  thread_local std::vector<int> stack;
+  lv.resize(static_cast<size_t>(ww) * hh);
+  const bool direct = f.format == PixelFormat::kGrey8;
+  auto row = [&](int yy) { return f.data + static_cast<size_t>(w.y0 + yy) * f.stride_bytes; };
+  for (int yy = 0; yy < hh; ++yy) {
+    for (int xx = 0; xx < ww; ++xx) {
+      lv[static_cast<size_t>(yy) * ww + xx] =
+          direct ? (m.dark ? row(yy)[w.x0 + xx] : 255 - row(yy)[w.x0 + xx])
+                 : level(f, m.dark, w.x0 + xx, w.y0 + yy);
+    }
+  }
+  const double lx = x - w.x0, ly = y - w.y0;
+  const int min_pixels = static_cast<int>(std::ceil(kMinPixelShare * m.pixel_count));
+  Blob out;
+  for (const double share_scale : kBlobThresholdScales) {
+    // From the window's darkest pixels, but never below the marker's own contrast at init
+    // seen from the window's median: a clip darker than the marker sets the darkest level.
+    const double median = marker_level + contrast;
+    const double own = marker_level + share_scale * m.threshold_share * contrast;
+    const double threshold =
+        m.solid ? std::max(own, median - (1.0 - share_scale * kModelThresholdShare) * m.contrast)
+                : own;
+    if (!m.solid) {
+      // Not a solid marker (a dark texture's specks, not a coil): the centroid of every pixel
+      // past the threshold, as such a target's "marker" was seen at init.
+      Blob all;
+      for (size_t i = 0; i < lv.size(); ++i) {
+        const double d = threshold - lv[i];
+        if (d <= 0.0) continue;
+        all.weight += d;
+        all.sx += d * (w.x0 + static_cast<double>(i % static_cast<size_t>(ww)) + 0.5);
+        all.sy += d * (w.y0 + static_cast<double>(i / static_cast<size_t>(ww)) + 0.5);
+        ++all.pixels;
+      }
+      return all;
+    }
+    seen.assign(lv.size(), 0);
+    int id = 0;
+    Blob best;
+    double best_key = 1e300;
+    for (size_t start = 0; start < lv.size(); ++start) {
+      if (seen[start] || lv[start] >= threshold) continue;
+      Blob b;
+      double nearest = 1e300;
+      ++id;
+      stack.clear();
+      stack.push_back(static_cast<int>(start));
+      seen[start] = id;
+      while (!stack.empty()) {
+        const int p = stack.back();
+        stack.pop_back();
+        const int px = p % ww, py = p / ww;
+        const double d = threshold - lv[static_cast<size_t>(p)];
+        b.weight += d;
+        b.sx += d * (w.x0 + px + 0.5);
+        b.sy += d * (w.y0 + py + 0.5);
+        ++b.pixels;
+        const double ex = px + 0.5 - lx, ey = py + 0.5 - ly;
+        nearest = std::min(nearest, ex * ex + ey * ey);  // squared: compared only
+        if (px == 0 || py == 0 || px == ww - 1 || py == hh - 1) b.touches_border = true;
+        for (int j = -1; j <= 1; ++j) {
+          for (int i = -1; i <= 1; ++i) {
+            const int nx = px + i, ny = py + j;
+            if (nx < 0 || ny < 0 || nx >= ww || ny >= hh) continue;
+            const size_t n = static_cast<size_t>(ny) * ww + nx;
+            if (seen[n] || lv[n] >= threshold) continue;
+            seen[n] = id;
+            stack.push_back(static_cast<int>(n));
+          }
+        }
+      }
+      if (b.pixels < min_pixels) continue;
+      b.passes_through = b.touches_border && borderRuns(seen, ww, hh, id) >= 2;
+      // The nearest: a tip moving as predicted is at the start, a clip beside it is not.
+      if (nearest < best_key) {
+        best_key = nearest;
+        best = b;
+      }
+    }
+    if (best.pixels == 0) return out;
+    // Leaving the window (the shaft or a lead joined to it): a darker threshold parts the
+    // marker from it; when none does, the darkest threshold's blob.
+    if (!best.touches_border) return best;
+    out = best;
+  }
+  return out;
+}
+
+/// The share of the pixels below `cut` (3x3 means) in window `w` that the largest connected
+/// component of them (8-neighbours) holds.
+double largestComponentShare(const ImageView& f, bool dark, const Window& w, double cut) {
+  const int ww = w.width(), hh = w.height();
+  std::vector<int> mark(static_cast<size_t>(ww) * hh, 0), stack;
+  int total = 0;
+  for (int y = 0; y < hh; ++y) {
+    for (int x = 0; x < ww; ++x) {
+      if (smoothLevel(f, dark, w.x0 + x, w.y0 + y) < cut) {
+        mark[static_cast<size_t>(y) * ww + x] = 1;
+        ++total;
+      }
+    }
+  }
+  int largest = 0;
+  for (size_t start = 0; start < mark.size(); ++start) {
+    if (mark[start] != 1) continue;
+    int size = 0;
+    stack.assign(1, static_cast<int>(start));
+    mark[start] = 2;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      ++size;
+      const int px = p % ww, py = p / ww;
+      for (int j = -1; j <= 1; ++j) {
+        for (int i = -1; i <= 1; ++i) {
+          const int nx = px + i, ny = py + j;
+          if (nx < 0 || ny < 0 || nx >= ww || ny >= hh) continue;
+          const size_t n = static_cast<size_t>(ny) * ww + nx;
+          if (mark[n] != 1) continue;
+          mark[n] = 2;
+          stack.push_back(static_cast<int>(n));
+        }
+      }
+    }
+    largest = std::max(largest, size);
+  }
+  return total > 0 ? static_cast<double>(largest) / total : 0.0;
 }
 
 }  // namespace
@@ -108,6 +298,7 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
     if (contrast < kMinMarkerContrastGrey) continue;
     if (best.present && contrast <= best.contrast) continue;
     best.present = true;
+    best.solid = largestComponentShare(f, dark, inner, cut) >= kSolidShare;
     best.dark = dark;
     best.pixel_count = static_cast<int>(n);
     best.contrast = contrast;
@@ -161,20 +352,9 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     const double marker_level = dark_sum / std::max(taken, 1);
     const double contrast = median - marker_level;
     if (contrast < kMinContrastShare * m.contrast) return fix;
-    const double threshold = marker_level + m.threshold_share * contrast;
-    double sw = 0, sx = 0, sy = 0;
-    int count = 0;
-    for (int yy = w.y0; yy < w.y1; ++yy) {
-      const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
-      for (int xx = w.x0; xx < w.x1; ++xx) {
-        const double d = threshold - levelAt(row, xx, yy);
-        if (d <= 0.0) continue;
-        sw += d;
-        sx += d * (xx + 0.5);
-        sy += d * (yy + 0.5);
-        ++count;
-      }
-    }
+    const Blob blob = blobAt(f, m, w, cx, cy, marker_level, contrast);
+    const double sw = blob.weight, sx = blob.sx, sy = blob.sy;
+    const int count = blob.pixels;
     if (count < kMinPixelShare * m.pixel_count || !(sw > 0.0)) return fix;
     const double nx = sx / sw, ny = sy / sw;
     const double shift = std::hypot(nx - cx, ny - cy);
@@ -185,6 +365,7 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     fix.y = cy;
     fix.contrast = contrast;
     fix.pixels = count;
+    fix.standalone = !blob.passes_through;
     fix.strength = std::min(1.0, contrast / m.contrast) *
                    std::min(1.0, static_cast<double>(count) / m.pixel_count);
     if (shift < kCentreStopPx) break;
@@ -193,7 +374,8 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
 }
 
 MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
-                 double radius_px, double centre_radius_px) {
+                 double radius_px, double centre_radius_px, double exclude_x, double exclude_y,
+                 double exclude_r_px) {
   MarkerFix none;
   if (!m.present) return none;
   const Window w = windowAt(f, x, y, radius_px, radius_px);
@@ -219,23 +401,53 @@ MarkerFix search(const ImageView& f, const MarkerModel& m, double x, double y,
     return integral[s1 + px + patch] - integral[s1 + px] - integral[s0 + px + patch] +
            integral[s0 + px];
   };
-  double best_sum = 1e300;
-  double bx = x, by = y;
+  // The best few patches, each a patch apart from the others: with a blob excluded, the
+  // centring from the best patch may slide back onto it, and the next is tried.
+  struct Patch {
+    double sum = 1e300, x = 0.0, y = 0.0;
+  };
+  Patch best[kSearchCandidates];
   const double area = static_cast<double>(patch) * patch;
   for (int py = 0; py + patch <= hh; py += step) {
     for (int px = 0; px + patch <= ww; px += step) {
-      const double d = std::hypot(w.x0 + px + 0.5 * patch - x, w.y0 + py + 0.5 * patch - y);
-      const double s = patchSum(px, py) +
-                       area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
-      if (s < best_sum) {
-        best_sum = s;
-        bx = w.x0 + px + 0.5 * patch;
-        by = w.y0 + py + 0.5 * patch;
+      const double cx = w.x0 + px + 0.5 * patch, cy = w.y0 + py + 0.5 * patch;
+      if (exclude_r_px > 0.0 && std::hypot(cx - exclude_x, cy - exclude_y) <= exclude_r_px) {
+        continue;
       }
+      const double d = std::hypot(cx - x, cy - y);
+      const double sum = patchSum(px, py) +
+                         area * kSearchDistancePenalty * m.contrast * d / std::max(radius_px, 1.0);
+      // Replaces a near patch it beats, else the worst when it beats that.
+      int slot = -1;
+      for (int k = 0; k < kSearchCandidates; ++k) {
+        if (best[k].sum < 1e300 && std::hypot(best[k].x - cx, best[k].y - cy) < patch) {
+          slot = sum < best[k].sum ? k : -2;
+          break;
+        }
+      }
+      if (slot == -2) continue;
+      if (slot < 0) {
+        slot = 0;
+        for (int k = 1; k < kSearchCandidates; ++k) {
+          if (best[k].sum > best[slot].sum) slot = k;
+        }
+        if (sum >= best[slot].sum) continue;
+      }
+      best[slot] = Patch{sum, cx, cy};
     }
   }
-  if (best_sum >= 1e300) return none;
-  return centre(f, m, bx, by, centre_radius_px);
+  std::sort(best, best + kSearchCandidates, [](const Patch& a, const Patch& b) { return a.sum < b.sum; });
+  if (best[0].sum >= 1e300) return none;
+  const int tries = exclude_r_px > 0.0 ? kSearchCandidates : 1;
+  for (int k = 0; k < tries && best[k].sum < 1e300; ++k) {
+    const MarkerFix fix = centre(f, m, best[k].x, best[k].y, centre_radius_px);
+    if (!fix.found) continue;
+    if (exclude_r_px > 0.0 && std::hypot(fix.x - exclude_x, fix.y - exclude_y) <= exclude_r_px) {
+      continue;
+    }
+    return fix;
+  }
+  return exclude_r_px > 0.0 ? none : centre(f, m, best[0].x, best[0].y, centre_radius_px);
 }
 
 }  // namespace endoservo::tracking::marker

@@ -22,6 +22,9 @@ struct MarkerModel {
   double spread_px = 0.0;      ///< sqrt of the larger eigenvalue of the marker's pixel spread
   double offset_x = 0.0;       ///< box centre minus marker centroid at init, px
   double offset_y = 0.0;
+  /// One connected blob holds most of the marker's pixels (a coil), not specks of a dark
+  /// texture: centring then follows that blob alone, apart from clips and leads beside it.
+  bool solid = false;
 };
 
 /// Looks for a marker in `box` (against the ring `ring_margin` box sizes wide around it):
@@ -38,6 +41,9 @@ struct MarkerFix {
   /// contrast / model contrast, times the share of the model's pixel count seen (capped at 1):
   /// how marker-like the window's blob is, in [0, 1].
   double strength = 0.0;
+  /// The blob does not pass through the centring window: not a lead running through it, nor
+  /// merged with one (the marker's own wire leaves the window at one place).
+  bool standalone = false;
 };
 
 /// Iterates the blob centroid from (x, y) in a square window of half side `radius_px`.
@@ -46,8 +52,10 @@ MarkerFix centre(const ImageView& frame, const MarkerModel& model, double x, dou
 
 /// Searches a square window of half side `radius_px` around (x, y) for the most marker-like
 /// blob (the darkest marker-sized patch, nearer ones preferred), then centres on it with a
-/// window of half side `centre_radius_px` (as centre()).
+/// window of half side `centre_radius_px` (as centre()). Patches within `exclude_r_px` of
+/// (exclude_x, exclude_y) are not taken (a blob already judged, to look for another).
 MarkerFix search(const ImageView& frame, const MarkerModel& model, double x, double y,
-                 double radius_px, double centre_radius_px);
+                 double radius_px, double centre_radius_px, double exclude_x = 0.0,
+                 double exclude_y = 0.0, double exclude_r_px = 0.0);
 
 }  // namespace endoservo::tracking::marker

@@ -35,6 +35,12 @@ struct Box {
   }
 };
 
+/// A point in the image, px (same convention as Box).
+struct PointPx {
+  double x = 0.0;
+  double y = 0.0;
+};
+
 enum class TrackStatus : uint8_t {
   kTracking = 0,       ///< similarity at or above the low-confidence threshold
   kLowConfidence = 1,  ///< similarity below it, or the scale check failed: do not servo on it
@@ -49,6 +55,9 @@ struct TrackResult {
   double similarity = 0.0;  ///< Bhattacharyya coefficient in [0, 1]
   TrackStatus status = TrackStatus::kLost;
   int iterations = 0;       ///< mean-shift iterations used this frame
+  /// Why this status: how the fix was found, or which candidate was refused and why (a
+  /// string literal, never null; no allocation per frame).
+  const char* status_text = "";
 };
 
 /// Pixel layouts the tracker reads. kBgra8 is OpenCV's 4-channel order (CV_8UC4).
