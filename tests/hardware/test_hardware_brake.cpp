@@ -20,7 +20,8 @@ using namespace endoservo::hardware;
 using namespace std::chrono_literals;
 
 namespace {
-constexpr auto kLimit = 20s;
+// Sanitized binaries in the emulated guest run several times slower: the waits scale with them.
+constexpr auto kLimit = 20s * ENDOSERVO_TEST_WAIT_SCALE;
 
 brake::BrakeConfig brakeConfig(const std::vector<std::string>& overrides) {
   auto doc = core::ConfigDocument::load(core::defaultConfigPath("brake.yaml"));

@@ -15,7 +15,8 @@ using namespace std::chrono_literals;
 using R = endoservo_lcm::force_reading_t;
 
 namespace {
-constexpr auto kLimit = 20s;
+// Sanitized binaries in the emulated guest run several times slower: the waits scale with them.
+constexpr auto kLimit = 20s * ENDOSERVO_TEST_WAIT_SCALE;
 
 bool lastIs(const Recorded& r, int8_t status, double force_n, double tol = 0.002) {
   return !r.force.empty() && r.force.back().status == status && std::fabs(r.force.back().proximal_force_n - force_n) <= tol;

@@ -41,7 +41,8 @@ using M = endoservo_lcm::master_command_t;
 
 namespace {
 /// Bounds of waits: they stop a hung scenario, they do not measure speed (TCG is slow).
-constexpr auto kLimit = 60s;
+// Sanitized binaries in the emulated guest run several times slower: the waits scale with them.
+constexpr auto kLimit = 60s * ENDOSERVO_TEST_WAIT_SCALE;
 /// The scale checks' tolerance: the rate limits of the axes (acceleration ramps at the start
 /// and the end of a motion) and a period or two of sampling at either end of the window.
 constexpr double kScaleTolerance = 0.15;

@@ -25,7 +25,8 @@ namespace {
 
 constexpr const char* kMasterExe = ENDOSERVO_MASTER_EXE;
 /// Bounds of waits: they stop a hung scenario, they do not measure speed (TCG is slow).
-constexpr auto kLimit = 20s;
+// Sanitized binaries in the emulated guest run several times slower: the waits scale with them.
+constexpr auto kLimit = 20s * ENDOSERVO_TEST_WAIT_SCALE;
 
 master::ConsoleConfig consoleConfig() {
   const auto doc = core::ConfigDocument::load(core::defaultConfigPath("master.yaml"));

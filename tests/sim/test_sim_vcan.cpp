@@ -64,7 +64,9 @@ TEST(SimOnVcan, TheMasterMovesTheSimulatorsDrivesOverVcan0) {
       }
     };
     run(5.0, 90.0, 1000);
-    run(0.0, 0.0, 1000);  // stopped, and the simulator renders the final state
+    // Stopped, and the simulator renders the final state: longer under sanitizers, whose
+    // simulator renders its 10 frames a second several times slower in the emulated guest.
+    run(0.0, 0.0, 1000 * ENDOSERVO_TEST_WAIT_SCALE);
     const axes::SlaveState s = axes.poll();
     EXPECT_EQ(s.push_pull.status, axes::AxisStatus::kEnabled);
     measured_mm = s.push_pull.position;
