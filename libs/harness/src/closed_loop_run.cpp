@@ -240,6 +240,9 @@ void ClosedLoopRun::runThreaded(RunResult& result) {
         [this] {
           now_utime_ = clock_.monotonicUtime();
           takeInputs();
+          // The step's time is when it starts, after the frame was tracked: the axes' rate
+          // limit takes its interval from the clock at the command, and a replay from this.
+          now_utime_ = clock_.monotonicUtime();
           loop_->step(now_utime_);
         });
   } catch (...) {
@@ -490,11 +493,13 @@ void ClosedLoopRun::sendMaster(int64_t now_utime) {
   mc.utime = wallAt(now_utime);
   mc.sequence = master_sequence_++;
   if (!world_controls_.deliver_master) return;
+  // Logged before it is handed over: in the log an input comes before every step that saw it,
+  // so that a replay steps on what the loop had.
+  if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
   auto& slot = masters_.writeSlot();
   slot.value = mc;
   slot.arrival_utime = now_utime;
   masters_.publish();
-  if (input_logger_) input_logger_(nullptr, &mc, nullptr, nullptr);
 }
 
 void ClosedLoopRun::sendForce(int64_t now_utime) {
@@ -507,11 +512,11 @@ void ClosedLoopRun::sendForce(int64_t now_utime) {
   fr.status = fs.overrange ? endoservo_lcm::force_reading_t::STATUS_OVERRANGE
                            : endoservo_lcm::force_reading_t::STATUS_OK;
   if (!world_controls_.deliver_force) return;
+  if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);  // before, as the master's
   auto& slot = forces_.writeSlot();
   slot.value = fr;
   slot.arrival_utime = now_utime;
   forces_.publish();
-  if (input_logger_) input_logger_(nullptr, nullptr, &fr, nullptr);
   max_force_n_ = std::max(max_force_n_, fr.proximal_force_n);
 }
 
