@@ -105,6 +105,7 @@ void CanopenSlaveAxes::enable() {
   try {
     master_.waitUntil(
         [&] {
+          checkSafety();   // a drive that faults or is lost meanwhile ends the wait at once
           followEnable();  // throws, with the drives' states, when out of time
           if (!safety_stop_reason_.empty())
             throw AxesError("axes: enable aborted: " + safety_stop_reason_ + driveStates());
