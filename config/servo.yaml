@@ -240,3 +240,10 @@ servo_app:
   # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
   # every transition.
   status_every_periods: 10
+
+# The servo app's live view (endoservo-servo --display).
+live_view:
+  # Known length the operator clicks to calibrate the image scale ('c', then its two ends), mm
+  # (0..500; 0 offers no calibration): for a camera whose frames carry no pixel spacing. 10 mm
+  # is a common ruler mark on a bench phantom; set it to what the image shows.
+  calibration_length_mm: 10.0

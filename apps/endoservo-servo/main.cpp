@@ -130,7 +130,8 @@ int runSim(Docs& docs, bool sim_time, const std::string& out_dir, bool live_lcm,
   std::unique_ptr<control::ServoDisplay> view;
   std::unique_ptr<control::LiveViewThread> view_thread;
   if (display) {
-    view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim");
+    view = std::make_unique<control::ServoDisplay>("endoservo-servo --sim",
+                                                   control::ViewSettings::fromConfig(docs.servo.section("live_view")));
     view_thread = std::make_unique<control::LiveViewThread>(*view, nullptr);
     run.setFrameObserver([&](const cv::Mat& frame) { view_thread->offerFrame(frame); });
     run.setHook([&](harness::RunContext& ctx) {
@@ -212,7 +213,9 @@ int runTerminal(Docs& docs, const std::string& bus_name, const std::string& vide
   settings.frames_from_lcm = video.empty();
   control::Terminal terminal(settings, axes, msg.lcm_url);
   std::unique_ptr<control::ServoDisplay> view;
-  if (display) view = std::make_unique<control::ServoDisplay>("endoservo-servo");
+  if (display)
+    view = std::make_unique<control::ServoDisplay>("endoservo-servo",
+                                                   control::ViewSettings::fromConfig(docs.servo.section("live_view")));
   terminal.setView(view.get());
   terminal.start();
   std::unique_ptr<VideoSource> source;

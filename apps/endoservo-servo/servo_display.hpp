@@ -3,7 +3,9 @@
 // route and its target, and beside it a status panel: the supervisor's state and last reason,
 // a force bar with the warning and hard-limit marks, the axes' positions and speeds. As in the
 // paper, the operator marks the tip by dragging a box (initialises or re-initialises the
-// tracker); a click (no drag) sets the target; the key 'e' (or space) is an e-stop.
+// tracker); a click (no drag) sets the target; the key 'e' (or space) is an e-stop. The key
+// 'c' calibrates the image scale: the next two clicks are the ends of a known length
+// (live_view.calibration_length_mm), for a camera whose frames carry no pixel spacing.
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -13,6 +15,7 @@
 
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/control/live_view.hpp"
+#include "endoservo/core/config.hpp"
 
 namespace endoservo::control {
 
@@ -42,12 +45,20 @@ constexpr unsigned char kTarget[3] = {255, 0, 0};        ///< red
 constexpr unsigned char kTracked[3] = {0, 255, 0};       ///< green (tracking)
 constexpr unsigned char kWarningMark[3] = {255, 255, 0}; ///< yellow
 constexpr unsigned char kHardLimitMark[3] = {255, 0, 0}; ///< red
+constexpr unsigned char kCalibration[3] = {255, 0, 255}; ///< magenta: the ends of the known length
 }  // namespace view_colour
+
+/// The view's settings (config/servo.yaml, section live_view).
+struct ViewSettings {
+  /// The known length the operator clicks to calibrate the scale, mm; 0: no calibration.
+  double calibration_length_mm = 10.0;
+  static ViewSettings fromConfig(const core::ConfigNode& section);
+};
 
 class ServoDisplay : public LiveView {
  public:
   /// Throws DisplayUnavailable when there is no X display.
-  explicit ServoDisplay(std::string title);
+  explicit ServoDisplay(std::string title, const ViewSettings& settings = {});
   ~ServoDisplay() override;
   /// Draws a snapshot of the loop (the terminal's view thread); returns what the operator did
   /// since the last call.
@@ -56,6 +67,7 @@ class ServoDisplay : public LiveView {
   DisplayEvents show(const cv::Mat& frame, const ControlLoop& loop, const servo::Route* route);
 
  private:
+  DisplayEvents takeOperatorInput(const cv::Size& frame_size);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -4,10 +4,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/roadmap_worker.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "mocks.hpp"
@@ -319,3 +322,19 @@ TEST_F(LoopTest, AxisCommandsCountUpAndCarryTheClamp) {
 }
 
 }  // namespace
+
+TEST_F(LoopTest, TheCalibratedScaleReplacesTheRoadmapsAndABadOneIsIgnored) {
+  EXPECT_EQ(loop->pixelSpacingMm(), 0.0) << "no roadmap, no calibration: the scale is unknown";
+  RoadmapAnalysis analysis;
+  analysis.pixel_spacing_mm = 0.166;
+  loop->adoptRoadmap(std::move(analysis));
+  EXPECT_DOUBLE_EQ(loop->pixelSpacingMm(), 0.166);
+  EXPECT_FALSE(loop->pixelSpacingCalibrated());
+  loop->setCalibratedPixelSpacing(0.25);
+  EXPECT_DOUBLE_EQ(loop->pixelSpacingMm(), 0.25);
+  EXPECT_TRUE(loop->pixelSpacingCalibrated());
+  for (double bad : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    loop->setCalibratedPixelSpacing(bad);
+    EXPECT_DOUBLE_EQ(loop->pixelSpacingMm(), 0.25) << bad;
+  }
+}

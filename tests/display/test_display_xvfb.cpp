@@ -265,3 +265,45 @@ TEST_F(LiveViewTest, TheEKeyIsAnEStop) {
   EXPECT_EQ(loop_->state(), supervisor::State::kEStop);
   EXPECT_EQ(loop_->supervisor().lastReason(), supervisor::Reason::kEStopPressed);
 }
+
+TEST_F(LiveViewTest, CKeyThenTwoClicksCalibrateTheScaleWithoutSettingATarget) {
+  // The view was made with the shipped settings' known length (10 mm) unless the config says
+  // otherwise: read it as the app does.
+  const control::ViewSettings settings = control::ViewSettings::fromConfig(
+      core::ConfigDocument::load(core::defaultConfigPath("servo.yaml")).section("live_view"));
+  ASSERT_GT(settings.calibration_length_mm, 0) << "the shipped config offers a calibration";
+  view_ = std::make_unique<control::ServoDisplay>(kTitle, settings);
+  showFor(300ms);
+  ASSERT_TRUE(windowOrigin(xvfb_->name(), &ox_, &oy_));
+  std::optional<control::CalibratedSpacing> calibration;
+  auto collect = [&] {
+    const control::DisplayEvents ev = view_->show(frame_, *loop_, &loop_->servo().route());
+    if (ev.target) target_ = ev.target;
+    if (ev.calibration) calibration = ev.calibration;
+    return calibration.has_value();
+  };
+  ASSERT_EQ(run(xdo("mousemove " + at(160, 200) + " key c")), 0);
+  showFor(1s);
+  ASSERT_EQ(run(xdo("mousemove " + at(60, 40) + " click 1")), 0);
+  showFor(1s);  // the first end gives no calibration yet, and sets no target
+  {
+    Screenshot shot(xvfb_->dpy());
+    EXPECT_TRUE(shot.near(ox_ + 60 + 4, oy_ + 40, control::view_colour::kCalibration)) << "the first end's mark";
+  }
+  ASSERT_EQ(run(xdo("mousemove " + at(60 + 60, 40 + 80) + " click 1")), 0);  // 100 px away
+  for (int i = 0; i < 250 && !collect(); ++i) std::this_thread::sleep_for(20ms);
+  ASSERT_TRUE(calibration.has_value()) << "no calibration from the two clicks";
+  EXPECT_NEAR(calibration->distance_px, 100.0, 1.5);
+  EXPECT_NEAR(calibration->mm_per_px, settings.calibration_length_mm / 100.0, 0.015 * settings.calibration_length_mm / 100.0);
+  EXPECT_FALSE(target_.has_value()) << "a calibration end is not a target";
+  // The app hands the scale to the loop; the panel then says it is calibrated.
+  loop_->setCalibratedPixelSpacing(calibration->mm_per_px);
+  EXPECT_DOUBLE_EQ(loop_->pixelSpacingMm(), calibration->mm_per_px);
+  // After the calibration a click sets the target again.
+  ASSERT_EQ(run(xdo("mousemove " + at(200, 80) + " click 1")), 0);
+  for (int i = 0; i < 250 && !target_; ++i) {
+    collect();
+    std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_TRUE(target_.has_value()) << "clicks set targets once the calibration is done";
+}

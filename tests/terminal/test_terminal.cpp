@@ -64,12 +64,18 @@ class FakeView : public LiveView {
     ViewEvents ev;
     ev.estop = press_estop_;
     press_estop_ = false;
+    ev.calibration = calibration_;
+    calibration_.reset();
     changed_.notify_all();
     return ev;
   }
   void pressEStop() {
     std::lock_guard<std::mutex> lock(mutex_);
     press_estop_ = true;
+  }
+  void calibrate(const CalibratedSpacing& c) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    calibration_ = c;
   }
   bool waitFor(const std::function<bool(const ViewSnapshot&)>& done) {
     std::unique_lock<std::mutex> lock(mutex_);
@@ -82,6 +88,7 @@ class FakeView : public LiveView {
   ViewSnapshot last_;
   int shown_ = 0;
   bool press_estop_ = false;
+  std::optional<CalibratedSpacing> calibration_;
 };
 
 cv::Mat greyFrame() { return cv::Mat(48, 64, CV_8UC1, cv::Scalar(128)); }
@@ -123,6 +130,24 @@ TEST(Terminal, TheViewsEStopLatchesTheSupervisorAndShutdownStopsTheDrives) {
   EXPECT_TRUE(view.waitFor([](const ViewSnapshot& s) { return s.state == supervisor::State::kEStop; }));
   terminal.stop();
   EXPECT_EQ(terminal.loop().state(), supervisor::State::kEStop);
+}
+
+TEST(Terminal, TheViewsScaleCalibrationReachesTheLoopAndItsSnapshots) {
+  spdlog::set_level(spdlog::level::warn);
+  NiceMock<MockAxes> axes;
+  Terminal terminal(shippedSettings(), axes, "memq://");
+  FakeView view;
+  startWithAFrame(terminal, view);
+  ASSERT_TRUE(view.waitFor([](const ViewSnapshot& s) { return s.pixel_spacing_mm == 0.0; }))
+      << "no roadmap, no calibration: the scale is unknown";
+  CalibratedSpacing c;
+  c.distance_px = 80.0;
+  c.known_length_mm = 10.0;
+  c.mm_per_px = 0.125;
+  view.calibrate(c);
+  EXPECT_TRUE(view.waitFor([](const ViewSnapshot& s) { return s.pixel_spacing_calibrated && s.pixel_spacing_mm == 0.125; }))
+      << "the calibration did not reach the loop";
+  terminal.stop();
 }
 
 TEST(Terminal, ATargetWhileARoadmapIsAnalysedWaitsForIt) {

@@ -390,12 +390,22 @@ void ControlLoop::shutdown(int64_t now_utime) {
   spdlog::info("shutdown: drives stopped and disabled");
 }
 
+void ControlLoop::setCalibratedPixelSpacing(double mm_per_px) {
+  if (!std::isfinite(mm_per_px) || mm_per_px <= 0) {
+    spdlog::error("calibrated pixel spacing {} mm/px ignored: it must be finite and > 0", mm_per_px);
+    return;
+  }
+  calibrated_spacing_mm_ = mm_per_px;
+  spdlog::info("image scale calibrated: {:.4f} mm/px (replaces the roadmap's for mm figures)", mm_per_px);
+}
+
 RoadmapAnalysis ControlLoop::adoptRoadmap(RoadmapAnalysis&& analysis) {
   RoadmapAnalysis previous;
   previous.map = std::move(vessel_map_);
   previous.motion = std::move(motion_);
   vessel_map_ = std::move(analysis.map);
   motion_ = std::move(analysis.motion);
+  roadmap_spacing_mm_ = analysis.pixel_spacing_mm;
   external_motion_ = roadmap::Motion{};  // no motion against a new roadmap yet
   return previous;
 }

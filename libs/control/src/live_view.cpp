@@ -13,6 +13,8 @@ void fillSnapshot(ViewSnapshot& s, const ControlLoop& loop, const cv::Mat& frame
   s.next_point_px = loop.lastServoOutput().next_point_px;
   s.servo_phase = loop.lastServoOutput().phase;
   s.target_error_px = loop.lastServoOutput().target_error_px;
+  s.pixel_spacing_mm = loop.pixelSpacingMm();
+  s.pixel_spacing_calibrated = loop.pixelSpacingCalibrated();
   s.state = loop.state();
   s.reason = loop.supervisor().lastReason();
   s.reason_text = loop.supervisor().lastReasonText();

@@ -147,7 +147,10 @@ bool Terminal::pushEvent(BoundedQueue<Event>& queue, const Event& e) {
   if (queue.push(e)) return true;
   ++events_dropped_;
   spdlog::error("terminal: {} dropped: {} are already waiting for the loop",
-                e.kind == Event::Kind::kTarget ? "target" : "tracker init", queue.capacity());
+                e.kind == Event::Kind::kTarget         ? "target"
+                : e.kind == Event::Kind::kPixelSpacing ? "scale calibration"
+                                                       : "tracker init",
+                queue.capacity());
   return false;
 }
 
@@ -234,6 +237,16 @@ void Terminal::viewEvents(const ViewEvents& ev) {
     e.target.tolerance_px = settings_.loop.target_tolerance_px;
     pushEvent(view_events_, e);
   }
+  if (ev.calibration) {
+    const CalibratedSpacing& c = *ev.calibration;
+    spdlog::info("live view: image scale calibrated, {:.1f} mm over {:.1f} px from ({:.1f}, {:.1f}) to ({:.1f}, {:.1f})",
+                 c.known_length_mm, c.distance_px, c.first_end_px.x(), c.first_end_px.y(), c.second_end_px.x(),
+                 c.second_end_px.y());
+    Event e;
+    e.kind = Event::Kind::kPixelSpacing;
+    e.mm_per_px = c.mm_per_px;
+    pushEvent(view_events_, e);
+  }
 }
 
 void Terminal::controlThread() {
@@ -310,6 +323,8 @@ void Terminal::takeEvents(BoundedQueue<Event>& queue) {
       // A roadmap sent before this target is submitted by now: being analysed, or ready.
       adoptRoadmap();
       loop_.onTarget(e->target);
+    } else if (e->kind == Event::Kind::kPixelSpacing) {
+      loop_.setCalibratedPixelSpacing(e->mm_per_px);
     } else {
       loop_.onTrackerInit(e->box);
     }

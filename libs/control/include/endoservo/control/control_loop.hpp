@@ -131,6 +131,14 @@ class ControlLoop {
   /// next live frame on. Returns false (logged, the previous roadmap kept) if it is unusable.
   /// `pixel_spacing_mm` (the roadmap's geometry) scales the planner's px settings.
   bool onRoadmap(const cv::Mat& image, int64_t utime, double pixel_spacing_mm);
+  /// The image scale the operator calibrated in the live view (a known length clicked, for a
+  /// camera whose frames say none): it replaces the roadmap's spacing for what the loop reports
+  /// in mm. Ignored (logged) unless finite and > 0.
+  void setCalibratedPixelSpacing(double mm_per_px);
+  /// Size of a pixel in the vessels' plane, mm: the operator's calibration if there is one, else
+  /// the adopted roadmap's; 0 when neither is known.
+  double pixelSpacingMm() const { return calibrated_spacing_mm_ > 0 ? calibrated_spacing_mm_ : roadmap_spacing_mm_; }
+  bool pixelSpacingCalibrated() const { return calibrated_spacing_mm_ > 0; }
   /// A route from a vessel map (centreline) to its last point.
   void setRoute(const servo::Route& route);
   /// (Re)initialises the tracker on the next frame with this box (or on `frame` now).
@@ -217,6 +225,8 @@ class ControlLoop {
   std::optional<endoservo_lcm::target_t> pending_target_;
   std::optional<roadmap::PlannedRoute> planned_;
   std::string plan_error_;
+  double roadmap_spacing_mm_ = 0.0;     ///< the adopted roadmap's pixel spacing, mm (0: none)
+  double calibrated_spacing_mm_ = 0.0;  ///< the live view's calibration, mm per px (0: none)
   bool route_in_roadmap_ = false;  ///< the servo's route is in roadmap px: the tip is mapped there
 
   // ---- a roadmap analysed on another thread (RoadmapWorker) ----

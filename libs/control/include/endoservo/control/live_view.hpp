@@ -12,6 +12,7 @@
 
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/control/handoff.hpp"
+#include "endoservo/control/length_calibration.hpp"
 
 namespace endoservo::control {
 
@@ -23,6 +24,8 @@ struct ViewSnapshot {
   servo::PointPx next_point_px = servo::PointPx::Zero();  ///< the route point the servo aims at
   servo::Phase servo_phase = servo::Phase::kNoTarget;
   double target_error_px = -1.0;
+  double pixel_spacing_mm = 0.0;       ///< ControlLoop::pixelSpacingMm(): 0 when not known
+  bool pixel_spacing_calibrated = false;  ///< that spacing is the operator's calibration
   supervisor::State state = supervisor::State::kIdle;
   supervisor::Reason reason = supervisor::Reason::kNone;
   std::string reason_text;
@@ -44,6 +47,7 @@ struct ViewEvents {
   std::optional<tracking::Box> box;        ///< a box the operator dragged
   std::optional<servo::PointPx> target;    ///< a point the operator clicked
   bool estop = false;                      ///< the e-stop key was pressed
+  std::optional<CalibratedSpacing> calibration;  ///< a known length clicked: the image scale
 };
 
 /// A live view (the app's X11 window, or a test's): called on the view's own thread.

@@ -157,9 +157,10 @@ class Terminal {
     int64_t arrival_utime = 0;
   };
   struct Event {
-    enum class Kind { kTarget, kTrackerInit } kind = Kind::kTarget;
+    enum class Kind { kTarget, kTrackerInit, kPixelSpacing } kind = Kind::kTarget;
     endoservo_lcm::target_t target{};
     tracking::Box box;
+    double mm_per_px = 0.0;  ///< kPixelSpacing: the live view's calibration
   };
 
   void subscribe();
