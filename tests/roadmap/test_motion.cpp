@@ -16,10 +16,12 @@ MotionParams defaultMotionParams() {
   return MotionParams::fromConfig(doc.section("roadmap_motion"));
 }
 
-TEST(MotionEstimator, FollowsBreathingOnLiveFramesWithoutContrast) {
-  RenderedRoadmap r = renderRoadmap("fluoroscopy", "task_a", 7.0, 3);
+/// Follows 4 s of breathing on live frames without contrast with `params`; returns the largest
+/// error of points of the route in the live frame, px.
+double largestBreathingError(const MotionParams& params, int size_px) {
+  RenderedRoadmap r = renderRoadmap("fluoroscopy", "task_a", 7.0, 3, size_px);
   const VesselMap map = VesselMap::analyse(r.image, defaultPlannerParams());
-  MotionEstimator est(defaultMotionParams());
+  MotionEstimator est(params);
   est.setRoadmap(r.image, map.mask());
   const sim::Renderer& ren = r.sim->renderer();
   const double t0 = r.sim->state().time_s;
@@ -41,9 +43,22 @@ TEST(MotionEstimator, FollowsBreathingOnLiveFramesWithoutContrast) {
       worst = std::max(worst, (est.motion().toLive(ren.toFramePx(mm, t0)) - truth).norm());
     }
   }
-  std::printf("[ motion   ] %d live frames: largest error %.2f px, %.2f ms per estimate\n", n, worst, total_ms / n);
-  EXPECT_LE(worst, 1.5);
+  std::printf("[ motion   ] %d live frames of %d px, downsample %d: largest error %.2f px, %.2f ms per estimate\n", n,
+              size_px, params.downsample, worst, total_ms / n);
   EXPECT_EQ(est.failures(), 0);
+  return worst;
+}
+
+TEST(MotionEstimator, FollowsBreathingOnLiveFramesWithoutContrast) {
+  EXPECT_LE(largestBreathingError(defaultMotionParams(), 1024), 1.5);
+}
+
+TEST(MotionEstimator, FollowsBreathingWhenTheDownsampleDoesNotDivideTheFrame) {
+  // The loop scales the downsample with the roadmap's pixel spacing (MotionParams::scaledBy):
+  // 13 does not divide 1024, and cv::resize rounds the small image's size up.
+  const MotionParams p = defaultMotionParams().scaledBy(13.0 / defaultMotionParams().downsample);
+  ASSERT_NE(1024 % p.downsample, 0) << "the case this test is for";
+  EXPECT_LE(largestBreathingError(p, 1024), 2.5);
 }
 
 TEST(MotionEstimator, RejectsAFrameOfAnotherSize) {

@@ -154,6 +154,7 @@ void MotionEstimator::setRoadmap(const cv::Mat& roadmap, const cv::Mat& vessel_m
   if (!vessel_mask.empty() && (vessel_mask.size() != roadmap.size() || vessel_mask.type() != CV_8UC1))
     throw InvalidRoadmap("motion estimator: the vessel mask must be 8-bit and of the roadmap's size");
   toSmall(roadmap, params_, scratch_, reference_);
+  roadmap_size_ = roadmap.size();
   cv::Sobel(reference_, ref_gx_, CV_32F, 1, 0, 3, 0.125);
   cv::Sobel(reference_, ref_gy_, CV_32F, 0, 1, 3, 0.125);
   cv::Mat keep(roadmap.size(), CV_8U, cv::Scalar(255));
@@ -185,10 +186,12 @@ bool MotionEstimator::update(const cv::Mat& live, std::string* why) {
     return false;
   };
   if (reference_.empty()) return fail("no roadmap");
-  if (live.empty() || live.cols / params_.downsample != reference_.cols ||
-      live.rows / params_.downsample != reference_.rows)
+  // The full sizes, not the downsampled ones: cv::resize rounds a size that the downsample does
+  // not divide, so the small images' sizes do not tell frames of one size apart.
+  if (live.empty() || live.size() != roadmap_size_)
     return fail("live frame " + std::to_string(live.cols) + "x" + std::to_string(live.rows) +
-                " is not of the roadmap's size");
+                " is not of the roadmap's size " + std::to_string(roadmap_size_.width) + "x" +
+                std::to_string(roadmap_size_.height));
   if (frames_++ % params_.every_frames != 0) return true;
   toSmall(live, params_, scratch_, live_small_);
   // Warm-started from the last estimate (live -> roadmap in the small images).

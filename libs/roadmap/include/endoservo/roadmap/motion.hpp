@@ -65,6 +65,7 @@ class MotionEstimator {
  private:
   MotionParams params_;
   cv::Mat reference_;  ///< roadmap, downsampled, smoothed, CV_32F
+  cv::Size roadmap_size_;  ///< the roadmap's own size, px: live frames must have it
   cv::Mat ref_gx_, ref_gy_;  ///< its gradients, grey per small px
   cv::Mat mask_;       ///< CV_8U, downsampled: 255 where the background is compared
   cv::Mat scratch_, live_small_;
