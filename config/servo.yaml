@@ -162,6 +162,10 @@ roadmap:
   # Hessian scales, Gaussian sigma in px (each 0.5..50): about a third of the vessel widths,
   # from a wire-sized 0.9 mm vessel to the 4.4 mm trunk (Frangi's multi-scale rule).
   scales_px: [3.0, 4.5, 6.0, 8.0, 10.0]
+  # Where the image has vessels wider than those scales cover (a 6-8 mm aortic trunk, whose
+  # walls alone they see), wider scales (x1.4 steps, at most 4) find them there; an image
+  # without such vessels is analysed with the scales above alone (true or false).
+  wider_scales: true
   # Frangi's blob suppression beta (0.05..5) and structure term c as a fraction of the
   # strongest Hessian (0.01..5): the usual 0.5 for both.
   frangi_beta: 0.5

@@ -137,6 +137,7 @@ TEST(ShippedConfig, RoadmapDefaultsAreTheShippedValues) {
     SAME(polarity);
     SAME(downsample);
     SAME(scales_px);
+    SAME(wider_scales);
     SAME(frangi_beta);
     SAME(frangi_c_fraction);
     SAME(threshold_fraction);

@@ -58,7 +58,7 @@ PlannerParams PlannerParams::scaledFor(double pixel_spacing_mm) const {
 }
 
 PlannerParams PlannerParams::fromConfig(const core::ConfigNode& s) {
-  s.checkOnlyKeys({"vessel_polarity", "downsample", "scales_px", "frangi_beta", "frangi_c_fraction",
+  s.checkOnlyKeys({"vessel_polarity", "downsample", "scales_px", "wider_scales", "frangi_beta", "frangi_c_fraction",
                    "threshold_fraction", "min_part_area_px", "max_hole_area_px", "spur_max_px", "snap_max_px",
                    "tip_snap_max_px", "step_px", "smoothing_px", "side_probe_px", "reference_pixel_spacing_mm"});
   PlannerParams p;
@@ -71,6 +71,7 @@ PlannerParams PlannerParams::fromConfig(const core::ConfigNode& s) {
   if (p.scales_px.empty()) s.fail("scales_px", "needs at least one scale");
   for (double v : p.scales_px)
     if (!(v >= 0.5 && v <= 50)) s.fail("scales_px", "scale " + num(v) + " px is outside 0.5..50");
+  p.wider_scales = s.get<bool>("wider_scales");
   p.frangi_beta = s.getInRange("frangi_beta", 0.05, 5);
   p.frangi_c_fraction = s.getInRange("frangi_c_fraction", 0.01, 5);
   p.threshold_fraction = s.getInRange("threshold_fraction", 0.01, 0.99);

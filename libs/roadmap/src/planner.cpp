@@ -87,7 +87,10 @@ VesselMap VesselMap::analyse(const cv::Mat& image, const PlannerParams& params) 
   const cv::Mat grey = darkVesselGrey(image, params.polarity);
   cv::GaussianBlur(grey, m.grey_, cv::Size(0, 0), kWallBlurPx);
   m.vesselness_ = internal::normalisedVesselness(grey, params);
-  const cv::Mat mask_small = internal::vesselMask(m.vesselness_, params);
+  cv::Mat mask_small = internal::vesselMask(m.vesselness_, params);
+  if (params.wider_scales)
+    internal::bridgeGaps(mask_small, grey,
+                         *std::max_element(params.scales_px.begin(), params.scales_px.end()) / params.downsample);
   cv::resize(mask_small, m.mask_, m.size_, 0, 0, cv::INTER_NEAREST);
   cv::distanceTransform(m.mask_, m.distance_, cv::DIST_L2, 5);
   m.graph_ = centrelineGraph(mask_small, params, m.distance_);

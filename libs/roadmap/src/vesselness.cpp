@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -11,6 +13,8 @@ namespace {
 // The vesselness is normalised by this percentile of its values, so that one bright spot does
 // not set the scale.
 constexpr double kHighPercentile = 0.995;
+// Wider scales are tried in this geometric step beyond the largest configured one.
+constexpr double kWiderScaleStep = 1.4;
 
 /// The Hessian's eigenvalues of `g` at every pixel (|e1| <= |e2|), scale-normalised for sigma
 /// s, and the largest Hessian norm.
@@ -85,6 +89,79 @@ cv::Mat frangi(const cv::Mat& img, const std::vector<double>& sigmas, double bet
   return best;
 }
 
+namespace {
+
+/// Normalised by the high percentile of its values; throws when nothing is vessel-like.
+cv::Mat normalised(const cv::Mat& v) {
+  std::vector<float> vals(v.begin<float>(), v.end<float>());
+  const size_t k = static_cast<size_t>(kHighPercentile * (vals.size() - 1));
+  std::nth_element(vals.begin(), vals.begin() + static_cast<long>(k), vals.end());
+  const double high = vals[k];
+  if (!(high > 1e-6)) throw InvalidRoadmap("roadmap: no vessel-like structure in the image");
+  return cv::min(v / high, 1.0);
+}
+
+}  // namespace
+
+namespace {
+
+/// A part of a mask whose length is at least kMinElongation times its thickness (twice its
+/// largest inner distance): a vessel, not a patch of the background's shading.
+constexpr double kMinElongation = 4.0;
+// Wider scales are tried at most this many steps beyond the largest configured one (x1.4^4 =
+// 3.8 times it: a 10 px scale of the reference spacing then covers a 13 mm vessel).
+constexpr int kMaxWiderSteps = 4;
+// The ridge of a vesselness: at least this share of its high percentile.
+constexpr double kRidgeShare = 0.5;
+
+/// The elongated parts of `mask` of at least `min_area` px.
+cv::Mat elongatedParts(const cv::Mat& mask, double min_area) {
+  cv::Mat labels, stats, cent;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, cent, 8);
+  cv::Mat dist;
+  cv::distanceTransform(mask, dist, cv::DIST_L2, 3);
+  std::vector<float> thickest(static_cast<size_t>(n), 0.f);
+  for (int y = 0; y < mask.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const float* d = dist.ptr<float>(y);
+    for (int x = 0; x < mask.cols; ++x) thickest[static_cast<size_t>(l[x])] = std::max(thickest[static_cast<size_t>(l[x])], d[x]);
+  }
+  cv::Mat keep = cv::Mat::zeros(mask.size(), CV_8U);
+  for (int i = 1; i < n; ++i) {
+    const double area = stats.at<int>(i, cv::CC_STAT_AREA);
+    const double thickness = 2.0 * std::max(1.0f, thickest[static_cast<size_t>(i)]);
+    if (area >= min_area && area / (thickness * thickness) >= kMinElongation) keep.setTo(255, labels == i);
+  }
+  return keep;
+}
+
+}  // namespace
+
+void addWiderVessels(const cv::Mat& small, double largest_sigma, const PlannerParams& params, cv::Mat& v) {
+  const double ds = params.downsample;
+  const double cap = std::min(50.0 / ds, std::min(small.cols, small.rows) / 8.0);
+  double sigma = largest_sigma;
+  for (int step = 0; step < kMaxWiderSteps; ++step) {
+    sigma *= kWiderScaleStep;
+    if (sigma > cap) return;
+    const cv::Mat wide = normalised(frangi(small, {sigma}, params.frangi_beta, params.frangi_c_fraction));
+    // Its ridge (the strong half of its vesselness) where the configured scales see no vessel:
+    // around a thin vessel a wide scale's response peaks on that vessel, inside a trunk
+    // whose walls alone were seen it peaks in the lumen between them.
+    cv::Mat fresh = (wide >= kRidgeShare) & (v < params.threshold_fraction);
+    fresh = elongatedParts(fresh, params.min_part_area_px / (ds * ds));
+    if (cv::countNonZero(fresh) == 0) return;
+    // The wider scale's vesselness where it found the fresh vessel (grown back over the walls
+    // the configured scales saw), the configured scales' everywhere else.
+    cv::Mat region;
+    const int grow = static_cast<int>(std::ceil(2 * sigma));
+    cv::dilate(fresh, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow + 1, 2 * grow + 1)));
+    cv::Mat wide_there = cv::Mat::zeros(v.size(), CV_32F);
+    wide.copyTo(wide_there, region);
+    v = cv::max(v, wide_there);
+  }
+}
+
 cv::Mat normalisedVesselness(const cv::Mat& grey, const PlannerParams& params) {
   // On the inverted image at the analysis size (vessels bright).
   const double ds = params.downsample;
@@ -93,13 +170,9 @@ cv::Mat normalisedVesselness(const cv::Mat& grey, const PlannerParams& params) {
   small = 255.0 - small;
   std::vector<double> sigmas;
   for (double s : params.scales_px) sigmas.push_back(std::max(0.5, s / ds));
-  const cv::Mat v = frangi(small, sigmas, params.frangi_beta, params.frangi_c_fraction);
-  std::vector<float> vals(v.begin<float>(), v.end<float>());
-  const size_t k = static_cast<size_t>(kHighPercentile * (vals.size() - 1));
-  std::nth_element(vals.begin(), vals.begin() + static_cast<long>(k), vals.end());
-  const double high = vals[k];
-  if (!(high > 1e-6)) throw InvalidRoadmap("roadmap: no vessel-like structure in the image");
-  return cv::min(v / high, 1.0);
+  cv::Mat v = normalised(frangi(small, sigmas, params.frangi_beta, params.frangi_c_fraction));
+  if (params.wider_scales) addWiderVessels(small, *std::max_element(sigmas.begin(), sigmas.end()), params, v);
+  return v;
 }
 
 cv::Mat vesselMask(const cv::Mat& vesselness, const PlannerParams& params) {
@@ -112,6 +185,83 @@ cv::Mat vesselMask(const cv::Mat& vesselness, const PlannerParams& params) {
   mask = dropPartsFillHoles(mask, params.min_part_area_px / (ds * ds), params.max_hole_area_px / (ds * ds));
   if (cv::countNonZero(mask) == 0) throw InvalidRoadmap("roadmap: no vessel found (empty vessel mask)");
   return mask;
+}
+
+namespace {
+
+// A gap between two vessel parts is bridged when it is at most this many times the largest
+// Hessian scale (analysis px) long: a junction of a wide trunk, whose blob-like middle the
+// vesselness misses, leaves gaps of about one to two trunk radii.
+constexpr double kBridgeMaxGapSigmas = 3.0;
+// ...and when the image along it is as dark as a vessel: every sample at least this share of
+// the way from the background's mean grey to the vessels' mean grey.
+constexpr double kBridgeDarkShare = 0.5;
+
+struct Part {
+  std::vector<cv::Point> pixels;
+};
+
+/// The distances to part a of a mask and, per pixel, the label of the nearest pixel of a.
+struct DistanceToPart {
+  cv::Mat dist, nearest;
+  std::vector<cv::Point> pixel_of_label;  ///< the pixel of a each label names
+  DistanceToPart(const cv::Mat& labels, int a) {
+    cv::distanceTransform(labels != a, dist, nearest, cv::DIST_L2, 5, cv::DIST_LABEL_PIXEL);
+    for (int y = 0; y < labels.rows; ++y)
+      for (int x = 0; x < labels.cols; ++x)
+        if (labels.at<int>(y, x) == a) {
+          const size_t l = static_cast<size_t>(nearest.at<int>(y, x));
+          if (pixel_of_label.size() <= l) pixel_of_label.resize(l + 1);
+          pixel_of_label[l] = cv::Point(x, y);
+        }
+  }
+  /// The closest pixels of part a and part b: (a's, b's).
+  std::pair<cv::Point, cv::Point> closest(const Part& b) const {
+    float best = std::numeric_limits<float>::infinity();
+    cv::Point q;
+    for (const cv::Point& p : b.pixels)
+      if (dist.at<float>(p) < best) {
+        best = dist.at<float>(p);
+        q = p;
+      }
+    return {pixel_of_label[static_cast<size_t>(nearest.at<int>(q))], q};
+  }
+};
+
+}  // namespace
+
+void bridgeGaps(cv::Mat& mask, const cv::Mat& grey, double largest_sigma) {
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  if (n <= 2) return;
+  cv::Mat small;
+  cv::resize(grey, small, mask.size(), 0, 0, cv::INTER_AREA);
+  cv::Mat near_vessel;
+  cv::dilate(mask, near_vessel, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
+  const double vessel = cv::mean(small, mask)[0];
+  const double background = cv::mean(small, ~near_vessel)[0];
+  if (!(background > vessel)) return;
+  const double dark_enough = background - kBridgeDarkShare * (background - vessel);
+  std::vector<Part> parts(static_cast<size_t>(n));
+  for (int y = 0; y < labels.rows; ++y)
+    for (int x = 0; x < labels.cols; ++x)
+      if (int l = labels.at<int>(y, x)) parts[static_cast<size_t>(l)].pixels.emplace_back(x, y);
+  cv::Mat inside;
+  cv::distanceTransform(mask, inside, cv::DIST_L2, 5);
+  const double max_gap = kBridgeMaxGapSigmas * largest_sigma;
+  for (int a = 1; a < n; ++a) {
+    const DistanceToPart to_a(labels, a);
+    for (int b = a + 1; b < n; ++b) {
+      const auto [p, q] = to_a.closest(parts[static_cast<size_t>(b)]);
+      if (cv::norm(p - q) > max_gap) continue;
+      cv::LineIterator it(small, p, q, 8);
+      bool dark = true;
+      for (int i = 0; i < it.count && dark; ++i, ++it) dark = small.at<float>(it.pos()) <= dark_enough;
+      if (!dark) continue;
+      const double r = std::max(1.0, static_cast<double>(std::min(inside.at<float>(p), inside.at<float>(q))));
+      cv::line(mask, p, q, cv::Scalar(255), static_cast<int>(std::lround(2 * r)));
+    }
+  }
 }
 
 }  // namespace endoservo::roadmap::internal

@@ -75,6 +75,9 @@ struct PlannerParams {
   /// Hessian scales (Gaussian sigma, px of the full-size image): about a third of the
   /// narrowest and of the widest vessel's width.
   std::vector<double> scales_px = {3.0, 4.5, 6.0, 8.0, 10.0};
+  /// Vessels wider than those scales cover are found with wider scales where the image has
+  /// them (an aortic trunk beside 1 mm branches): internal::addWiderVessels.
+  bool wider_scales = true;
   double frangi_beta = 0.5;   ///< blob suppression (Frangi's beta)
   double frangi_c_fraction = 0.5;  ///< structure term c as a fraction of the largest Hessian norm
   /// A pixel is vessel when its vesselness is at least this fraction of the image's high
