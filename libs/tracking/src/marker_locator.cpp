@@ -58,6 +58,15 @@ constexpr double kOnWireSpreads = 2.0;
 constexpr double kOnWirePx = 3.0;
 // The walks back along the shafts go this many box sizes past the distance between the blobs.
 constexpr double kShaftWalkBoxes = 1.5;
+// The marker found ahead on the wire is centred in a window of this many spreads (half side):
+// small enough that the crossing the tip has just passed is outside it.
+constexpr double kAheadWindowSpreads = 1.5;
+// The walk ahead is made only while the tip moves at least this fast (px per frame), and when
+// the wire ahead heads within 60 degrees of that motion (the cosine).
+constexpr double kAheadMinSpeedPx = 1.0;
+constexpr double kAheadMinCos = 0.5;
+// The marker ahead is taken with at least this strength (a pale marker beside a crossing).
+constexpr double kAheadMinStrength = 0.1;
 // A blob's own wire, walked from it, runs at least this many box sizes.
 constexpr double kOwnWireBoxes = 0.75;
 
@@ -66,7 +75,9 @@ constexpr double kOwnWireBoxes = 0.75;
 bool MarkerLocator::init(const ImageView& frame, const Box& box) {
   model_ = marker::detect(frame, box, params_.background_margin);
   shaft_ = Shaft{};
-  if (model_.present) lookForShaft(frame, box.cx - model_.offset_x, box.cy - model_.offset_y);
+  if (model_.present) {
+    lookForShaft(frame, box.cx - model_.offset_x, box.cy - model_.offset_y, 0.0, 0.0);
+  }
   return model_.present;
 }
 
@@ -112,9 +123,14 @@ MarkerLocator::Shaft MarkerLocator::shaftAt(const ImageView& frame, double mx,
   return found;
 }
 
-void MarkerLocator::lookForShaft(const ImageView& frame, double mx, double my) {
+void MarkerLocator::lookForShaft(const ImageView& frame, double mx, double my, double vx,
+                                 double vy) {
   const Shaft s = shaftAt(frame, mx, my);
-  if (s.known) shaft_ = s;
+  // A pushed tip moves away from its shaft: a "shaft" ahead of the motion is the wire's own
+  // pale end beyond the marker or a lead, not the wire behind it.
+  const double speed = std::hypot(vx, vy);
+  const bool ahead_of_motion = speed >= kAheadMinSpeedPx && s.dx * vx + s.dy * vy > 0.0;
+  if (s.known && !ahead_of_motion) shaft_ = s;
 }
 
 /// Whether the blob at (x, y) (box centre) is joined to the wire the tip was on: the walk back
@@ -187,7 +203,8 @@ LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& l
     fix = checkForJump(frame, r.pose.s, last.pose, px, py, fix, r.doubtful, r.why);
   }
   if (fix.found && !r.doubtful && fix.strength >= kMarkerLowStrength) {
-    lookForShaft(frame, fix.x - r.pose.s * model_.offset_x, fix.y - r.pose.s * model_.offset_y);
+    lookForShaft(frame, fix.x - r.pose.s * model_.offset_x, fix.y - r.pose.s * model_.offset_y,
+                 last.vx_px, last.vy_px);
   }
   r.found = fix.found;
   r.strength = fix.strength;
@@ -230,6 +247,31 @@ marker::MarkerFix MarkerLocator::fromModeOrPrediction(const ImageView& frame, co
   return best;
 }
 
+/// The tip ahead of a weak fix along the last tip's own wire: the walk from the last tip away
+/// from its shaft (the way the tip moves when pushed) goes straight on over a crossing and ends
+/// where the wire does; the marker is centred just behind that end.
+marker::MarkerFix MarkerLocator::aheadOnWire(const ImageView& frame, double s, const Pose& last,
+                                             double vx, double vy) const {
+  marker::MarkerFix none;
+  // The wire ahead leads where the tip was moving: a shaft taken from a crossing lead does not.
+  const double speed = std::hypot(vx, vy);
+  if (!shaft_.known || speed < kAheadMinSpeedPx ||
+      -(shaft_.dx * vx + shaft_.dy * vy) < kAheadMinCos * speed) {
+    return none;
+  }
+  const double side = s * 2.0 * std::max(search_.a0(), search_.b0());
+  const double mx = last.cx - s * model_.offset_x, my = last.cy - s * model_.offset_y;
+  const wire_trace::Trace ahead =
+      wire_trace::walk(frame, model_.dark, mx, my, -shaft_.dx, -shaft_.dy, shaft_.threshold,
+                       params_.reacquire_radius * side);
+  if (!ahead.free_end) return none;
+  const double bx = ahead.end.x - model_.spread_px * ahead.dir_x;
+  const double by = ahead.end.y - model_.spread_px * ahead.dir_y;
+  marker::MarkerFix f = centre(frame, s, bx + s * model_.offset_x, by + s * model_.offset_y,
+                               kAheadWindowSpreads * model_.spread_px);
+  return f;
+}
+
 /// A fix well below the marker's contrast may be the shaft left behind after a jump (on a
 /// bare background the shaft alone has 2/3 of the marker's contrast): looks wider around the
 /// prediction (px, py) too, and takes a stronger blob, or a clearly darker one elsewhere, only
@@ -257,7 +299,24 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
   // A clearly darker blob elsewhere is the marker, and the doubtful fix was the shaft (whose
   // many pixels give it a strength like a blurred marker's).
   const bool darker = doubtful && elsewhere && wide.contrast > kMarkerDarkerGain * fix.contrast;
-  if (!wide.found || wide.strength < kMarkerJumpStrength || !(stronger || darker)) return fix;
+  // Where no other blob is taken, a weak fix (the tip has left a crossing that holds the
+  // box) gives way to the marker ahead on the last tip's own wire.
+  const marker::MarkerFix ahead = weak ? aheadOnWire(frame, s, last, px - last.cx, py - last.cy)
+                                       : marker::MarkerFix{};
+  const bool ahead_is_fix = fix.found && ahead.found &&
+                            std::hypot(ahead.x - fix.x, ahead.y - fix.y) <=
+                                kMarkerSameBlobSpreads * model_.spread_px;
+  if (ahead_is_fix) {
+    why = "marker weak, at the end of the last tip's wire";
+    return fix;
+  }
+  const auto keep = [&]() {
+    if (!ahead.found || ahead.strength < kAheadMinStrength) return fix;
+    jumped = true;
+    why = "jump: the marker ahead on the last tip's wire";
+    return ahead;
+  };
+  if (!wide.found || wide.strength < kMarkerJumpStrength || !(stronger || darker)) return keep();
   if (!elsewhere) {
     why = "marker centred (wide search)";
     return wide;
@@ -274,9 +333,14 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
         theirs.known && wire_trace::walk(frame, model_.dark, tx, ty, theirs.dx, theirs.dy,
                                          theirs.threshold, side)
                                 .length_px >= kOwnWireBoxes * side;
-    if (!weak || !theirs.known || !theirs.ends_wire || !long_wire) {
+    // Nor does a pushed tip jump back against its motion, to where it has been (a crossing
+    // it has passed).
+    const double vx = px - last.cx, vy = py - last.cy;
+    const bool backwards = std::hypot(vx, vy) >= kAheadMinSpeedPx &&
+                           (wide.x - last.cx) * vx + (wide.y - last.cy) * vy < 0.0;
+    if (!weak || !theirs.known || !theirs.ends_wire || !long_wire || backwards) {
       why = "a marker-like blob refused: not on the wire from the last tip";
-      return fix;
+      return keep();
     }
     jumped = true;
     why = "jump: a marker ending a wire, the last tip's wire not traced to it";

@@ -29,6 +29,8 @@ class MarkerLocator : public Locator {
                            const marker::MarkerFix* exclude = nullptr) const;
   marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode,
                                          const Pose& last, double px, double py) const;
+  marker::MarkerFix aheadOnWire(const ImageView& frame, double s, const Pose& last, double vx,
+                                double vy) const;
   marker::MarkerFix checkForJump(const ImageView& frame, double s, const Pose& last, double px,
                                  double py, const marker::MarkerFix& fix, bool& jumped,
                                  const char*& why) const;
@@ -44,7 +46,7 @@ class MarkerLocator : public Locator {
     bool ends_wire = false;
   };
   Shaft shaftAt(const ImageView& frame, double mx, double my) const;
-  void lookForShaft(const ImageView& frame, double mx, double my);
+  void lookForShaft(const ImageView& frame, double mx, double my, double vx, double vy);
   bool onWireFromLastTip(const ImageView& frame, const Pose& last, double x, double y) const;
 
   TrackerParams params_;
