@@ -3,7 +3,9 @@
 // swapped in at a step while the loop goes on (the simulated world, in simulated time).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -151,6 +153,81 @@ TEST(PlanOnTheWorker, APlanOutdatedByANewerTargetOrAClearIsNotSet) {
   EXPECT_FALSE(scene.loop.servo().hasRoute());
   scene.loop.adoptPlan(*second, planRoute(*second));
   EXPECT_TRUE(scene.loop.servo().hasRoute());
+}
+
+/// The scene's target planned on the loop's thread; whether the servo has its route.
+bool planOnTheLoop(PlannedScene& scene) {
+  spdlog::set_level(spdlog::level::warn);
+  scene.loop.onTarget(scene.target);
+  return scene.loop.servo().hasRoute();
+}
+
+/// The distance (px) from (x, y) to the nearest segment of `route`.
+double distanceToRoute(const servo::Route& route, double x, double y) {
+  double best = 1e300;
+  const auto& pts = route.points();
+  for (size_t i = 1; i < pts.size(); ++i) {
+    const double ax = pts[i - 1].x(), ay = pts[i - 1].y();
+    const double dx = pts[i].x() - ax, dy = pts[i].y() - ay;
+    const double len2 = dx * dx + dy * dy;
+    const double t = len2 > 0.0 ? std::clamp(((x - ax) * dx + (y - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, std::hypot(x - ax - t * dx, y - ay - t * dy));
+  }
+  return best;
+}
+
+// The planned route is the tracker's prior in the loop: a marker-like blob far from the route
+// (the box put on it by hand) is refused as off the route, the track is lost (the supervisor
+// holds on it) and its text says why; without the route the same blob is tracked.
+TEST(RoutePrior, ACandidateOffThePlannedRouteIsRefusedAndTheTrackSaysSo) {
+  PlannedScene scene;
+  ASSERT_TRUE(planOnTheLoop(scene)) << scene.loop.lastPlanError();
+  cv::Mat frame;
+  const sim::RenderTruth truth = scene.sim.render(frame);
+  // A dark blob where no vessel of the route runs: the farthest of a few places from it.
+  const double candidates[][2] = {{40, 40}, {470, 40}, {40, 470}, {470, 470}, {256, 40}, {256, 470}};
+  double bx = 0, by = 0, far = -1;
+  for (const auto& c : candidates) {
+    const double d = distanceToRoute(scene.loop.servo().route(), c[0], c[1]);
+    if (d > far) {
+      far = d;
+      bx = c[0];
+      by = c[1];
+    }
+  }
+  ASSERT_GT(far, 100.0) << "no place far from the route in the frame";
+  cv::circle(frame, cv::Point(static_cast<int>(bx), static_cast<int>(by)), 4, cv::Scalar(20), cv::FILLED);
+  const cv::Rect2d b = truth.tip_box_px;
+  scene.loop.onTrackerInit(tracking::Box{bx, by, b.width, b.height});
+  scene.loop.onFrame(tracking::viewOf(frame), 3, 1, 3);  // the tracker starts on the blob
+  scene.loop.onFrame(tracking::viewOf(frame), 4, 2, 4);
+  ASSERT_TRUE(scene.loop.lastTrack().has_value());
+  EXPECT_EQ(scene.loop.lastTrack()->status, tracking::TrackStatus::kLost);
+  EXPECT_STREQ(scene.loop.lastTrack()->status_text, "lost: the candidate was refused, off the planned route");
+  scene.loop.onFrame(tracking::viewOf(frame), 5, 3, 5);  // the search after the loss refuses it too
+  EXPECT_EQ(scene.loop.lastTrack()->status, tracking::TrackStatus::kLost);
+  EXPECT_STREQ(scene.loop.lastTrack()->status_text, "lost: the candidate was refused, off the planned route");
+
+  endoservo_lcm::target_t clear{};
+  clear.action = endoservo_lcm::target_t::ACTION_CLEAR;
+  scene.loop.onTarget(clear);
+  scene.loop.onTrackerInit(tracking::Box{bx, by, b.width, b.height});
+  scene.loop.onFrame(tracking::viewOf(frame), 6, 4, 6);
+  scene.loop.onFrame(tracking::viewOf(frame), 7, 5, 7);
+  EXPECT_EQ(scene.loop.lastTrack()->status, tracking::TrackStatus::kTracking) << scene.loop.lastTrack()->status_text;
+  EXPECT_NEAR(scene.loop.lastTrack()->box.cx, bx, 2.0);
+  EXPECT_NEAR(scene.loop.lastTrack()->box.cy, by, 2.0);
+}
+
+// On the true tip, the route planned from it does not refuse it.
+TEST(RoutePrior, TheTipTheRouteWasPlannedFromIsTracked) {
+  PlannedScene scene;
+  ASSERT_TRUE(planOnTheLoop(scene)) << scene.loop.lastPlanError();
+  cv::Mat frame;
+  scene.sim.render(frame);
+  scene.loop.onFrame(tracking::viewOf(frame), 3, 1, 3);
+  ASSERT_TRUE(scene.loop.lastTrack().has_value());
+  EXPECT_NE(scene.loop.lastTrack()->status, tracking::TrackStatus::kLost) << scene.loop.lastTrack()->status_text;
 }
 
 TEST(MotionOnTheWorker, ALiveFrameShiftedAgainstTheRoadmapIsEstimatedWithItsRoadmapsNumber) {

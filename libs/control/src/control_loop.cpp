@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "endoservo/core/log.hpp"
 #include "endoservo/control/motion_worker.hpp"
@@ -68,9 +69,14 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   inputs_.has_frame = true;
   inputs_.frame_arrival_utime = now_utime;
   updateMotion(frame, now_utime);
+  updateTrackerRoute();
   const std::optional<tracking::TrackResult> tracked = trackFrame(tracker_, pending_init_, frame, now_utime);
   if (!tracked) return;
   const tracking::TrackResult& r = *tracked;
+  // Why the track is lost (a candidate refused as off the route, say), once as it begins.
+  const bool was_lost = inputs_.track && inputs_.track->status == tracking::TrackStatus::kLost &&
+                        std::string_view(inputs_.track->status_text) == r.status_text;
+  if (r.status == tracking::TrackStatus::kLost && !was_lost) spdlog::warn("tip track {}", r.status_text);
   inputs_.track = r;
   inputs_.track_arrival_utime = now_utime;
   if (pending_target_) planPendingTarget();
@@ -182,6 +188,22 @@ roadmap::Motion ControlLoop::anatomyMotion() const {
   return motion_ ? motion_->motion() : roadmap::Motion{};
 }
 
+void ControlLoop::updateTrackerRoute() {
+  if (!route_in_roadmap_ || !servo_.hasRoute() || !(route_prior_width_px_ > 0.0)) {
+    tracker_.clearRoute();
+    return;
+  }
+  const servo::Route live = routeInLiveFrame();
+  std::vector<tracking::PointPx> centreline;
+  centreline.reserve(live.points().size());
+  for (const auto& p : live.points()) centreline.push_back({p.x(), p.y()});
+  if (centreline.size() < 2) {
+    tracker_.clearRoute();
+    return;
+  }
+  tracker_.setRoute(centreline, route_prior_width_px_);
+}
+
 servo::Route ControlLoop::routeInLiveFrame() const {
   const servo::Route& r = servo_.route();
   if (r.empty() || !route_in_roadmap_) return r;
@@ -279,6 +301,12 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
     return;
   }
   roadmap::PlannedRoute& p = *outcome.route;
+  route_prior_width_px_ = 2.0 * p.tip_snap_px;
+  if (request.map) {
+    for (const auto& n : request.map->graph().nodes) {
+      route_prior_width_px_ = std::max(route_prior_width_px_, 2.0 * n.radius_px);
+    }
+  }
   std::vector<servo::RouteBifurcation> bifs;
   for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side});
   servo_.setRoute(servo::Route::through(p.points_px, request.tolerance_px, std::move(bifs)));

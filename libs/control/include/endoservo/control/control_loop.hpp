@@ -194,6 +194,9 @@ class ControlLoop {
   void publishStatus(bool force);
   void planPendingTarget();
   void updateMotion(const tracking::ImageView& frame, int64_t now_utime);
+  /// The planned route as the tracker's prior, in the live frame (moved with the anatomy); no
+  /// prior without a route planned on the roadmap.
+  void updateTrackerRoute();
 
   LoopConfig config_;
   supervisor::Supervisor supervisor_;
@@ -228,6 +231,9 @@ class ControlLoop {
   double roadmap_spacing_mm_ = 0.0;     ///< the adopted roadmap's pixel spacing, mm (0: none)
   double calibrated_spacing_mm_ = 0.0;  ///< the live view's calibration, mm per px (0: none)
   bool route_in_roadmap_ = false;  ///< the servo's route is in roadmap px: the tip is mapped there
+  /// The vessel's width the tracker's route prior allows, px (0: no prior): the widest lumen of
+  /// the roadmap, and never less than twice the tip's distance from the route when it was planned.
+  double route_prior_width_px_ = 0.0;
 
   // ---- a roadmap analysed on another thread (RoadmapWorker) ----
  public:
