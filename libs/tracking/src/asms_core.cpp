@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace endoservo::tracking::asms {
 
@@ -353,19 +355,29 @@ double ringHistogram(const BinPlane& plane, int ox0, int oy0, int ox1, int oy1, 
   oy0 = std::max(oy0, plane.y0());
   ox1 = std::min(ox1, plane.x1());
   oy1 = std::min(oy1, plane.y1());
-  double count = 0.0;
+  // Integer counts first, the bins in the order they are first met (the histogram's own
+  // order, so its sums run as they would pixel by pixel), then one add per bin.
+  thread_local std::vector<uint32_t> counts;
+  thread_local std::vector<uint16_t> met;
+  counts.assign(static_cast<size_t>(out.size()), 0u);
+  met.clear();
+  int count = 0;
+  const auto take = [&](const uint16_t* row, int from, int to) {
+    for (int x = from; x < to; ++x) {
+      if (counts[row[x]]++ == 0u) met.push_back(row[x]);
+    }
+    count += std::max(0, to - from);
+  };
   for (int y = oy0; y < oy1; ++y) {
     const uint16_t* row = plane.row(y);
-    const bool inner_row = y >= iy0 && y < iy1;
-    for (int x = ox0; x < ox1; ++x) {
-      if (inner_row && x >= ix0 && x < ix1) {
-        x = ix1 - 1;  // skip the box itself
-        continue;
-      }
-      out.add(row[x], 1.0);
-      count += 1.0;
+    if (y >= iy0 && y < iy1) {  // skip the box itself
+      take(row, ox0, std::min(ix0, ox1));
+      take(row, std::max(ix1, ox0), ox1);
+    } else {
+      take(row, ox0, ox1);
     }
   }
+  for (const uint16_t b : met) out.add(b, static_cast<double>(counts[b]));
   out.normalise();
   return count;
 }

@@ -110,23 +110,13 @@ int borderRuns(const std::vector<int>& label, int ww, int hh, int id) {
 /// connected components (8-neighbours) of pixels past the threshold with at least the
 /// marker's least pixel count, the one nearest (x, y). A lead wire or a clip beside the
 /// marker is another component and does not pull the centroid; where the marker's blob leaves
-/// the window (joined to its shaft or to a lead), a darker threshold parts them.
-Blob blobAt(const ImageView& f, const MarkerModel& m, const Window& w, double x, double y,
-            double marker_level, double contrast) {
+/// the window (joined to its shaft or to a lead), a darker threshold parts them. `lv`: the
+/// window's levels, row by row.
+Blob blobAt(const MarkerModel& m, const Window& w, const std::vector<double>& lv, double x,
+            double y, double marker_level, double contrast) {
   const int ww = w.width(), hh = w.height();
-  thread_local std::vector<double> lv;
   thread_local std::vector<int> seen;  // component label + 1, 0: none
   thread_local std::vector<int> stack;
-  lv.resize(static_cast<size_t>(ww) * hh);
-  const bool direct = f.format == PixelFormat::kGrey8;
-  auto row = [&](int yy) { return f.data + static_cast<size_t>(w.y0 + yy) * f.stride_bytes; };
-  for (int yy = 0; yy < hh; ++yy) {
-    for (int xx = 0; xx < ww; ++xx) {
-      lv[static_cast<size_t>(yy) * ww + xx] =
-          direct ? (m.dark ? row(yy)[w.x0 + xx] : 255 - row(yy)[w.x0 + xx])
-                 : level(f, m.dark, w.x0 + xx, w.y0 + yy);
-    }
-  }
   const double lx = x - w.x0, ly = y - w.y0;
   const int min_pixels = static_cast<int>(std::ceil(kMinPixelShare * m.pixel_count));
   Blob out;
@@ -317,20 +307,28 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
   MarkerFix fix;
   if (!m.present) return fix;
   const bool direct = f.format == PixelFormat::kGrey8;
-  auto levelAt = [&](const uint8_t* row, int xx, int yy) -> int {
-    if (direct) return m.dark ? row[xx] : 255 - row[xx];
-    return static_cast<int>(std::lround(level(f, m.dark, xx, yy)));
-  };
+  thread_local std::vector<double> lv;  // the window's levels, for the blob
   double cx = x, cy = y;
   for (int it = 0; it < kCentreIterations; ++it) {
     const Window w = windowAt(f, cx, cy, radius_px, radius_px);
     if (w.area() < 4 * kMinMarkerPixels) return fix;
-    // The window's levels as a 256-bin histogram: the median and the mean of the darkest k
-    // from it in one pass over the pixels (no sort).
+    // The window's levels, and as a 256-bin histogram: the median and the mean of the darkest
+    // k from it in one pass over the pixels (no sort).
     int hist[256] = {0};
+    lv.resize(static_cast<size_t>(w.area()));
+    size_t i = 0;
     for (int yy = w.y0; yy < w.y1; ++yy) {
       const uint8_t* row = f.data + static_cast<size_t>(yy) * f.stride_bytes;
-      for (int xx = w.x0; xx < w.x1; ++xx) ++hist[levelAt(row, xx, yy)];
+      for (int xx = w.x0; xx < w.x1; ++xx, ++i) {
+        if (direct) {
+          const int v = m.dark ? row[xx] : 255 - row[xx];
+          lv[i] = v;
+          ++hist[v];
+        } else {
+          lv[i] = level(f, m.dark, xx, yy);
+          ++hist[static_cast<int>(std::lround(lv[i]))];
+        }
+      }
     }
     const int n = w.area();
     const int k = std::clamp(m.pixel_count, 1, std::max(1, n / 4));
@@ -352,7 +350,7 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     const double marker_level = dark_sum / std::max(taken, 1);
     const double contrast = median - marker_level;
     if (contrast < kMinContrastShare * m.contrast) return fix;
-    const Blob blob = blobAt(f, m, w, cx, cy, marker_level, contrast);
+    const Blob blob = blobAt(m, w, lv, cx, cy, marker_level, contrast);
     const double sw = blob.weight, sx = blob.sx, sy = blob.sy;
     const int count = blob.pixels;
     if (count < kMinPixelShare * m.pixel_count || !(sw > 0.0)) return fix;
@@ -368,7 +366,10 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     fix.standalone = !blob.passes_through;
     fix.strength = std::min(1.0, contrast / m.contrast) *
                    std::min(1.0, static_cast<double>(count) / m.pixel_count);
-    if (shift < kCentreStopPx) break;
+    // The same pixels again (the window has not moved by a pixel) give the same blob.
+    const Window next = windowAt(f, cx, cy, radius_px, radius_px);
+    const bool same_window = next.x0 == w.x0 && next.y0 == w.y0 && next.x1 == w.x1 && next.y1 == w.y1;
+    if (shift < kCentreStopPx || same_window) break;
   }
   return fix;
 }

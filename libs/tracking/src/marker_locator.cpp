@@ -192,12 +192,23 @@ marker::MarkerFix MarkerLocator::search(const ImageView& frame, double s, double
 }
 
 LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& last) {
-  // The scale is kept: the marker, not the histogram of the box around it, is the target.
-  LocatorResult r = fromStep(search_.step(frame, last.pose, /*adapt_scale=*/false));
-  search_.refine(frame, r.pose);
-  r.doubtful = false;
   const double px = last.pose.cx + last.vx_px, py = last.pose.cy + last.vy_px;
-  marker::MarkerFix fix = fromModeOrPrediction(frame, r.pose, last.pose, px, py);
+  const marker::MarkerFix predicted = centre(frame, last.pose.s, px, py, windowPx(last.pose.s));
+  LocatorResult r;
+  marker::MarkerFix fix;
+  if (standaloneAt(predicted, px, py, windowPx(last.pose.s))) {
+    // A strong blob standing alone at the prediction is the tip: the mean-shift's mode, a
+    // start for the search elsewhere, is not needed (it costs most of a frame).
+    r.pose = last.pose;
+    r.found = true;
+    fix = predicted;
+  } else {
+    // The scale is kept: the marker, not the histogram of the box around it, is the target.
+    r = fromStep(search_.step(frame, last.pose, /*adapt_scale=*/false));
+    search_.refine(frame, r.pose);
+    fix = fromModeOrPrediction(frame, r.pose, last.pose, predicted, px, py);
+  }
+  r.doubtful = false;
   r.why = "marker centred";
   if (params_.reacquire) {
     fix = checkForJump(frame, r.pose.s, last.pose, px, py, fix, r.doubtful, r.why);
@@ -216,34 +227,36 @@ LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& l
   return r;
 }
 
-/// The blob from the constant-velocity prediction (px, py), the last place and the mean-shift
-/// mode: the most marker-like, standing alone in its window (not a lead running through it),
-/// nearest the prediction. The mode alone is pulled by leads and shadows around a box that is
-/// mostly background, so it is one start of three.
+bool MarkerLocator::standaloneAt(const marker::MarkerFix& f, double px, double py,
+                                 double window_px) const {
+  return f.found && f.standalone && f.strength >= kMarkerLowStrength &&
+         std::hypot(f.x - px, f.y - py) <= kAtPredictionShare * window_px;
+}
+
+/// The blob from the constant-velocity prediction (px, py; `predicted`, centred already), the
+/// last place and the mean-shift mode: the most marker-like, standing alone in its window (not
+/// a lead running through it), nearest the prediction. The mode alone is pulled by leads and
+/// shadows around a box that is mostly background, so it is one start of three.
 marker::MarkerFix MarkerLocator::fromModeOrPrediction(const ImageView& frame, const Pose& mode,
-                                                      const Pose& last, double px,
-                                                      double py) const {
+                                                      const Pose& last,
+                                                      const marker::MarkerFix& predicted,
+                                                      double px, double py) const {
   const double r = windowPx(mode.s);
   const double side = mode.s * 2.0 * std::max(search_.a0(), search_.b0());
-  const double starts[3][2] = {{px, py}, {last.cx, last.cy}, {mode.cx, mode.cy}};
+  const double starts[2][2] = {{last.cx, last.cy}, {mode.cx, mode.cy}};
   marker::MarkerFix best;
   double best_score = -1e300;
-  for (const auto& st : starts) {
-    const marker::MarkerFix f = centre(frame, mode.s, st[0], st[1], r);
-    if (!f.found) continue;
-    // A strong blob standing alone at the prediction is the tip: the other starts are not
-    // needed (they cost two centrings a frame).
-    if (&st == &starts[0] && f.standalone && f.strength >= kMarkerLowStrength &&
-        std::hypot(f.x - px, f.y - py) <= kAtPredictionShare * r) {
-      return f;
-    }
+  const auto rank = [&](const marker::MarkerFix& f) {
+    if (!f.found) return;
     const double score = f.strength + (f.standalone ? kStandaloneBonus : 0.0) -
                          kPredictionDistanceCost * std::hypot(f.x - px, f.y - py) / side;
     if (score > best_score) {
       best_score = score;
       best = f;
     }
-  }
+  };
+  rank(predicted);
+  for (const auto& st : starts) rank(centre(frame, mode.s, st[0], st[1], r));
   return best;
 }
 

@@ -27,8 +27,11 @@ class MarkerLocator : public Locator {
                            double radius) const;
   marker::MarkerFix search(const ImageView& frame, double s, double x, double y, double radius,
                            const marker::MarkerFix* exclude = nullptr) const;
+  /// Whether `f`, centred from the prediction (px, py), is a strong blob standing alone there.
+  bool standaloneAt(const marker::MarkerFix& f, double px, double py, double window_px) const;
   marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode,
-                                         const Pose& last, double px, double py) const;
+                                         const Pose& last, const marker::MarkerFix& predicted,
+                                         double px, double py) const;
   marker::MarkerFix aheadOnWire(const ImageView& frame, double s, const Pose& last, double vx,
                                 double vy) const;
   marker::MarkerFix checkForJump(const ImageView& frame, double s, const Pose& last, double px,
