@@ -298,6 +298,9 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
   const bool weak = !fix.found || fix.strength < kMarkerLowStrength;
   const bool doubtful = fix.found && fix.contrast < kMarkerDoubtContrastShare * model_.contrast;
   if (!weak && !doubtful) return fix;
+  // A strong blob standing alone where the motion puts it is the marker, a little pale: the
+  // shaft left behind after a jump runs through the window, a crossing's lead too.
+  if (!weak && standaloneAt(fix, px, py, windowPx(s))) return fix;
   const double radius = params_.reacquire_radius * s * 2.0 * std::max(search_.a0(), search_.b0());
   marker::MarkerFix wide = search(frame, s, px, py, radius);
   if (weak && fix.found && std::hypot(wide.x - fix.x, wide.y - fix.y) <=
