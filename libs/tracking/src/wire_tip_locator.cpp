@@ -24,11 +24,14 @@ bool WireTipLocator::init(const ImageView& frame, const Box& box) {
 }
 
 LocatorResult WireTipLocator::locate(const ImageView& frame, const TargetState& last) {
-  LocatorResult r = fromStep(search_.step(frame, last.pose, /*adapt_scale=*/false));
-  // From the constant-velocity prediction: the mean-shift mode slides along the shaft.
+  // From the constant-velocity prediction: the mean-shift mode slides along the shaft. The
+  // scale is kept, so the mode is needed only where no tip is found (the box stays at it).
+  LocatorResult r;
+  r.pose = last.pose;
   const wire_tip::TipFix f = follow(frame, r.pose, last.pose.cx + last.vx_px,
                                     last.pose.cy + last.vy_px,
                                     std::hypot(last.vx_px, last.vy_px));
+  if (!f.found) r = fromStep(search_.step(frame, last.pose, /*adapt_scale=*/false));
   search_.refine(frame, r.pose);
   r.found = f.found;
   r.strength = f.strength;
