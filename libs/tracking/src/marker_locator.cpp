@@ -58,6 +58,15 @@ constexpr double kOnWireSpreads = 2.0;
 constexpr double kOnWirePx = 3.0;
 // The walks back along the shafts go this many box sizes past the distance between the blobs.
 constexpr double kShaftWalkBoxes = 1.5;
+// The marker found ahead on the wire is centred in a window of this many spreads (half side):
+// small enough that the crossing the tip has just passed is outside it.
+constexpr double kAheadWindowSpreads = 1.5;
+// The walk ahead is made only while the tip moves at least this fast (px per frame), and when
+// the wire ahead heads within 60 degrees of that motion (the cosine).
+constexpr double kAheadMinSpeedPx = 1.0;
+constexpr double kAheadMinCos = 0.5;
+// The marker ahead is taken with at least this strength (a pale marker beside a crossing).
+constexpr double kAheadMinStrength = 0.1;
 // A blob's own wire, walked from it, runs at least this many box sizes.
 constexpr double kOwnWireBoxes = 0.75;
 
@@ -66,7 +75,9 @@ constexpr double kOwnWireBoxes = 0.75;
 bool MarkerLocator::init(const ImageView& frame, const Box& box) {
   model_ = marker::detect(frame, box, params_.background_margin);
   shaft_ = Shaft{};
-  if (model_.present) lookForShaft(frame, box.cx - model_.offset_x, box.cy - model_.offset_y);
+  if (model_.present) {
+    lookForShaft(frame, box.cx - model_.offset_x, box.cy - model_.offset_y, 0.0, 0.0);
+  }
   return model_.present;
 }
 
@@ -112,9 +123,14 @@ MarkerLocator::Shaft MarkerLocator::shaftAt(const ImageView& frame, double mx,
   return found;
 }
 
-void MarkerLocator::lookForShaft(const ImageView& frame, double mx, double my) {
+void MarkerLocator::lookForShaft(const ImageView& frame, double mx, double my, double vx,
+                                 double vy) {
   const Shaft s = shaftAt(frame, mx, my);
-  if (s.known) shaft_ = s;
+  // A pushed tip moves away from its shaft: a "shaft" ahead of the motion is the wire's own
+  // pale end beyond the marker or a lead, not the wire behind it.
+  const double speed = std::hypot(vx, vy);
+  const bool ahead_of_motion = speed >= kAheadMinSpeedPx && s.dx * vx + s.dy * vy > 0.0;
+  if (s.known && !ahead_of_motion) shaft_ = s;
 }
 
 /// Whether the blob at (x, y) (box centre) is joined to the wire the tip was on: the walk back
@@ -176,18 +192,30 @@ marker::MarkerFix MarkerLocator::search(const ImageView& frame, double s, double
 }
 
 LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& last) {
-  // The scale is kept: the marker, not the histogram of the box around it, is the target.
-  LocatorResult r = fromStep(search_.step(frame, last.pose, /*adapt_scale=*/false));
-  search_.refine(frame, r.pose);
-  r.doubtful = false;
   const double px = last.pose.cx + last.vx_px, py = last.pose.cy + last.vy_px;
-  marker::MarkerFix fix = fromModeOrPrediction(frame, r.pose, last.pose, px, py);
+  const marker::MarkerFix predicted = centre(frame, last.pose.s, px, py, windowPx(last.pose.s));
+  LocatorResult r;
+  marker::MarkerFix fix;
+  if (standaloneAt(predicted, px, py, windowPx(last.pose.s))) {
+    // A strong blob standing alone at the prediction is the tip: the mean-shift's mode, a
+    // start for the search elsewhere, is not needed (it costs most of a frame).
+    r.pose = last.pose;
+    r.found = true;
+    fix = predicted;
+  } else {
+    // The scale is kept: the marker, not the histogram of the box around it, is the target.
+    r = fromStep(search_.step(frame, last.pose, /*adapt_scale=*/false));
+    search_.refine(frame, r.pose);
+    fix = fromModeOrPrediction(frame, r.pose, last.pose, predicted, px, py);
+  }
+  r.doubtful = false;
   r.why = "marker centred";
   if (params_.reacquire) {
     fix = checkForJump(frame, r.pose.s, last.pose, px, py, fix, r.doubtful, r.why);
   }
   if (fix.found && !r.doubtful && fix.strength >= kMarkerLowStrength) {
-    lookForShaft(frame, fix.x - r.pose.s * model_.offset_x, fix.y - r.pose.s * model_.offset_y);
+    lookForShaft(frame, fix.x - r.pose.s * model_.offset_x, fix.y - r.pose.s * model_.offset_y,
+                 last.vx_px, last.vy_px);
   }
   r.found = fix.found;
   r.strength = fix.strength;
@@ -199,35 +227,62 @@ LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& l
   return r;
 }
 
-/// The blob from the constant-velocity prediction (px, py), the last place and the mean-shift
-/// mode: the most marker-like, standing alone in its window (not a lead running through it),
-/// nearest the prediction. The mode alone is pulled by leads and shadows around a box that is
-/// mostly background, so it is one start of three.
+bool MarkerLocator::standaloneAt(const marker::MarkerFix& f, double px, double py,
+                                 double window_px) const {
+  return f.found && f.standalone && f.strength >= kMarkerLowStrength &&
+         std::hypot(f.x - px, f.y - py) <= kAtPredictionShare * window_px;
+}
+
+/// The blob from the constant-velocity prediction (px, py; `predicted`, centred already), the
+/// last place and the mean-shift mode: the most marker-like, standing alone in its window (not
+/// a lead running through it), nearest the prediction. The mode alone is pulled by leads and
+/// shadows around a box that is mostly background, so it is one start of three.
 marker::MarkerFix MarkerLocator::fromModeOrPrediction(const ImageView& frame, const Pose& mode,
-                                                      const Pose& last, double px,
-                                                      double py) const {
+                                                      const Pose& last,
+                                                      const marker::MarkerFix& predicted,
+                                                      double px, double py) const {
   const double r = windowPx(mode.s);
   const double side = mode.s * 2.0 * std::max(search_.a0(), search_.b0());
-  const double starts[3][2] = {{px, py}, {last.cx, last.cy}, {mode.cx, mode.cy}};
+  const double starts[2][2] = {{last.cx, last.cy}, {mode.cx, mode.cy}};
   marker::MarkerFix best;
   double best_score = -1e300;
-  for (const auto& st : starts) {
-    const marker::MarkerFix f = centre(frame, mode.s, st[0], st[1], r);
-    if (!f.found) continue;
-    // A strong blob standing alone at the prediction is the tip: the other starts are not
-    // needed (they cost two centrings a frame).
-    if (&st == &starts[0] && f.standalone && f.strength >= kMarkerLowStrength &&
-        std::hypot(f.x - px, f.y - py) <= kAtPredictionShare * r) {
-      return f;
-    }
+  const auto rank = [&](const marker::MarkerFix& f) {
+    if (!f.found) return;
     const double score = f.strength + (f.standalone ? kStandaloneBonus : 0.0) -
                          kPredictionDistanceCost * std::hypot(f.x - px, f.y - py) / side;
     if (score > best_score) {
       best_score = score;
       best = f;
     }
-  }
+  };
+  rank(predicted);
+  for (const auto& st : starts) rank(centre(frame, mode.s, st[0], st[1], r));
   return best;
+}
+
+/// The tip ahead of a weak fix along the last tip's own wire: the walk from the last tip away
+/// from its shaft (the way the tip moves when pushed) goes straight on over a crossing and ends
+/// where the wire does; the marker is centred just behind that end.
+marker::MarkerFix MarkerLocator::aheadOnWire(const ImageView& frame, double s, const Pose& last,
+                                             double vx, double vy) const {
+  marker::MarkerFix none;
+  // The wire ahead leads where the tip was moving: a shaft taken from a crossing lead does not.
+  const double speed = std::hypot(vx, vy);
+  if (!shaft_.known || speed < kAheadMinSpeedPx ||
+      -(shaft_.dx * vx + shaft_.dy * vy) < kAheadMinCos * speed) {
+    return none;
+  }
+  const double side = s * 2.0 * std::max(search_.a0(), search_.b0());
+  const double mx = last.cx - s * model_.offset_x, my = last.cy - s * model_.offset_y;
+  const wire_trace::Trace ahead =
+      wire_trace::walk(frame, model_.dark, mx, my, -shaft_.dx, -shaft_.dy, shaft_.threshold,
+                       params_.reacquire_radius * side);
+  if (!ahead.free_end) return none;
+  const double bx = ahead.end.x - model_.spread_px * ahead.dir_x;
+  const double by = ahead.end.y - model_.spread_px * ahead.dir_y;
+  marker::MarkerFix f = centre(frame, s, bx + s * model_.offset_x, by + s * model_.offset_y,
+                               kAheadWindowSpreads * model_.spread_px);
+  return f;
 }
 
 /// A fix well below the marker's contrast may be the shaft left behind after a jump (on a
@@ -243,6 +298,9 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
   const bool weak = !fix.found || fix.strength < kMarkerLowStrength;
   const bool doubtful = fix.found && fix.contrast < kMarkerDoubtContrastShare * model_.contrast;
   if (!weak && !doubtful) return fix;
+  // A strong blob standing alone where the motion puts it is the marker, a little pale: the
+  // shaft left behind after a jump runs through the window, a crossing's lead too.
+  if (!weak && standaloneAt(fix, px, py, windowPx(s))) return fix;
   const double radius = params_.reacquire_radius * s * 2.0 * std::max(search_.a0(), search_.b0());
   marker::MarkerFix wide = search(frame, s, px, py, radius);
   if (weak && fix.found && std::hypot(wide.x - fix.x, wide.y - fix.y) <=
@@ -257,7 +315,24 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
   // A clearly darker blob elsewhere is the marker, and the doubtful fix was the shaft (whose
   // many pixels give it a strength like a blurred marker's).
   const bool darker = doubtful && elsewhere && wide.contrast > kMarkerDarkerGain * fix.contrast;
-  if (!wide.found || wide.strength < kMarkerJumpStrength || !(stronger || darker)) return fix;
+  // Where no other blob is taken, a weak fix (the tip has left a crossing that holds the
+  // box) gives way to the marker ahead on the last tip's own wire.
+  const marker::MarkerFix ahead = weak ? aheadOnWire(frame, s, last, px - last.cx, py - last.cy)
+                                       : marker::MarkerFix{};
+  const bool ahead_is_fix = fix.found && ahead.found &&
+                            std::hypot(ahead.x - fix.x, ahead.y - fix.y) <=
+                                kMarkerSameBlobSpreads * model_.spread_px;
+  if (ahead_is_fix) {
+    why = "marker weak, at the end of the last tip's wire";
+    return fix;
+  }
+  const auto keep = [&]() {
+    if (!ahead.found || ahead.strength < kAheadMinStrength) return fix;
+    jumped = true;
+    why = "jump: the marker ahead on the last tip's wire";
+    return ahead;
+  };
+  if (!wide.found || wide.strength < kMarkerJumpStrength || !(stronger || darker)) return keep();
   if (!elsewhere) {
     why = "marker centred (wide search)";
     return wide;
@@ -274,9 +349,14 @@ marker::MarkerFix MarkerLocator::checkForJump(const ImageView& frame, double s, 
         theirs.known && wire_trace::walk(frame, model_.dark, tx, ty, theirs.dx, theirs.dy,
                                          theirs.threshold, side)
                                 .length_px >= kOwnWireBoxes * side;
-    if (!weak || !theirs.known || !theirs.ends_wire || !long_wire) {
+    // Nor does a pushed tip jump back against its motion, to where it has been (a crossing
+    // it has passed).
+    const double vx = px - last.cx, vy = py - last.cy;
+    const bool backwards = std::hypot(vx, vy) >= kAheadMinSpeedPx &&
+                           (wide.x - last.cx) * vx + (wide.y - last.cy) * vy < 0.0;
+    if (!weak || !theirs.known || !theirs.ends_wire || !long_wire || backwards) {
       why = "a marker-like blob refused: not on the wire from the last tip";
-      return fix;
+      return keep();
     }
     jumped = true;
     why = "jump: a marker ending a wire, the last tip's wire not traced to it";
