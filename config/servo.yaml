@@ -240,3 +240,62 @@ servo_app:
   # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
   # every transition.
   status_every_periods: 10
+  # Haptic guidance in teleop (a virtual fixture, docs/servo.md): beside the force, the brake
+  # resists while the operator's command takes the tip away from the planned route: pushing
+  # with the J tip not on the chosen branch's side near a bifurcation, pushing with it towards
+  # an aneurysm's neck found on the roadmap, turning it towards the side to avoid there, or
+  # pushing on off the route. Never while pulling back. The brake renders the larger of the
+  # force's and the guidance's level, clamped to feedback_min_level..feedback_max_level.
+  guidance:
+    # On or off (true/false). Off by default: an assistance the operator asks for.
+    enabled: false
+    # Level at full resistance, 0..1 (the session cap feedback_max_level still applies): 0.8,
+    # the cap, a hand feels it at once (the brake's off-state drag is 0.05).
+    max_level: 0.8
+    # A hazard (bifurcation or neck) is looked at from approach_px before it along the route to
+    # pass_px past it, px of the roadmap (0.166 mm/px); the level grows to full over the first
+    # ramp_px. 120 px (20 mm) is 10 s at the teleop push of 1 mm/s and 2.5 s at the supervisor's
+    # cap of 8 mm/s (with 5 Hz frames, 2.5 s gives the hand time to feel and stop before the
+    # bifurcation's gate); 30 px ramps it within a few frames. approach_px 1..2000, ramp_px
+    # 1..approach_px, pass_px 0..1000.
+    approach_px: 120.0
+    ramp_px: 30.0
+    pass_px: 20.0
+    # Where the tip sits across the route tells the J tip's side: it bends the tip's image ~10
+    # px to the side it points to, while the wire's body wanders a few px about the route (the
+    # route bends towards the chosen branch near a junction). Near a bifurcation the tip may sit
+    # up to -branch_side_px towards the other branch unresisted (-50..50 px; -5: beyond the
+    # body's wander of 3-4 px, short of a J tip turned away); near a neck it may sit up to
+    # neck_clear_px towards it (-50..50 px); the resistance is full side_ramp_px beyond these
+    # (0.1..100 px).
+    branch_side_px: -5.0
+    neck_clear_px: 5.0
+    side_ramp_px: 3.0
+    # Farther from the route than this the tip is off it (a wrong branch or a dome): pushing on
+    # is resisted fully. px, 1..500: a vessel radius and a half (the wire's play is one radius).
+    off_route_px: 20.0
+    # The master's command counts as a push (resisted) or a pull (never resisted) beyond
+    # push_deadband_mm_s (0..10 mm/s), as a rotation beyond rotation_deadband_deg_s (0..100
+    # deg/s): a hand at rest jitters below these.
+    push_deadband_mm_s: 0.2
+    rotation_deadband_deg_s: 2.0
+    # Turning away: while the operator turns near a hazard without pushing or pulling, the
+    # tip's offset moved more than turn_shift_px towards the side to avoid since the turn began
+    # (0.1..100 px: 3, beyond the tracked tip's jitter of 0.5-1 px, a quarter of what a J tip
+    # turned from one side to the other moves it) gives rotation_level (0..1).
+    turn_shift_px: 3.0
+    rotation_level: 0.6
+    # The tip's place along the route is searched within window_px of the last one (1..5000 px),
+    # so that a route folding back near itself does not make it jump.
+    window_px: 90.0
+    # Aneurysm necks on the roadmap: along the route, the vessel mask reaching ratio times
+    # (1.01..20) and min_excess_px (0..500 px) farther to one side than to the other, searched
+    # out to max_reach_px (1..1000 px), away from the graph's junctions by junction_clear_px
+    # (0..1000 px, beyond the junction's radius), over at least min_run_px of the route
+    # (0..1000 px). A vessel 20-30 px wide reaches 10-15 px each side; a dome of 6-8 mm 35-50 px.
+    neck:
+      ratio: 1.8
+      min_excess_px: 10.0
+      max_reach_px: 80.0
+      junction_clear_px: 20.0
+      min_run_px: 6.0

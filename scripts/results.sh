@@ -18,6 +18,7 @@
 #   axes       bench_axes: command -> bus latency, 1 kHz gaps    1 s / 3 s
 #   transport  bench_messaging_transport over UDP multicast      640x480 30 fps 5 s / 1024x1024 60 fps 60 s
 #   arrival    bench_arrival: the main job many times            2 simulated runs / 50 simulated + 20 real time
+#   guidance   bench_guidance: operators who err, with and without haptic guidance   2 anatomies, 1 seed / 6 anatomies, 3 seeds
 #   soak       scripts/soak.sh: a fault a minute                 (long only: 30 min)
 #   kill       scripts/bench-kill-to-stop.sh in the vcan guest   (long only: 20 kills)
 set -euo pipefail
@@ -36,7 +37,7 @@ while (($#)); do
   esac
 done
 
-all=(accuracy tracking ablation servo terminal axes transport arrival soak kill)
+all=(accuracy tracking ablation servo terminal axes transport arrival guidance soak kill)
 long_only=" ablation soak kill "
 selected=()
 for name in "${all[@]}"; do
@@ -52,7 +53,7 @@ target_of() {
   case "$1" in
     accuracy) echo endoservo-track ;; tracking) echo bench_tracking ;; ablation) echo bench_tracking_ablation ;;
     servo) echo bench_servo ;; terminal) echo bench_terminal ;; axes) echo bench_axes ;; transport) echo bench_messaging_transport ;;
-    arrival) echo bench_arrival ;; soak) echo bench_soak ;; kill) echo "endoservo-vdrive endoservo-axes" ;;
+    arrival) echo bench_arrival ;; guidance) echo bench_guidance ;; soak) echo bench_soak ;; kill) echo "endoservo-vdrive endoservo-axes" ;;
   esac
 }
 if [ -z "${SKIP_BUILD:-}" ]; then
@@ -74,6 +75,7 @@ command_of() {
     transport) if ((long)); then echo "$here/scripts/netns-run.sh $bin/bench_messaging_transport --size 1024x1024 --fps 60 --duration-s 60";
                else echo "$here/scripts/netns-run.sh $bin/bench_messaging_transport --size 640x480 --fps 30 --duration-s 5"; fi ;;
     arrival) if ((long)); then echo "$bin/bench_arrival --sim-runs 50 --realtime-runs 20"; else echo "$bin/bench_arrival --sim-runs 2 --realtime-runs 0"; fi ;;
+    guidance) if ((long)); then echo "$bin/bench_guidance --anatomies 6 --seeds 3"; else echo "$bin/bench_guidance --anatomies 2 --seeds 1"; fi ;;
     soak) echo "env BUILD_DIR=$build_dir $here/scripts/soak.sh 30" ;;
     kill) echo "env BUILD_DIR=$build_dir $here/scripts/bench-kill-to-stop.sh 20" ;;
   esac

@@ -11,7 +11,9 @@ add_library(endoservo_harness
   src/world_scheduler.cpp
   src/closed_loop_run.cpp
   src/main_job.cpp
-  src/run_plots.cpp)
+  src/run_plots.cpp
+  src/guided_operator.cpp
+  src/teleop_trial.cpp)
 add_library(endoservo::harness ALIAS endoservo_harness)
 target_include_directories(endoservo_harness PUBLIC include)
 target_link_libraries(endoservo_harness

@@ -7,7 +7,7 @@ add_library(endoservo_roadmap
   src/polyline.cpp src/running_median.cpp
   src/snap.cpp src/shortest_path.cpp src/route_polyline.cpp src/branch_side.cpp
   src/walls.cpp src/junction_centring.cpp src/route_smoothing.cpp src/bifurcation_marks.cpp
-  src/motion.cpp)
+  src/motion.cpp src/side_pouch.cpp)
 add_library(endoservo::roadmap ALIAS endoservo_roadmap)
 target_include_directories(endoservo_roadmap PUBLIC include)
 target_link_libraries(endoservo_roadmap

@@ -95,6 +95,30 @@ TEST(LcmConvert, TheOperatorIsToldTheTrueReason) {
   EXPECT_EQ(toLcm(Reason::kServoGaveUp), Status::REASON_SERVO_GAVE_UP);
 }
 
+TEST(LcmConvert, EveryGuidanceReasonRoundTrips) {
+  using F = endoservo_lcm::force_feedback_t;
+  expectEveryEnumeratorRoundTrips<servo::GuidanceReason>(5, guidanceReasonFromLcm, servo::toString);
+  EXPECT_EQ(toLcm(servo::GuidanceReason::kOff), F::GUIDANCE_OFF);
+  EXPECT_EQ(toLcm(servo::GuidanceReason::kAneurysmNeck), F::GUIDANCE_ANEURYSM_NECK);
+  expectValidatorAgrees(
+      [](int8_t c) { auto m = mt::sampleForceFeedback(); m.guidance = c; return messaging::problemWith(m); },
+      [](int8_t c) { (void)guidanceReasonFromLcm(c); }, "guidance");
+}
+
+TEST(LcmConvert, ForceFeedbackSaysWhyTheLevelIsUp) {
+  using F = endoservo_lcm::force_feedback_t;
+  auto m = mt::sampleForceFeedback();
+  m.guidance_level = 0.7;
+  m.resistance_level = 0.7;
+  m.status = F::STATUS_GUIDANCE;
+  m.guidance = F::GUIDANCE_NONE;
+  EXPECT_NE(messaging::problemWith(m).find("without a guidance reason"), std::string::npos) << messaging::problemWith(m);
+  m.guidance = F::GUIDANCE_WRONG_BRANCH;
+  EXPECT_EQ(messaging::problemWith(m), "");
+  m.guidance_level = 1.2;
+  EXPECT_NE(messaging::problemWith(m).find("guidance_level"), std::string::npos);
+}
+
 TEST(LcmConvert, EveryModeRequestRoundTrips) {
   expectEveryEnumeratorRoundTrips<ModeRequest>(7, modeRequestFromLcm, supervisor::toString);
   EXPECT_EQ(toLcm(ModeRequest::kNone), endoservo_lcm::master_command_t::MODE_NO_CHANGE);

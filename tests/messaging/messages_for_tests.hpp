@@ -133,6 +133,9 @@ inline endoservo_lcm::force_feedback_t sampleForceFeedback() {
   m.max_resistance_level = 0.9;
   m.force_at_max_n = 1.2;
   m.status = endoservo_lcm::force_feedback_t::STATUS_OK;
+  m.force_level = 0.4;
+  m.guidance_level = 0.0;
+  m.guidance = endoservo_lcm::force_feedback_t::GUIDANCE_NONE;
   return m;
 }
 inline endoservo_lcm::tip_truth_t sampleTipTruth() {

@@ -21,7 +21,7 @@ using supervisor::State;
 
 LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"control_period_ms", "target_tolerance_px", "feedback_min_level",
-                   "feedback_max_level", "feedback_force_at_max_n", "status_every_periods"});
+                   "feedback_max_level", "feedback_force_at_max_n", "status_every_periods", "guidance"});
   LoopConfig c{};
   c.control_period_us =
       static_cast<int64_t>(std::llround(s.getInRange("control_period_ms", 0.5, 100) * 1000.0));
@@ -30,6 +30,8 @@ LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   c.feedback_max_level = s.getInRange("feedback_max_level", 0, 1);
   c.feedback_force_at_max_n = s.getInRange("feedback_force_at_max_n", 0.01, 50);
   c.status_every_periods = s.getIntInRange("status_every_periods", 1, 10000);
+  c.guidance = servo::GuidanceParams::fromConfig(s.section("guidance"));
+  c.guidance_neck = roadmap::PouchParams::fromConfig(s.section("guidance").section("neck"));
   if (c.feedback_min_level > c.feedback_max_level)
     s.fail("feedback_min_level", "must not exceed feedback_max_level");
   return c;
@@ -50,6 +52,7 @@ ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& lim
     : config_(config),
       supervisor_(limits),
       servo_(servo_params),
+      guidance_(config.guidance),
       tracker_(tracker_params),
       servo_stage_([this](const servo::ServoInputs& in) { return servo_.update(in); }),
       axes_stage_(axes),
@@ -87,8 +90,11 @@ void ControlLoop::onForce(const endoservo_lcm::force_reading_t& f, int64_t now_u
   inputs_.force = f;
   inputs_.force_arrival_utime = now_utime;
   // The master's MR brake: resistance grows linearly with the pushing force up to its cap; a
-  // stale or bad reading leaves it at its minimum rather than at a level nobody measured.
-  endoservo_lcm::force_feedback_t fb{};
+  // stale or bad reading leaves the force's share at its minimum rather than at a level nobody
+  // measured. The guidance's share (this period's, from the image and the operator's command)
+  // needs no force: the brake renders the larger of the two, within the session's limits.
+  using F = endoservo_lcm::force_feedback_t;
+  F fb{};
   fb.utime = wall_clock_();
   fb.force_utime = f.utime;
   fb.proximal_force_n = f.proximal_force_n;
@@ -96,16 +102,19 @@ void ControlLoop::onForce(const endoservo_lcm::force_reading_t& f, int64_t now_u
   fb.max_resistance_level = config_.feedback_max_level;
   fb.force_at_max_n = config_.feedback_force_at_max_n;
   if (f.status != endoservo_lcm::force_reading_t::STATUS_OK) {
-    fb.status = endoservo_lcm::force_feedback_t::STATUS_NO_FORCE;
-    fb.resistance_level = config_.feedback_min_level;
+    fb.status = F::STATUS_NO_FORCE;
+    fb.force_level = config_.feedback_min_level;
   } else {
     const double frac = std::max(0.0, f.proximal_force_n) / config_.feedback_force_at_max_n;
-    fb.status = frac > 1.0 ? endoservo_lcm::force_feedback_t::STATUS_SATURATED
-                           : endoservo_lcm::force_feedback_t::STATUS_OK;
-    fb.resistance_level =
-        config_.feedback_min_level +
-        (config_.feedback_max_level - config_.feedback_min_level) * std::min(frac, 1.0);
+    fb.status = frac > 1.0 ? F::STATUS_SATURATED : F::STATUS_OK;
+    fb.force_level = config_.feedback_min_level +
+                     (config_.feedback_max_level - config_.feedback_min_level) * std::min(frac, 1.0);
   }
+  fb.guidance_level = guidance_out_.level;
+  fb.guidance = lcm_convert::toLcm(guidance_out_.reason);
+  fb.resistance_level = std::clamp(std::max(fb.force_level, fb.guidance_level), config_.feedback_min_level,
+                                   config_.feedback_max_level);
+  if (fb.guidance_level > fb.force_level && fb.status != F::STATUS_NO_FORCE) fb.status = F::STATUS_GUIDANCE;
   sink_.forceFeedback(fb);
 }
 
@@ -114,6 +123,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
   plan_request_.reset();
   if (t.action == endoservo_lcm::target_t::ACTION_CLEAR) {
     servo_.clearRoute();
+    guidance_.clear();
     pending_target_.reset();
     route_in_roadmap_ = false;
     route_status_.clear();
@@ -124,6 +134,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     // The operator took a roadmap for this target: planned on it, not on an older one.
     pending_target_ = t;
     servo_.clearRoute();
+    guidance_.clear();
     route_in_roadmap_ = false;
     route_status_ = "roadmap being analysed, target planned when ready";
     spdlog::info("target ({:.1f}, {:.1f}) px: {}", t.x_px, t.y_px, route_status_);
@@ -133,6 +144,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     // Planned on the roadmap from where the tip is: now if it is tracked, else at the next track.
     pending_target_ = t;
     servo_.clearRoute();
+    guidance_.clear();
     route_in_roadmap_ = false;
     route_status_ = "target planned once the tip is tracked";
     if (inputs_.track && tracker_.initialised()) planPendingTarget();
@@ -147,6 +159,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     points.emplace_back(t.x_px, t.y_px);
     const double tol = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
     servo_.setRoute(servo::Route::through(points, tol));
+    setGuidanceRoute({});
     route_status_ = "route through the target's waypoints (no roadmap)";
     spdlog::info("target ({:.1f}, {:.1f}) px, tolerance {:.1f} px, {} waypoint(s)", t.x_px, t.y_px,
                  tol, t.num_waypoints);
@@ -274,6 +287,7 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
     route_status_ = kTargetRejected + plan_error_;
     planned_.reset();
     servo_.clearRoute();
+    guidance_.clear();
     route_in_roadmap_ = false;
     spdlog::error("target ({:.1f}, {:.1f}) px rejected: {}", t.x_px, t.y_px, plan_error_);
     return;
@@ -283,6 +297,7 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
   for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side});
   servo_.setRoute(servo::Route::through(p.points_px, request.tolerance_px, std::move(bifs)));
   route_in_roadmap_ = true;
+  setGuidanceRoute(roadmap::findSidePouches(*request.map, p, config_.guidance_neck));
   plan_error_.clear();
   route_status_ = "route planned on the roadmap";
   spdlog::info("route planned on the roadmap: {} points ({:.0f} px) from the tip ({:.1f}, {:.1f}) to the target "
@@ -295,10 +310,38 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
   planned_ = std::move(p);
 }
 
+void ControlLoop::setGuidanceRoute(const std::vector<roadmap::SidePouch>& necks) {
+  necks_ = necks;
+  std::vector<servo::RouteHazard> hazards;
+  for (const servo::RouteHazard& h : servo::bifurcationHazards(servo_.route())) {
+    // A bifurcation whose other branch is a dome is its neck (listed below), not a branch.
+    bool neck = false;
+    for (const roadmap::SidePouch& n : necks) neck = neck || (n.at_junction && std::fabs(n.at_px - h.at_px) < 1.0);
+    if (!neck) hazards.push_back(h);
+  }
+  for (const roadmap::SidePouch& n : necks) {
+    hazards.push_back({servo::RouteHazard::Kind::kAneurysmNeck, n.at_px, n.side});
+    spdlog::info("  aneurysm neck at {:.0f} px along the route ({:.1f}, {:.1f}) on the {}, reaching {:.0f} px",
+                 n.at_px, n.where_px.x(), n.where_px.y(), n.side > 0 ? "right" : "left", n.reach_px);
+  }
+  guidance_.setRoute(servo_.route(), std::move(hazards));
+}
+
+void ControlLoop::updateGuidance(const InputSnapshot& snapshot, const servo::ServoInputs& si) {
+  servo::OperatorCommand cmd;
+  cmd.teleop = supervisor_.state() == State::kTeleop;
+  if (snapshot.master && snapshot.master->deadman_pressed) {
+    cmd.push_mm_s = snapshot.master->push_pull_velocity_mm_s;
+    cmd.rotation_deg_s = snapshot.master->rotation_velocity_deg_s;
+  }
+  guidance_out_ = guidance_.update(si.tip_valid, si.tip_px, si.tip_utime, cmd);
+}
+
 void ControlLoop::setRoute(const servo::Route& route) {
   route_in_roadmap_ = false;
   pending_target_.reset();
   servo_.setRoute(route);
+  setGuidanceRoute({});
   spdlog::info("route of {} points ({:.0f} px) to target ({:.1f}, {:.1f}), {} bifurcation(s)",
                route.points().size(), route.length(), route.target().x(), route.target().y(),
                route.bifurcations().size());
@@ -323,6 +366,7 @@ void ControlLoop::step(int64_t now_utime) {
   const servo::ServoInputs si = servoInputs(snapshot, supervisor_.state() == State::kAuto,
                                             supervisor_.limits().track_timeout_us, to_roadmap);
   addServoOutput(in, servo_stage_.run(si), servo_.hasRoute());
+  updateGuidance(snapshot, si);
   command_ = supervise(in, now_utime);
   const axes::CommandResult sent = axes_stage_.apply(command_);
   publish(now_utime, sent, si.tip_valid);

@@ -140,6 +140,30 @@ ModeRequest modeRequestFromLcm(int8_t code) {
   throw ConversionError("master_command_t.mode_request", code);
 }
 
+int8_t toLcm(servo::GuidanceReason r) {
+  using F = endoservo_lcm::force_feedback_t;
+  switch (r) {
+    case servo::GuidanceReason::kOff: return F::GUIDANCE_OFF;
+    case servo::GuidanceReason::kNone: return F::GUIDANCE_NONE;
+    case servo::GuidanceReason::kWrongBranch: return F::GUIDANCE_WRONG_BRANCH;
+    case servo::GuidanceReason::kAneurysmNeck: return F::GUIDANCE_ANEURYSM_NECK;
+    case servo::GuidanceReason::kRotatingAway: return F::GUIDANCE_ROTATING_AWAY;
+  }
+  throw ConversionError("servo::GuidanceReason", static_cast<int>(r));
+}
+
+servo::GuidanceReason guidanceReasonFromLcm(int8_t code) {
+  using F = endoservo_lcm::force_feedback_t;
+  switch (code) {
+    case F::GUIDANCE_OFF: return servo::GuidanceReason::kOff;
+    case F::GUIDANCE_NONE: return servo::GuidanceReason::kNone;
+    case F::GUIDANCE_WRONG_BRANCH: return servo::GuidanceReason::kWrongBranch;
+    case F::GUIDANCE_ANEURYSM_NECK: return servo::GuidanceReason::kAneurysmNeck;
+    case F::GUIDANCE_ROTATING_AWAY: return servo::GuidanceReason::kRotatingAway;
+  }
+  throw ConversionError("force_feedback_t.guidance", code);
+}
+
 int8_t toLcm(tracking::TrackStatus s) {
   switch (s) {
     case tracking::TrackStatus::kTracking: return Track::STATUS_TRACKING;

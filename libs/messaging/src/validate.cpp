@@ -276,7 +276,12 @@ std::string problemWith(const endoservo_lcm::force_feedback_t& m) {
       .inRange("resistance_level", m.resistance_level, m.min_resistance_level,
                m.max_resistance_level)
       .positive("force_at_max_n", m.force_at_max_n)
-      .enumValue("status", m.status, T::STATUS_OK, T::STATUS_NO_FORCE)
+      .enumValue("status", m.status, T::STATUS_OK, T::STATUS_GUIDANCE)
+      .inRange("force_level", m.force_level, 0.0, 1.0)
+      .inRange("guidance_level", m.guidance_level, 0.0, 1.0)
+      .enumValue("guidance", m.guidance, T::GUIDANCE_OFF, T::GUIDANCE_ROTATING_AWAY)
+      .require(m.guidance_level == 0.0 || m.guidance > T::GUIDANCE_NONE,
+               "guidance_level " + std::to_string(m.guidance_level) + " without a guidance reason")
       .result();
 }
 

@@ -20,6 +20,8 @@
 #include "endoservo/lcm_types.hpp"
 #include "endoservo/roadmap/motion.hpp"
 #include "endoservo/roadmap/planner.hpp"
+#include "endoservo/roadmap/side_pouch.hpp"
+#include "endoservo/servo/route_guidance.hpp"
 #include "endoservo/servo/tip_servo.hpp"
 #include "endoservo/supervisor/supervisor.hpp"
 #include "endoservo/tracking/asms_tracker.hpp"
@@ -36,6 +38,10 @@ struct LoopConfig {
   double feedback_max_level;
   double feedback_force_at_max_n;
   int status_every_periods;  ///< servo_status this often (and on every transition)
+  // Haptic guidance in teleop (servo_app.guidance) and the aneurysm necks it looks for on the
+  // roadmap (servo_app.guidance.neck).
+  servo::GuidanceParams guidance;
+  roadmap::PouchParams guidance_neck;
 
   static LoopConfig fromConfig(const core::ConfigNode& section);
 };
@@ -167,6 +173,11 @@ class ControlLoop {
   const roadmap::VesselMap* vesselMap() const { return vessel_map_.get(); }
   /// The last route planned on the roadmap (roadmap px), if any.
   const std::optional<roadmap::PlannedRoute>& plannedRoute() const { return planned_; }
+  /// The aneurysm necks found beside the last route planned on the roadmap.
+  const std::vector<roadmap::SidePouch>& routeNecks() const { return necks_; }
+  /// The haptic guidance's last output (computed every period; off unless configured).
+  const servo::GuidanceOutput& lastGuidance() const { return guidance_out_; }
+  const servo::RouteGuidance& guidance() const { return guidance_; }
   /// Why the last target could not be planned (empty when it could).
   const std::string& lastPlanError() const { return plan_error_; }
   /// The anatomy's motion from the roadmap to the latest live frame (identity without one).
@@ -185,11 +196,18 @@ class ControlLoop {
   void publish(int64_t now_utime, const axes::CommandResult& sent, bool tip_valid);
   void publishStatus(bool force);
   void planPendingTarget();
+  /// The guidance stage: the period's guidance level from the tip and the operator's command.
+  void updateGuidance(const InputSnapshot& snapshot, const servo::ServoInputs& si);
+  /// The guidance follows the servo's route, with the route's hazards.
+  void setGuidanceRoute(const std::vector<roadmap::SidePouch>& necks);
   void updateMotion(const tracking::ImageView& frame, int64_t now_utime);
 
   LoopConfig config_;
   supervisor::Supervisor supervisor_;
   servo::TipServo servo_;
+  servo::RouteGuidance guidance_;
+  servo::GuidanceOutput guidance_out_;
+  std::vector<roadmap::SidePouch> necks_;
   tracking::AsmsTracker tracker_;
   ServoStage servo_stage_;
   AxesStage axes_stage_;

@@ -13,6 +13,7 @@
 #include "endoservo/axes/slave_axes.hpp"
 #include "endoservo/core/error.hpp"
 #include "endoservo/lcm_types.hpp"
+#include "endoservo/servo/route_guidance.hpp"
 #include "endoservo/supervisor/supervisor.hpp"
 #include "endoservo/tracking/types.hpp"
 
@@ -29,6 +30,10 @@ class ConversionError : public core::Error {
   std::string field_;
   int value_;
 };
+
+// --- force_feedback_t: why the haptic guidance resists ----------------------------------
+int8_t toLcm(servo::GuidanceReason r);
+servo::GuidanceReason guidanceReasonFromLcm(int8_t code);
 
 // --- servo_status_t: supervisor states and reasons ----------------------------------------
 int8_t toLcm(supervisor::State s);
