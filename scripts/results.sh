@@ -18,7 +18,7 @@
 #   axes       bench_axes: command -> bus latency, 1 kHz gaps    1 s / 3 s
 #   transport  bench_messaging_transport over UDP multicast      640x480 30 fps 5 s / 1024x1024 60 fps 60 s
 #   arrival    bench_arrival: the main job many times            2 simulated runs / 50 simulated + 20 real time
-#   guidance   bench_guidance: operators who err, with and without haptic guidance   2 anatomies, 1 seed / 6 anatomies, 3 seeds
+#   guidance   bench_guidance: operators who err, with and without haptic guidance   3 anatomies, 2 seeds / 8 anatomies, 3 seeds
 #   soak       scripts/soak.sh: a fault a minute                 (long only: 30 min)
 #   kill       scripts/bench-kill-to-stop.sh in the vcan guest   (long only: 20 kills)
 set -euo pipefail
@@ -75,7 +75,7 @@ command_of() {
     transport) if ((long)); then echo "$here/scripts/netns-run.sh $bin/bench_messaging_transport --size 1024x1024 --fps 60 --duration-s 60";
                else echo "$here/scripts/netns-run.sh $bin/bench_messaging_transport --size 640x480 --fps 30 --duration-s 5"; fi ;;
     arrival) if ((long)); then echo "$bin/bench_arrival --sim-runs 50 --realtime-runs 20"; else echo "$bin/bench_arrival --sim-runs 2 --realtime-runs 0"; fi ;;
-    guidance) if ((long)); then echo "$bin/bench_guidance --anatomies 6 --seeds 3"; else echo "$bin/bench_guidance --anatomies 2 --seeds 1"; fi ;;
+    guidance) if ((long)); then echo "$bin/bench_guidance --anatomies 8 --seeds 3"; else echo "$bin/bench_guidance --anatomies 3 --seeds 2"; fi ;;
     soak) echo "env BUILD_DIR=$build_dir $here/scripts/soak.sh 30" ;;
     kill) echo "env BUILD_DIR=$build_dir $here/scripts/bench-kill-to-stop.sh 20" ;;
   esac
