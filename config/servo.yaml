@@ -272,8 +272,9 @@ servo_app:
     neck_clear_px: 5.0
     side_ramp_px: 3.0
     # Farther from the route than this the tip is off it (a wrong branch or a dome): pushing on
-    # is resisted fully. px, 1..500: a vessel radius and a half (the wire's play is one radius).
-    off_route_px: 20.0
+    # is resisted fully. px, 1..500: beyond the widest lumen's radius (4 mm, 24 px) plus the J
+    # tip's bend (10 px), so that a tip against the wall of a wide vessel is still on the route.
+    off_route_px: 40.0
     # The master's command counts as a push (resisted) or a pull (never resisted) beyond
     # push_deadband_mm_s (0..10 mm/s), as a rotation beyond rotation_deadband_deg_s (0..100
     # deg/s): a hand at rest jitters below these.

@@ -10,6 +10,10 @@ namespace endoservo::harness {
 namespace {
 // The operator arms teleop with the dead-man released this long, as a person settles the hand.
 constexpr double kArmingS = 0.5;
+// A hazard stays the one ahead until the tip is this far past it: the J tip has gone its way.
+constexpr double kPassedMm = 3.0;
+// The turn slows down near the wanted angle: deg/s per deg left.
+constexpr double kSettleGain_1_s = 5.0;
 // Angles wrap every turn; the wanted angle is reached the shorter way round.
 double wrapDeg(double d) { return d - 360.0 * std::round(d / 360.0); }
 }  // namespace
@@ -69,8 +73,7 @@ double GuidedOperator::progressMm() const { return run_.simulator().state().wire
 int GuidedOperator::hazardAhead(double s_mm) const {
   for (size_t i = 0; i < hazards_.size(); ++i) {
     const OperatorHazard& h = hazards_[i];
-    // Being passed until the tip is a little beyond it (the J tip has gone its way by then).
-    if (s_mm >= h.at_mm - params_.turn_before_mm && s_mm <= h.at_mm + 3.0) return static_cast<int>(i);
+    if (s_mm >= h.at_mm - params_.turn_before_mm && s_mm <= h.at_mm + kPassedMm) return static_cast<int>(i);
   }
   return -1;
 }
@@ -84,7 +87,8 @@ double GuidedOperator::wantedDeg(int hazard) const {
 bool GuidedOperator::turnTo(double wanted_deg) {
   const double left = wrapDeg(wanted_deg - run_.simulator().state().wire.rotation_deg);
   if (std::fabs(left) <= params_.aligned_deg) return true;
-  cmd_.rotation_velocity_deg_s = std::copysign(std::min(params_.rotate_deg_s, 5.0 * std::fabs(left)), left);
+  // Slowing down over the last fifth of a second's turn, as a hand does.
+  cmd_.rotation_velocity_deg_s = std::copysign(std::min(params_.rotate_deg_s, kSettleGain_1_s * std::fabs(left)), left);
   return false;
 }
 

@@ -9,7 +9,8 @@
 // the neck and the wrong way at the bifurcation; per generated anatomy (seeds --first-anatomy..)
 // its first two branch ends with hazards on the way, the J tip the wrong way at the first hazard,
 // and at every hazard. The operator feels the brake (a rise by 0.25 within 1 s) in both runs:
-// without guidance only the force's share can rise.
+// without guidance only the force's share can rise. Its push and reaction time vary with the
+// case's seed (sim.seed, or the anatomy's).
 //
 // Prints a markdown table: per case the hazards on the route, time to target and wrong-branch
 // (or dome) entries without and with guidance; then the sums and the mean time saved. Exit
@@ -53,6 +54,10 @@ void runCase(const harness::TrialDocs& docs, const Case& c, Totals& t, bool& all
   trial.route = c.route;
   trial.err_at = c.err_at;
   trial.seed = c.seed;
+  // The operator varies with the seed as people do: pushing at 10, 12 or 14 mm/s at the
+  // master, reacting to what it sees in 0.3 or 0.4 s.
+  trial.op.push_mm_s = 10.0 + 2.0 * static_cast<double>((c.seed - 1) % 3);
+  trial.op.reaction_s = 0.3 + 0.1 * static_cast<double>((c.seed - 1) % 2);
   trial.guidance = false;
   const harness::TrialResult off = harness::runTeleopTrial(docs, trial);
   trial.guidance = true;
@@ -126,7 +131,7 @@ int main(int argc, char** argv) {
   cli.add_option("--set", overrides, "override a config value: section.key=value");
   CLI11_PARSE(cli, argc, argv);
   try {
-    spdlog::set_level(spdlog::level::warn);
+    spdlog::set_level(spdlog::level::err);
     harness::TrialDocs docs = harness::TrialDocs::shipped();
     core::applyOverrides({&docs.sim, &docs.servo, &docs.supervisor, &docs.tracker, &docs.axes}, overrides);
     std::printf("| case | route | hazards | operator errs at | time to target off (s) | on (s) | wrong entries off | on |\n");
