@@ -358,3 +358,32 @@ TEST(FinalApproach, TurnsBackAtTheTwistLimit) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(FinalApproach, PastASmallestOffsetOutOfReachItTurnsBackToItAndHolds) {
+  // The offset follows the J tip's rotation, 3.5 + 2 cos(rotation - 540 deg) px: never within
+  // the 1 px tolerance (the wire's body on the outer wall), smallest 1.5 px at 540 deg.
+  const FinalApproachParams p = shipped().final_approach;
+  FinalApproach fa(p);
+  auto offset = [](double rot) { return 3.5 + 2.0 * std::cos((rot - 540.0) * M_PI / 180.0); };
+  double rot = 470.0;  // on the way down to the smallest offset
+  const double dt_s = 1.0 / 7.5;  // a frame at 7.5 fps
+  double w = fa.rotationDegS(offset(rot), rot);
+  if (w < 0) rot = 610.0;  // the search's first turn is its own: start on the other side
+  double smallest_seen = 1e9;
+  for (int frame = 0; frame < 200; ++frame) {
+    w = fa.rotationDegS(offset(rot), rot);
+    smallest_seen = std::min(smallest_seen, offset(rot));
+    rot += w * dt_s;
+  }
+  EXPECT_EQ(fa.state(), FinalApproachState::kHeld);
+  EXPECT_FALSE(fa.turning());
+  EXPECT_EQ(fa.rotationDegS(offset(rot), rot), 0.0) << "held: no more turning";
+  EXPECT_NEAR(offset(rot), smallest_seen, 0.2) << "held where the offset was smallest (rotation " << rot << " deg)";
+  // The tip moved (pushed on): the offset grew well past the held one, and the search restarts.
+  EXPECT_NE(fa.rotationDegS(offset(rot) + 3.0 * p.lateral_tolerance_px, rot), 0.0);
+  EXPECT_TRUE(fa.turning());
+}
+
+}  // namespace

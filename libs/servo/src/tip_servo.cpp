@@ -20,6 +20,10 @@ constexpr double kMaxStepS = 0.1;
 // The tip's projection on the route is searched within this many lookaheads of the last one,
 // so that a route that folds back near itself does not make the projection jump ahead.
 constexpr double kProjectionWindowLookaheads = 3.0;
+// On the final approach a tip within this many target tolerances of the target is never
+// judged stalled: it gains less than a pixel a second there, or sits as close as its J tip
+// reaches, and pulling back would give up a route that is all but done.
+constexpr double kNoStallTargetShare = 2.0;
 }  // namespace
 
 TipServo::TipServo(const ServoParams& params)
@@ -127,8 +131,11 @@ bool TipServo::dwelt(int64_t now_utime, double target_error_px) {
 bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out) {
   if (!stall_.pullingBack()) {
     // Standing still while gated is the sweep at a bifurcation, and gaining little while the
-    // final approach turns the J tip onto the centreline is its search.
-    const bool excused = out.gated || (out.in_final_approach && final_.turning());
+    // final approach turns the J tip onto the centreline is its search. Within
+    // kNoStallTargetShare of the tolerance the final approach is not a stall either: pulling
+    // back from there would give up a tip that is all but arrived.
+    const bool near_target = out.target_error_px <= kNoStallTargetShare * route_.tolerancePx();
+    const bool excused = out.gated || (out.in_final_approach && (final_.turning() || near_target));
     const StallSeen seen =
         stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(), excused);
     if (!seen.stalled) return false;
