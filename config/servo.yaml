@@ -240,3 +240,8 @@ servo_app:
   # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
   # every transition.
   status_every_periods: 10
+  # The master link's loss window, ms (10..60000): master commands lost on the link (gaps in
+  # their sequence) count this long. A master that goes stale with losses in the window is the
+  # link's doing and holds with LINK_LATENCY, not MASTER_STALE; 1 s holds about 100 commands
+  # at the console's rate, so an occasional loss of 1 % still shows.
+  link_loss_window_ms: 1000

@@ -58,3 +58,15 @@ supervisor:
   teleop_push_scale: 0.5
   # Range 0.01..10.
   teleop_rotation_scale: 1.0
+  # The master link (docs/messaging.md, "Link latency"): a master command's one-way delay is
+  # its arrival at the terminal minus the master's own stamp (its sample time), on clocks kept
+  # in step by chrony or PTP across the lab's hosts. Above the warning delay teleop and auto
+  # go on and the operator is warned (servo status, live view): 100 ms of one-way delay is
+  # felt at the handles but still steerable.
+  # Range 1..10000 ms, below link_delay_limit_ms.
+  link_delay_warning_ms: 100
+  # Above this delay teleop and auto hold (reason LINK_LATENCY) in the period that sees the
+  # late command: a study of neurovascular teleoperation found 250 ms still acceptable with a
+  # robot and the most dangerous uncontrolled moves at 450 ms and above.
+  # Range 1..10000 ms, above link_delay_warning_ms.
+  link_delay_limit_ms: 250

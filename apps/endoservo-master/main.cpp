@@ -21,12 +21,15 @@
 #include "endoservo/core/config.hpp"
 #include "endoservo/master/console.hpp"
 #include "endoservo/master/evdev_device.hpp"
+#include "endoservo/master/round_trip.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 
 using namespace endoservo;
 
 namespace {
+
+constexpr int64_t kRoundTripReportUs = 10'000'000;  ///< the link's round trip in the log this often
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
 
@@ -83,6 +86,12 @@ int main(int argc, char** argv) {
     const int calib_axis = calibrate == "rotation" ? cfg.rotation_axis : cfg.push_pull_axis;
     std::vector<master::InputEvent> events;
     spdlog::info("publishing {} on {} at {:.0f} Hz", "master_command_t", msg.channels.master_command, cfg.publish_rate_hz);
+    // The link's round trip from the terminal's echo in its servo status, on this clock alone.
+    master::RoundTripMeter rtt;
+    int64_t next_rtt_report = start + kRoundTripReportUs;
+    bus.subscribe<endoservo_lcm::servo_status_t>(msg.channels.servo_status, [&rtt](const auto& st, const auto&) {
+      rtt.onStatus(st.master_sequence, st.master_utime, st.master_held_us, core::wallUtime());
+    });
     for (int64_t k = 1; !g_stop; ++k) {
       int64_t now = core::monotonicUtime();
       // Fell behind (a starved process): skip the missed periods. Running them back to back
@@ -138,6 +147,13 @@ int main(int argc, char** argv) {
       m.utime = core::wallUtime();
       m.sequence = sequence++;
       bus.publish(msg.channels.master_command, m);
+      rtt.onSent(m.sequence, m.utime);
+      while (bus.handle(0) == messaging::Bus::HandleResult::kHandled) {
+      }
+      if (now >= next_rtt_report) {
+        spdlog::info("master link: {}", rtt.summary());
+        next_rtt_report = now + kRoundTripReportUs;
+      }
       if (m.status != last_status) {
         spdlog::info("status {}{}", static_cast<int>(m.status), m.status_text.empty() ? "" : ": " + m.status_text);
         last_status = m.status;
@@ -164,7 +180,8 @@ int main(int argc, char** argv) {
     last.status = endoservo_lcm::master_command_t::STATUS_SENSOR_UNPLUGGED;
     last.status_text = "endoservo-master stopped";
     bus.publish(msg.channels.master_command, last);
-    spdlog::info("stopped after {} commands ({} periods clipped)", sequence, console.clippedPeriods());
+    spdlog::info("stopped after {} commands ({} periods clipped); master link: {}", sequence,
+                 console.clippedPeriods(), rtt.summary());
     return 0;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

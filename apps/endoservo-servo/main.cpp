@@ -262,7 +262,9 @@ int runReplay(Docs& docs, const std::string& prefix) {
   });
   bus.subscribe<endoservo_lcm::master_command_t>(msg.channels.master_command, [&](const auto& m, const auto&) {
     loop_now_utime = m.utime;
-    loop.onMasterCommand(m, m.utime);
+    // The log has no arrival times at the terminal: a command arrives at its stamp (no link
+    // delay), and the live delays are in the recorded servo status (master_delay_us).
+    loop.onMasterCommand(m, m.utime, m.utime);
   });
   bus.subscribe<endoservo_lcm::force_reading_t>(msg.channels.force_reading, [&](const auto& m, const auto&) {
     loop_now_utime = m.utime;

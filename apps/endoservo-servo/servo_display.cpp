@@ -160,6 +160,9 @@ DisplayEvents ServoDisplay::show(const ViewSnapshot& snap) {
   line("rot " + fixed(s.rotation.position, 1) + " deg  " + fixed(s.rotation.velocity, 1) + " deg/s", vpColor::white);
   line("  commanded " + fixed(snap.command_rotation_deg_s, 1) + " deg/s", vpColor::white);
   line("speed scale " + fixed(snap.speed_scale, 2), vpColor::white);
+  line(control::linkLine(snap), snap.link_grade == supervisor::LinkGrade::kLate      ? vpColor::red
+                                : snap.link_grade == supervisor::LinkGrade::kWarning ? vpColor::orange
+                                                                                     : vpColor::white);
   line(std::string("servo ") + servo::toString(snap.servo_phase) + "  error " + fixed(snap.target_error_px, 1) + " px",
        vpColor::white);
   if (!snap.route_status.empty()) {

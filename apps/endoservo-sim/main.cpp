@@ -34,6 +34,7 @@
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
+#include "endoservo/master/round_trip.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
@@ -47,6 +48,7 @@
 #include "endoservo_lcm/force_reading_t.hpp"
 #include "endoservo_lcm/frame_t.hpp"
 #include "endoservo_lcm/master_command_t.hpp"
+#include "endoservo_lcm/servo_status_t.hpp"
 #include "endoservo_lcm/tip_truth_t.hpp"
 
 namespace {
@@ -200,6 +202,13 @@ int run(const Options& o) {
                    t_s, st.wire.inserted_mm, tt.segment_name, sim::toString(st.wire.contact),
                    st.force.true_n, tt.tip_x_px, tt.tip_y_px);
   };
+  // The scripted master measures the link's round trip as endoservo-master does: from the
+  // terminal's echo in its servo status, on this clock alone.
+  endoservo::master::RoundTripMeter rtt;
+  if (app.publish_master)
+    bus.subscribe<lcmt::servo_status_t>(mcfg.channels.servo_status, [&rtt](const auto& st, const auto&) {
+      rtt.onStatus(st.master_sequence, st.master_utime, st.master_held_us, core::wallUtime());
+    });
   if (app.publish_master) {
     tasks.master = [&](int64_t) {
       lcmt::master_command_t m{};
@@ -216,6 +225,7 @@ int run(const Options& o) {
         spdlog::info("master: segment {} asks for {}", cmd.segment, endoservo::supervisor::toString(cmd.mode));
       last_segment = cmd.segment;
       bus.publish(mcfg.channels.master_command, m);
+      rtt.onSent(m.sequence, m.utime);
     };
   }
   harness::WorldScheduler world(app.rates, std::move(tasks));
@@ -229,6 +239,9 @@ int run(const Options& o) {
       throw harness::HarnessError("a virtual drive stopped: " + slave->runnerError());
     world.runPhysics(now);
     world.runEvents(now);
+    if (app.publish_master)
+      while (bus.handle(0) == msg::Bus::HandleResult::kHandled) {
+      }
     core::sleepUntilMonotonic(std::min(world.nextDueUtime(), end));
   }
   if (slave) slave->stop();
@@ -239,6 +252,7 @@ int run(const Options& o) {
                frame_seq ? render_us_total * 1e-3 / frame_seq : 0.0, force_seq, master_seq,
                st.wire.inserted_mm, simulator.phantom().segment(st.wire.segment).name,
                sim::toString(st.wire.contact), max_force_n);
+  if (app.publish_master) spdlog::info("master link: {}", rtt.summary());
   return 0;
 }
 

@@ -8,6 +8,7 @@
 add_library(endoservo_control
   src/control_loop.cpp
   src/handoff.cpp
+  src/link_monitor.cpp
   src/live_view.cpp
   src/loop_stages.cpp
   src/motion_worker.cpp

@@ -51,7 +51,11 @@ class LoopTest : public ::testing::Test {
   /// One period: the streams' latest messages arrive, then step().
   void step() {
     now += config.control_period_us;
-    if (master_streaming) loop->onMasterCommand(master, now);
+    if (master_streaming) {
+      master.utime = kWallUtime + now - link_delay_us;  // sampled link_delay_us before it arrives
+      ++master.sequence;
+      loop->onMasterCommand(master, now, kWallUtime + now);
+    }
     if (force_streaming) loop->onForce(force, now);
     loop->step(now);
   }
@@ -91,6 +95,7 @@ class LoopTest : public ::testing::Test {
   MC master{};
   endoservo_lcm::force_reading_t force{};
   bool master_streaming = true;
+  int64_t link_delay_us = 0;  ///< the master link's one-way delay
   bool force_streaming = true;
   int64_t now = 1'000'000;
 };
@@ -138,6 +143,70 @@ TEST_F(LoopTest, AStaleMasterHoldsAndSendsZero) {
   EXPECT_EQ(loop->events().back().transition.reason, Reason::kMasterStale);
   EXPECT_CALL(axes, setVelocity(0.0, 0.0)).Times(3);
   steps(3);
+}
+
+// ---- the master link ----
+
+TEST_F(LoopTest, AMasterCommandLaterThanTheLimitHoldsInThePeriodThatTakesIt) {
+  toTeleop();
+  master.push_pull_velocity_mm_s = 2.0;
+  link_delay_us = ct::shippedLimits().link_delay_warning_us + 1'000;
+  steps(5);
+  ASSERT_EQ(loop->state(), State::kTeleop) << "a delay over the warning only warns";
+  EXPECT_EQ(loop->lastCommand().link, supervisor::LinkGrade::kWarning);
+  // The first late command arrives and the period that takes it holds, sending zero.
+  link_delay_us = ct::shippedLimits().link_delay_limit_us + 1'000;
+  EXPECT_CALL(axes, setVelocity(0.0, 0.0)).Times(1);
+  step();
+  EXPECT_EQ(loop->state(), State::kHold);
+  EXPECT_EQ(loop->events().back().transition.reason, Reason::kLinkLatency);
+  EXPECT_EQ(loop->events().back().utime, now);
+}
+
+TEST_F(LoopTest, TheServoStatusCarriesTheLinksDelayAndEchoesTheCommand) {
+  endoservo_lcm::servo_status_t last{};
+  ON_CALL(sink, servoStatus(_)).WillByDefault(::testing::SaveArg<0>(&last));
+  link_delay_us = 42'000;
+  toTeleop();
+  EXPECT_EQ(last.master_sequence, master.sequence);
+  EXPECT_EQ(last.master_utime, master.utime);
+  EXPECT_EQ(last.master_delay_us, 42'000);
+  EXPECT_EQ(last.link_status, endoservo_lcm::servo_status_t::LINK_OK);
+  EXPECT_EQ(last.master_lost, 0);
+  link_delay_us = ct::shippedLimits().link_delay_limit_us + 1'000;
+  step();
+  EXPECT_EQ(last.link_status, endoservo_lcm::servo_status_t::LINK_LATE);
+  EXPECT_EQ(last.reason_code, endoservo_lcm::servo_status_t::REASON_LINK_LATENCY);
+}
+
+TEST_F(LoopTest, AMasterStaleAfterLossesHoldsForTheLink) {
+  toTeleop();
+  // Commands lost on the link (gaps in the sequence), then none get through.
+  for (int i = 0; i < 3; ++i) {
+    master.sequence += 2;
+    step();
+  }
+  ASSERT_EQ(loop->state(), State::kTeleop) << "losses alone stop nothing while the master is fresh";
+  master_streaming = false;
+  const int periods = static_cast<int>(ct::shippedLimits().master_timeout_us / config.control_period_us) + 2;
+  for (int i = 0; i < periods && loop->state() == State::kTeleop; ++i) step();
+  ASSERT_EQ(loop->state(), State::kHold);
+  EXPECT_EQ(loop->events().back().transition.reason, Reason::kLinkLatency)
+      << loop->events().back().transition.text;
+}
+
+TEST_F(LoopTest, AReorderedMasterCommandIsDropped) {
+  toTeleop();
+  master.push_pull_velocity_mm_s = 2.0;
+  step();
+  MC old = master;
+  old.sequence -= 1;
+  old.utime -= 10'000;
+  old.deadman_pressed = false;  // what the operator did before: not to be acted on now
+  loop->onMasterCommand(old, now, kWallUtime + now);
+  loop->step(now);
+  EXPECT_EQ(loop->state(), State::kTeleop);
+  EXPECT_EQ(loop->linkReport(now).reordered_total, 1);
 }
 
 TEST_F(LoopTest, SendsExactlyWhenTheSupervisorsCommandSays) {

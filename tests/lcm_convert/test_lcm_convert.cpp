@@ -74,13 +74,21 @@ TEST(LcmConvert, EveryStateRoundTrips) {
 TEST(LcmConvert, EveryReasonHasItsOwnCodeAndRoundTrips) {
   // nullopt (SHUTDOWN, the old OPERATOR_REQUEST) compares unequal to every reason.
   expectEveryEnumeratorRoundTrips<Reason>(
-      28, [](int8_t c) { return reasonFromLcm(c); }, supervisor::toString);
+      29, [](int8_t c) { return reasonFromLcm(c); }, supervisor::toString);
   // The process's own code and the old generic request code name no supervisor reason.
   EXPECT_FALSE(reasonFromLcm(Status::REASON_SHUTDOWN).has_value());
   EXPECT_FALSE(reasonFromLcm(Status::REASON_OPERATOR_REQUEST).has_value());
   expectValidatorAgrees(
       [](int8_t c) { auto m = mt::sampleServoStatus(); m.reason_code = c; return messaging::problemWith(m); },
       [](int8_t c) { (void)reasonFromLcm(c); }, "reason_code");
+}
+
+TEST(LcmConvert, EveryLinkGradeHasItsOwnCodeAndRoundTrips) {
+  expectEveryEnumeratorRoundTrips<supervisor::LinkGrade>(4, linkGradeFromLcm, supervisor::toString);
+  EXPECT_EQ(toLcm(Reason::kLinkLatency), Status::REASON_LINK_LATENCY);
+  expectValidatorAgrees(
+      [](int8_t c) { auto m = mt::sampleServoStatus(); m.link_status = c; return messaging::problemWith(m); },
+      [](int8_t c) { (void)linkGradeFromLcm(c); }, "link_status");
 }
 
 TEST(LcmConvert, TheOperatorIsToldTheTrueReason) {

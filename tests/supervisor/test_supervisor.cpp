@@ -237,6 +237,118 @@ TEST_F(SupervisorTest, StaleMasterStops) {
   expectStopped(step(), State::kHold, Reason::kMasterStale);
 }
 
+// ---- the master link: delay and losses ----
+
+TEST_F(SupervisorTest, LinkWithoutADelayMeasuredIsUngraded) {
+  toMode(ModeRequest::kTeleop);
+  const Command c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_EQ(c.link, LinkGrade::kNone);
+}
+
+TEST_F(SupervisorTest, LinkDelayUpToTheWarningIsOk) {
+  in.has_master_delay = true;
+  in.master_delay_us = shippedLimits().link_delay_warning_us;
+  toMode(ModeRequest::kTeleop);
+  const Command c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_EQ(c.link, LinkGrade::kOk);
+}
+
+TEST_F(SupervisorTest, LinkDelayOverTheWarningWarnsAndTeleopGoesOn) {
+  toMode(ModeRequest::kTeleop);
+  in.has_master_delay = true;
+  in.master_delay_us = shippedLimits().link_delay_warning_us + 1;
+  for (int i = 0; i < 10; ++i) {
+    const Command c = step();
+    EXPECT_EQ(c.state, State::kTeleop);
+    EXPECT_EQ(c.link, LinkGrade::kWarning);
+    EXPECT_DOUBLE_EQ(c.push_mm_s, 4.0 * shippedLimits().teleop_push_scale);
+    EXPECT_FALSE(c.transition.has_value());
+  }
+  // At the limit itself: still a warning.
+  in.master_delay_us = shippedLimits().link_delay_limit_us;
+  EXPECT_EQ(step().state, State::kTeleop);
+}
+
+TEST_F(SupervisorTest, LinkDelayOverTheLimitHoldsTeleopInTheStepThatSeesIt) {
+  toMode(ModeRequest::kTeleop);
+  in.has_master_delay = true;
+  in.master_delay_us = shippedLimits().link_delay_limit_us + 1;
+  const Command c = step();
+  expectStopped(c, State::kHold, Reason::kLinkLatency);
+  EXPECT_EQ(c.link, LinkGrade::kLate);
+  EXPECT_EQ(c.action, AxesAction::kStop);
+  EXPECT_NE(c.transition->text.find("delay"), std::string::npos) << c.transition->text;
+}
+
+TEST_F(SupervisorTest, LinkDelayOverTheLimitHoldsAuto) {
+  toMode(ModeRequest::kAuto);
+  in.has_master_delay = true;
+  in.master_delay_us = shippedLimits().link_delay_limit_us + 1;
+  expectStopped(step(), State::kHold, Reason::kLinkLatency);
+}
+
+TEST_F(SupervisorTest, LateLinkBeforeADeadManReleaseNamesTheLink) {
+  // A late command's dead-man is the operator's of long ago: the link is the reason.
+  toMode(ModeRequest::kTeleop);
+  in.has_master_delay = true;
+  in.master_delay_us = shippedLimits().link_delay_limit_us + 1;
+  in.dead_man = false;
+  expectStopped(step(), State::kHold, Reason::kLinkLatency);
+}
+
+TEST_F(SupervisorTest, LinkLatencyHoldResumesOnlyOnAFreshPressOnceTheDelayIsBack) {
+  toMode(ModeRequest::kTeleop);
+  in.has_master_delay = true;
+  in.master_delay_us = shippedLimits().link_delay_limit_us + 1;
+  expectStopped(step(), State::kHold, Reason::kLinkLatency);
+  // The delay going back alone restarts nothing.
+  in.master_delay_us = 1'000;
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(step().state, State::kHold);
+  // A fresh press while the link is still late is refused, saying why.
+  in.master_delay_us = shippedLimits().link_delay_limit_us + 1;
+  in.dead_man = false;
+  step();
+  in.dead_man = true;
+  Command c = step();
+  EXPECT_EQ(c.state, State::kHold);
+  EXPECT_EQ(c.refused, Reason::kLinkLatency);
+  // With the link back, a fresh press resumes teleop.
+  in.master_delay_us = 1'000;
+  in.dead_man = false;
+  step();
+  in.dead_man = true;
+  c = step();
+  EXPECT_EQ(c.state, State::kTeleop);
+  EXPECT_EQ(c.transition->reason, Reason::kTeleopRequested);
+}
+
+TEST_F(SupervisorTest, StaleMasterAfterLossesIsTheLinks) {
+  toMode(ModeRequest::kTeleop);
+  in.master_lost_recent = 3;
+  in.master_age_us = shippedLimits().master_timeout_us + 1;
+  const Command c = step();
+  expectStopped(c, State::kHold, Reason::kLinkLatency);
+  EXPECT_NE(c.transition->text.find("3 lost"), std::string::npos) << c.transition->text;
+}
+
+TEST_F(SupervisorTest, LossesThatLeaveTheMasterFreshStopNothing) {
+  toMode(ModeRequest::kTeleop);
+  in.master_lost_recent = 5;
+  in.master_age_us = shippedLimits().master_timeout_us;
+  EXPECT_EQ(step().state, State::kTeleop);
+}
+
+TEST_F(SupervisorTest, LinkLimitsMustBeOrdered) {
+  Limits l = shippedLimits();
+  l.link_delay_warning_us = l.link_delay_limit_us;
+  EXPECT_THROW(l.validate(), SupervisorError);
+  l = shippedLimits();
+  l.link_delay_warning_us = 0;
+  EXPECT_THROW(l.validate(), SupervisorError);
+}
+
 TEST_F(SupervisorTest, MasterAtTimeoutIsStillFresh) {
   toMode(ModeRequest::kTeleop);
   in.master_age_us = shippedLimits().master_timeout_us;
@@ -572,7 +684,7 @@ TEST_F(SupervisorTest, ModeSwitchWhileHeld) {
 }
 
 TEST_F(SupervisorTest, EveryTransitionHasAReasonText) {
-  for (int r = 0; r <= static_cast<int>(Reason::kServoGaveUp); ++r)
+  for (int r = 0; r <= static_cast<int>(Reason::kLinkLatency); ++r)
     EXPECT_STRNE(toString(static_cast<Reason>(r)), "?");
   for (int s = 0; s <= static_cast<int>(State::kEStop); ++s)
     EXPECT_STRNE(toString(static_cast<State>(s)), "?");

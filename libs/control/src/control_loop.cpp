@@ -21,7 +21,8 @@ using supervisor::State;
 
 LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"control_period_ms", "target_tolerance_px", "feedback_min_level",
-                   "feedback_max_level", "feedback_force_at_max_n", "status_every_periods"});
+                   "feedback_max_level", "feedback_force_at_max_n", "status_every_periods",
+                   "link_loss_window_ms"});
   LoopConfig c{};
   c.control_period_us =
       static_cast<int64_t>(std::llround(s.getInRange("control_period_ms", 0.5, 100) * 1000.0));
@@ -30,6 +31,8 @@ LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
   c.feedback_max_level = s.getInRange("feedback_max_level", 0, 1);
   c.feedback_force_at_max_n = s.getInRange("feedback_force_at_max_n", 0.01, 50);
   c.status_every_periods = s.getIntInRange("status_every_periods", 1, 10000);
+  c.link_loss_window_us =
+      static_cast<int64_t>(std::llround(s.getInRange("link_loss_window_ms", 10, 60000) * 1000.0));
   if (c.feedback_min_level > c.feedback_max_level)
     s.fail("feedback_min_level", "must not exceed feedback_max_level");
   return c;
@@ -54,7 +57,8 @@ ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& lim
       servo_stage_([this](const servo::ServoInputs& in) { return servo_.update(in); }),
       axes_stage_(axes),
       sink_(sink),
-      wall_clock_(std::move(wall_clock)) {}
+      wall_clock_(std::move(wall_clock)),
+      link_(config.link_loss_window_us) {}
 
 void ControlLoop::initTracker(const tracking::ImageView& frame, const tracking::Box& box) {
   inputs_.track = initTrack(tracker_, frame, box);
@@ -78,7 +82,15 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   sink_.tipTrack(t);
 }
 
-void ControlLoop::onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime) {
+void ControlLoop::onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime,
+                                  int64_t arrival_wall_utime) {
+  if (!link_.onCommand(m.sequence, m.utime, arrival_wall_utime, now_utime)) {
+    static core::RateLimitedCounter reports;
+    if (uint64_t n = reports.countAndCheck(now_utime))
+      spdlog::warn("master command {} dropped: it came after a newer one (reordered on the link) [{}x]",
+                   m.sequence, n);
+    return;
+  }
   inputs_.master = m;
   inputs_.master_arrival_utime = now_utime;
 }
@@ -309,6 +321,7 @@ InputSnapshot ControlLoop::takeSnapshot(int64_t now_utime) {
   inputs_.tracker_initialised = tracker_.initialised();
   inputs_.slave = axes_stage_.slave();
   inputs_.axes_error = axes_stage_.error();
+  inputs_.link = link_.report(now_utime);
   InputSnapshot s = inputs_;
   inputs_.estop_requested = false;  // this period has it
   return s;
@@ -331,6 +344,10 @@ void ControlLoop::step(int64_t now_utime) {
 
 supervisor::Command ControlLoop::supervise(const supervisor::Inputs& in, int64_t now_utime) {
   supervisor::Command c = supervisor_.step(in);
+  if (c.link != command_.link && c.link == supervisor::LinkGrade::kWarning)
+    spdlog::warn("master link: command delay {:.1f} ms over the warning {:.1f} ms (limit {:.1f} ms)",
+                 in.master_delay_us / 1000.0, supervisor_.limits().link_delay_warning_us / 1000.0,
+                 supervisor_.limits().link_delay_limit_us / 1000.0);
   if (c.transition) {
     const auto& t = *c.transition;
     spdlog::info("supervisor: {} -> {}: {} ({})", supervisor::toString(t.from),
@@ -373,7 +390,8 @@ void ControlLoop::publish(int64_t now_utime, const axes::CommandResult& sent, bo
 
 void ControlLoop::publishStatus(bool force) {
   if (!statusDue(period_count_, config_.status_every_periods, force)) return;
-  const StatusFacts facts{supervisor_.state(), last_transition_, shutting_down_, command_.speed_scale, route_status_};
+  const StatusFacts facts{supervisor_.state(), last_transition_, shutting_down_, command_.speed_scale,
+                          route_status_, inputs_.link, command_.link};
   sink_.servoStatus(servoStatusMessage(facts, servo_.route(), servo_stage_.last(), wall_clock_()));
 }
 

@@ -1,6 +1,7 @@
 #include "endoservo/control/live_view.hpp"
 
 #include <chrono>
+#include <cstdio>
 
 #include "endoservo/core/log.hpp"
 
@@ -23,6 +24,19 @@ void fillSnapshot(ViewSnapshot& s, const ControlLoop& loop, const cv::Mat& frame
   s.command_rotation_deg_s = loop.lastCommand().rotation_deg_s;
   s.speed_scale = loop.lastCommand().speed_scale;
   s.limits = loop.supervisor().limits();
+  s.link = loop.linkReport(loop.lastSnapshotUtime());
+  s.link_grade = loop.lastCommand().link;
+}
+
+std::string linkLine(const ViewSnapshot& s) {
+  if (!s.link.has_command) return "link -- (no master command)";
+  char text[96];
+  std::snprintf(text, sizeof text, "link %.1f ms one way, %d lost (%s)", s.link.delay_us / 1000.0,
+                s.link.lost_recent,
+                s.link_grade == supervisor::LinkGrade::kLate      ? "over the limit: hold"
+                : s.link_grade == supervisor::LinkGrade::kWarning ? "slow: warning"
+                                                                  : supervisor::toString(s.link_grade));
+  return text;
 }
 
 namespace {

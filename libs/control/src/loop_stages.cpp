@@ -1,5 +1,6 @@
 #include "endoservo/control/loop_stages.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "endoservo/core/log.hpp"
@@ -72,6 +73,9 @@ void addMaster(supervisor::Inputs& in, const InputSnapshot& s) {
   in.master_rotation_deg_s = m.rotation_velocity_deg_s;
   in.dead_man = m.deadman_pressed;
   in.estop = m.estop_pressed;
+  in.has_master_delay = s.link.has_command;
+  in.master_delay_us = s.link.delay_us;
+  in.master_lost_recent = s.link.lost_recent;
   try {
     in.mode_request = lcm_convert::modeRequestFromLcm(m.mode_request);
   } catch (const lcm_convert::ConversionError& e) {
@@ -289,6 +293,14 @@ endoservo_lcm::servo_status_t servoStatusMessage(const StatusFacts& f, const ser
   m.arrived = out.arrived;
   m.speed_scale = f.speed_scale;
   m.route_status = f.route_status;
+  m.master_sequence = f.link.has_command ? f.link.sequence : -1;
+  m.master_utime = f.link.has_command ? f.link.sender_utime : 0;
+  // The terminal's hold of the command, so the master's round trip leaves it out; never below
+  // zero (a replay stamps by the recorded messages, whose order may put the status first).
+  m.master_held_us = f.link.has_command ? std::max<int64_t>(0, utime - f.link.arrival_wall_utime) : 0;
+  m.master_delay_us = f.link.has_command ? f.link.delay_us : 0;
+  m.master_lost = f.link.lost_recent;
+  m.link_status = lcm_convert::toLcm(f.link_grade);
   return m;
 }
 

@@ -133,6 +133,7 @@ void Terminal::offerMaster(const endoservo_lcm::master_command_t& m) {
   auto& slot = master_.writeSlot();
   slot.value = m;
   slot.arrival_utime = core::monotonicUtime();
+  slot.arrival_wall_utime = core::wallUtime();
   master_.publish();
 }
 
@@ -300,7 +301,10 @@ void Terminal::takeInputs() {
   if (estop_.exchange(false, std::memory_order_acq_rel)) loop_.requestEStop();
   if (const auto e = motion_worker_.takeEstimate(); e && e->roadmap_number == roadmap_number_)
     loop_.setAnatomyMotion(e->motion);
-  if (master_.take()) loop_.onMasterCommand(master_.readSlot().value, master_.readSlot().arrival_utime);
+  if (master_.take()) {
+    const auto& m = master_.readSlot();
+    loop_.onMasterCommand(m.value, m.arrival_utime, m.arrival_wall_utime);
+  }
   if (force_.take()) loop_.onForce(force_.readSlot().value, force_.readSlot().arrival_utime);
 }
 

@@ -305,7 +305,11 @@ void ClosedLoopRun::publishControls(const RunContext& ctx) {
 }
 
 void ClosedLoopRun::takeInputs() {
-  if (masters_.take()) loop_->onMasterCommand(masters_.readSlot().value, masters_.readSlot().arrival_utime);
+  if (masters_.take()) {
+    // One clock for the world and the terminal: the command arrives as it was stamped.
+    const auto& m = masters_.readSlot();
+    loop_->onMasterCommand(m.value, m.arrival_utime, wallAt(m.arrival_utime));
+  }
   if (forces_.take()) loop_->onForce(forces_.readSlot().value, forces_.readSlot().arrival_utime);
   if (frames_.take()) deliverFrame(frames_.readSlot());
 }

@@ -74,6 +74,7 @@ int8_t toLcm(Reason r) {
     case Reason::kModeSwitch: return Status::REASON_MODE_SWITCH;
     case Reason::kBadInput: return Status::REASON_BAD_INPUT;
     case Reason::kServoGaveUp: return Status::REASON_SERVO_GAVE_UP;
+    case Reason::kLinkLatency: return Status::REASON_LINK_LATENCY;
   }
   throw ConversionError("supervisor::Reason", static_cast<int>(r));
 }
@@ -110,8 +111,29 @@ std::optional<Reason> reasonFromLcm(int8_t code) {
     case Status::REASON_FORCE_STALE: return Reason::kForceStale;
     case Status::REASON_DRIVES_NOT_READY: return Reason::kDrivesNotReady;
     case Status::REASON_SERVO_GAVE_UP: return Reason::kServoGaveUp;
+    case Status::REASON_LINK_LATENCY: return Reason::kLinkLatency;
   }
   throw ConversionError("servo_status_t.reason_code", code);
+}
+
+int8_t toLcm(supervisor::LinkGrade g) {
+  switch (g) {
+    case supervisor::LinkGrade::kNone: return Status::LINK_NONE;
+    case supervisor::LinkGrade::kOk: return Status::LINK_OK;
+    case supervisor::LinkGrade::kWarning: return Status::LINK_WARNING;
+    case supervisor::LinkGrade::kLate: return Status::LINK_LATE;
+  }
+  throw ConversionError("supervisor::LinkGrade", static_cast<int>(g));
+}
+
+supervisor::LinkGrade linkGradeFromLcm(int8_t code) {
+  switch (code) {
+    case Status::LINK_NONE: return supervisor::LinkGrade::kNone;
+    case Status::LINK_OK: return supervisor::LinkGrade::kOk;
+    case Status::LINK_WARNING: return supervisor::LinkGrade::kWarning;
+    case Status::LINK_LATE: return supervisor::LinkGrade::kLate;
+  }
+  throw ConversionError("servo_status_t.link_status", code);
 }
 
 int8_t toLcm(ModeRequest m) {

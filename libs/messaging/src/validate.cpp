@@ -260,10 +260,14 @@ std::string problemWith(const endoservo_lcm::servo_status_t& m) {
   return Checker("servo_status_t")
       .enumValue("state", m.state, T::STATE_IDLE, T::STATE_ESTOP)
       .enumValue("previous_state", m.previous_state, T::STATE_IDLE, T::STATE_ESTOP)
-      .enumValue("reason_code", m.reason_code, T::REASON_NONE, T::REASON_SERVO_GAVE_UP)
+      .enumValue("reason_code", m.reason_code, T::REASON_NONE, T::REASON_LINK_LATENCY)
       .finite({{"error_x_px", m.error_x_px}, {"error_y_px", m.error_y_px},
                {"distance_to_target_px", m.distance_to_target_px}})
       .inRange("speed_scale", m.speed_scale, 0.0, 1.0)
+      .require(m.master_sequence >= -1, "master_sequence " + std::to_string(m.master_sequence) + " < -1")
+      .nonNegative("master_held_us", static_cast<double>(m.master_held_us))
+      .nonNegative("master_lost", m.master_lost)
+      .enumValue("link_status", m.link_status, T::LINK_NONE, T::LINK_LATE)
       .result();
 }
 

@@ -30,7 +30,9 @@ constexpr F kAxisState[] = {
     F::kInt8,   F::kInt8,   F::kString};
 constexpr F kServoStatus[] = {F::kInt64,  F::kInt8,   F::kInt8,   F::kInt64, F::kInt8,
                               F::kString, F::kInt8,   F::kDouble, F::kDouble, F::kDouble,
-                              F::kInt32,  F::kInt32,  F::kInt8,   F::kDouble, F::kString};
+                              F::kInt32,  F::kInt32,  F::kInt8,   F::kDouble, F::kString,
+                              F::kInt64,  F::kInt64,  F::kInt64,  F::kInt64, F::kInt32,
+                              F::kInt8};
 constexpr F kForceFeedback[] = {F::kInt64,  F::kInt64,  F::kDouble, F::kDouble,
                                 F::kDouble, F::kDouble, F::kDouble, F::kInt8};
 constexpr F kTipTruth[] = {F::kInt64,  F::kInt64,  F::kInt64,  F::kDouble, F::kDouble,

@@ -49,6 +49,7 @@ const char* toString(Reason r) {
     case Reason::kModeSwitch: return "mode switch";
     case Reason::kBadInput: return "bad input value";
     case Reason::kServoGaveUp: return "servo gave the route up";
+    case Reason::kLinkLatency: return "master link latency";
   }
   return "?";
 }
@@ -62,6 +63,16 @@ const char* toString(ModeRequest m) {
     case ModeRequest::kAuto: return "auto";
     case ModeRequest::kHold: return "hold";
     case ModeRequest::kReset: return "reset";
+  }
+  return "?";
+}
+
+const char* toString(LinkGrade g) {
+  switch (g) {
+    case LinkGrade::kNone: return "none";
+    case LinkGrade::kOk: return "ok";
+    case LinkGrade::kWarning: return "warning";
+    case LinkGrade::kLate: return "late";
   }
   return "?";
 }
@@ -119,6 +130,8 @@ void Limits::validate() const {
   need(travel_rotation_min_deg < travel_rotation_max_deg,
        "need travel_rotation_min_deg < travel_rotation_max_deg");
   need(teleop_push_scale > 0 && teleop_rotation_scale > 0, "teleop scales must be > 0");
+  need(link_delay_warning_us > 0 && link_delay_warning_us < link_delay_limit_us,
+       "need 0 < link_delay_warning_ms < link_delay_limit_ms");
 }
 
 Limits Limits::fromConfig(const core::ConfigNode& s) {
@@ -127,7 +140,8 @@ Limits Limits::fromConfig(const core::ConfigNode& s) {
                    "force_min_speed_scale", "retract_enabled", "retract_speed_mm_s",
                    "retract_duration_ms", "max_push_mm_s", "max_rotation_deg_s",
                    "travel_push_min_mm", "travel_push_max_mm", "travel_rotation_min_deg",
-                   "travel_rotation_max_deg", "teleop_push_scale", "teleop_rotation_scale"});
+                   "travel_rotation_max_deg", "teleop_push_scale", "teleop_rotation_scale",
+                   "link_delay_warning_ms", "link_delay_limit_ms"});
   auto ms = [&](const char* key) {
     return static_cast<int64_t>(std::llround(s.getInRange(key, 1, 10'000) * 1000.0));
   };
@@ -151,6 +165,8 @@ Limits Limits::fromConfig(const core::ConfigNode& s) {
   l.travel_rotation_max_deg = s.getInRange("travel_rotation_max_deg", -36000, 36000);
   l.teleop_push_scale = s.getInRange("teleop_push_scale", 0.01, 10);
   l.teleop_rotation_scale = s.getInRange("teleop_rotation_scale", 0.01, 10);
+  l.link_delay_warning_us = ms("link_delay_warning_ms");
+  l.link_delay_limit_us = ms("link_delay_limit_ms");
   try {
     l.validate();
   } catch (const SupervisorError& e) {
@@ -183,9 +199,34 @@ Cause Supervisor::latchingCause(const Inputs& in) const {
   return std::nullopt;
 }
 
+LinkGrade gradeLink(const Inputs& in, const Limits& limits) {
+  if (!in.has_master_delay) return LinkGrade::kNone;
+  if (in.master_delay_us > limits.link_delay_limit_us) return LinkGrade::kLate;
+  if (in.master_delay_us > limits.link_delay_warning_us) return LinkGrade::kWarning;
+  return LinkGrade::kOk;
+}
+
+Cause Supervisor::masterLinkCause(const Inputs& in) const {
+  if (stale(in.has_master, in.master_age_us, limits_.master_timeout_us)) {
+    std::string text = ageText("master command", in.has_master, in.master_age_us, limits_.master_timeout_us);
+    // Commands lost just before the silence: the link is losing them, not the console stopped.
+    if (in.has_master && in.master_lost_recent > 0)
+      return std::make_pair(Reason::kLinkLatency,
+                            text + " after " + std::to_string(in.master_lost_recent) + " lost on the link");
+    return std::make_pair(Reason::kMasterStale, text);
+  }
+  // A late command's dead-man and velocity are the operator's of long ago: not to be followed.
+  if (gradeLink(in, limits_) == LinkGrade::kLate) {
+    std::ostringstream os;
+    os << "master command delay " << in.master_delay_us / 1000.0 << " ms > limit "
+       << limits_.link_delay_limit_us / 1000.0 << " ms";
+    return std::make_pair(Reason::kLinkLatency, os.str());
+  }
+  return std::nullopt;
+}
+
 Cause Supervisor::motionStopCause(const Inputs& in, State mode) const {
-  if (stale(in.has_master, in.master_age_us, limits_.master_timeout_us))
-    return std::make_pair(Reason::kMasterStale, ageText("master command", in.has_master, in.master_age_us, limits_.master_timeout_us));
+  if (Cause c = masterLinkCause(in)) return c;
   if (!in.dead_man) return std::make_pair(Reason::kDeadManReleased, std::string("dead-man released"));
   if (stale(in.has_force, in.force_age_us, limits_.force_timeout_us))
     return std::make_pair(Reason::kForceStale, ageText("force reading", in.has_force, in.force_age_us, limits_.force_timeout_us));
@@ -404,6 +445,7 @@ Command Supervisor::step(const Inputs& in) {
   out.send_velocity = out.state == State::kArmed || out.state == State::kTeleop ||
                       out.state == State::kAuto || out.state == State::kHold ||
                       (out.state == State::kFault && out.retracting);
+  out.link = gradeLink(in, limits_);
   return out;
 }
 

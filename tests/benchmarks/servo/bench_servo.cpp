@@ -112,7 +112,7 @@ bool runAt(double fps, double seconds, const std::vector<cv::Mat>& frames, const
     }
     mc.deadman_pressed = now > start + 200'000 && now >= release_until;
     mc.mode_request = endoservo_lcm::master_command_t::MODE_AUTO;
-    loop.onMasterCommand(mc, now);
+    loop.onMasterCommand(mc, now, mc.utime);  // one host, no link delay
     loop.onForce(fr, now);
     if (now >= next_frame) {
       next_frame += frame_period;

@@ -216,7 +216,7 @@ Outcome runSlot(const Docs& docs, const std::string& kind, double inject_s, std:
       channels.master_command,
       [&](const endoservo_lcm::master_command_t& m, const messaging::ReceiveInfo&) {
         ++o.malformed_reached;
-        run.loop().onMasterCommand(m, run.nowUtime());
+        run.loop().onMasterCommand(m, run.nowUtime(), run.wallUtime());
       });
   const auto force_sub = lcm_bus.subscribe<endoservo_lcm::force_reading_t>(
       channels.force_reading, [&](const endoservo_lcm::force_reading_t& f, const messaging::ReceiveInfo&) {

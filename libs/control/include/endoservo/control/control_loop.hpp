@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "endoservo/axes/slave_axes.hpp"
+#include "endoservo/control/link_monitor.hpp"
 #include "endoservo/control/loop_stages.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/lcm_types.hpp"
@@ -36,6 +37,7 @@ struct LoopConfig {
   double feedback_max_level;
   double feedback_force_at_max_n;
   int status_every_periods;  ///< servo_status this often (and on every transition)
+  int64_t link_loss_window_us;  ///< master commands lost on the link count this long (LinkMonitor)
 
   static LoopConfig fromConfig(const core::ConfigNode& section);
 };
@@ -116,7 +118,16 @@ class ControlLoop {
   /// init is pending) and publishes the tip track.
   void onFrame(const tracking::ImageView& frame, int64_t frame_utime, int64_t sequence,
                int64_t now_utime);
-  void onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime);
+  /// A master command arrived at loop time `now_utime` and wall time `arrival_wall_utime` (the
+  /// terminal's clock, against which m.utime, the master's stamp, gives the link's one-way
+  /// delay). A command older than the latest (reordered on the link) is dropped. A replay,
+  /// which has no arrival times, hands in the command's own stamp: no delay.
+  void onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime,
+                       int64_t arrival_wall_utime);
+  /// The master link's figures at loop time `now_utime`.
+  LinkReport linkReport(int64_t now_utime) const { return link_.report(now_utime); }
+  /// The loop time of the latest period's snapshot.
+  int64_t lastSnapshotUtime() const { return inputs_.now_utime; }
   void onForce(const endoservo_lcm::force_reading_t& f, int64_t now_utime);
   /// A target (with waypoints) or a clear; an invalid one is rejected with a log line. With a
   /// roadmap the route is planned on it, from the tracked tip to the target (the waypoints
@@ -200,6 +211,7 @@ class ControlLoop {
   /// The latest inputs with their arrival times (on*() write them, the track on each frame);
   /// a period's snapshot is a copy taken at its start with the axes' state.
   InputSnapshot inputs_;
+  LinkMonitor link_;
 
   supervisor::Command command_;
   int64_t sequence_ = 0;

@@ -33,7 +33,13 @@ struct ViewSnapshot {
   double command_rotation_deg_s = 0.0;
   double speed_scale = 1.0;
   supervisor::Limits limits{};
+  LinkReport link;                                 ///< the master link: delay, losses
+  supervisor::LinkGrade link_grade = supervisor::LinkGrade::kNone;
 };
+
+/// The panel's line on the master link, e.g. "link 42.0 ms one way, 0 lost (ok)", or "link --
+/// (no master command)"; with the grade in words above the warning.
+std::string linkLine(const ViewSnapshot& snapshot);
 
 /// Copies the loop's state and `frame` into `snapshot` (its buffers reused when the sizes are
 /// the same); `route` is the route to draw (ControlLoop::routeInLiveFrame()).

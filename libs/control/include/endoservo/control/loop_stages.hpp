@@ -15,6 +15,7 @@
 #include <string>
 
 #include "endoservo/axes/slave_axes.hpp"
+#include "endoservo/control/link_monitor.hpp"
 #include "endoservo/lcm_types.hpp"
 #include "endoservo/roadmap/motion.hpp"
 #include "endoservo/servo/tip_servo.hpp"
@@ -29,6 +30,7 @@ struct InputSnapshot {
   int64_t now_utime = 0;
   std::optional<endoservo_lcm::master_command_t> master;
   int64_t master_arrival_utime = 0;
+  LinkReport link;  ///< the master link's figures at now_utime (delay, losses)
   std::optional<endoservo_lcm::force_reading_t> force;
   int64_t force_arrival_utime = 0;
   bool has_frame = false;
@@ -149,6 +151,8 @@ struct StatusFacts {
   bool shutting_down = false;
   double speed_scale = 1.0;
   std::string route_status;  ///< ControlLoop::routeStatus()
+  LinkReport link;           ///< the master link at the last period
+  supervisor::LinkGrade link_grade = supervisor::LinkGrade::kNone;
 };
 endoservo_lcm::servo_status_t servoStatusMessage(const StatusFacts& f, const servo::Route& route,
                                                  const servo::ServoOutput& out, int64_t utime);

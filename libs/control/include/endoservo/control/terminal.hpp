@@ -154,7 +154,8 @@ class Terminal {
   template <typename T>
   struct Timed {
     T value{};
-    int64_t arrival_utime = 0;
+    int64_t arrival_utime = 0;       ///< monotonic: ages
+    int64_t arrival_wall_utime = 0;  ///< wall clock: the link's delay against the sender's stamp
   };
   struct Event {
     enum class Kind { kTarget, kTrackerInit } kind = Kind::kTarget;

@@ -39,6 +39,9 @@ int8_t toLcm(supervisor::Reason r);
 /// (REASON_SHUTDOWN: the process is stopping; REASON_OPERATOR_REQUEST: logs from before the
 /// per-request codes).
 std::optional<supervisor::Reason> reasonFromLcm(int8_t code);
+/// The master link's grade (servo_status_t.link_status).
+int8_t toLcm(supervisor::LinkGrade g);
+supervisor::LinkGrade linkGradeFromLcm(int8_t code);
 
 // --- master_command_t: mode requests -------------------------------------------------------
 int8_t toLcm(supervisor::ModeRequest m);

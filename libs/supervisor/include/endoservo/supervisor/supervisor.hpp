@@ -6,8 +6,9 @@
 //
 //   idle --arm--> armed --(dead-man pressed + teleop)--> teleop
 //                       \-(dead-man pressed + auto, good track, target)--> auto --arrived--> hold
-//   teleop/auto --(dead-man released, stale master, stale frames/tracks in auto, tracker low
-//                  confidence/lost in auto, travel limit, stale force, operator hold)--> hold
+//   teleop/auto --(dead-man released, stale master, master link too slow or lossy, stale
+//                  frames/tracks in auto, tracker low confidence/lost in auto, travel limit,
+//                  stale force, operator hold)--> hold
 //   hold --(fresh dead-man press + teleop/auto, conditions clear)--> teleop/auto
 //   armed/teleop/auto/hold --(drive fault/lost, bus error, force over the hard limit)--> fault
 //   any --(e-stop)--> e-stop
@@ -73,6 +74,7 @@ enum class Reason : uint8_t {
   kModeSwitch,      ///< teleop <-> auto while the dead-man is held
   kBadInput,        ///< a NaN or infinite velocity or force
   kServoGaveUp,     ///< the visual servo gave the route up (stalls that did not clear, probing)
+  kLinkLatency,     ///< master commands delayed over the limit, or stale after losses on the link
 };
 const char* toString(Reason r);
 
@@ -87,6 +89,16 @@ enum class ModeRequest : uint8_t {
   kReset = 6,   ///< clear a latched fault or e-stop
 };
 const char* toString(ModeRequest m);
+
+/// How the master link looks this period: its latest command's one-way delay against the
+/// warning and the limit (Limits::link_delay_*).
+enum class LinkGrade : uint8_t {
+  kNone = 0,     ///< no delay measured yet (no master command)
+  kOk = 1,       ///< at most the warning delay
+  kWarning = 2,  ///< above the warning: teleop and auto go on, the operator is warned
+  kLate = 3,     ///< above the limit: teleop and auto hold (Reason::kLinkLatency)
+};
+const char* toString(LinkGrade g);
 
 enum class TrackQuality : uint8_t { kTracking = 0, kLowConfidence = 1, kLost = 2, kNone = 3 };
 
@@ -123,6 +135,8 @@ struct Limits {
   double travel_rotation_max_deg;
   double teleop_push_scale;
   double teleop_rotation_scale;
+  int64_t link_delay_warning_us;  ///< one-way delay of a master command above which the operator is warned
+  int64_t link_delay_limit_us;    ///< one-way delay above which teleop and auto hold (kLinkLatency)
 
   /// Throws SupervisorError naming the first inconsistent value.
   void validate() const;
@@ -150,6 +164,12 @@ struct Inputs {
   bool dead_man = false;
   bool estop = false;  ///< e-stop button (master console or terminal)
   ModeRequest mode_request = ModeRequest::kNone;
+  /// The latest master command's one-way delay (its arrival minus its sender's stamp, on
+  /// synchronised clocks), and the commands lost on the link (sequence gaps) in the loop's
+  /// loss window: a stale master after losses is the link's doing (kLinkLatency).
+  bool has_master_delay = false;
+  int64_t master_delay_us = 0;
+  int master_lost_recent = 0;
 
   bool has_force = false;
   int64_t force_age_us = 0;
@@ -198,11 +218,15 @@ struct Command {
   Reason refused = Reason::kNone;  ///< a mode request that was refused this step, and why
   std::string refused_text;
   bool retracting = false;
+  LinkGrade link = LinkGrade::kNone;  ///< the master link's delay this period
   /// The velocity above goes to the axes this period: in armed, teleop, auto and hold (zero
   /// where nothing may move) and during a fault's retract; never in idle, e-stop or a fault
   /// otherwise, where the drives are stopped or disabled and a velocity would re-command them.
   bool send_velocity = false;
 };
+
+/// The master link's grade from the latest command's delay (Inputs::master_delay_us).
+LinkGrade gradeLink(const Inputs& in, const Limits& limits);
 
 class Supervisor {
  public:
@@ -222,6 +246,8 @@ class Supervisor {
   void decide(const Inputs& in, Command& out);
   void transitionTo(State to, Reason reason, std::string text, int64_t utime, Command& out);
   std::optional<std::pair<Reason, std::string>> latchingCause(const Inputs& in) const;
+  /// A master that is stale, or whose commands arrive later than the link's limit.
+  std::optional<std::pair<Reason, std::string>> masterLinkCause(const Inputs& in) const;
   std::optional<std::pair<Reason, std::string>> motionStopCause(const Inputs& in,
                                                                 State mode) const;
   std::optional<std::pair<Reason, std::string>> entryBlocker(const Inputs& in, State mode) const;
