@@ -22,7 +22,7 @@ TEST(LinkMonitor, NoCommandNoFigures) {
 
 TEST(LinkMonitor, DelayIsArrivalMinusTheSendersStamp) {
   LinkMonitor link(kWindowUs);
-  ASSERT_TRUE(link.onCommand(7, kWall, kWall + 153'000, 5'000));
+  ASSERT_TRUE(link.onCommand(7, kWall, kWall + 153'000, 5'000, 1));
   const auto r = link.report(5'000);
   EXPECT_TRUE(r.has_command);
   EXPECT_EQ(r.sequence, 7);
@@ -32,20 +32,30 @@ TEST(LinkMonitor, DelayIsArrivalMinusTheSendersStamp) {
 
 TEST(LinkMonitor, GapsCountAsLossesForTheWindowOnly) {
   LinkMonitor link(kWindowUs);
-  link.onCommand(1, kWall, kWall, 0);
-  link.onCommand(4, kWall + 30'000, kWall + 30'000, 30'000);  // 2 and 3 lost
+  link.onCommand(1, kWall, kWall, 0, 1);
+  link.onCommand(4, kWall + 30'000, kWall + 30'000, 30'000, 1);  // 2 and 3 lost
   EXPECT_EQ(link.report(30'000).lost_recent, 2);
   EXPECT_EQ(link.report(30'000 + kWindowUs).lost_recent, 2);
   EXPECT_EQ(link.report(30'001 + kWindowUs).lost_recent, 0);
   EXPECT_EQ(link.report(30'001 + kWindowUs).lost_total, 2);
 }
 
+TEST(LinkMonitor, CommandsPassedOverInAPeriodAreNotLost) {
+  LinkMonitor link(kWindowUs);
+  link.onCommand(1, kWall, kWall, 0, 1);
+  // 2 and 3 came within the period, only 3 was handed on; then 6 alone: 4 and 5 lost.
+  link.onCommand(3, kWall + 20'000, kWall + 20'000, 20'000, 2);
+  EXPECT_EQ(link.report(20'000).lost_recent, 0);
+  link.onCommand(6, kWall + 50'000, kWall + 50'000, 50'000, 1);
+  EXPECT_EQ(link.report(50'000).lost_recent, 2);
+}
+
 TEST(LinkMonitor, AReorderedCommandIsDroppedAndNotLost) {
   LinkMonitor link(kWindowUs);
-  link.onCommand(1, kWall, kWall, 0);
-  link.onCommand(3, kWall + 20'000, kWall + 20'000, 20'000);  // 2 overtaken
+  link.onCommand(1, kWall, kWall, 0, 1);
+  link.onCommand(3, kWall + 20'000, kWall + 20'000, 20'000, 1);  // 2 overtaken
   EXPECT_EQ(link.report(20'000).lost_recent, 1);
-  EXPECT_FALSE(link.onCommand(2, kWall + 10'000, kWall + 25'000, 25'000));
+  EXPECT_FALSE(link.onCommand(2, kWall + 10'000, kWall + 25'000, 25'000, 1));
   const auto r = link.report(25'000);
   EXPECT_EQ(r.sequence, 3);
   EXPECT_EQ(r.lost_recent, 0);
@@ -55,8 +65,8 @@ TEST(LinkMonitor, AReorderedCommandIsDroppedAndNotLost) {
 
 TEST(LinkMonitor, ARestartedConsoleIsTakenWithoutLoss) {
   LinkMonitor link(kWindowUs);
-  link.onCommand(500, kWall, kWall, 0);
-  EXPECT_TRUE(link.onCommand(0, kWall + 2'000'000, kWall + 2'000'000, 2'000'000));
+  link.onCommand(500, kWall, kWall, 0, 1);
+  EXPECT_TRUE(link.onCommand(0, kWall + 2'000'000, kWall + 2'000'000, 2'000'000, 1));
   const auto r = link.report(2'000'000);
   EXPECT_EQ(r.sequence, 0);
   EXPECT_EQ(r.lost_total, 0);
@@ -64,8 +74,8 @@ TEST(LinkMonitor, ARestartedConsoleIsTakenWithoutLoss) {
 
 TEST(LinkMonitor, ARepeatedCommandIsTaken) {
   LinkMonitor link(kWindowUs);
-  link.onCommand(3, kWall, kWall, 0);
-  EXPECT_TRUE(link.onCommand(3, kWall, kWall + 1'000, 1'000));
+  link.onCommand(3, kWall, kWall, 0, 1);
+  EXPECT_TRUE(link.onCommand(3, kWall, kWall + 1'000, 1'000, 1));
   EXPECT_EQ(link.report(1'000).lost_total, 0);
 }
 

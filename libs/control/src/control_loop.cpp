@@ -83,8 +83,8 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
 }
 
 void ControlLoop::onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime,
-                                  int64_t arrival_wall_utime) {
-  if (!link_.onCommand(m.sequence, m.utime, arrival_wall_utime, now_utime)) {
+                                  int64_t arrival_wall_utime, int64_t arrived) {
+  if (!link_.onCommand(m.sequence, m.utime, arrival_wall_utime, now_utime, arrived)) {
     static core::RateLimitedCounter reports;
     if (uint64_t n = reports.countAndCheck(now_utime))
       spdlog::warn("master command {} dropped: it came after a newer one (reordered on the link) [{}x]",

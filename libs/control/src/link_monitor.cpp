@@ -1,5 +1,6 @@
 #include "endoservo/control/link_monitor.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace endoservo::control {
@@ -9,7 +10,7 @@ LinkMonitor::LinkMonitor(int64_t loss_window_us) : loss_window_us_(loss_window_u
 }
 
 bool LinkMonitor::onCommand(int64_t sequence, int64_t sender_utime, int64_t arrival_wall_utime,
-                            int64_t arrival_loop_utime) {
+                            int64_t arrival_loop_utime, int64_t arrived) {
   if (latest_.has_command && sequence < latest_.sequence && sender_utime < latest_.sender_utime) {
     ++latest_.reordered_total;
     // It was counted lost when the newer one came: it is only late.
@@ -21,9 +22,11 @@ bool LinkMonitor::onCommand(int64_t sequence, int64_t sender_utime, int64_t arri
     }
     return false;
   }
-  // A gap after the latest is loss; a restart (sequence behind, stamp ahead) counts none.
-  if (latest_.has_command && sequence > latest_.sequence + 1) {
-    const int64_t lost = sequence - latest_.sequence - 1;
+  // A gap after the latest, less the commands that came but were passed over, is loss; a
+  // restart (sequence behind, stamp ahead) counts none.
+  const int64_t passed_over = std::max<int64_t>(0, arrived - 1);
+  if (latest_.has_command && sequence > latest_.sequence + 1 + passed_over) {
+    const int64_t lost = sequence - latest_.sequence - 1 - passed_over;
     losses_.push_back({arrival_loop_utime, lost});
     latest_.lost_total += lost;
   }

@@ -134,6 +134,7 @@ void Terminal::offerMaster(const endoservo_lcm::master_command_t& m) {
   slot.value = m;
   slot.arrival_utime = core::monotonicUtime();
   slot.arrival_wall_utime = core::wallUtime();
+  slot.received = ++masters_offered_;
   master_.publish();
 }
 
@@ -303,7 +304,9 @@ void Terminal::takeInputs() {
     loop_.setAnatomyMotion(e->motion);
   if (master_.take()) {
     const auto& m = master_.readSlot();
-    loop_.onMasterCommand(m.value, m.arrival_utime, m.arrival_wall_utime);
+    // Commands that came within this period before the latest were passed over, not lost.
+    loop_.onMasterCommand(m.value, m.arrival_utime, m.arrival_wall_utime, m.received - masters_taken_);
+    masters_taken_ = m.received;
   }
   if (force_.take()) loop_.onForce(force_.readSlot().value, force_.readSlot().arrival_utime);
 }

@@ -308,7 +308,8 @@ void ClosedLoopRun::takeInputs() {
   if (masters_.take()) {
     // One clock for the world and the terminal: the command arrives as it was stamped.
     const auto& m = masters_.readSlot();
-    loop_->onMasterCommand(m.value, m.arrival_utime, wallAt(m.arrival_utime));
+    loop_->onMasterCommand(m.value, m.arrival_utime, wallAt(m.arrival_utime), m.delivered - masters_taken_);
+    masters_taken_ = m.delivered;
   }
   if (forces_.take()) loop_->onForce(forces_.readSlot().value, forces_.readSlot().arrival_utime);
   if (frames_.take()) deliverFrame(frames_.readSlot());
@@ -503,6 +504,7 @@ void ClosedLoopRun::sendMaster(int64_t now_utime) {
   auto& slot = masters_.writeSlot();
   slot.value = mc;
   slot.arrival_utime = now_utime;
+  slot.delivered = ++masters_delivered_;
   masters_.publish();
 }
 

@@ -121,9 +121,11 @@ class ControlLoop {
   /// A master command arrived at loop time `now_utime` and wall time `arrival_wall_utime` (the
   /// terminal's clock, against which m.utime, the master's stamp, gives the link's one-way
   /// delay). A command older than the latest (reordered on the link) is dropped. A replay,
-  /// which has no arrival times, hands in the command's own stamp: no delay.
+  /// which has no arrival times, hands in the command's own stamp: no delay. `arrived`: the
+  /// commands that came since the previous call, this one included, when only the latest of
+  /// them is handed in (the terminal's hand-off): those passed over are not lost.
   void onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime,
-                       int64_t arrival_wall_utime);
+                       int64_t arrival_wall_utime, int64_t arrived = 1);
   /// The master link's figures at loop time `now_utime`.
   LinkReport linkReport(int64_t now_utime) const { return link_.report(now_utime); }
   /// The loop time of the latest period's snapshot.

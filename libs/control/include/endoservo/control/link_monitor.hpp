@@ -32,11 +32,13 @@ class LinkMonitor {
   /// `loss_window_us`: how long a loss counts in lost_recent (loop time), > 0.
   explicit LinkMonitor(int64_t loss_window_us);
 
-  /// A master command arrived. Returns false for one older than the latest taken (a packet
-  /// reordered on the link: its sequence and stamp both behind), which the loop drops; a
-  /// restarted console (sequence behind, stamp ahead) is taken and starts the count anew.
+  /// A master command arrived; `arrived` commands arrived since the previous call, this one
+  /// included (the terminal hands the loop only the latest of those that come within one
+  /// period: the others are not lost). Returns false for one older than the latest taken (a
+  /// packet reordered on the link: its sequence and stamp both behind), which the loop drops;
+  /// a restarted console (sequence behind, stamp ahead) is taken and starts the count anew.
   bool onCommand(int64_t sequence, int64_t sender_utime, int64_t arrival_wall_utime,
-                 int64_t arrival_loop_utime);
+                 int64_t arrival_loop_utime, int64_t arrived);
   /// The figures at loop time `now_utime` (losses older than the window no longer count).
   LinkReport report(int64_t now_utime) const;
   int64_t lossWindowUs() const { return loss_window_us_; }

@@ -156,6 +156,7 @@ class Terminal {
     T value{};
     int64_t arrival_utime = 0;       ///< monotonic: ages
     int64_t arrival_wall_utime = 0;  ///< wall clock: the link's delay against the sender's stamp
+    int64_t received = 0;            ///< messages offered so far, this one included
   };
   struct Event {
     enum class Kind { kTarget, kTrackerInit } kind = Kind::kTarget;
@@ -188,6 +189,8 @@ class Terminal {
   LiveView* view_ = nullptr;
 
   LatestSlot<FrameInput> frames_;
+  int64_t masters_offered_ = 0;  ///< the LCM thread's count (Timed::received)
+  int64_t masters_taken_ = 0;    ///< the control thread's: the count at the last take
   LatestSlot<Timed<endoservo_lcm::master_command_t>> master_;
   LatestSlot<Timed<endoservo_lcm::force_reading_t>> force_;
   BoundedQueue<Event> lcm_events_;   ///< from the LCM thread

@@ -210,6 +210,7 @@ class ClosedLoopRun {
   struct Arrived {
     T value{};
     int64_t arrival_utime = 0;  ///< loop time
+    int64_t delivered = 0;      ///< messages delivered so far, this one included
   };
   /// What the run has seen so far, for its end and its result.
   struct Progress {
@@ -272,6 +273,8 @@ class ClosedLoopRun {
   // Hand-offs between the world and the terminal's side.
   control::LatestSlot<FrameInput> frames_;
   control::LatestSlot<Arrived<endoservo_lcm::master_command_t>> masters_;
+  int64_t masters_delivered_ = 0;  ///< the world's count (Arrived::delivered)
+  int64_t masters_taken_ = 0;      ///< the terminal side's: the count at the last take
   control::LatestSlot<Arrived<endoservo_lcm::force_reading_t>> forces_;
   control::LatestSlot<WorldControls> controls_;
   control::Wakeup frame_wake_;  ///< a frame for the terminal's side (world thread only)

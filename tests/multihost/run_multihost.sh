@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The multi-host test in the vcan guest: the lab (scripts/multihost.sh) with every netem case,
+# then its judgement (multihost_check), which prints each case's figures.
+#   run_multihost.sh BIN_DIR OUT_DIR CONTROL_PERIOD_MS
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+bin=$1
+out=$2
+period_ms=$3
+"$here/../../scripts/multihost.sh" "$bin" "$out"
+grep -h "master link" "$out/master.log" | tail -1 || true
+"$bin/multihost_check" "$out" "$period_ms"
