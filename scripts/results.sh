@@ -20,6 +20,7 @@
 #   arrival    bench_arrival: the main job many times            2 simulated runs / 50 simulated + 20 real time
 #   soak       scripts/soak.sh: a fault a minute                 (long only: 30 min)
 #   kill       scripts/bench-kill-to-stop.sh in the vcan guest   (long only: 20 kills)
+#   multihost  scripts/bench-multihost.sh in the vcan guest: the master link at each netem setting
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${BUILD_DIR:-$here/build}
@@ -36,7 +37,7 @@ while (($#)); do
   esac
 done
 
-all=(accuracy tracking ablation servo terminal axes transport arrival soak kill)
+all=(accuracy tracking ablation servo terminal axes transport arrival soak kill multihost)
 long_only=" ablation soak kill "
 selected=()
 for name in "${all[@]}"; do
@@ -53,6 +54,7 @@ target_of() {
     accuracy) echo endoservo-track ;; tracking) echo bench_tracking ;; ablation) echo bench_tracking_ablation ;;
     servo) echo bench_servo ;; terminal) echo bench_terminal ;; axes) echo bench_axes ;; transport) echo bench_messaging_transport ;;
     arrival) echo bench_arrival ;; soak) echo bench_soak ;; kill) echo "endoservo-vdrive endoservo-axes" ;;
+    multihost) echo "endoservo-servo endoservo-sim endoservo-vdrive multihost_check" ;;
   esac
 }
 if [ -z "${SKIP_BUILD:-}" ]; then
@@ -76,6 +78,7 @@ command_of() {
     arrival) if ((long)); then echo "$bin/bench_arrival --sim-runs 50 --realtime-runs 20"; else echo "$bin/bench_arrival --sim-runs 2 --realtime-runs 0"; fi ;;
     soak) echo "env BUILD_DIR=$build_dir $here/scripts/soak.sh 30" ;;
     kill) echo "env BUILD_DIR=$build_dir $here/scripts/bench-kill-to-stop.sh 20" ;;
+    multihost) echo "env BUILD_DIR=$build_dir $here/scripts/bench-multihost.sh" ;;
   esac
 }
 
