@@ -192,9 +192,11 @@ int main(int argc, char** argv) {
         // The command it held on: its arrival at the terminal (stamp + measured delay).
         const int64_t arrival = hold->master_utime + hold->master_delay_us;
         const int64_t after_us = hold->transition_utime - arrival;
+        // The first command sent on the late link (by its stamp: the logger's own receive times
+        // carry the emulation's stalls, the master's stamps do not).
         int64_t first_late_seq = -1;
         for (const Command& m : commands)
-          if (m.utime >= c.late_utime - 400'000 && m.arrival_utime - m.utime > kLinkLimitUs) {
+          if (m.utime >= c.late_utime) {
             first_late_seq = m.sequence;
             break;
           }
@@ -213,7 +215,7 @@ int main(int argc, char** argv) {
         stop = "hold LINK_LATENCY, halting RPDO " + ms(to_halt) + " ms after the late command's arrival; " +
                ms(after_us) + " ms, " + std::to_string(steps_between) +
                " period(s) after the late command (delay " + ms(hold->master_delay_us) + " ms, " +
-               std::to_string(hold->master_sequence - first_late_seq) + " after the first late on the segment)";
+               "command " + std::to_string(hold->master_sequence - first_late_seq + 1) + " sent on the late link)";
         v.need(hold->master_delay_us > kLinkLimitUs, "the hold's command was not late: " + ms(hold->master_delay_us) + " ms");
         v.need(after_us >= 0 && steps_between <= 1,
                "hold " + ms(after_us) + " ms and " + std::to_string(steps_between) +
