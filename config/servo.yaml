@@ -244,6 +244,11 @@ servo_app:
   # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
   # every transition.
   status_every_periods: 10
+  # The master link's loss window, ms (10..60000): master commands lost on the link (gaps in
+  # their sequence) count this long. A master that goes stale with losses in the window is the
+  # link's doing and holds with LINK_LATENCY, not MASTER_STALE; 1 s holds about 100 commands
+  # at the console's rate, so an occasional loss of 1 % still shows.
+  link_loss_window_ms: 1000
   # Haptic guidance in teleop (a virtual fixture, docs/servo.md): beside the force, the brake
   # resists while the operator's command takes the tip away from the planned route: pushing
   # with the J tip not on the chosen branch's side near a bifurcation, pushing with it towards

@@ -21,6 +21,7 @@
 #   guidance   bench_guidance: operators who err, with and without haptic guidance   3 anatomies, 2 seeds / 8 anatomies, 3 seeds
 #   soak       scripts/soak.sh: a fault a minute                 (long only: 30 min)
 #   kill       scripts/bench-kill-to-stop.sh in the vcan guest   (long only: 20 kills)
+#   multihost  scripts/bench-multihost.sh in the vcan guest: the master link at each netem setting
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${BUILD_DIR:-$here/build}
@@ -37,7 +38,7 @@ while (($#)); do
   esac
 done
 
-all=(accuracy tracking ablation servo terminal axes transport arrival guidance soak kill)
+all=(accuracy tracking ablation servo terminal axes transport arrival guidance soak kill multihost)
 long_only=" ablation soak kill "
 selected=()
 for name in "${all[@]}"; do
@@ -54,6 +55,7 @@ target_of() {
     accuracy) echo endoservo-track ;; tracking) echo bench_tracking ;; ablation) echo bench_tracking_ablation ;;
     servo) echo bench_servo ;; terminal) echo bench_terminal ;; axes) echo bench_axes ;; transport) echo bench_messaging_transport ;;
     arrival) echo bench_arrival ;; guidance) echo bench_guidance ;; soak) echo bench_soak ;; kill) echo "endoservo-vdrive endoservo-axes" ;;
+    multihost) echo "endoservo-servo endoservo-sim endoservo-vdrive multihost_check" ;;
   esac
 }
 if [ -z "${SKIP_BUILD:-}" ]; then
@@ -78,6 +80,7 @@ command_of() {
     guidance) if ((long)); then echo "$bin/bench_guidance --anatomies 8 --seeds 3"; else echo "$bin/bench_guidance --anatomies 3 --seeds 2"; fi ;;
     soak) echo "env BUILD_DIR=$build_dir $here/scripts/soak.sh 30" ;;
     kill) echo "env BUILD_DIR=$build_dir $here/scripts/bench-kill-to-stop.sh 20" ;;
+    multihost) echo "env BUILD_DIR=$build_dir $here/scripts/bench-multihost.sh" ;;
   esac
 }
 

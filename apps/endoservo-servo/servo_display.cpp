@@ -178,6 +178,9 @@ void drawPanel(vpImage<unsigned char>& image, const ViewSnapshot& snap, const Pa
   line("rot " + fixed(s.rotation.position, 1) + " deg  " + fixed(s.rotation.velocity, 1) + " deg/s", vpColor::white);
   line("  commanded " + fixed(snap.command_rotation_deg_s, 1) + " deg/s", vpColor::white);
   line("speed scale " + fixed(snap.speed_scale, 2), vpColor::white);
+  line(control::linkLine(snap), snap.link_grade == supervisor::LinkGrade::kLate      ? vpColor::red
+                                : snap.link_grade == supervisor::LinkGrade::kWarning ? vpColor::orange
+                                                                                     : vpColor::white);
   line(servoLine(snap), vpColor::white);
   line(scaleLine(snap), vpColor::white);
   const std::string& said = calibration.message();
