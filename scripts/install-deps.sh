@@ -6,11 +6,12 @@
 #   scripts/install-deps.sh main     # what scripts/run-main.sh needs: the build and the main job
 set -euo pipefail
 # Configuring and building (a plain configure also finds the test frameworks) and the main job
-# (gnuplot draws its plots, in DejaVu Sans).
+# (gnuplot draws its plots, in DejaVu Sans). GDCM reads C-arm cine runs from DICOM files
+# (libs/dicom); libopencv-dev already pulls it in, it is named here because the build needs it.
 main_packages=(
   build-essential cmake ninja-build pkg-config git
   libvisp-dev libopencv-dev libopencv-contrib-dev libeigen3-dev
-  liblcm-dev liblcm-bin libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libevdev-dev
+  liblcm-dev liblcm-bin libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev libevdev-dev libgdcm-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox fonts-dejavu-core
 )

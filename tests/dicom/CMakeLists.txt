@@ -1,0 +1,13 @@
+# Tests of the DICOM library: files written in the tests with GDCM (dicom_test_files), read
+# back by dicom::CineReader.
+find_package(GDCM REQUIRED)
+add_library(endoservo_dicom_test_files STATIC dicom_test_files.cpp)
+target_include_directories(endoservo_dicom_test_files PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(endoservo_dicom_test_files SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
+target_link_libraries(endoservo_dicom_test_files PUBLIC endoservo::opencv PRIVATE gdcmMSFF endoservo::warnings)
+
+add_executable(test_dicom test_cine_reader.cpp)
+target_link_libraries(test_dicom PRIVATE endoservo::dicom endoservo_dicom_test_files GTest::gtest_main
+                      endoservo::warnings)
+target_include_directories(test_dicom PRIVATE ${CMAKE_SOURCE_DIR}/tests/evaluation)
+gtest_discover_tests(test_dicom DISCOVERY_TIMEOUT 60 PROPERTIES LABELS dicom)
