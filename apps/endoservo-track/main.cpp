@@ -3,12 +3,15 @@
 //   endoservo-track SEQUENCE_FOLDER [--out boxes.txt] [--plots DIR] [--grey] [--display]
 //   endoservo-track FOLDER_OF_SEQUENCES            (a table, one row per sequence + mean)
 //   endoservo-track VIDEO --init x,y,w,h [--groundtruth FILE]
+//   endoservo-track RUN.dcm --groundtruth FILE     (a DICOM cine run; or --init x,y,w,h)
 //   endoservo-track --synthetic [--synthetic-size 640x480] [--synthetic-colour]
 //
 // Boxes in files and on the command line are x,y,w,h of the top-left corner, 1-based as in OTB
 // (--zero-based for 0-based files). With ground truth, one line is printed per sequence:
 //   precision@5=... precision@20=... success@0.5=... auc=... ms_per_frame=...
-// where ms_per_frame is the median duration of the tracker's update() alone.
+// where ms_per_frame is the median duration of the tracker's update() alone. When the pixel
+// spacing is known (a DICOM run's tags, or --pixel-spacing-mm), precision@1mm=... follows
+// precision@5. A DICOM run's frame time and spacing, with the tags they came from, go to stderr.
 // Exit status: 0 done, 1 bad input or a run that failed (the message names file and line),
 // CLI11's own codes (>= 100) for a bad command line.
 #include <unistd.h>
@@ -30,7 +33,9 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/dicom/error.hpp"
 #include "endoservo/evaluation/box_io.hpp"
+#include "endoservo/evaluation/dicom_source.hpp"
 #include "endoservo/evaluation/errors.hpp"
 #include "endoservo/evaluation/metrics.hpp"
 #include "endoservo/evaluation/plots.hpp"
@@ -69,6 +74,7 @@ struct Options {
   std::string plots;
   bool display = false;
   double display_fps = 25.0;
+  double pixel_spacing_mm = 0.0;  ///< 0: the input's own (a DICOM run's), else unknown
   std::string log_level = "warn";
 };
 
@@ -82,6 +88,7 @@ struct Job {
   std::string truth_file;  ///< for messages
   int frame_count = -1;    ///< -1 unknown (video)
   bool check_truth_on_first_frame = false;
+  double pixel_spacing_mm = 0.0;  ///< mm per px of the frames; 0 unknown (no precision@1mm)
 };
 
 struct JobResult {
@@ -217,6 +224,7 @@ std::vector<Job> folderJobs(const Options& o) {
     job.truth = seq.ground_truth;
     job.truth_file = seq.ground_truth_file.string();
     job.frame_count = static_cast<int>(seq.frame_files.size());
+    job.pixel_spacing_mm = o.pixel_spacing_mm;
     jobs.push_back(std::move(job));
   }
   return jobs;
@@ -241,6 +249,46 @@ std::vector<Job> videoJobs(const Options& o) {
     job.truth_file = o.groundtruth;
     job.check_truth_on_first_frame = true;
   }
+  job.pixel_spacing_mm = o.pixel_spacing_mm;
+  return {job};
+}
+
+// A DICOM cine run: its first box from --init or the ground truth's first line, as a folder's.
+std::vector<Job> dicomJobs(const Options& o) {
+  if (o.init.empty() && o.groundtruth.empty()) {
+    throw ev::MissingInput(o.input, 0, "a DICOM run needs --groundtruth FILE or the initial box --init x,y,w,h");
+  }
+  auto run = std::make_shared<const endoservo::dicom::CineReader>(o.input);
+  const auto& info = run->info();
+  const std::string timing = info.frame_time_ms > 0
+                                 ? std::to_string(info.frame_time_ms) + " ms from " + info.frame_time_source
+                                 : std::string("unknown");
+  const std::string spacing = info.pixel_spacing_mm > 0
+                                  ? std::to_string(info.pixel_spacing_mm) + " mm from " + info.spacing_text
+                                  : "unknown (" + info.spacing_text + ")";
+  std::fprintf(stderr, "%s: %s: %s, %d frames of %dx%d, frame time %s, pixel spacing %s; grey: %s\n", kApp,
+               o.input.c_str(), info.modality.c_str(), info.frame_count, info.columns, info.rows,
+               timing.c_str(), spacing.c_str(), info.grey_mapping.c_str());
+  if (o.pixel_spacing_mm > 0) {
+    std::fprintf(stderr, "%s: --pixel-spacing-mm %g used instead of the file's\n", kApp, o.pixel_spacing_mm);
+  }
+  Job job;
+  job.name = fs::path(o.input).stem().string();
+  job.frame_count = run->frameCount();
+  job.open_frames = [run] { return std::make_unique<ev::DicomFileSource>(run); };
+  if (!o.groundtruth.empty()) {
+    job.truth = ev::readBoxFile(o.groundtruth, origin(o));
+    job.truth_file = o.groundtruth;
+    ev::checkGroundTruthFits(job.truth, job.truth_file, {info.columns, info.rows});
+  }
+  if (!o.init.empty()) {
+    job.initial_box = initBox(o);
+    job.initial_box_source = {"--init", 0};
+  } else {
+    job.initial_box = job.truth.front();
+    job.initial_box_source = {o.groundtruth, 1};
+  }
+  job.pixel_spacing_mm = o.pixel_spacing_mm > 0 ? o.pixel_spacing_mm : info.pixel_spacing_mm;
   return {job};
 }
 
@@ -279,20 +327,26 @@ JobResult runJob(const Job& job, const endoservo::tracking::TrackerParams& param
                                  " frames");
     }
     out.scores = ev::scoreFrames(out.run.boxes(), job.truth);
-    out.summary = ev::summarise(out.scores, out.run.update_ms);
+    out.summary = ev::summarise(out.scores, out.run.update_ms, job.pixel_spacing_mm);
   }
   return out;
 }
 
 void printTable(const std::vector<JobResult>& results) {
   size_t name_width = 8;
-  for (const auto& r : results) name_width = std::max(name_width, r.name.size());
+  bool in_mm = !results.empty();  // a precision@1mm column when every sequence has a spacing
+  for (const auto& r : results) {
+    name_width = std::max(name_width, r.name.size());
+    in_mm = in_mm && r.summary && r.summary->precision_at_1_mm;
+  }
   const int w = static_cast<int>(name_width);
-  std::printf("%-*s %7s %12s %13s %12s %6s %13s\n", w, "sequence", "frames", "precision@5",
-              "precision@20", "success@0.5", "auc", "ms_per_frame");
+  std::printf("%-*s %7s %12s%s %13s %12s %6s %13s\n", w, "sequence", "frames", "precision@5",
+              in_mm ? " precision@1mm" : "", "precision@20", "success@0.5", "auc", "ms_per_frame");
   auto row = [&](const std::string& name, const ev::Summary& s) {
-    std::printf("%-*s %7zu %12.3f %13.3f %12.3f %6.3f %13.4f\n", w, name.c_str(), s.frames,
-                s.precision_at_5, s.precision_at_20, s.success_at_0_5, s.auc, s.ms_per_frame);
+    char mm[32] = "";
+    if (in_mm) std::snprintf(mm, sizeof mm, " %13.3f", s.precision_at_1_mm.value_or(0.0));
+    std::printf("%-*s %7zu %12.3f%s %13.3f %12.3f %6.3f %13.4f\n", w, name.c_str(), s.frames,
+                s.precision_at_5, mm, s.precision_at_20, s.success_at_0_5, s.auc, s.ms_per_frame);
   };
   std::vector<ev::Summary> scored;
   for (const auto& r : results) {
@@ -348,7 +402,7 @@ int run(const Options& o) {
   } else if (fs::is_directory(o.input)) {
     jobs = folderJobs(o);
   } else if (fs::exists(o.input)) {
-    jobs = videoJobs(o);
+    jobs = ev::isDicomFile(o.input) ? dicomJobs(o) : videoJobs(o);
   } else {
     throw ev::MissingInput(o.input, 0, "no such file or folder");
   }
@@ -393,7 +447,7 @@ int main(int argc, char** argv) {
                "generated sequence, and scores it with the OTB metrics (precision, success, AUC).",
                kApp};
   app.add_option("input", o.input,
-                 "sequence folder (img/ + groundtruth.txt), folder of sequence folders, or video file");
+                 "sequence folder (img/ + groundtruth.txt), folder of sequence folders, video file, or DICOM cine run (.dcm)");
   app.add_flag("--synthetic", o.synthetic, "track a generated sequence (textured target moving and scaling on noise)");
   app.add_option("--synthetic-size", o.synthetic_size, "generated frame size WIDTHxHEIGHT")->capture_default_str();
   app.add_option("--synthetic-target", o.synthetic_target, "generated target size WIDTHxHEIGHT at scale 1")
@@ -404,6 +458,9 @@ int main(int argc, char** argv) {
   app.add_option("--synthetic-seed", o.synthetic_seed, "seed of the generated sequence")->capture_default_str();
   app.add_option("--init", o.init, "initial box x,y,w,h (needed for a video; overrides the ground truth's first box)");
   app.add_option("--groundtruth", o.groundtruth, "ground-truth file for a video (or instead of a folder's groundtruth.txt)");
+  app.add_option("--pixel-spacing-mm", o.pixel_spacing_mm,
+                 "mm per px of the frames, for precision@1mm (a DICOM run's own spacing is used when this is 0)")
+      ->check(CLI::Range(0.0, 100.0));
   app.add_flag("--zero-based", o.zero_based, "box files and --init are 0-based (default: 1-based, as OTB)");
   app.add_option("--config", o.config, "tracker config file (default: config/tracker.yaml)");
   app.add_option("--set", o.overrides, "override a tracker parameter: tracker.KEY=VALUE (or KEY=VALUE); repeatable");
@@ -422,6 +479,8 @@ int main(int argc, char** argv) {
     endoservo::core::setupLogging(kApp, o.log_level);
     return run(o);
   } catch (const endoservo::evaluation::EvaluationError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", kApp, e.what());
+  } catch (const endoservo::dicom::DicomError& e) {
     std::fprintf(stderr, "%s: error: %s\n", kApp, e.what());
   } catch (const endoservo::core::ConfigError& e) {
     std::fprintf(stderr, "%s: config error: %s\n", kApp, e.what());

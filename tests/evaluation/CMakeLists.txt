@@ -12,8 +12,8 @@ gtest_discover_tests(test_evaluation DISCOVERY_TIMEOUT 60)
 
 # The offline tool end to end, through its exit status, stdout and stderr.
 add_executable(test_evaluation_app test_track_app.cpp)
-target_link_libraries(test_evaluation_app PRIVATE endoservo::evaluation GTest::gtest_main
-                      endoservo::warnings)
+target_link_libraries(test_evaluation_app PRIVATE endoservo::evaluation endoservo_dicom_test_files
+                      GTest::gtest_main endoservo::warnings)
 target_compile_definitions(test_evaluation_app PRIVATE
   ENDOSERVO_TRACK_APP="$<TARGET_FILE:endoservo-track>")
 add_dependencies(test_evaluation_app endoservo-track)

@@ -125,3 +125,20 @@ TEST(Metrics, SummaryAndItsLine) {
   EXPECT_DOUBLE_EQ(mean.ms_per_frame, 0.3);
   EXPECT_EQ(mean.frames, 10u);
 }
+
+TEST(Metrics, PrecisionAtOneMillimetreWhenTheSpacingIsKnown) {
+  // Errors 1, 4, 6, 25 px at 0.2 mm/px: 1 mm is 5 px, so 2 of 4 frames.
+  const auto s = scores({1.0, 4.0, 6.0, 25.0}, {0.9, 0.6, 0.4, 0.0});
+  const ev::Summary unknown = ev::summarise(s, {0.2});
+  EXPECT_FALSE(unknown.precision_at_1_mm.has_value());
+  const ev::Summary in_mm = ev::summarise(s, {0.2}, 0.2);
+  ASSERT_TRUE(in_mm.precision_at_1_mm.has_value());
+  EXPECT_DOUBLE_EQ(*in_mm.precision_at_1_mm, 0.5);
+  // 0.05 mm/px: 1 mm is 20 px, 3 of 4.
+  EXPECT_DOUBLE_EQ(*ev::summarise(s, {0.2}, 0.05).precision_at_1_mm, 0.75);
+  EXPECT_EQ(ev::formatSummaryLine(in_mm),
+            "precision@5=0.500 precision@1mm=0.500 precision@20=0.750 success@0.5=0.500 auc=0.452 "
+            "ms_per_frame=0.2000");
+  EXPECT_DOUBLE_EQ(*ev::meanSummary({in_mm, ev::summarise(s, {0.2}, 0.05)}).precision_at_1_mm, 0.625);
+  EXPECT_FALSE(ev::meanSummary({in_mm, unknown}).precision_at_1_mm.has_value());
+}

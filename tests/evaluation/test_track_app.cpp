@@ -14,7 +14,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "dicom_test_files.hpp"
 #include "endoservo/evaluation/box_io.hpp"
+#include "endoservo/evaluation/sequence.hpp"
 #include "endoservo/evaluation/synthetic.hpp"
 #include "test_support.hpp"
 
@@ -288,4 +290,59 @@ TEST(TrackApp, BadCommandLine) {
   const Outcome size = runApp({"--synthetic", "--synthetic-size", "640by480"});
   EXPECT_EQ(size.exit_code, 1);
   EXPECT_TRUE(contains(size.err, "640by480")) << size.err;
+}
+
+namespace {
+
+// The grey synthetic sequence's frames as a multi-frame XA run, with `tags` beside FrameTime.
+fs::path writeDicomRun(const TempFolder& tmp, const fs::path& folder,
+                       const std::vector<endoservo::dicom::testing::TextTag>& tags) {
+  endoservo::dicom::testing::CineFile cine;
+  const auto seq = ev::openSequenceFolder(folder, ev::BoxOrigin::kOneBased);
+  for (const auto& f : seq.frame_files) cine.frames.push_back(ev::readFrame(f));
+  cine.tags.insert(cine.tags.end(), tags.begin(), tags.end());
+  const fs::path file = tmp / "run.dcm";
+  endoservo::dicom::testing::writeCine(file, cine);
+  return file;
+}
+
+// The figures of a summary line, ms_per_frame left out (it is a timing).
+std::string figures(const std::string& line) {
+  return line.substr(0, line.find(" ms_per_frame="));
+}
+
+}  // namespace
+
+TEST(TrackApp, DicomRunScoresAsTheSameFramesInAFolder) {
+  TempFolder tmp;
+  const auto folder = writeSequence(tmp, "grey_seq");
+  const fs::path run = writeDicomRun(tmp, folder, {{0x0018, 0x1164, "DS", "0.2\\0.2"}});
+  const Outcome from_folder = runApp({folder.string(), "--pixel-spacing-mm", "0.2"});
+  const Outcome from_dicom = runApp({run.string(), "--groundtruth", (folder / "groundtruth.txt").string()});
+  ASSERT_EQ(from_folder.exit_code, 0) << from_folder.err;
+  ASSERT_EQ(from_dicom.exit_code, 0) << from_dicom.err;
+  EXPECT_TRUE(contains(from_dicom.out, "precision@1mm=")) << from_dicom.out;
+  EXPECT_EQ(figures(from_dicom.out), figures(from_folder.out));
+  EXPECT_TRUE(contains(from_dicom.err, "pixel spacing 0.2")) << from_dicom.err;
+  EXPECT_TRUE(contains(from_dicom.err, "ImagerPixelSpacing (0018,1164)")) << from_dicom.err;
+  EXPECT_TRUE(contains(from_dicom.err, "FrameTime (0018,1063)")) << from_dicom.err;
+  // Without a spacing the line is the plain one.
+  const Outcome plain = runApp({folder.string()});
+  EXPECT_TRUE(std::regex_match(plain.out, kSummaryLine)) << plain.out;
+}
+
+TEST(TrackApp, BadDicomRunsAreNamed) {
+  TempFolder tmp;
+  const auto folder = writeSequence(tmp, "grey_seq");
+  const fs::path run = writeDicomRun(tmp, folder, {{0x0008, 0x0060, "CS", "CT"}});
+  const Outcome ct = runApp({run.string(), "--groundtruth", (folder / "groundtruth.txt").string()});
+  EXPECT_EQ(ct.exit_code, 1);
+  EXPECT_TRUE(contains(ct.err, run.string()) && contains(ct.err, "modality is CT")) << ct.err;
+  const Outcome no_truth = runApp({run.string()});
+  EXPECT_EQ(no_truth.exit_code, 1);
+  EXPECT_TRUE(contains(no_truth.err, "--groundtruth")) << no_truth.err;
+  const fs::path not_dicom = tmp.write("notes.dcm", "not a DICOM file\n");
+  const Outcome text = runApp({not_dicom.string(), "--init", "1,1,5,5"});
+  EXPECT_EQ(text.exit_code, 1);
+  EXPECT_TRUE(contains(text.err, "dicom: " + not_dicom.string())) << text.err;
 }

@@ -101,9 +101,11 @@ double median(std::vector<double> values) {
   return 0.5 * (lower + upper);
 }
 
-Summary summarise(const FrameScores& scores, const std::vector<double>& update_ms) {
+Summary summarise(const FrameScores& scores, const std::vector<double>& update_ms,
+                  double pixel_spacing_mm) {
   Summary s;
   s.precision_at_5 = precisionAt(scores, 5.0);
+  if (pixel_spacing_mm > 0.0) s.precision_at_1_mm = precisionAt(scores, 1.0 / pixel_spacing_mm);
   s.precision_at_20 = precisionAt(scores, 20.0);
   s.success_at_0_5 = successAt(scores, 0.5);
   s.auc = successAuc(scores);
@@ -115,7 +117,11 @@ Summary summarise(const FrameScores& scores, const std::vector<double>& update_m
 Summary meanSummary(const std::vector<Summary>& summaries) {
   Summary m;
   if (summaries.empty()) return m;
+  bool all_in_mm = true;
+  double sum_1_mm = 0.0;
   for (const auto& s : summaries) {
+    all_in_mm = all_in_mm && s.precision_at_1_mm.has_value();
+    sum_1_mm += s.precision_at_1_mm.value_or(0.0);
     m.precision_at_5 += s.precision_at_5;
     m.precision_at_20 += s.precision_at_20;
     m.success_at_0_5 += s.success_at_0_5;
@@ -129,14 +135,17 @@ Summary meanSummary(const std::vector<Summary>& summaries) {
   m.success_at_0_5 /= n;
   m.auc /= n;
   m.ms_per_frame /= n;
+  if (all_in_mm) m.precision_at_1_mm = sum_1_mm / n;
   return m;
 }
 
 std::string formatSummaryLine(const Summary& s) {
+  char in_mm[32] = "";
+  if (s.precision_at_1_mm) std::snprintf(in_mm, sizeof in_mm, " precision@1mm=%.3f", *s.precision_at_1_mm);
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "precision@5=%.3f precision@20=%.3f success@0.5=%.3f auc=%.3f ms_per_frame=%.4f",
-                s.precision_at_5, s.precision_at_20, s.success_at_0_5, s.auc, s.ms_per_frame);
+                "precision@5=%.3f%s precision@20=%.3f success@0.5=%.3f auc=%.3f ms_per_frame=%.4f",
+                s.precision_at_5, in_mm, s.precision_at_20, s.success_at_0_5, s.auc, s.ms_per_frame);
   return buf;
 }
 

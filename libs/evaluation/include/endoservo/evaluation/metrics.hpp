@@ -5,6 +5,7 @@
 //   precision(t)           = share of frames whose centre error is <= t px;
 //   success(t)             = share of frames whose overlap (IoU, the paper's Eq. 22) is > t;
 //   AUC                    = mean of success(t) over t = 0, 0.05, ..., 1 (21 thresholds).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,8 @@ double median(std::vector<double> values);
 /// The figures endoservo-track prints for one sequence.
 struct Summary {
   double precision_at_5 = 0.0;
+  /// Share of frames with centre error <= 1 mm; only when the pixel spacing is known.
+  std::optional<double> precision_at_1_mm;
   double precision_at_20 = 0.0;
   double success_at_0_5 = 0.0;
   double auc = 0.0;
@@ -60,12 +63,16 @@ struct Summary {
 };
 
 /// Summary of one run: `update_ms` are the times of the update() calls (the initialising frame
-/// has none), their median becomes ms_per_frame.
-Summary summarise(const FrameScores& scores, const std::vector<double>& update_ms);
-/// Mean of each figure over several sequences (frames: the total).
+/// has none), their median becomes ms_per_frame. With `pixel_spacing_mm` > 0 (mm per px of the
+/// frames), precision_at_1_mm is the precision at 1 / pixel_spacing_mm px.
+Summary summarise(const FrameScores& scores, const std::vector<double>& update_ms,
+                  double pixel_spacing_mm = 0.0);
+/// Mean of each figure over several sequences (frames: the total); precision_at_1_mm only when
+/// every sequence has it.
 Summary meanSummary(const std::vector<Summary>& summaries);
 
-/// "precision@5=0.975 precision@20=1.000 success@0.5=0.942 auc=0.731 ms_per_frame=0.084"
+/// "precision@5=0.975 precision@20=1.000 success@0.5=0.942 auc=0.731 ms_per_frame=0.084", with
+/// "precision@1mm=0.950" after precision@5 when the summary has it.
 std::string formatSummaryLine(const Summary& summary);
 
 }  // namespace endoservo::evaluation
