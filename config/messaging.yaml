@@ -40,6 +40,11 @@ camera:
   colour: grey
   # After the last image of a folder or video: start again (true) or stop (false).
   loop: false
+  # Size of a pixel in the image plane, mm per px, carried by every frame (frame_t.
+  # pixel_spacing_mm): from a calibration of this camera (a known length in the image). 0 is
+  # unknown: distances stay in px. A DICOM run (--dicom) brings its own spacing from its tags;
+  # a value > 0 here overrides it. Range 0..100.
+  pixel_spacing_mm: 0.0
 
 # endoservo-trackd: the tracker as a service (tracker parameters: config/tracker.yaml).
 trackd:

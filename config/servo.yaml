@@ -229,7 +229,8 @@ servo_app:
   # carries.
   control_period_ms: 5.0
   # Arrival tolerance of a target sent without one, px (0.1..100): the task asks for 3 px; 2
-  # keeps a margin.
+  # keeps a margin. Or, instead of this key, target_tolerance_mm (0.01..20 mm), converted with
+  # the roadmap's pixel spacing; both keys, or a mm value before a roadmap, is an error.
   target_tolerance_px: 2.0
   # Force feedback to the master's MR brake, levels 0..1: its off-state drag (min, at most max),
   # the cap for this session (max), and the force rendered at the cap, N (0.01..50): above the

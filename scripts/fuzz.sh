@@ -14,7 +14,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-10}
 build_dir=${FUZZ_BUILD_DIR:-$here/build-fuzz}
-all_targets=(lcm_messages frame_codec can_frames canopen_master canopen_drive config box_files sequence)
+all_targets=(lcm_messages frame_codec can_frames canopen_master canopen_drive config box_files sequence dicom)
 read -r -a targets <<< "${FUZZ_TARGETS:-${all_targets[*]}}"
 
 launcher=()

@@ -1,9 +1,12 @@
 // endoservo-camera: the frame source of the control terminal. Reads frames from an image
-// folder (a sequence folder with img/, or a folder of images), a video file, a V4L2 camera or
-// the synthetic sequence generator, and publishes them as frame_t messages on the frame
-// channel at a fixed rate paced against the monotonic clock.
+// folder (a sequence folder with img/, or a folder of images), a video file, a DICOM cine run,
+// a V4L2 camera or the synthetic sequence generator, and publishes them as frame_t messages on
+// the frame channel at a fixed rate paced against the monotonic clock: camera.rate_fps, or a
+// DICOM run's own frame time. Every frame carries camera.pixel_spacing_mm (0 = unknown), or a
+// DICOM run's spacing from its tags.
 //
-//   endoservo-camera --images ../shared/data/otb_crossing --rate 30
+//   endoservo-camera --images ../shared/data/otb_crossing --set camera.rate_fps=30
+//   endoservo-camera --dicom run.dcm
 //   endoservo-camera --v4l2 /dev/video0 --set camera.encoding=jpeg
 //   endoservo-camera --synthetic 320x240 --count 90 --tracker-init truth --publish-truth
 //
@@ -26,6 +29,8 @@
 #include "endoservo/core/clock.hpp"
 #include "endoservo/core/config.hpp"
 #include "endoservo/core/log.hpp"
+#include "endoservo/dicom/cine_reader.hpp"
+#include "endoservo/evaluation/dicom_source.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/evaluation/box_io.hpp"
 #include "endoservo/evaluation/errors.hpp"
@@ -83,8 +88,30 @@ std::vector<fs::path> imageFiles(const fs::path& folder) {
   return files;
 }
 
+/// A DICOM run is published at its own frame time, and its spacing goes into the frames
+/// unless camera.pixel_spacing_mm (> 0, a calibration of this set-up) overrides it.
+void dicomTiming(const endoservo::dicom::CineReader& run, double& rate_fps, double& pixel_spacing_mm) {
+  const auto& info = run.info();
+  if (info.frame_time_ms <= 0.0) {
+    throw endoservo::dicom::MissingTag(info.file,
+                                       "no frame time: none of FrameTime (0018,1063), FrameTimeVector "
+                                       "(0018,1065), CineRate (0018,0040), RecommendedDisplayFrameRate (0008,2144)");
+  }
+  rate_fps = 1000.0 / info.frame_time_ms;
+  spdlog::info("{}: {} {} frames of {}x{}, frame time {:.3f} ms ({}), {:.2f} fps; grey: {}", info.file,
+               info.modality, info.frame_count, info.columns, info.rows, info.frame_time_ms,
+               info.frame_time_source, rate_fps, info.grey_mapping);
+  if (pixel_spacing_mm > 0.0) {
+    spdlog::warn("{}: camera.pixel_spacing_mm {} mm used instead of the run's ({})", info.file,
+                 pixel_spacing_mm, info.spacing_text);
+    return;
+  }
+  pixel_spacing_mm = info.pixel_spacing_mm;
+  spdlog::info("{}: pixel spacing {} mm from {}", info.file, pixel_spacing_mm, info.spacing_text);
+}
+
 struct Options {
-  std::string images, video, v4l2, synthetic;
+  std::string images, video, dicom, v4l2, synthetic;
   std::string config = endoservo::core::defaultConfigPath("messaging.yaml");
   std::vector<std::string> overrides;
   int count = 0;
@@ -100,9 +127,11 @@ int run(const Options& o) {
   endoservo::core::applyOverrides({&doc}, o.overrides);
   const auto mcfg = msg::MessagingConfig::fromConfig(doc.section("messaging"));
   const auto cam = doc.section("camera");
-  cam.checkOnlyKeys({"rate_fps", "encoding", "jpeg_quality", "colour", "loop"});
+  cam.checkOnlyKeys({"rate_fps", "encoding", "jpeg_quality", "colour", "loop", "pixel_spacing_mm"});
   // 0.1 fps is a slideshow for debugging; 1000 fps exceeds any camera or fluoroscope.
-  const double rate_fps = cam.getInRange("rate_fps", 0.1, 1000.0);
+  double rate_fps = cam.getInRange("rate_fps", 0.1, 1000.0);
+  // 0 is unknown; 100 mm per px is far coarser than any image the tracker can use.
+  double pixel_spacing_mm = cam.getInRange("pixel_spacing_mm", 0.0, 100.0);
   msg::FrameEncodeOptions enc;
   try {
     enc.encoding = msg::frameEncodingFromString(cam.get<std::string>("encoding"));
@@ -117,6 +146,11 @@ int run(const Options& o) {
   std::unique_ptr<ev::FrameSource> source;
   std::optional<ev::SyntheticSequence> synthetic;
   std::string source_name = o.source_name;
+  std::shared_ptr<const endoservo::dicom::CineReader> dicom_run;
+  if (!o.dicom.empty()) {
+    dicom_run = std::make_shared<const endoservo::dicom::CineReader>(o.dicom);
+    dicomTiming(*dicom_run, rate_fps, pixel_spacing_mm);
+  }
   auto reopen = [&]() {
     if (!o.images.empty()) {
       source = std::make_unique<ev::ImageFilesSource>(imageFiles(o.images));
@@ -124,6 +158,9 @@ int run(const Options& o) {
     } else if (!o.video.empty()) {
       source = std::make_unique<ev::VideoFileSource>(o.video);
       if (source_name.empty()) source_name = fs::path(o.video).filename().string();
+    } else if (dicom_run) {
+      source = std::make_unique<ev::DicomFileSource>(dicom_run);
+      if (source_name.empty()) source_name = fs::path(o.dicom).filename().string();
     } else if (!o.v4l2.empty()) {
       source = std::make_unique<V4l2Source>(o.v4l2, rate_fps);
       if (source_name.empty()) source_name = o.v4l2;
@@ -194,6 +231,7 @@ int run(const Options& o) {
     }
     const int64_t utime = endoservo::core::wallUtime();
     msg::encodeFrame(*out, utime, sequence, source_name, enc, frame);
+    frame.pixel_spacing_mm = pixel_spacing_mm;
     bus.publish(mcfg.channels.frame, frame);
     if (synthetic) {
       const endoservo::tracking::Box truth = synthetic->truthAt(static_cast<int>(sequence));
@@ -230,11 +268,12 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app{"Publishes frames on LCM (frame_t) from an image folder, a video, a V4L2 camera "
-               "or a synthetic sequence, paced in real time."};
+  CLI::App app{"Publishes frames on LCM (frame_t) from an image folder, a video, a DICOM cine run, "
+               "a V4L2 camera or a synthetic sequence, paced in real time."};
   auto* g = app.add_option_group("source", "where the frames come from (exactly one)");
   g->add_option("--images", o.images, "a sequence folder (with img/) or a folder of images");
   g->add_option("--video", o.video, "a video file");
+  g->add_option("--dicom", o.dicom, "a DICOM cine run (multi-frame XA or RF, uncompressed), at its frame time");
   g->add_option("--v4l2", o.v4l2, "a V4L2 camera device, e.g. /dev/video0");
   g->add_option("--synthetic", o.synthetic, "the synthetic sequence generator, WIDTHxHEIGHT");
   g->require_option(1);

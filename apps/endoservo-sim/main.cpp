@@ -191,6 +191,7 @@ int run(const Options& o) {
     const int64_t utime = core::wallUtime();
     const int64_t seq = frame_seq++;
     msg::encodeFrame(image, utime, seq, "endoservo-sim " + simulator.phantom().name(), enc, frame_msg);
+    frame_msg.pixel_spacing_mm = simulator.mapping().mm_per_px;  // the simulator knows its geometry
     bus.publish(mcfg.channels.frame, frame_msg);
     const sim::SimState& st = simulator.state();
     const lcmt::tip_truth_t tt = harness::tipTruthMessage(simulator, truth, utime, seq);

@@ -3,6 +3,7 @@
 # runs in either time); real-time scheduling; log set-up and rate-limited logging.
 add_library(endoservo_core
   src/config.cpp
+  src/length_config.cpp
   src/clock.cpp
   src/realtime.cpp
   src/log.cpp)

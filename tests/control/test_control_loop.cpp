@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "endoservo/control/control_loop.hpp"
+#include "endoservo/control/roadmap_worker.hpp"
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/tracking/image_view.hpp"
 #include "mocks.hpp"
@@ -316,6 +317,46 @@ TEST_F(LoopTest, AxisCommandsCountUpAndCarryTheClamp) {
   }));
   steps(3);
   EXPECT_EQ(sequences, (std::vector<int64_t>{0, 1, 2}));
+}
+
+// servo_app.target_tolerance_mm instead of _px: a target sent without a tolerance gets it in
+// px at the adopted roadmap's spacing; before a roadmap it is rejected, naming the key.
+TEST(LoopConfigInMm, TargetToleranceIsConvertedWithTheRoadmapsSpacing) {
+  core::ConfigDocument doc = ct::shippedConfig("servo.yaml");
+  YAML::Node section = doc.section("servo_app").yaml();
+  section.remove("target_tolerance_px");
+  section["target_tolerance_mm"] = 0.5;
+  const LoopConfig config = LoopConfig::fromConfig(doc.section("servo_app"));
+  ASSERT_TRUE(config.target_tolerance.in_mm);
+  NiceMock<ct::MockSlaveAxes> axes;
+  NiceMock<ct::MockSink> sink;
+  ControlLoop loop(config, ct::shippedLimits(), ct::shippedServoParams(), ct::shippedTrackerParams(), axes,
+                   sink, [] { return kWallUtime; });
+  EXPECT_THROW(loop.targetTolerancePx(), core::ConfigError);
+  endoservo_lcm::target_t target{};
+  target.action = endoservo_lcm::target_t::ACTION_SET;
+  target.x_px = 100;
+  target.y_px = 80;
+  loop.onTarget(target);
+  EXPECT_NE(loop.routeStatus().find("target rejected"), std::string::npos) << loop.routeStatus();
+  EXPECT_NE(loop.routeStatus().find("servo_app.target_tolerance_mm"), std::string::npos) << loop.routeStatus();
+  RoadmapAnalysis analysis;
+  analysis.pixel_spacing_mm = 0.25;
+  loop.adoptRoadmap(std::move(analysis));
+  EXPECT_DOUBLE_EQ(loop.targetTolerancePx(), 2.0);
+}
+
+TEST(LoopConfigInMm, BothUnitsAreAConfigErrorNamingTheKey) {
+  core::ConfigDocument doc = ct::shippedConfig("servo.yaml");
+  YAML::Node section = doc.section("servo_app").yaml();
+  section["target_tolerance_mm"] = 0.5;
+  try {
+    LoopConfig::fromConfig(doc.section("servo_app"));
+    FAIL() << "expected a ConfigError";
+  } catch (const core::ConfigError& e) {
+    EXPECT_EQ(e.key(), "servo_app.target_tolerance_mm");
+    EXPECT_NE(std::string(e.what()).find("not both"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -56,6 +56,14 @@ void reachInBranch(const std::string& route, const std::string& branch, bool bre
   EXPECT_EQ(r.final_branch, branch) << harness::summarize(r);
   EXPECT_LE(r.final_tracked_error_px, kTrackedArrivalPx) << harness::summarize(r);
   EXPECT_LE(r.final_error_px, kTrueTipAllowancePx) << harness::summarize(r);
+  // The same errors in mm, at the simulator's spacing (the roadmap's), on the summary's next line.
+  const double mm_per_px = rig.run->simulator().mapping().mm_per_px;
+  EXPECT_NEAR(r.final_error_mm, r.final_error_px * mm_per_px, 1e-9);
+  EXPECT_NEAR(r.final_tracked_error_mm, r.final_tracked_error_px * mm_per_px, 1e-9);
+  const std::string summary = harness::summarize(r);
+  const size_t px_line = summary.find("final_error_px: ");
+  ASSERT_NE(px_line, std::string::npos) << summary;
+  EXPECT_EQ(summary.find("\nfinal_error_mm: ", px_line), summary.find('\n', px_line)) << summary;
   EXPECT_EQ(r.final_state, State::kHold);
   EXPECT_EQ(rig.run->loop().supervisor().lastReason(), Reason::kArrived);
   // Nothing moves in hold: the last commands are zero.

@@ -29,12 +29,13 @@ endoservo_add_fuzz_target(canopen_drive endoservo::vdrive endoservo::canopen end
 endoservo_add_fuzz_target(config endoservo::supervisor endoservo::tracking endoservo::axes endoservo::messaging)
 endoservo_add_fuzz_target(box_files endoservo::evaluation)
 endoservo_add_fuzz_target(sequence endoservo::evaluation)
+endoservo_add_fuzz_target(dicom endoservo::dicom)
 
 # A program that writes the seed corpus (valid messages of every type, frames, CAN traffic of
 # a bring-up, the shipped config files with overrides, box files, a small sequence).
 add_executable(fuzz_make_seeds make_seeds.cpp)
 target_include_directories(fuzz_make_seeds PRIVATE "${CMAKE_SOURCE_DIR}/tests/messaging")
-target_link_libraries(fuzz_make_seeds PRIVATE endoservo::messaging endoservo::warnings)
+target_link_libraries(fuzz_make_seeds PRIVATE endoservo::messaging endoservo_dicom_test_files endoservo::warnings)
 if(ENDOSERVO_FUZZ)
   target_link_options(fuzz_make_seeds PRIVATE -fsanitize=fuzzer-no-link)
 endif()

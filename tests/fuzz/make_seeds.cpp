@@ -1,7 +1,8 @@
 // Writes the seed corpus of every fuzz target: `fuzz_make_seeds CORPUS_DIR CONFIG_DIR`.
 // Seeds are small valid inputs (the fuzzer mutates from there): one message of every LCM
 // type, raw and JPEG frames, the CAN traffic of a bring-up with an EMCY and an error frame,
-// the shipped config files with overrides, box files and a one-frame sequence. Re-run it when
+// the shipped config files with overrides, box files, a one-frame sequence and small DICOM
+// cine runs (8 and 16 bits, a compressed syntax, a wrong modality, too many frames). Re-run it when
 // a format changes; inputs the fuzzers found stay beside the seeds.
 #include <linux/can.h>
 #include <linux/can/error.h>
@@ -16,6 +17,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "dicom_test_files.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 #include "messages_for_tests.hpp"
 
@@ -32,6 +34,41 @@ void write(const std::string& target, const std::string& name, const Bytes& byte
 }
 void write(const std::string& target, const std::string& name, const std::string& text) {
   write(target, name, Bytes(text.begin(), text.end()));
+}
+
+// --- dicom: whole files, written with GDCM ---------------------------------------------------
+void dicomSeed(const std::string& name, const endoservo::dicom::testing::CineFile& cine) {
+  fs::create_directories(g_root / "dicom");
+  endoservo::dicom::testing::writeCine(g_root / "dicom" / name, cine);
+}
+
+void dicomSeeds() {
+  using endoservo::dicom::testing::CineFile;
+  CineFile eight;
+  eight.frames = endoservo::dicom::testing::movingSquare8(2, {8, 6});
+  eight.tags.push_back({0x0018, 0x1164, "DS", "0.3\\0.3"});
+  eight.tags.push_back({0x0018, 0x1114, "DS", "1.2"});
+  dicomSeed("xa_8bit", eight);
+  CineFile implicit = eight;
+  implicit.transfer_syntax_uid = "1.2.840.10008.1.2";
+  dicomSeed("xa_8bit_implicit", implicit);
+  CineFile sixteen;
+  sixteen.frames = {cv::Mat(4, 4, CV_16UC1, cv::Scalar(1000)), cv::Mat(4, 4, CV_16UC1, cv::Scalar(3000))};
+  sixteen.bits_stored = 12;
+  sixteen.photometric = "MONOCHROME1";
+  sixteen.tags = {{0x0018, 0x1065, "DS", "0\\40"}, {0x0028, 0x1050, "DS", "2000"}, {0x0028, 0x1051, "DS", "1000"},
+                  {0x0028, 0x1053, "DS", "1.5"}, {0x0018, 0x1110, "DS", "1000"}, {0x0018, 0x1111, "DS", "800"}};
+  dicomSeed("rf_16bit_windowed", sixteen);
+  CineFile jpeg = eight;
+  jpeg.transfer_syntax_uid = "1.2.840.10008.1.2.4.50";
+  jpeg.encapsulated = true;
+  dicomSeed("jpeg_baseline", jpeg);
+  CineFile ct = eight;
+  ct.modality = "CT";
+  dicomSeed("modality_ct", ct);
+  CineFile more = eight;
+  more.number_of_frames = 5;
+  dicomSeed("more_frames_than_data", more);
 }
 
 template <typename T>
@@ -202,5 +239,6 @@ int main(int argc, char** argv) {
     c.insert(c.end(), gt2.begin(), gt2.end());
     write("sequence", "jpg_and_pgm", c);
   }
+  dicomSeeds();
   return 0;
 }

@@ -41,8 +41,8 @@ set_tests_properties(messaging_replay_regression PROPERTIES TIMEOUT 120)
 
 
 add_executable(test_messaging_camera test_camera_app.cpp)
-target_link_libraries(test_messaging_camera PRIVATE endoservo::messaging GTest::gtest_main
-                      endoservo::warnings)
+target_link_libraries(test_messaging_camera PRIVATE endoservo::messaging endoservo_dicom_test_files
+                      GTest::gtest_main endoservo::warnings)
 target_compile_definitions(test_messaging_camera PRIVATE
   ENDOSERVO_CAMERA_APP="$<TARGET_FILE:endoservo-camera>")
 add_dependencies(test_messaging_camera endoservo-camera)

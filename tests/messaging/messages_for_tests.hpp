@@ -17,6 +17,7 @@ inline endoservo_lcm::frame_t sampleFrame() {
   f.stride = 6;  // 2 bytes of row padding
   f.format = endoservo_lcm::frame_t::FORMAT_GREY8;
   f.encoding = endoservo_lcm::frame_t::ENCODING_RAW;
+  f.pixel_spacing_mm = 0.25;
   f.data.assign(18, 0);
   for (size_t i = 0; i < f.data.size(); ++i) f.data[i] = static_cast<uint8_t>(10 * i);
   f.num_data_bytes = 18;
@@ -157,6 +158,7 @@ inline endoservo_lcm::roadmap_t sampleRoadmap() {
   m.sequence = 0;
   m.frame = sampleFrame();
   m.pixel_spacing_mm = 0.166;
+  m.frame.pixel_spacing_mm = m.pixel_spacing_mm;
   m.modality = endoservo_lcm::roadmap_t::MODALITY_FLUOROSCOPY;
   m.vessel_polarity = endoservo_lcm::roadmap_t::POLARITY_DARK;
   return m;

@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "dicom_test_files.hpp"
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
 
@@ -114,6 +115,49 @@ TEST_F(CameraApp, VideoFileFramesArePublishedInColourWhenAsked) {
     EXPECT_NEAR(mean[0], 40.0 * static_cast<double>(i), 8.0) << i;  // blue channel, as written
     EXPECT_NEAR(mean[2], 200.0 - 30.0 * static_cast<double>(i), 8.0) << i;
   }
+}
+
+TEST_F(CameraApp, FramesCarryTheConfiguredPixelSpacing) {
+  ASSERT_EQ(runCamera("--count 2"), 0);
+  for (const auto& f : readLog()) EXPECT_EQ(f.pixel_spacing_mm, 0.0) << "unknown by default";
+  ASSERT_EQ(runCamera("--count 2 --set camera.pixel_spacing_mm=0.3"), 0);
+  const auto frames = readLog();
+  ASSERT_EQ(frames.size(), 2u);
+  for (const auto& f : frames) EXPECT_EQ(f.pixel_spacing_mm, 0.3);
+}
+
+// A multi-frame XA run: every frame pixel for pixel, paced at the run's FrameTime (40 ms, not
+// camera.rate_fps's 5 ms), each carrying the run's spacing at the patient.
+TEST_F(CameraApp, DicomRunIsPublishedAtItsFrameTimeWithItsSpacing) {
+  dicom::testing::CineFile cine;
+  cine.frames = images_;
+  cine.tags = {{0x0018, 0x1063, "DS", "40"}, {0x0018, 0x1164, "DS", "0.3\\0.3"}, {0x0018, 0x1110, "DS", "1000"},
+               {0x0018, 0x1111, "DS", "800"}};
+  const fs::path run = dir_ / "run.dcm";
+  dicom::testing::writeCine(run, cine);
+  ASSERT_EQ(runCamera("", "--dicom " + run.string()), 0);
+  const auto frames = readLog();
+  ASSERT_EQ(frames.size(), images_.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(cv::norm(decodeFrame(frames[i]).mat(), images_[i], cv::NORM_INF), 0.0) << i;
+    EXPECT_DOUBLE_EQ(frames[i].pixel_spacing_mm, 0.24) << i;  // 0.3 mm * 800 / 1000
+    EXPECT_EQ(frames[i].source, "run.dcm");
+  }
+  // Frame i leaves no earlier than the first plus i frame times.
+  const int64_t span_us = frames.back().utime - frames.front().utime;
+  EXPECT_GE(span_us, static_cast<int64_t>(images_.size() - 1) * 40'000 - 1'000) << span_us;
+}
+
+TEST_F(CameraApp, DicomRunWithoutFrameTimeOrOfAnotherModalityIsRefused) {
+  dicom::testing::CineFile cine;
+  cine.frames = images_;
+  cine.tags = {};
+  dicom::testing::writeCine(dir_ / "untimed.dcm", cine);
+  EXPECT_EQ(runCamera("", "--dicom " + (dir_ / "untimed.dcm").string()), 1);
+  cine.tags = {{0x0018, 0x1063, "DS", "40"}};
+  cine.modality = "MR";
+  dicom::testing::writeCine(dir_ / "mr.dcm", cine);
+  EXPECT_EQ(runCamera("", "--dicom " + (dir_ / "mr.dcm").string()), 1);
 }
 
 TEST_F(CameraApp, MisspeltEncodingIsAnError) {

@@ -2,6 +2,8 @@
 // trips are close, and inconsistent frames are refused with the reason.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -163,6 +165,28 @@ TEST(RoadmapMessage, ValidatorNamesTheBadField) {
   bad = m;
   bad.frame.num_data_bytes = 3;
   EXPECT_NE(problemWith(bad).find("frame: "), std::string::npos) << problemWith(bad);
+  // The frame's spacing: unknown (0) or the roadmap's own, never another.
+  bad = m;
+  bad.frame.pixel_spacing_mm = 0.0;
+  EXPECT_EQ(problemWith(bad), "");
+  bad.frame.pixel_spacing_mm = 0.2;
+  EXPECT_NE(problemWith(bad).find("frame.pixel_spacing_mm"), std::string::npos) << problemWith(bad);
+}
+
+TEST(FrameMessage, PixelSpacingIsUnknownOrPositive) {
+  auto f = testing::sampleFrame();
+  EXPECT_EQ(problemWith(f), "");
+  f.pixel_spacing_mm = 0.0;
+  EXPECT_EQ(problemWith(f), "");
+  f.pixel_spacing_mm = -0.1;
+  EXPECT_NE(problemWith(f).find("frame_t.pixel_spacing_mm"), std::string::npos) << problemWith(f);
+  f.pixel_spacing_mm = std::nan("");
+  EXPECT_NE(problemWith(f).find("pixel_spacing_mm"), std::string::npos) << problemWith(f);
+  // encodeFrame leaves it unknown; a source that knows it sets it afterwards.
+  endoservo_lcm::frame_t out{};
+  out.pixel_spacing_mm = 7.0;
+  encodeFrame(cv::Mat(2, 3, CV_8UC1, cv::Scalar(5)), 1, 0, "test", {}, out);
+  EXPECT_EQ(out.pixel_spacing_mm, 0.0);
 }
 
 }  // namespace

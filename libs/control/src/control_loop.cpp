@@ -20,12 +20,13 @@ using supervisor::Reason;
 using supervisor::State;
 
 LoopConfig LoopConfig::fromConfig(const core::ConfigNode& s) {
-  s.checkOnlyKeys({"control_period_ms", "target_tolerance_px", "feedback_min_level",
+  s.checkOnlyKeys({"control_period_ms", "target_tolerance_px", "target_tolerance_mm", "feedback_min_level",
                    "feedback_max_level", "feedback_force_at_max_n", "status_every_periods"});
   LoopConfig c{};
   c.control_period_us =
       static_cast<int64_t>(std::llround(s.getInRange("control_period_ms", 0.5, 100) * 1000.0));
-  c.target_tolerance_px = s.getInRange("target_tolerance_px", 0.1, 100);
+  // 0.1..100 px; 0.01..20 mm (a fluoroscope's 0.1-0.5 mm per px gives 0.1-50 px).
+  c.target_tolerance = core::readPxOrMm(s, "target_tolerance", 0.1, 100, 0.01, 20);
   c.feedback_min_level = s.getInRange("feedback_min_level", 0, 1);
   c.feedback_max_level = s.getInRange("feedback_max_level", 0, 1);
   c.feedback_force_at_max_n = s.getInRange("feedback_force_at_max_n", 0.01, 50);
@@ -145,12 +146,15 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
     for (int i = 0; i < t.num_waypoints; ++i)
       points.emplace_back(t.waypoint_x_px[static_cast<size_t>(i)], t.waypoint_y_px[static_cast<size_t>(i)]);
     points.emplace_back(t.x_px, t.y_px);
-    const double tol = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
+    const double tol = t.tolerance_px > 0 ? t.tolerance_px : targetTolerancePx();
     servo_.setRoute(servo::Route::through(points, tol));
     route_status_ = "route through the target's waypoints (no roadmap)";
     spdlog::info("target ({:.1f}, {:.1f}) px, tolerance {:.1f} px, {} waypoint(s)", t.x_px, t.y_px,
                  tol, t.num_waypoints);
   } catch (const servo::ServoError& e) {
+    route_status_ = kTargetRejected + e.what();
+    spdlog::error("target rejected: {}", e.what());
+  } catch (const core::ConfigError& e) {  // a tolerance in mm without a roadmap's spacing
     route_status_ = kTargetRejected + e.what();
     spdlog::error("target rejected: {}", e.what());
   }
@@ -230,7 +234,7 @@ PlanRequest ControlLoop::makePlanRequest(const endoservo_lcm::target_t& t) const
   for (int i = 0; i < t.num_waypoints; ++i)
     r.hints_px.push_back(m.toRoadmap(roadmap::PointPx(t.waypoint_x_px[static_cast<size_t>(i)],
                                                       t.waypoint_y_px[static_cast<size_t>(i)])));
-  r.tolerance_px = t.tolerance_px > 0 ? t.tolerance_px : config_.target_tolerance_px;
+  r.tolerance_px = t.tolerance_px > 0 ? t.tolerance_px : targetTolerancePx();  // a roadmap is adopted
   return r;
 }
 
@@ -395,6 +399,7 @@ RoadmapAnalysis ControlLoop::adoptRoadmap(RoadmapAnalysis&& analysis) {
   previous.map = std::move(vessel_map_);
   previous.motion = std::move(motion_);
   vessel_map_ = std::move(analysis.map);
+  roadmap_spacing_mm_ = analysis.pixel_spacing_mm;
   motion_ = std::move(analysis.motion);
   external_motion_ = roadmap::Motion{};  // no motion against a new roadmap yet
   return previous;

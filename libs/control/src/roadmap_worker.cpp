@@ -14,6 +14,7 @@ RoadmapAnalysis analyseRoadmap(const RoadmapConfig& config, const cv::Mat& image
                                double pixel_spacing_mm) {
   RoadmapAnalysis a;
   a.utime = utime;
+  a.pixel_spacing_mm = pixel_spacing_mm;
   const roadmap::PlannerParams planner = config.planner.scaledFor(pixel_spacing_mm);
   auto map = std::make_shared<roadmap::VesselMap>(roadmap::VesselMap::analyse(image, planner));
   a.motion = std::make_unique<roadmap::MotionEstimator>(

@@ -231,7 +231,7 @@ void Terminal::viewEvents(const ViewEvents& ev) {
     e.target.action = endoservo_lcm::target_t::ACTION_SET;
     e.target.x_px = ev.target->x();
     e.target.y_px = ev.target->y();
-    e.target.tolerance_px = settings_.loop.target_tolerance_px;
+    e.target.tolerance_px = 0.0;  // the loop's own (servo_app.target_tolerance_*), in px at its roadmap
     pushEvent(view_events_, e);
   }
 }

@@ -59,7 +59,8 @@ ClosedLoopRun::ClosedLoopRun(const core::ConfigDocument& sim_doc,
       [this] { return wallUtime(); });
   loop_->setRoadmapConfig(control::RoadmapConfig::fromConfig(servo_doc.section("roadmap"),
                                                              servo_doc.section("roadmap_motion")));
-  buildRoute(loop_config.target_tolerance_px);
+  // The harness knows the spacing the roadmap will carry: the simulator's.
+  buildRoute(loop_config.target_tolerance.px(sim_->mapping().mm_per_px));
 }
 
 ClosedLoopRun::~ClosedLoopRun() = default;
@@ -114,6 +115,7 @@ void ClosedLoopRun::acquireRoadmap() {
   opt.encoding = messaging::FrameEncoding::kRaw;
   messaging::encodeFrame(roadmap_, wallUtime(), 0, "endoservo-servo --sim roadmap", opt, m.frame);
   m.pixel_spacing_mm = sim_->mapping().mm_per_px;
+  m.frame.pixel_spacing_mm = m.pixel_spacing_mm;
   m.modality = sim_->renderer().params().style == sim::RenderStyle::kCamera
                    ? endoservo_lcm::roadmap_t::MODALITY_CAMERA
                    : endoservo_lcm::roadmap_t::MODALITY_FLUOROSCOPY;
@@ -131,7 +133,7 @@ void ClosedLoopRun::sendTarget() {
   const servo::PointPx p = targetPx();
   t.x_px = p.x();
   t.y_px = p.y();
-  t.tolerance_px = loop_->config().target_tolerance_px;
+  t.tolerance_px = loop_->config().target_tolerance.px(sim_->mapping().mm_per_px);
   t.num_waypoints = 0;
   if (target_logger_) target_logger_(t);
   loop_->onTarget(t);
@@ -381,6 +383,11 @@ void ClosedLoopRun::finish(RunResult& result) {
   result.final_error_px = (world_truth_.tip_px - target_now).norm();
   if (auto tr = loop_->lastTrack())
     result.final_tracked_error_px = (servo::PointPx(tr->box.cx, tr->box.cy) - target_now).norm();
+  // The roadmap message's spacing (roadmapMessage()): what the terminal converts with.
+  const double mm_per_px = sim_->mapping().mm_per_px;
+  auto toMm = [mm_per_px](double px) { return px < 0.0 ? -1.0 : px * mm_per_px; };
+  result.final_error_mm = toMm(result.final_error_px);
+  result.final_tracked_error_mm = toMm(result.final_tracked_error_px);
   judgeRoute(result);
   result.final_branch = sim_->phantom().segment(sim_->state().wire.segment).name;
   result.final_state = loop_->state();
@@ -458,6 +465,7 @@ void ClosedLoopRun::renderFrame(int64_t now_utime) {
       opt.encoding = settings_.log_frames_raw ? messaging::FrameEncoding::kRaw : messaging::FrameEncoding::kJpeg;
       opt.jpeg_quality = 85;
       messaging::encodeFrame(f.image, wallAt(now_utime), seq, "endoservo-servo --sim", opt, m);
+      m.pixel_spacing_mm = sim_->mapping().mm_per_px;
       input_logger_(&m, nullptr, nullptr, &tt);
     } else {
       input_logger_(nullptr, nullptr, nullptr, &tt);
@@ -527,6 +535,8 @@ std::string summarize(const RunResult& r) {
   os << "arrived: " << (r.arrived ? "yes" : "no") << "\n";
   os << "time_to_target_s: " << r.time_to_target_s << "\n";
   os << "final_error_px: " << r.final_error_px << " (true tip), " << r.final_tracked_error_px
+     << " (tracked tip)\n";
+  os << "final_error_mm: " << r.final_error_mm << " (true tip), " << r.final_tracked_error_mm
      << " (tracked tip)\n";
   os << "largest_force_n: " << r.max_force_n << "\n";
   os << "final_branch: " << r.final_branch << "\n";

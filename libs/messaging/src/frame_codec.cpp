@@ -69,6 +69,7 @@ void encodeFrame(const ImageView& image, int64_t utime, int64_t sequence,
   out.width = image.width;
   out.height = image.height;
   out.format = format;
+  out.pixel_spacing_mm = 0.0;  // unknown: a source that knows it sets it after encoding
   // A Mat header on the caller's pixels (not written).
   const cv::Mat in(image.height, image.width, CV_8UC(in_bpp), const_cast<uint8_t*>(image.data),
                    image.stride_bytes);

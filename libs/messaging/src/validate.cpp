@@ -142,6 +142,7 @@ std::string problemWith(const frame_t& m) {
       .inRange("height", m.height, 1, kMaxFrameSidePx)
       .enumValue("format", m.format, frame_t::FORMAT_GREY8, frame_t::FORMAT_BGR8)
       .enumValue("encoding", m.encoding, frame_t::ENCODING_RAW, frame_t::ENCODING_JPEG)
+      .nonNegative("pixel_spacing_mm", m.pixel_spacing_mm)
       .sizeIs("data", m.data.size(), m.num_data_bytes);
   if (!c.ok()) return c.result();
   if (m.encoding == frame_t::ENCODING_RAW) {
@@ -297,6 +298,9 @@ std::string problemWith(const endoservo_lcm::roadmap_t& m) {
       .require(frame.empty(), "frame: " + frame)
       .nonNegative("sequence", static_cast<double>(m.sequence))
       .positive("pixel_spacing_mm", m.pixel_spacing_mm)
+      .require(m.frame.pixel_spacing_mm == 0.0 || m.frame.pixel_spacing_mm == m.pixel_spacing_mm,
+               "frame.pixel_spacing_mm " + std::to_string(m.frame.pixel_spacing_mm) +
+                   " differs from the roadmap's pixel_spacing_mm " + std::to_string(m.pixel_spacing_mm))
       .enumValue("modality", m.modality, T::MODALITY_FLUOROSCOPY, T::MODALITY_CAMERA)
       .enumValue("vessel_polarity", m.vessel_polarity, T::POLARITY_DARK, T::POLARITY_BRIGHT)
       .result();

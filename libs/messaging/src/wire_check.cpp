@@ -10,8 +10,8 @@ namespace endoservo::messaging {
 namespace {
 
 using F = WireField;
-constexpr F kFrame[] = {F::kInt64, F::kInt64, F::kString, F::kInt32, F::kInt32, F::kInt32,
-                        F::kInt8,  F::kInt8,  F::kCount,  F::kByteArray};
+constexpr F kFrame[] = {F::kInt64, F::kInt64,  F::kString, F::kInt32,    F::kInt32, F::kInt32,
+                        F::kInt8,  F::kInt8,   F::kDouble, F::kCount,    F::kByteArray};
 constexpr F kMasterCommand[] = {F::kInt64, F::kInt64, F::kDouble, F::kDouble, F::kInt8,
                                 F::kInt8,  F::kInt8,  F::kInt8,   F::kString};
 constexpr F kForceReading[] = {F::kInt64, F::kInt64, F::kDouble, F::kInt8};
@@ -39,7 +39,7 @@ constexpr F kTipTruth[] = {F::kInt64,  F::kInt64,  F::kInt64,  F::kDouble, F::kD
 // A nested struct goes on the wire without its fingerprint: the frame's fields inline.
 constexpr F kRoadmap[] = {F::kInt64, F::kInt64,
                           F::kInt64, F::kInt64, F::kString, F::kInt32, F::kInt32, F::kInt32,  // frame
-                          F::kInt8,  F::kInt8,  F::kCount,  F::kByteArray,
+                          F::kInt8,  F::kInt8,  F::kDouble, F::kCount,  F::kByteArray,
                           F::kDouble, F::kInt8, F::kInt8};
 
 size_t fixedSize(WireField f) {

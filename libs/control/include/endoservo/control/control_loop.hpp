@@ -17,6 +17,7 @@
 #include "endoservo/axes/slave_axes.hpp"
 #include "endoservo/control/loop_stages.hpp"
 #include "endoservo/core/config.hpp"
+#include "endoservo/core/length_config.hpp"
 #include "endoservo/lcm_types.hpp"
 #include "endoservo/roadmap/motion.hpp"
 #include "endoservo/roadmap/planner.hpp"
@@ -30,7 +31,9 @@ namespace endoservo::control {
 struct LoopConfig {
   // No in-code defaults: section servo_app of config/servo.yaml is the one truth (fromConfig).
   int64_t control_period_us;
-  double target_tolerance_px;
+  /// Arrival tolerance of a target sent without one: target_tolerance_px, or
+  /// target_tolerance_mm converted with the roadmap's pixel spacing (targetTolerancePx()).
+  core::PxOrMm target_tolerance;
   // Force feedback for the master's MR brake.
   double feedback_min_level;
   double feedback_max_level;
@@ -163,6 +166,9 @@ class ControlLoop {
   const std::vector<Event>& events() const { return events_; }
   void keepSamples(bool keep) { keep_samples_ = keep; }
   const LoopConfig& config() const { return config_; }
+  /// The configured target tolerance in px: in mm, at the adopted roadmap's pixel spacing.
+  /// Throws core::ConfigError naming servo_app.target_tolerance_mm when no roadmap is adopted.
+  double targetTolerancePx() const { return config_.target_tolerance.px(roadmap_spacing_mm_); }
   bool hasRoadmap() const { return vessel_map_ != nullptr; }
   const roadmap::VesselMap* vesselMap() const { return vessel_map_.get(); }
   /// The last route planned on the roadmap (roadmap px), if any.
@@ -213,6 +219,7 @@ class ControlLoop {
   // Route planning on the roadmap, and the anatomy's motion since it was taken.
   std::optional<RoadmapConfig> roadmap_config_;
   std::shared_ptr<const roadmap::VesselMap> vessel_map_;
+  double roadmap_spacing_mm_ = 0.0;  ///< the adopted roadmap's mm per px; 0 before one
   std::unique_ptr<roadmap::MotionEstimator> motion_;
   std::optional<endoservo_lcm::target_t> pending_target_;
   std::optional<roadmap::PlannedRoute> planned_;

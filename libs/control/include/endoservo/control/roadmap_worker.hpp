@@ -24,6 +24,7 @@ namespace endoservo::control {
 /// A roadmap analysed, ready to be swapped into the loop.
 struct RoadmapAnalysis {
   int64_t utime = 0;  ///< the roadmap's acquisition time
+  double pixel_spacing_mm = 0.0;  ///< the roadmap's mm per px
   std::shared_ptr<const roadmap::VesselMap> map;
   std::unique_ptr<roadmap::MotionEstimator> motion;
 };

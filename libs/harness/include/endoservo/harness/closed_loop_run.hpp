@@ -63,6 +63,9 @@ struct RunResult {
   double time_to_target_s = -1.0;     ///< from entering auto to arrival
   double final_error_px = -1.0;       ///< true tip to target at the end, px
   double final_tracked_error_px = -1.0;
+  /// The same two in mm, converted with the roadmap's pixel spacing (-1 where the px one is).
+  double final_error_mm = -1.0;
+  double final_tracked_error_mm = -1.0;
   double max_force_n = 0.0;
   double duration_s = 0.0;
   std::string final_branch;           ///< segment the true tip ended in

@@ -25,7 +25,8 @@ struct FrameEncodeOptions {
 };
 
 /// Fills `out` from `image` (reusing out.data's capacity, so a camera loop does not
-/// reallocate). Throws InvalidMessage for an empty or oversized image or a bad quality.
+/// reallocate). out.pixel_spacing_mm becomes 0 (unknown): a source that knows its spacing sets
+/// it afterwards. Throws InvalidMessage for an empty or oversized image or a bad quality.
 void encodeFrame(const tracking::ImageView& image, int64_t utime, int64_t sequence,
                  const std::string& source, const FrameEncodeOptions& options,
                  endoservo_lcm::frame_t& out);
