@@ -230,6 +230,19 @@ TEST_F(CineReaderTest, NotDicomAtAllOrNoFile) {
   EXPECT_THROW(CineReader(folder_ / "absent.dcm"), dicom::NotDicom);
 }
 
+// Debian's GDCM aborts (an assertion) on a file meta group whose length runs past the file; the
+// reader parses in a child process first, so this is an error, not a crash.
+TEST_F(CineReaderTest, AFileGdcmAbortsOnIsAnErrorNotACrash) {
+  const fs::path file = write(eightBit(2));
+  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(139);  // the high byte of (0002,0000) FileMetaInformationGroupLength's length
+  f.put(static_cast<char>(0x49));
+  f.close();
+  const std::string what = messageOf<dicom::NotDicom>([&] { CineReader r(file); });
+  EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+  EXPECT_NE(what.find("GDCM's parser aborts"), std::string::npos) << what;
+}
+
 TEST_F(CineReaderTest, MissingAndInvalidTagsAreNamed) {
   CineFile no_rows = eightBit(2);
   no_rows.leave_out_rows = true;

@@ -187,6 +187,9 @@ TEST(FrameMessage, PixelSpacingIsUnknownOrPositive) {
   out.pixel_spacing_mm = 7.0;
   encodeFrame(cv::Mat(2, 3, CV_8UC1, cv::Scalar(5)), 1, 0, "test", {}, out);
   EXPECT_EQ(out.pixel_spacing_mm, 0.0);
+  EXPECT_EQ(decodeFrame(out).pixelSpacingMm(), 0.0);
+  out.pixel_spacing_mm = 0.2;
+  EXPECT_EQ(decodeFrame(out).pixelSpacingMm(), 0.2);
 }
 
 }  // namespace

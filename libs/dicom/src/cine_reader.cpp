@@ -1,6 +1,13 @@
 #include "endoservo/dicom/cine_reader.hpp"
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -312,11 +319,80 @@ class GdcmWarnings {
   std::ostringstream captured_;
 };
 
+// Declared by the sanitizers' runtime when one is linked in; null otherwise.
+extern "C" void __sanitizer_set_death_callback(void (*callback)(void)) __attribute__((weak));
+
+// Address space the child may add to what it has while it parses: three copies of the file
+// (GDCM's data set, the pixel data copied out, slack) and 256 MiB for GDCM itself. A length
+// field that promises gigabytes in a small file then fails at once instead of being
+// allocated and zeroed.
+uint64_t parseBudgetBytes(const fs::path& file) {
+  std::error_code ec;
+  const uint64_t size = fs::file_size(file, ec);
+  return 3 * (ec ? 0 : size) + (uint64_t{256} << 20);
+}
+
+// The child's own address space now, bytes (/proc/self/statm's first field, in pages).
+uint64_t addressSpaceBytes() {
+  std::ifstream statm("/proc/self/statm");
+  uint64_t pages = 0;
+  statm >> pages;
+  return pages * static_cast<uint64_t>(::sysconf(_SC_PAGESIZE));
+}
+
+[[noreturn]] void parseInChild(const fs::path& file, uint64_t budget_bytes) {
+  // The child's death is the answer, not a finding: default actions for the fatal signals, and
+  // in a sanitizer build (tests, fuzzing) no death callback of the parent's (libFuzzer's would
+  // write the child's end as a crash of its own).
+  for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+  if (__sanitizer_set_death_callback != nullptr) __sanitizer_set_death_callback(nullptr);
+  const int null_fd = ::open("/dev/null", O_WRONLY);
+  if (null_fd >= 0) ::dup2(null_fd, STDERR_FILENO);
+  const rlim_t limit = addressSpaceBytes() + budget_bytes;
+  const struct rlimit address_space = {limit, limit};
+  ::setrlimit(RLIMIT_AS, &address_space);
+  gdcm::Trace::WarningOff();
+  gdcm::Trace::ErrorOff();
+  gdcm::Reader reader;
+  reader.SetFileName(file.c_str());
+  bool read = false;
+  try {
+    read = reader.Read();
+  } catch (...) {  // std::bad_alloc past the budget, or GDCM's own exceptions
+  }
+  ::_exit(read ? 0 : 1);
+}
+
+// Debian builds GDCM with its assertions on, and some malformed files make its parser abort
+// the process (an assertion on the stream's state) or allocate what a length field promises
+// (gigabytes, in a file of a few hundred bytes). So the file is parsed first in a child
+// process with a bounded address space: only a file GDCM parses there is parsed here. The
+// child writes nothing (its stderr, where GDCM writes, goes to /dev/null) and reports by its
+// exit status.
+void checkGdcmParses(const fs::path& file) {
+  const uint64_t budget = parseBudgetBytes(file);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw NotDicom(file.string(), std::string("cannot fork to parse it: ") + std::strerror(errno));
+  if (pid == 0) parseInChild(file, budget);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status)) {
+    throw NotDicom(file.string(), "malformed: GDCM's parser aborts on it (signal " +
+                                      std::to_string(WTERMSIG(status)) + ")");
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw NotDicom(file.string(), "not a DICOM file, or malformed or cut short before its data set ends (GDCM "
+                                  "cannot parse it within " + std::to_string(budget >> 20) + " MiB)");
+  }
+}
+
 // Reads the file's data set; GDCM reports a file it cannot parse by returning false (or, for
 // some malformed files, by throwing).
 void readDataSet(gdcm::Reader& reader, const fs::path& file) {
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw NotDicom(file.string(), "no such file");
+  checkGdcmParses(file);
   reader.SetFileName(file.c_str());
   bool read = false;
   GdcmWarnings warnings;

@@ -143,6 +143,7 @@ DecodedFrame decodeFrame(const frame_t& frame) {
   const std::string problem = problemWith(frame);
   if (!problem.empty()) throw InvalidMessage("decodeFrame: " + problem);
   DecodedFrame d;
+  d.pixel_spacing_mm_ = frame.pixel_spacing_mm;
   const int bpp = frameBytesPerPixel(frame.format);
   d.format_ = frame.format == frame_t::FORMAT_GREY8  ? PixelFormat::kGrey8
               : frame.format == frame_t::FORMAT_RGB8 ? PixelFormat::kRgb8

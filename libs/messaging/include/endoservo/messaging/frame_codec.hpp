@@ -43,11 +43,14 @@ class DecodedFrame {
   tracking::PixelFormat format() const { return format_; }
   int width() const { return mat_.cols; }
   int height() const { return mat_.rows; }
+  /// mm per px in the image plane, as the frame carried it; 0 = unknown.
+  double pixelSpacingMm() const { return pixel_spacing_mm_; }
 
  private:
   friend DecodedFrame decodeFrame(const endoservo_lcm::frame_t& frame);
   cv::Mat mat_;
   tracking::PixelFormat format_ = tracking::PixelFormat::kGrey8;
+  double pixel_spacing_mm_ = 0.0;
 };
 
 /// Throws InvalidMessage saying what is wrong (header vs data size, unknown format, JPEG that
