@@ -68,11 +68,17 @@ TEST(SimApp, PublishesFramesTruthForceAndTheScriptIntoALog) {
   int frames = 0, truths = 0, forces = 0, masters = 0, pressed = 0, released_after_press = 0;
   int64_t last_frame_seq = -1;
   bool sequences_consecutive = true, truth_matches_frame = true, tip_visible = true;
-  double last_inserted_mm = 0.0, largest_force_n = 0.0;
+  double last_inserted_mm = 0.0, largest_force_n = 0.0, previous_spacing_mm = 0.0;
   bus.subscribe<endoservo_lcm::frame_t>(mcfg.channels.frame, [&](const endoservo_lcm::frame_t& f, const auto&) {
     const auto img = endoservo::messaging::decodeFrame(f);
     EXPECT_EQ(img.width(), 320);
     EXPECT_EQ(img.height(), 240);
+    // The simulator knows its geometry: every frame carries the same mm per px.
+    EXPECT_GT(f.pixel_spacing_mm, 0.0);
+    if (frames > 0) {
+      EXPECT_EQ(f.pixel_spacing_mm, previous_spacing_mm);
+    }
+    previous_spacing_mm = f.pixel_spacing_mm;
     sequences_consecutive = sequences_consecutive && f.sequence == last_frame_seq + 1;
     last_frame_seq = f.sequence;
     ++frames;
