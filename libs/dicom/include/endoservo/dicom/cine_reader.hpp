@@ -73,7 +73,9 @@ struct CineInfo {
 class CineReader {
  public:
   /// Reads and checks the file. Throws NotDicom, UnsupportedTransferSyntax, WrongModality,
-  /// MissingTag, InvalidTag or FrameCountMismatch, each naming the file and what.
+  /// MissingTag, InvalidTag or FrameCountMismatch, each naming the file and what. The file is
+  /// parsed first in a forked child (GDCM may abort on a malformed file: docs/dicom.md), so
+  /// open runs before a program starts threads that hold locks the child could need.
   explicit CineReader(const std::filesystem::path& file);
   ~CineReader();
   CineReader(const CineReader&) = delete;
