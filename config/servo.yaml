@@ -162,6 +162,10 @@ roadmap:
   # Hessian scales, Gaussian sigma in px (each 0.5..50): about a third of the vessel widths,
   # from a wire-sized 0.9 mm vessel to the 4.4 mm trunk (Frangi's multi-scale rule).
   scales_px: [3.0, 4.5, 6.0, 8.0, 10.0]
+  # Where the image has vessels wider than those scales cover (a 6-8 mm aortic trunk, whose
+  # walls alone they see), wider scales (x1.4 steps, at most 4) find them there; an image
+  # without such vessels is analysed with the scales above alone (true or false).
+  wider_scales: true
   # Frangi's blob suppression beta (0.05..5) and structure term c as a fraction of the
   # strongest Hessian (0.01..5): the usual 0.5 for both.
   frangi_beta: 0.5
@@ -241,3 +245,10 @@ servo_app:
   # servo_status every n control periods (1..10000; 10 = 20 Hz, enough for a display), and on
   # every transition.
   status_every_periods: 10
+
+# The servo app's live view (endoservo-servo --display).
+live_view:
+  # Known length the operator clicks to calibrate the image scale ('c', then its two ends), mm
+  # (0..500; 0 offers no calibration): for a camera whose frames carry no pixel spacing. 10 mm
+  # is a common ruler mark on a bench phantom; set it to what the image shows.
+  calibration_length_mm: 10.0

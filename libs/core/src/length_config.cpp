@@ -8,8 +8,8 @@ double PxOrMm::px(double mm_per_px) const {
   if (!in_mm) return value;
   if (!(mm_per_px > 0.0)) {
     throw ConfigError(file, key, line,
-                      "a length in mm needs the image's pixel spacing, and none is known (no roadmap "
-                      "with pixel_spacing_mm yet); give it in px instead");
+                      "a length in mm needs the image's pixel spacing, and none is known yet (no roadmap "
+                      "with pixel_spacing_mm, no calibration); give it in px instead");
   }
   return value / mm_per_px;
 }

@@ -134,6 +134,14 @@ class ControlLoop {
   /// next live frame on. Returns false (logged, the previous roadmap kept) if it is unusable.
   /// `pixel_spacing_mm` (the roadmap's geometry) scales the planner's px settings.
   bool onRoadmap(const cv::Mat& image, int64_t utime, double pixel_spacing_mm);
+  /// The image scale the operator calibrated in the live view (a known length clicked, for a
+  /// camera whose frames say none): it replaces the roadmap's spacing for what the loop reports
+  /// in mm. Ignored (logged) unless finite and > 0.
+  void setCalibratedPixelSpacing(double mm_per_px);
+  /// Size of a pixel in the vessels' plane, mm: the operator's calibration if there is one, else
+  /// the adopted roadmap's; 0 when neither is known.
+  double pixelSpacingMm() const { return calibrated_spacing_mm_ > 0 ? calibrated_spacing_mm_ : roadmap_spacing_mm_; }
+  bool pixelSpacingCalibrated() const { return calibrated_spacing_mm_ > 0; }
   /// A route from a vessel map (centreline) to its last point.
   void setRoute(const servo::Route& route);
   /// (Re)initialises the tracker on the next frame with this box (or on `frame` now).
@@ -166,9 +174,10 @@ class ControlLoop {
   const std::vector<Event>& events() const { return events_; }
   void keepSamples(bool keep) { keep_samples_ = keep; }
   const LoopConfig& config() const { return config_; }
-  /// The configured target tolerance in px: in mm, at the adopted roadmap's pixel spacing.
-  /// Throws core::ConfigError naming servo_app.target_tolerance_mm when no roadmap is adopted.
-  double targetTolerancePx() const { return config_.target_tolerance.px(roadmap_spacing_mm_); }
+  /// The configured target tolerance in px: in mm, at pixelSpacingMm() (the live view's
+  /// calibration, else the adopted roadmap's spacing). Throws core::ConfigError naming
+  /// servo_app.target_tolerance_mm when neither is known.
+  double targetTolerancePx() const { return config_.target_tolerance.px(pixelSpacingMm()); }
   bool hasRoadmap() const { return vessel_map_ != nullptr; }
   const roadmap::VesselMap* vesselMap() const { return vessel_map_.get(); }
   /// The last route planned on the roadmap (roadmap px), if any.
@@ -219,11 +228,12 @@ class ControlLoop {
   // Route planning on the roadmap, and the anatomy's motion since it was taken.
   std::optional<RoadmapConfig> roadmap_config_;
   std::shared_ptr<const roadmap::VesselMap> vessel_map_;
-  double roadmap_spacing_mm_ = 0.0;  ///< the adopted roadmap's mm per px; 0 before one
   std::unique_ptr<roadmap::MotionEstimator> motion_;
   std::optional<endoservo_lcm::target_t> pending_target_;
   std::optional<roadmap::PlannedRoute> planned_;
   std::string plan_error_;
+  double roadmap_spacing_mm_ = 0.0;     ///< the adopted roadmap's pixel spacing, mm (0: none)
+  double calibrated_spacing_mm_ = 0.0;  ///< the live view's calibration, mm per px (0: none)
   bool route_in_roadmap_ = false;  ///< the servo's route is in roadmap px: the tip is mapped there
 
   // ---- a roadmap analysed on another thread (RoadmapWorker) ----
