@@ -69,6 +69,7 @@ void encodeFrame(const ImageView& image, int64_t utime, int64_t sequence,
   out.width = image.width;
   out.height = image.height;
   out.format = format;
+  out.pixel_spacing_mm = 0.0;  // unknown: a source that knows it sets it after encoding
   // A Mat header on the caller's pixels (not written).
   const cv::Mat in(image.height, image.width, CV_8UC(in_bpp), const_cast<uint8_t*>(image.data),
                    image.stride_bytes);
@@ -142,6 +143,7 @@ DecodedFrame decodeFrame(const frame_t& frame) {
   const std::string problem = problemWith(frame);
   if (!problem.empty()) throw InvalidMessage("decodeFrame: " + problem);
   DecodedFrame d;
+  d.pixel_spacing_mm_ = frame.pixel_spacing_mm;
   const int bpp = frameBytesPerPixel(frame.format);
   d.format_ = frame.format == frame_t::FORMAT_GREY8  ? PixelFormat::kGrey8
               : frame.format == frame_t::FORMAT_RGB8 ? PixelFormat::kRgb8

@@ -18,6 +18,7 @@
 #include "endoservo/control/link_monitor.hpp"
 #include "endoservo/control/loop_stages.hpp"
 #include "endoservo/core/config.hpp"
+#include "endoservo/core/length_config.hpp"
 #include "endoservo/lcm_types.hpp"
 #include "endoservo/roadmap/motion.hpp"
 #include "endoservo/roadmap/planner.hpp"
@@ -33,7 +34,9 @@ namespace endoservo::control {
 struct LoopConfig {
   // No in-code defaults: section servo_app of config/servo.yaml is the one truth (fromConfig).
   int64_t control_period_us;
-  double target_tolerance_px;
+  /// Arrival tolerance of a target sent without one: target_tolerance_px, or
+  /// target_tolerance_mm converted with the roadmap's pixel spacing (targetTolerancePx()).
+  core::PxOrMm target_tolerance;
   // Force feedback for the master's MR brake.
   double feedback_min_level;
   double feedback_max_level;
@@ -190,6 +193,10 @@ class ControlLoop {
   const std::vector<Event>& events() const { return events_; }
   void keepSamples(bool keep) { keep_samples_ = keep; }
   const LoopConfig& config() const { return config_; }
+  /// The configured target tolerance in px: in mm, at pixelSpacingMm() (the live view's
+  /// calibration, else the adopted roadmap's spacing). Throws core::ConfigError naming
+  /// servo_app.target_tolerance_mm when neither is known.
+  double targetTolerancePx() const { return config_.target_tolerance.px(pixelSpacingMm()); }
   bool hasRoadmap() const { return vessel_map_ != nullptr; }
   const roadmap::VesselMap* vesselMap() const { return vessel_map_.get(); }
   /// The last route planned on the roadmap (roadmap px), if any.

@@ -25,7 +25,8 @@ struct FrameEncodeOptions {
 };
 
 /// Fills `out` from `image` (reusing out.data's capacity, so a camera loop does not
-/// reallocate). Throws InvalidMessage for an empty or oversized image or a bad quality.
+/// reallocate). out.pixel_spacing_mm becomes 0 (unknown): a source that knows its spacing sets
+/// it afterwards. Throws InvalidMessage for an empty or oversized image or a bad quality.
 void encodeFrame(const tracking::ImageView& image, int64_t utime, int64_t sequence,
                  const std::string& source, const FrameEncodeOptions& options,
                  endoservo_lcm::frame_t& out);
@@ -42,11 +43,14 @@ class DecodedFrame {
   tracking::PixelFormat format() const { return format_; }
   int width() const { return mat_.cols; }
   int height() const { return mat_.rows; }
+  /// mm per px in the image plane, as the frame carried it; 0 = unknown.
+  double pixelSpacingMm() const { return pixel_spacing_mm_; }
 
  private:
   friend DecodedFrame decodeFrame(const endoservo_lcm::frame_t& frame);
   cv::Mat mat_;
   tracking::PixelFormat format_ = tracking::PixelFormat::kGrey8;
+  double pixel_spacing_mm_ = 0.0;
 };
 
 /// Throws InvalidMessage saying what is wrong (header vs data size, unknown format, JPEG that
