@@ -48,16 +48,27 @@ const std::vector<std::string> kPaperMethod = {
 }  // namespace
 
 // Clips as dark as the marker 10-20 px beside its way, and leads crossing it, at three doses:
-// the box stays on the tip. These floors are below issue 19's 0.98 / 0.98: where the tip passes
-// over a lead's crossing with a clip beside it, the centre is still pulled 5-10 px for a few
-// frames, and at the highest dose a crossing holds the box for some frames (the ablation table
-// in docs/tracker.md gives each world's figure).
+// the box stays on the tip (issue 19's floor, 0.98 / 0.98). A clip or a crossing merged with
+// the marker's blob does not pull the centre (the centroid of a blob larger than the marker is
+// taken within the marker's reach), and a 1 px shift of the init box (either way, in x and in
+// y) changes P@5 by at most 0.03.
 class HardClutter : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(HardClutter, ClipsAndLeadsDoNotTakeTheBox) {
   const w::PassScores r = w::runPass(world(GetParam()), w::paramsWith({}));
-  EXPECT_GE(r.precision_at_5, 0.85) << GetParam();
-  EXPECT_GE(r.success_at_0_5, 0.90) << GetParam();
+  EXPECT_GE(r.precision_at_5, 0.98) << GetParam();
+  EXPECT_GE(r.success_at_0_5, 0.98) << GetParam();
+}
+
+TEST_P(HardClutter, OnePixelInitShiftChangesPrecisionByAtMost003) {
+  const w::Sequence& s = world(GetParam());
+  const tr::TrackerParams params = w::paramsWith({});
+  const double base = w::runPass(s, params).precision_at_5;
+  for (const w::InitShiftScore& shifted : w::initShiftScores(s, params)) {
+    EXPECT_LE(std::abs(shifted.precision_at_5 - base), 0.03 + 1e-9)
+        << GetParam() << ": init shifted by (" << shifted.dx_px << ", " << shifted.dy_px
+        << ") px: P@5 " << base << " -> " << shifted.precision_at_5;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Doses, HardClutter,

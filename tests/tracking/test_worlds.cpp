@@ -128,14 +128,10 @@ TEST_P(Worlds, OnePixelInitShiftChangesPrecisionByAtMost003) {
   ASSERT_FALSE(s.frames.empty());
   const tr::TrackerParams params = w::paramsWith({});
   const double base = w::runPass(s, params).precision_at_5;
-  for (const auto& d : {std::pair{1.0, 0.0}, {-1.0, 0.0}, {0.0, 1.0}, {0.0, -1.0}}) {
-    tr::Box init = s.truth.front();
-    init.cx += d.first;
-    init.cy += d.second;
-    const double shifted = w::runPass(s, params, &init).precision_at_5;
-    EXPECT_LE(std::abs(shifted - base), bound + 1e-9)
-        << GetParam() << ": init shifted by (" << d.first << ", " << d.second << ") px: P@5 "
-        << base << " -> " << shifted;
+  for (const w::InitShiftScore& shifted : w::initShiftScores(s, params)) {
+    EXPECT_LE(std::abs(shifted.precision_at_5 - base), bound + 1e-9)
+        << GetParam() << ": init shifted by (" << shifted.dx_px << ", " << shifted.dy_px
+        << ") px: P@5 " << base << " -> " << shifted.precision_at_5;
   }
 }
 

@@ -52,6 +52,17 @@ constexpr double kBlobThresholdScales[] = {1.0, 0.6, 0.35};
 constexpr double kModelThresholdShare = 0.6;
 // A marker is solid when its largest connected component holds this share of its pixels.
 constexpr double kSolidShare = 0.5;
+// A blob with more pixels than this share of the marker's blob at init (as the centring saw
+// it) is the marker merged with a clip or a crossing beside it: its centroid is then taken
+// over the pixels within the marker's reach of the start only (a flat kernel of the marker's
+// core, iterated by the centring), so the clip's pixels beyond that reach do not pull it. A
+// marker alone keeps its whole blob, and its centroid as at init.
+constexpr double kMergedPixelShare = 1.2;
+// The marker's reach: this many marker spreads plus px. A bar's half length is 1.73 spreads;
+// a reach of a little over one spread holds the marker's core and leaves out a clip touching
+// its side (below 1.0 spread the centring loses the marker at the highest noise).
+constexpr double kReachSpreads = 1.1;
+constexpr double kReachMarginPx = 1.0;
 
 /// Level averaged over the 3x3 neighbourhood (clipped): quantum noise makes single dark
 /// pixels everywhere at low dose; a marker is several pixels wide and survives the mean.
@@ -106,6 +117,31 @@ int borderRuns(const std::vector<int>& label, int ww, int hh, int id) {
   return runs;
 }
 
+/// The part of component `id` (labels `seen`) within the marker's reach of (x, y): the marker
+/// of a blob merged with a clip or a crossing. Keeps `whole`'s border flags; `whole` itself
+/// when too few of its pixels lie within reach.
+Blob withinReach(const MarkerModel& m, const Window& w, const std::vector<double>& lv,
+                 const std::vector<int>& seen, int id, const Blob& whole, double x, double y,
+                 double threshold) {
+  const double reach = kReachSpreads * m.spread_px + kReachMarginPx;
+  const int ww = w.width();
+  Blob part = whole;
+  part.weight = part.sx = part.sy = 0.0;
+  part.pixels = 0;
+  for (size_t i = 0; i < lv.size(); ++i) {
+    if (seen[i] != id) continue;
+    const double px = w.x0 + static_cast<double>(i % static_cast<size_t>(ww)) + 0.5;
+    const double py = w.y0 + static_cast<double>(i / static_cast<size_t>(ww)) + 0.5;
+    if (std::hypot(px - x, py - y) > reach) continue;
+    const double d = threshold - lv[i];
+    part.weight += d;
+    part.sx += d * px;
+    part.sy += d * py;
+    ++part.pixels;
+  }
+  return part.pixels >= kMinPixelShare * m.pixel_count ? part : whole;
+}
+
 /// The blob at (x, y) in window `w` at the threshold marker level + share * contrast: of the
 /// connected components (8-neighbours) of pixels past the threshold with at least the
 /// marker's least pixel count, the one nearest (x, y). A lead wire or a clip beside the
@@ -145,6 +181,7 @@ Blob blobAt(const MarkerModel& m, const Window& w, const std::vector<double>& lv
     seen.assign(lv.size(), 0);
     int id = 0;
     Blob best;
+    int best_id = 0;
     double best_key = 1e300;
     for (size_t start = 0; start < lv.size(); ++start) {
       if (seen[start] || lv[start] >= threshold) continue;
@@ -183,9 +220,13 @@ Blob blobAt(const MarkerModel& m, const Window& w, const std::vector<double>& lv
       if (nearest < best_key) {
         best_key = nearest;
         best = b;
+        best_id = id;
       }
     }
     if (best.pixels == 0) return out;
+    if (m.centred_pixels > 0 && best.pixels > kMergedPixelShare * m.centred_pixels) {
+      best = withinReach(m, w, lv, seen, best_id, best, x, y, threshold);
+    }
     // Leaving the window (the shaft or a lead joined to it): a darker threshold parts the
     // marker from it; when none does, the darkest threshold's blob.
     if (!best.touches_border) return best;

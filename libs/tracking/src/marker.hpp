@@ -25,6 +25,9 @@ struct MarkerModel {
   /// One connected blob holds most of the marker's pixels (a coil), not specks of a dark
   /// texture: centring then follows that blob alone, apart from clips and leads beside it.
   bool solid = false;
+  /// Pixels of the marker's blob as centre() sees it in the init frame (0: not measured): a
+  /// blob well past this count is the marker merged with a clip or a crossing.
+  int centred_pixels = 0;
 };
 
 /// Looks for a marker in `box` (against the ring `ring_margin` box sizes wide around it):

@@ -76,7 +76,9 @@ bool MarkerLocator::init(const ImageView& frame, const Box& box) {
   model_ = marker::detect(frame, box, params_.background_margin);
   shaft_ = Shaft{};
   if (model_.present) {
-    lookForShaft(frame, box.cx - model_.offset_x, box.cy - model_.offset_y, 0.0, 0.0);
+    const double mx = box.cx - model_.offset_x, my = box.cy - model_.offset_y;
+    model_.centred_pixels = marker::centre(frame, model_, mx, my, windowPx(1.0)).pixels;
+    lookForShaft(frame, mx, my, 0.0, 0.0);
   }
   return model_.present;
 }

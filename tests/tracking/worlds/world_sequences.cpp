@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
+#include <utility>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -283,6 +284,18 @@ Sequence renderSimVariant(const SimVariant& variant) {
     seq.truth.push_back(tracking::Box{c.x, c.y, w, h});
   }
   return seq;
+}
+
+std::vector<InitShiftScore> initShiftScores(const Sequence& seq,
+                                            const tracking::TrackerParams& params) {
+  std::vector<InitShiftScore> scores;
+  for (const auto& d : {std::pair{1.0, 0.0}, {-1.0, 0.0}, {0.0, 1.0}, {0.0, -1.0}}) {
+    tracking::Box init = seq.truth.at(0);
+    init.cx += d.first;
+    init.cy += d.second;
+    scores.push_back({d.first, d.second, runPass(seq, params, &init).precision_at_5});
+  }
+  return scores;
 }
 
 PassScores runPass(const Sequence& seq, const tracking::TrackerParams& params,

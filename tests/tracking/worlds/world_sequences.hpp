@@ -87,6 +87,14 @@ struct PassScores {
 PassScores runPass(const Sequence& seq, const tracking::TrackerParams& params,
                    const tracking::Box* init = nullptr);
 
+/// P@5 from the first truth box shifted by 1 px each way in x and in y.
+struct InitShiftScore {
+  double dx_px = 0.0, dy_px = 0.0;
+  double precision_at_5 = 0.0;
+};
+std::vector<InitShiftScore> initShiftScores(const Sequence& seq,
+                                            const tracking::TrackerParams& params);
+
 /// The default tracker parameters (config/tracker.yaml) with `overrides` ("key=value", the
 /// tracker section's keys) applied, checked as the apps' --set is.
 tracking::TrackerParams paramsWith(const std::vector<std::string>& overrides);
