@@ -15,6 +15,9 @@ sim:
                                  # then the scripted master velocities move the axes directly
   scenario: none                 # a scenario of `scenarios:` below to publish as master commands
   publish_master: false          # publish the scenario on the master_command channel
+  follow_axis_state: false       # with bus none: true = the wire follows the drives' measured
+                                 # positions (mm, deg) on the axis_state channel, as a lab's image
+                                 # host sees the wire the robot moved; false = the script moves it
   master_rate_hz: 100.0          # master commands per second (the paper's master samples ~100 Hz)
 
 wire:

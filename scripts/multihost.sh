@@ -7,7 +7,10 @@
 #   es-terminal  10.21.0.2  the terminal: endoservo-servo, with the drives (endoservo-vdrive, two
 #                           virtual CiA 402 nodes) on its own CAN bus, vcan0, which no other host
 #                           sees; candump records the RPDOs with the kernel's timestamps
-#   es-image     10.21.0.3  the image source: the simulator's frames and its load cell
+#   es-image     10.21.0.3  the image source: the simulator's frames and its load cell, its
+#                           wire moved by the drives' measured positions, which the terminal
+#                           publishes (AXIS_STATE), as a C-arm sees the wire the robot moved
+#                           (endoservo-sim --follow-axis-state)
 #   es-logger    10.21.0.4  lcm-logger, recording what crosses the segment
 #
 # netem on the master's link (es-master's eth0) runs the cases of the issue in one run, a dead-
@@ -121,8 +124,9 @@ run_on terminal 50 servo.log "$bin/endoservo-servo" --bus vcan0 --log-level info
   --set canopen.tpdo_event_timer_ms=100 --set canopen.tpdo_missed_periods=50 \
   --set canopen.sdo_timeout_ms=2000 --set canopen.state_timeout_ms=5000 \
   --set supervisor.master_timeout_ms=500 --set supervisor.force_timeout_ms=1000
-# The image source: the simulated world's frames (small: the guest is emulated) and load cell.
-run_on image 0 image.log "$bin/endoservo-sim" --bus none --script "$script_file" --scenario multihost \
+# The image source: the simulated world's frames (small: the guest is emulated) and load cell,
+# the world's wire where the terminal measured the drives.
+run_on image 0 image.log "$bin/endoservo-sim" --bus none --follow-axis-state \
   --size 128x128 --set sim.frame_rate_hz=5 --set sim.force_rate_hz=50
 
 # The terminal is up once it publishes its status (its libraries load slowly over 9p).

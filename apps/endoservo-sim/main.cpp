@@ -7,11 +7,18 @@
 //     for the terminal's CANopen master; or, with --bus none, the axes follow the scripted
 //     master velocities directly (no CAN at all: frames for the tracker, demos);
 //   - a scripted teleoperation scenario on the master_command channel (--scenario NAME
-//     --publish-master).
+//     --publish-master);
+//   - or (--follow-axis-state, a lab's image host) a wire moved by the drives' positions as the
+//     terminal measured them (axis_state channel), as a C-arm sees the wire the robot moved;
+//     there SIGUSR1 stands for the operator at the terminal's live view: on the next frame the
+//     tip is marked (tracker_init channel, a box on the tip as the operator drags it) and a
+//     target clicked kAutoTargetAheadMm further along sim.route, through its centreline
+//     (target channel, with waypoints), as the main job's operator does.
 //
 //   endoservo-sim --bus vcan0                           # drives for endoservo-servo on vcan0
 //   endoservo-sim --scenario teleop_task_b --duration 30   # no CAN: scripted push into task B
 //   endoservo-sim --scenario teleop_task_a --publish-master --bus vcan0
+//   endoservo-sim --follow-axis-state                   # the image host of scripts/multihost.sh
 //
 // Exit status: 0 after --duration or on SIGINT/SIGTERM, 1 on an error (named, e.g. no SocketCAN
 // in this kernel), 2 for a bad command line.
@@ -38,6 +45,7 @@
 #include "endoservo/messaging/bus.hpp"
 #include "endoservo/messaging/config.hpp"
 #include "endoservo/messaging/frame_codec.hpp"
+#include "endoservo/harness/axis_state_follower.hpp"
 #include "endoservo/harness/error.hpp"
 #include "endoservo/harness/world_scheduler.hpp"
 #include "endoservo/sim/master_script.hpp"
@@ -45,10 +53,13 @@
 #include "endoservo/sim/anatomy.hpp"
 #include "endoservo/sim/simulator.hpp"
 #include "endoservo/harness/tip_truth_message.hpp"
+#include "endoservo_lcm/axis_state_t.hpp"
 #include "endoservo_lcm/force_reading_t.hpp"
 #include "endoservo_lcm/frame_t.hpp"
 #include "endoservo_lcm/master_command_t.hpp"
 #include "endoservo_lcm/servo_status_t.hpp"
+#include "endoservo_lcm/target_t.hpp"
+#include "endoservo_lcm/tracker_init_t.hpp"
 #include "endoservo_lcm/tip_truth_t.hpp"
 
 namespace {
@@ -59,8 +70,21 @@ namespace harness = endoservo::harness;
 namespace msg = endoservo::messaging;
 namespace lcmt = endoservo_lcm;
 
+/// --follow-axis-state: an axis state older than this no longer moves the wire (us). The terminal
+/// publishes one per control period (20 ms in the lab, 10 ms shipped); half a second is many
+/// lost periods, and short of the drives' own heartbeat limits in the emulated guest.
+constexpr int64_t kAxisStateStaleUs = 500'000;
+
+/// SIGUSR1's target: this far along sim.route beyond the tip (mm): an auto run of a few seconds
+/// at the servo's speeds, short of the route's end.
+constexpr double kAutoTargetAheadMm = 20.0;
+/// The clicked waypoints along the route, one every this far (mm): the route's bends.
+constexpr double kAutoWaypointStepMm = 4.0;
+
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_mark_requested{false};  // SIGUSR1: the operator marks the tip and a target
 void onSignal(int) { g_stop = true; }
+void onMark(int) { g_mark_requested = true; }
 
 struct Options {
   std::string config = core::defaultConfigPath("sim.yaml");
@@ -77,12 +101,13 @@ struct AppSettings {
   endoservo::harness::WorldRates rates;
   double duration_s = 0;
   bool publish_master = false;
+  bool follow_axis_state = false;  ///< the wire follows the terminal's axis_state_t, not the script
 
   static AppSettings fromConfig(const core::ConfigDocument& doc) {
     const auto s = doc.section("sim");
     s.checkOnlyKeys({"phantom", "route", "seed", "width_px", "height_px", "frame_rate_hz",
                      "physics_rate_hz", "force_rate_hz", "duration_s", "bus", "scenario",
-                     "publish_master", "master_rate_hz"});
+                     "publish_master", "master_rate_hz", "follow_axis_state"});
     AppSettings a;
     a.phantom = s.get<std::string>("phantom");
     a.route = s.get<std::string>("route");
@@ -91,11 +116,50 @@ struct AppSettings {
     a.rates = endoservo::harness::WorldRates::fromConfig(s);
     a.duration_s = s.getInRange("duration_s", 0.0, 24.0 * 3600.0);
     a.publish_master = s.get<bool>("publish_master");
+    a.follow_axis_state = s.get<bool>("follow_axis_state");
+    if (a.follow_axis_state && a.bus != "none")
+      s.fail("follow_axis_state", "is true but sim.bus is " + a.bus +
+                                      ": the wire follows either this process's drives or the terminal's axis states");
     if (a.publish_master && a.scenario == "none")
       s.fail("publish_master", "is true but sim.scenario is none: there is nothing to publish");
     return a;
   }
 };
+
+/// The operator's marks on a frame: the box on the tip, and a target kAutoTargetAheadMm along
+/// `route` beyond the route point nearest the tip, with the route's points on the way.
+void publishOperatorMarks(const sim::Simulator& simulator, const sim::Route& route, const sim::RenderTruth& truth,
+                          int64_t frame_utime, int64_t frame_seq, const msg::MessagingConfig& mcfg, msg::Bus& bus) {
+  const auto& b = truth.tip_box_px;
+  const endoservo::tracking::Box box = endoservo::tracking::Box::fromCorner(b.x, b.y, b.width, b.height);
+  bus.publish(mcfg.channels.tracker_init,
+              endoservo::lcm_convert::toTrackerInit(box, frame_utime, frame_utime, frame_seq));
+  const double t_s = simulator.state().time_s;
+  const double length_mm = route.centreline_mm.length();
+  double nearest_s = 0.0, nearest_px = INFINITY;
+  for (double s = 0.0; s <= length_mm; s += 0.5) {
+    const double d = (simulator.renderer().toFramePx(route.centreline_mm.pointAt(s), t_s) - truth.tip_px).norm();
+    if (d < nearest_px) nearest_px = d, nearest_s = s;
+  }
+  const double target_s = std::min(length_mm, nearest_s + kAutoTargetAheadMm);
+  lcmt::target_t t{};
+  t.utime = core::wallUtime();
+  t.action = lcmt::target_t::ACTION_SET;
+  const auto target_px = simulator.renderer().toFramePx(route.centreline_mm.pointAt(target_s), t_s);
+  t.x_px = target_px.x();
+  t.y_px = target_px.y();
+  t.tolerance_px = 0.0;  // the terminal's own (servo_app.target_tolerance_*)
+  for (double s = nearest_s + kAutoWaypointStepMm; s < target_s; s += kAutoWaypointStepMm) {
+    const auto p = simulator.renderer().toFramePx(route.centreline_mm.pointAt(s), t_s);
+    t.waypoint_x_px.push_back(p.x());
+    t.waypoint_y_px.push_back(p.y());
+  }
+  t.num_waypoints = static_cast<int32_t>(t.waypoint_x_px.size());
+  bus.publish(mcfg.channels.target, t);
+  spdlog::info("operator: tip marked at ({:.1f}, {:.1f}) px ({:.1f} mm along {}), target ({:.1f}, {:.1f}) px at "
+               "{:.1f} mm through {} waypoint(s)", truth.tip_px.x(), truth.tip_px.y(), nearest_s, route.name,
+               t.x_px, t.y_px, target_s, t.num_waypoints);
+}
 
 int run(const Options& o) {
   core::ConfigDocument sim_doc = core::ConfigDocument::load(o.config);
@@ -140,6 +204,9 @@ int run(const Options& o) {
     }
     spdlog::info("virtual drives {} (push-pull) and {} (rotation) on {}", axes_config.push_pull.node_id,
                  axes_config.rotation.node_id, app.bus);
+  } else if (app.follow_axis_state) {
+    spdlog::info("no CAN bus: the wire follows the drives' measured positions on {} (stale after {} ms)",
+                 mcfg.channels.axis_state, kAxisStateStaleUs / 1000);
   } else {
     spdlog::info("no CAN bus: the axes follow the scripted master velocities{}",
                  script ? "" : " (no scenario: nothing moves)");
@@ -163,10 +230,13 @@ int run(const Options& o) {
   double t_s = 0.0;
 
   harness::WorldScheduler::Tasks tasks;
-  tasks.physics = [&](int64_t, double dt) {
+  harness::AxisStateFollower follower(kAxisStateStaleUs);
+  tasks.physics = [&](int64_t now, double dt) {
     harness::AxisPositions p;
     if (slave) {
       p = slave->positions();
+    } else if (app.follow_axis_state) {
+      p = follower.positionsAt(now);
     } else {
       if (cmd.deadman_pressed && !cmd.estop_pressed) {
         direct.push_pull_mm += cmd.push_pull_mm_s * dt;
@@ -198,6 +268,8 @@ int run(const Options& o) {
     const sim::SimState& st = simulator.state();
     const lcmt::tip_truth_t tt = harness::tipTruthMessage(simulator, truth, utime, seq);
     bus.publish(mcfg.channels.tip_truth, tt);
+    if (app.follow_axis_state && g_mark_requested.exchange(false))
+      publishOperatorMarks(simulator, route, truth, utime, seq, mcfg, bus);
     if (seq % static_cast<int64_t>(std::max(1.0, app.rates.frame_hz * 5)) == 0)
       spdlog::info("t={:.1f} s inserted {:.1f} mm, tip in {} ({}), force {:.3f} N, tip at ({:.1f}, {:.1f}) px",
                    t_s, st.wire.inserted_mm, tt.segment_name, sim::toString(st.wire.contact),
@@ -209,6 +281,10 @@ int run(const Options& o) {
   if (app.publish_master)
     bus.subscribe<lcmt::servo_status_t>(mcfg.channels.servo_status, [&rtt](const auto& st, const auto&) {
       rtt.onStatus(st.master_sequence, st.master_utime, st.master_held_us, core::wallUtime());
+    });
+  if (app.follow_axis_state)
+    bus.subscribe<lcmt::axis_state_t>(mcfg.channels.axis_state, [&follower](const auto& a, const auto&) {
+      follower.onAxisState(a.push_pull_position_mm, a.rotation_position_deg, core::monotonicUtime());
     });
   if (app.publish_master) {
     tasks.master = [&](int64_t) {
@@ -240,7 +316,7 @@ int run(const Options& o) {
       throw harness::HarnessError("a virtual drive stopped: " + slave->runnerError());
     world.runPhysics(now);
     world.runEvents(now);
-    if (app.publish_master)
+    if (app.publish_master || app.follow_axis_state)
       while (bus.handle(0) == msg::Bus::HandleResult::kHandled) {
       }
     core::sleepUntilMonotonic(std::min(world.nextDueUtime(), end));
@@ -254,6 +330,7 @@ int run(const Options& o) {
                st.wire.inserted_mm, simulator.phantom().segment(st.wire.segment).name,
                sim::toString(st.wire.contact), max_force_n);
   if (app.publish_master) spdlog::info("master link: {}", rtt.summary());
+  if (app.follow_axis_state) spdlog::info("axis states followed: {}", follower.statesReceived());
   return 0;
 }
 
@@ -264,7 +341,7 @@ int main(int argc, char** argv) {
   Options o;
   std::string bus, scenario, phantom, route, size;
   double duration = -1;
-  bool publish_master = false;
+  bool publish_master = false, follow_axis_state = false;
   cli.add_option("--config", o.config, "simulator config (default config/sim.yaml)");
   cli.add_option("--messaging-config", o.messaging_config, "LCM URL and channels (config/messaging.yaml)");
   cli.add_option("--axes-config", o.axes_config, "drive node ids and mechanics (config/axes.yaml)");
@@ -273,6 +350,8 @@ int main(int argc, char** argv) {
   cli.add_option("--scenario", scenario, "scripted master commands: a scenario of sim.yaml's scenarios");
   cli.add_option("--script", o.script_file, "a YAML file with scenarios: (instead of sim.yaml's)");
   cli.add_flag("--publish-master", publish_master, "publish the scenario on the master_command channel");
+  cli.add_flag("--follow-axis-state", follow_axis_state,
+               "with --bus none: the wire follows the drives' measured positions on the axis_state channel");
   cli.add_option("--phantom", phantom, "phantom file (config/phantoms/NAME or a path)");
   cli.add_option("--route", route, "route to report: a named route or a branch end");
   uint64_t anatomy = 0;
@@ -291,6 +370,7 @@ int main(int argc, char** argv) {
   if (!bus.empty()) o.overrides.push_back("sim.bus=" + bus);
   if (!scenario.empty()) o.overrides.push_back("sim.scenario=" + scenario);
   if (publish_master) o.overrides.push_back("sim.publish_master=true");
+  if (follow_axis_state) o.overrides.push_back("sim.follow_axis_state=true");
   if (!phantom.empty()) o.overrides.push_back("sim.phantom=" + phantom);
   if (*anatomy_opt) {
     if (!phantom.empty()) {
@@ -327,6 +407,7 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+  std::signal(SIGUSR1, onMark);
   try {
     return run(o);
   } catch (const std::exception& e) {

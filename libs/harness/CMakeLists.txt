@@ -6,6 +6,7 @@
 # (libs/control) never links it.
 add_library(endoservo_harness
   src/simulated_slave.cpp
+  src/axis_state_follower.cpp
   src/tip_truth_message.cpp
   src/virtual_slave.cpp
   src/world_scheduler.cpp
