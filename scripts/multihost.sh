@@ -13,9 +13,10 @@
 #                           (endoservo-sim --follow-axis-state)
 #   es-logger    10.21.0.4  lcm-logger, recording what crosses the segment
 #
-# netem on the master's link (es-master's eth0) runs the cases of the issue in one run, a dead-
-# man release and press each (the master's script times them): delay 0, 50 ms, 150 ms, then
-# 300 ms while teleop runs, loss 1 % and 5 %. Afterwards build/bin/multihost_check judges the
+# netem on the master's link (es-master's eth0) runs the cases of the issue in one run: first an
+# auto run to a target (the operator's marks on the image host's frames, a dead-man held), then
+# a dead-man release and press each (the master's script times them): delay 0, 50 ms, 150 ms,
+# then 300 ms while teleop runs, loss 1 % and 5 %. Afterwards build/bin/multihost_check judges the
 # recording case by case and prints each case's figures.
 #
 #   scripts/multihost.sh BIN_DIR OUT_DIR
@@ -123,11 +124,19 @@ run_on terminal 50 servo.log "$bin/endoservo-servo" --bus vcan0 --log-level info
   --set canopen.terminal_heartbeat_period_ms=250 --set canopen.drive_heartbeat_period_ms=250 \
   --set canopen.tpdo_event_timer_ms=100 --set canopen.tpdo_missed_periods=50 \
   --set canopen.sdo_timeout_ms=2000 --set canopen.state_timeout_ms=5000 \
-  --set supervisor.master_timeout_ms=500 --set supervisor.force_timeout_ms=1000
+  --set supervisor.master_timeout_ms=500 --set supervisor.force_timeout_ms=1000 \
+  --set supervisor.frame_timeout_ms=1000 --set supervisor.track_timeout_ms=1000 \
+  --set servo.jacobian.probe.duration_ms=700
+# (the frame and track liveness widened as the master's is, for auto; the push probe of 0.7 s
+# moves the tip 1.6 px on the image host's frames, where the shipped 0.25 s is at the edge of
+# its 0.5 px minimum)
 # The image source: the simulated world's frames (small: the guest is emulated) and load cell,
 # the world's wire where the terminal measured the drives.
+# 384x384 at 10 Hz (2.3 px/mm): on coarser frames the tracker loses confidence in the auto
+# case; the operator's marks for it when the timeline signals (SIGUSR1).
 run_on image 0 image.log "$bin/endoservo-sim" --bus none --follow-axis-state \
-  --size 128x128 --set sim.frame_rate_hz=5 --set sim.force_rate_hz=50
+  --size 384x384 --set sim.frame_rate_hz=10 --set sim.force_rate_hz=50
+image_pid=${pids[-1]}  # ip netns exec execs the simulator: this is its pid
 
 # The terminal is up once it publishes its status (its libraries load slowly over 9p).
 for _ in $(seq 240); do
@@ -152,7 +161,7 @@ chrt -f -p 30 $$ >/dev/null  # the timeline itself
 # The master last: its script's clock starts when it says it publishes.
 run_on master 40 master.log "$bin/endoservo-sim" --bus none --script "$script_file" --scenario multihost \
   --publish-master --size 64x64 --set sim.frame_rate_hz=1 --set sim.force_rate_hz=1 \
-  --set sim.master_rate_hz=50 --duration 35 \
+  --set sim.master_rate_hz=50 --duration 49 \
   --set messaging.channels.frame=MASTERHOST_FRAME --set messaging.channels.tip_truth=MASTERHOST_TIP_TRUTH \
   --set messaging.channels.force_reading=MASTERHOST_FORCE_READING
 # Read with builtins (no fork per look): the line's own stamp is the start, however late we see it.
@@ -203,22 +212,27 @@ case_line() {  # case_line NAME NETEM CHANGED PRESS_S LATE END_S
   echo "$1 $2 $3 $press $5 $end" >>"$out/cases.txt"
 }
 
+# Auto: the operator marks the tip and clicks the target on the image host's frames (kill is a
+# builtin: no fork), asks for auto, holds the dead-man 12.0-24.0.
 at 10.0; link delay 0ms; set=$changed
-at 13.6; case_line delay_0ms "delay=0ms" "$set" 10.6 0 13.6
+kill -USR1 "$image_pid"
+at 24.0; case_line auto_0ms "delay=0ms" "$set" 12.0 0 24.0
+set=${EPOCHREALTIME/./}
+at 27.6; case_line delay_0ms "delay=0ms" "$set" 24.6 0 27.6
 link delay 50ms 5ms; set=$changed
-at 17.2; case_line delay_50ms "delay=50ms,jitter=5ms" "$set" 14.2 0 17.2
+at 31.2; case_line delay_50ms "delay=50ms,jitter=5ms" "$set" 28.2 0 31.2
 link delay 150ms 10ms; set=$changed
-at 20.8; case_line delay_150ms "delay=150ms,jitter=10ms" "$set" 17.8 0 20.8
+at 34.8; case_line delay_150ms "delay=150ms,jitter=10ms" "$set" 31.8 0 34.8
 set=${EPOCHREALTIME/./}  # still 150 ms
-at 22.4; link delay 300ms 10ms; late=$changed
-at 24.4; case_line delay_300ms "delay=300ms,jitter=10ms" "$set" 21.4 "$late" 24.4
+at 36.4; link delay 300ms 10ms; late=$changed
+at 38.4; case_line delay_300ms "delay=300ms,jitter=10ms" "$set" 35.4 "$late" 38.4
 link delay 0ms loss 1%; set=$changed
-at 28.0; case_line loss_1pct "loss=1%" "$set" 25.0 0 28.0
+at 42.0; case_line loss_1pct "loss=1%" "$set" 39.0 0 42.0
 link delay 0ms loss 5%; set=$changed
-at 31.6; case_line loss_5pct "loss=5%" "$set" 28.6 0 31.6
-at 33.0
+at 45.6; case_line loss_5pct "loss=5%" "$set" 42.6 0 45.6
+at 47.0
 link delay 0ms
-at 34.0
+at 48.0
 exec 7>&-
 grep -q . "$out/tc.log" && die "tc refused a netem change: $(head -3 "$out/tc.log")"
 

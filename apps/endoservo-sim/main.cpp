@@ -80,6 +80,9 @@ constexpr int64_t kAxisStateStaleUs = 500'000;
 constexpr double kAutoTargetAheadMm = 20.0;
 /// The clicked waypoints along the route, one every this far (mm): the route's bends.
 constexpr double kAutoWaypointStepMm = 4.0;
+/// SIGUSR1's target tolerance (mm, sent in px at the frames' spacing): the vessel's half width
+/// is about 2 mm, the task asks for 3 px at 0.17 mm/px; 1.5 mm is a px or two on coarse frames.
+constexpr double kAutoTargetToleranceMm = 1.5;
 
 std::atomic<bool> g_stop{false};
 std::atomic<bool> g_mark_requested{false};  // SIGUSR1: the operator marks the tip and a target
@@ -148,7 +151,7 @@ void publishOperatorMarks(const sim::Simulator& simulator, const sim::Route& rou
   const auto target_px = simulator.renderer().toFramePx(route.centreline_mm.pointAt(target_s), t_s);
   t.x_px = target_px.x();
   t.y_px = target_px.y();
-  t.tolerance_px = 0.0;  // the terminal's own (servo_app.target_tolerance_*)
+  t.tolerance_px = kAutoTargetToleranceMm / simulator.mapping().mm_per_px;
   for (double s = nearest_s + kAutoWaypointStepMm; s < target_s; s += kAutoWaypointStepMm) {
     const auto p = simulator.renderer().toFramePx(route.centreline_mm.pointAt(s), t_s);
     t.waypoint_x_px.push_back(p.x());

@@ -2,7 +2,8 @@
 // recorded (master commands with their arrival on the segment, the terminal's servo status) and
 // the terminal's CAN bus (candump's RPDOs, kernel timestamps; every host shares one clock), and
 // prints each case's figures: the master link's one-way delay as the terminal measured it, the
-// master -> RPDO delay of the case's dead-man press, and what stopped.
+// master -> RPDO delay of the case's dead-man press, and what stopped; for the auto case, the
+// tracked tip's distance to the target at auto's start and its least after.
 //
 //   multihost_check OUT_DIR [CONTROL_PERIOD_MS]
 //
@@ -34,6 +35,11 @@ constexpr int64_t kLinkLimitUs = 250'000;
 constexpr int64_t kSettleUs = 400'000;
 /// After a hold the drives ramp down (axes rate limit): RPDOs later than this must say zero.
 constexpr int64_t kRampDownUs = 500'000;
+/// The auto case closes when the tracked tip arrives, or comes at least this much nearer the
+/// target than at auto's start (a fraction of that distance): a servo that drives the axes away
+/// or not at all stays above it, tracker jitter (a px or two) cannot reach it.
+constexpr double kAutoApproachFraction = 0.5;
+constexpr size_t kCaseCount = 7;
 
 struct Case {
   std::string name, netem;
@@ -89,6 +95,42 @@ struct Verdict {
   }
 };
 
+std::string joinReasons(const std::vector<const Status*>& holds) {
+  std::string out;
+  for (const Status* h : holds) out += (out.empty() ? "" : "; ") + h->reason;
+  return out.empty() ? "none" : out;
+}
+
+/// The auto case, as on one host: the servo took the axes (AUTO statuses, moving RPDOs) and,
+/// while in auto, brought the tracked tip to the target or clearly nearer (distance_to_target_px
+/// of the AUTO statuses); the only stop allowed is the arrival. Returns the case's figures.
+std::string judgeAuto(const std::vector<Status>& statuses, const std::vector<const Status*>& holds, const Case& c,
+                      bool moved, Verdict& v) {
+  int auto_statuses = 0;
+  bool arrived = false;
+  double start_px = -1.0, least_px = -1.0;
+  for (const Status& s : statuses) {
+    if (s.utime < c.press_utime || s.utime >= c.end_utime) continue;
+    const bool in_auto = s.state == Status::STATE_AUTO;
+    auto_statuses += in_auto;
+    arrived |= s.arrived && s.has_target;
+    if (!s.has_target || !in_auto) continue;
+    if (start_px < 0) start_px = s.distance_to_target_px;
+    least_px = least_px < 0 ? s.distance_to_target_px : std::min(least_px, s.distance_to_target_px);
+  }
+  v.need(auto_statuses > 0, "the terminal never went to auto");
+  v.need(moved, "no RPDO moved the drives in auto");
+  v.need(arrived || (start_px > 0 && least_px <= kAutoApproachFraction * start_px),
+         "the tip did not arrive nor come clearly nearer the target: " + ms(start_px * 1000) + " px at auto's start, " +
+             ms(least_px * 1000) + " px at least");
+  for (const Status* h : holds)
+    v.need(h->reason_code == Status::REASON_ARRIVED, "auto stopped: " + h->reason);
+  char t[160];
+  std::snprintf(t, sizeof t, "%s; auto %d statuses, distance to target %.1f -> %.1f px%s", joinReasons(holds).c_str(),
+                auto_statuses, start_px, least_px, arrived ? ", arrived" : "");
+  return t;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -99,9 +141,9 @@ int main(int argc, char** argv) {
   const std::string dir = argv[1];
   const int64_t period_us = argc == 3 ? static_cast<int64_t>(std::atof(argv[2]) * 1000) : 20'000;
   const std::vector<Case> cases = readCases(dir + "/cases.txt");
-  if (cases.size() != 6) {
-    std::fprintf(stderr, "multihost_check: %s/cases.txt has %zu cases, not 6: the run did not finish\n", dir.c_str(),
-                 cases.size());
+  if (cases.size() != kCaseCount) {
+    std::fprintf(stderr, "multihost_check: %s/cases.txt has %zu cases, not %zu: the run did not finish\n", dir.c_str(),
+                 cases.size(), kCaseCount);
     return 1;
   }
   std::vector<Command> commands;
@@ -183,7 +225,9 @@ int main(int argc, char** argv) {
     for (const Rpdo& r : rpdos) moved |= r.utime >= from && r.utime < to && r.velocity != 0;
 
     std::string stop = "none";
-    if (c.name == "delay_300ms") {
+    if (c.name.rfind("auto", 0) == 0) {
+      stop = judgeAuto(statuses, holds, c, moved, v);
+    } else if (c.name == "delay_300ms") {
       const Status* hold = nullptr;
       for (const Status* h : holds)
         if (h->transition_utime >= c.late_utime && h->reason_code == Status::REASON_LINK_LATENCY) hold = h;
