@@ -28,8 +28,11 @@ scenarios:
       - {duration_s: 0.2, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: true, mode: auto}
       - {duration_s: 0.2, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: true, mode: auto}
       - {duration_s: 11.0, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: true}
-      # delay 0: press 24.6-27.6, teleop asked for again with the dead-man released
-      - {duration_s: 0.6, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      # delay 0: press 24.6-27.6, teleop asked for again with the dead-man released (in three
+      # segments, for the reason above: after the arrival the hold would resume auto)
+      - {duration_s: 0.2, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      - {duration_s: 0.2, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
+      - {duration_s: 0.2, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false, mode: teleop}
       - {duration_s: 3.0, push_mm_s: 4.0, rotate_deg_s: 0.0, deadman: true}
       # delay 50 ms: set at 27.6, press 28.2-31.2
       - {duration_s: 0.6, push_mm_s: 0.0, rotate_deg_s: 0.0, deadman: false}
