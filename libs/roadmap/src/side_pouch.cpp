@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "polyline.hpp"
+
 namespace endoservo::roadmap {
 
 void PouchParams::validate() const {
@@ -50,14 +52,13 @@ struct Sample {
   double reach_px = 0.0;
 };
 
-std::vector<Sample> scan(const VesselMap& map, const PlannedRoute& route, const PouchParams& p) {
+/// `arc`: the route's arc length at each of its points (internal::arcLengths).
+std::vector<Sample> scan(const VesselMap& map, const PlannedRoute& route, const std::vector<double>& arc,
+                         const PouchParams& p) {
   const auto& pts = route.points_px;
   std::vector<Sample> out(pts.size());
-  double s = 0.0;
-  std::vector<double> arc(pts.size(), 0.0);
-  for (size_t i = 1; i < pts.size(); ++i) arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).norm();
   for (size_t i = 0; i < pts.size(); ++i) {
-    s = arc[i];
+    const double s = arc[i];
     out[i].s = s;
     // The route's ends (the tip's place, the target) are judged no more than the graph's.
     if (s < p.junction_clear_px || s > arc.back() - p.junction_clear_px) continue;
@@ -85,13 +86,11 @@ int sideOf(const std::vector<PointPx>& pts, const std::vector<double>& arc, doub
 
 /// A route bifurcation whose other branch is a short dead end (no longer than max_reach_px):
 /// a dome whose blob the skeleton kept, not a vessel.
-void junctionPouches(const VesselMap& map, const PlannedRoute& route, const PouchParams& p,
-                     std::vector<SidePouch>& out) {
+void junctionPouches(const VesselMap& map, const PlannedRoute& route, const std::vector<double>& arc,
+                     const PouchParams& p, std::vector<SidePouch>& out) {
   const CentrelineGraph& g = map.graph();
   const auto& pts = route.points_px;
   if (pts.size() < 2) return;
-  std::vector<double> arc(pts.size(), 0.0);
-  for (size_t i = 1; i < pts.size(); ++i) arc[i] = arc[i - 1] + (pts[i] - pts[i - 1]).norm();
   for (const PlannedBifurcation& b : route.bifurcations) {
     for (const auto& n : g.nodes) {
       if (n.kind != CentrelineGraph::NodeKind::kJunction || (n.p - b.where_px).norm() > 2.0 * n.radius_px + 2.0) continue;
@@ -111,7 +110,8 @@ void junctionPouches(const VesselMap& map, const PlannedRoute& route, const Pouc
 std::vector<SidePouch> findSidePouches(const VesselMap& map, const PlannedRoute& route, const PouchParams& params) {
   params.validate();
   std::vector<SidePouch> out;
-  const std::vector<Sample> samples = scan(map, route, params);
+  const std::vector<double> arc = internal::arcLengths(route.points_px);
+  const std::vector<Sample> samples = scan(map, route, arc, params);
   size_t i = 0;
   while (i < samples.size()) {
     if (samples[i].side == 0) {
@@ -128,7 +128,7 @@ std::vector<SidePouch> findSidePouches(const VesselMap& map, const PlannedRoute&
       out.push_back({samples[best].s, samples[i].side, route.points_px[best], samples[best].reach_px, false});
     i = j;
   }
-  junctionPouches(map, route, params, out);
+  junctionPouches(map, route, arc, params, out);
   return out;
 }
 
