@@ -101,10 +101,6 @@ cv::Mat normalised(const cv::Mat& v) {
   return cv::min(v / high, 1.0);
 }
 
-}  // namespace
-
-namespace {
-
 /// A part of a mask whose length is at least kMinElongation times its thickness (twice its
 /// largest inner distance): a vessel, not a patch of the background's shading.
 constexpr double kMinElongation = 4.0;
