@@ -141,10 +141,8 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
   ++target_generation_;
   plan_request_.reset();
   if (t.action == endoservo_lcm::target_t::ACTION_CLEAR) {
-    servo_.clearRoute();
-    guidance_.clear();
+    dropRoute();
     pending_target_.reset();
-    route_in_roadmap_ = false;
     route_status_.clear();
     spdlog::info("target cleared");
     return;
@@ -152,9 +150,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
   if (roadmap_being_analysed_) {
     // The operator took a roadmap for this target: planned on it, not on an older one.
     pending_target_ = t;
-    servo_.clearRoute();
-    guidance_.clear();
-    route_in_roadmap_ = false;
+    dropRoute();
     route_status_ = "roadmap being analysed, target planned when ready";
     spdlog::info("target ({:.1f}, {:.1f}) px: {}", t.x_px, t.y_px, route_status_);
     return;
@@ -162,9 +158,7 @@ void ControlLoop::onTarget(const endoservo_lcm::target_t& t) {
   if (vessel_map_) {
     // Planned on the roadmap from where the tip is: now if it is tracked, else at the next track.
     pending_target_ = t;
-    servo_.clearRoute();
-    guidance_.clear();
-    route_in_roadmap_ = false;
+    dropRoute();
     route_status_ = "target planned once the tip is tracked";
     if (inputs_.track && tracker_.initialised()) planPendingTarget();
     else spdlog::info("target ({:.1f}, {:.1f}) px: planned once the tip is tracked", t.x_px, t.y_px);
@@ -324,9 +318,7 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
     plan_error_ = outcome.error;
     route_status_ = kTargetRejected + plan_error_;
     planned_.reset();
-    servo_.clearRoute();
-    guidance_.clear();
-    route_in_roadmap_ = false;
+    dropRoute();
     spdlog::error("target ({:.1f}, {:.1f}) px rejected: {}", t.x_px, t.y_px, plan_error_);
     return;
   }
@@ -352,6 +344,12 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
     spdlog::info("  bifurcation at {:.0f} px along the route ({:.1f}, {:.1f}): branch on the {}", b.at_px,
                  b.where_px.x(), b.where_px.y(), b.side > 0 ? "right" : "left");
   planned_ = std::move(p);
+}
+
+void ControlLoop::dropRoute() {
+  servo_.clearRoute();
+  guidance_.clear();
+  route_in_roadmap_ = false;
 }
 
 void ControlLoop::setGuidanceRoute(const std::vector<roadmap::SidePouch>& necks) {

@@ -226,6 +226,8 @@ class ControlLoop {
   void planPendingTarget();
   /// The guidance stage: the period's guidance level from the tip and the operator's command.
   void updateGuidance(const InputSnapshot& snapshot, const servo::ServoInputs& si);
+  /// No route to follow: the servo's and the guidance's cleared together.
+  void dropRoute();
   /// The guidance follows the servo's route, with the route's hazards.
   void setGuidanceRoute(const std::vector<roadmap::SidePouch>& necks);
   void updateMotion(const tracking::ImageView& frame, int64_t now_utime);
