@@ -23,7 +23,6 @@ constexpr double kReturnGainPerS = 4.0;
 
 void FinalApproach::startTurning(double offset_px, double rotation_deg) {
   state_ = FinalApproachState::kTurning;
-  started_ = true;
   start_offset_px_ = offset_px;
   best_offset_px_ = offset_px;
   best_rotation_deg_ = rotation_deg;
@@ -49,8 +48,10 @@ double FinalApproach::rotationDegS(double lateral_offset_px, double rotation_deg
       return turn(a, rotation_deg);
     case FinalApproachState::kReturning:
       return returnToBest(a, rotation_deg);
+    case FinalApproachState::kStarting:
+      startTurning(a, rotation_deg);
+      return turn(a, rotation_deg);
     case FinalApproachState::kTurning:
-      if (!started_) startTurning(a, rotation_deg);
       return turn(a, rotation_deg);
   }
   return 0.0;

@@ -12,6 +12,7 @@ namespace endoservo::servo {
 
 /// The final approach's steps: one explicit state.
 enum class FinalApproachState {
+  kStarting,   ///< no offset measured yet: the first one begins a turn
   kTurning,    ///< turning the J tip at the search speed, watching |offset|
   kReturning,  ///< turning back to the rotation where |offset| was smallest
   kHeld,       ///< held at that rotation: the smallest offset the tip reaches here
@@ -31,7 +32,7 @@ class FinalApproach {
   /// rotation axis' position `rotation_deg`.
   double rotationDegS(double lateral_offset_px, double rotation_deg = 0.0);
   /// Still turning the J tip (towards the centreline, or back to its best rotation).
-  bool turning() const { return state_ == FinalApproachState::kTurning || state_ == FinalApproachState::kReturning; }
+  bool turning() const { return state_ != FinalApproachState::kHeld && state_ != FinalApproachState::kCentred; }
   FinalApproachState state() const { return state_; }
 
  private:
@@ -40,8 +41,7 @@ class FinalApproach {
   void startTurning(double offset_px, double rotation_deg);
 
   FinalApproachParams params_;
-  FinalApproachState state_ = FinalApproachState::kTurning;
-  bool started_ = false;           ///< a turn has begun (its start offset is known)
+  FinalApproachState state_ = FinalApproachState::kStarting;
   double direction_ = 1.0;         ///< way the J tip is turned while nulling the offset
   double start_offset_px_ = 0.0;   ///< |offset| where this turn began
   double best_offset_px_ = 1e9;    ///< smallest |offset| seen in this turn
