@@ -1,17 +1,10 @@
 #include "endoservo/control/length_calibration.hpp"
 
 #include <cmath>
-#include <cstdio>
+
+#include "endoservo/core/log.hpp"
 
 namespace endoservo::control {
-
-namespace {
-std::string fixed(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-}  // namespace
 
 LengthCalibration::LengthCalibration(double known_length_mm)
     : known_length_mm_(std::isfinite(known_length_mm) && known_length_mm > 0 ? known_length_mm : 0.0) {}
@@ -24,7 +17,7 @@ bool LengthCalibration::begin() {
   }
   state_ = CalibrationState::kAwaitingFirstEnd;
   first_end_.reset();
-  message_ = "calibration: click one end of " + fixed(known_length_mm_, 1) + " mm";
+  message_ = fmt::format("calibration: click one end of {:.1f} mm", known_length_mm_);
   return true;
 }
 
@@ -49,8 +42,8 @@ std::optional<CalibratedSpacing> LengthCalibration::click(const servo::PointPx& 
   }
   const double d = (p - *first_end_).norm();
   if (d < kMinCalibrationDistancePx) {
-    message_ = "calibration: ends " + fixed(d, 1) + " px apart, need >= " + fixed(kMinCalibrationDistancePx, 0) +
-               " px; click the other end again";
+    message_ = fmt::format("calibration: ends {:.1f} px apart, need >= {:.0f} px; click the other end again", d,
+                           kMinCalibrationDistancePx);
     return std::nullopt;
   }
   CalibratedSpacing c;
@@ -62,8 +55,7 @@ std::optional<CalibratedSpacing> LengthCalibration::click(const servo::PointPx& 
   result_ = c;
   state_ = CalibrationState::kOff;
   first_end_.reset();
-  message_ = "scale " + fixed(c.mm_per_px, 4) + " mm/px (" + fixed(known_length_mm_, 1) + " mm over " + fixed(d, 1) +
-             " px)";
+  message_ = fmt::format("scale {:.4f} mm/px ({:.1f} mm over {:.1f} px)", c.mm_per_px, known_length_mm_, d);
   return c;
 }
 
