@@ -2,7 +2,7 @@
 # The master link across the lab's hosts (a benchmark; the same run is the ctest test
 # multihost_netem): the four hosts of scripts/multihost.sh in the vcan guest, an auto run to a
 # target across them (the tracked tip's distance to it, the arrival), netem on the master's
-# link at each setting of the issue (delay 0, 50, 150, 300 ms with jitter, loss 1 % and
+# link at each setting (delay 0, 50, 150, 300 ms with jitter, loss 1 % and
 # 5 %), then per setting the one-way delay the terminal measured (p50 / max), the master ->
 # RPDO delay of the setting's dead-man press (the master's stamp to the first moving RPDO on
 # the terminal's vcan0, candump's kernel timestamp: every host shares the guest's clock), the

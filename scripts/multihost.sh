@@ -13,7 +13,7 @@
 #                           (endoservo-sim --follow-axis-state)
 #   es-logger    10.21.0.4  lcm-logger, recording what crosses the segment
 #
-# netem on the master's link (es-master's eth0) runs the cases of the issue in one run: first an
+# netem on the master's link (es-master's eth0) runs the link's cases in one run: first an
 # auto run to a target (the operator's marks on the image host's frames, a dead-man held), then
 # a dead-man release and press each (the master's script times them): delay 0, 50 ms, 150 ms,
 # then 300 ms while teleop runs, loss 1 % and 5 %. Afterwards build/bin/multihost_check judges the

@@ -18,7 +18,7 @@ using harness::TrialSample;
 
 namespace {
 
-// The figures: the level rises by 0.3 at least 0.5 s before the tip enters, and falls
+// What the guidance must do: the level rises by 0.3 at least 0.5 s before the tip enters, and falls
 // within 0.5 s once the operator corrects.
 constexpr double kRise = 0.3;
 constexpr double kLeadS = 0.5;
