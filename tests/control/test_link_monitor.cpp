@@ -40,6 +40,18 @@ TEST(LinkMonitor, GapsCountAsLossesForTheWindowOnly) {
   EXPECT_EQ(link.report(30'001 + kWindowUs).lost_total, 2);
 }
 
+TEST(LinkMonitor, ASteadyLossOverManyWindowsCountsTheWindowsGapsOnly) {
+  // Every other command lost, 5 s of commands every 2 ms: the gaps held wrap round many times.
+  LinkMonitor link(kWindowUs);
+  int64_t t = 0;
+  for (int64_t seq = 0; seq < 5000; seq += 2, t += 2'000) link.onCommand(seq, kWall + t, kWall + t, t, 1);
+  const int64_t last = t - 2'000;
+  EXPECT_EQ(link.report(last).lost_total, 2499);
+  // Gaps at loop times last - 1 s ... last, one per 2 ms.
+  EXPECT_EQ(link.report(last).lost_recent, 501);
+  EXPECT_EQ(link.report(last + kWindowUs + 1).lost_recent, 0);
+}
+
 TEST(LinkMonitor, CommandsPassedOverInAPeriodAreNotLost) {
   LinkMonitor link(kWindowUs);
   link.onCommand(1, kWall, kWall, 0, 1);

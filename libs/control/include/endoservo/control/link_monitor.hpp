@@ -10,8 +10,9 @@
 // alone (master::RoundTripMeter, libs/master).
 //
 // Pure: no clock of its own; the caller hands in the times.
+#include <cstddef>
 #include <cstdint>
-#include <deque>
+#include <vector>
 
 namespace endoservo::control {
 
@@ -48,9 +49,18 @@ class LinkMonitor {
     int64_t loop_utime;
     int64_t count;
   };
+  /// The i-th gap held, oldest first (i < held_).
+  Loss& loss(size_t i) { return losses_[(oldest_ + i) % losses_.size()]; }
+  const Loss& loss(size_t i) const { return losses_[(oldest_ + i) % losses_.size()]; }
+  void addLoss(int64_t loop_utime, int64_t count);
+
   int64_t loss_window_us_;
   LinkReport latest_;
-  std::deque<Loss> losses_;  ///< gaps seen, oldest first (pruned on each command)
+  /// Gaps seen within the window, a ring reserved at construction: the loop's thread calls
+  /// onCommand and never allocates (pruned on each command).
+  std::vector<Loss> losses_;
+  size_t oldest_ = 0;  ///< index in losses_ of the oldest gap held
+  size_t held_ = 0;    ///< gaps held
 };
 
 }  // namespace endoservo::control
