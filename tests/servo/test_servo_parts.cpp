@@ -151,6 +151,50 @@ TEST(BifurcationSweep, GatesUntilTheJTipPointsToTheChosenSideThenGoes) {
   EXPECT_EQ(sweep.state(), BifurcationSweep::State::kIdle);
 }
 
+TEST(BifurcationSweep, AnOffsetWhileTheWireSettlesDoesNotHoldTheRangeForEver) {
+  const BifurcationParams p = shipped().bifurcation;
+  BifurcationSweep sweep(p);
+  const Route route = Route::through({{0, 0}, {400, 0}}, 2.0, {{200.0, +1}});  // branch right (y > 0)
+  const double s = 200.0 - 0.5 * p.gate_px;
+  const PointPx desired = route.pointAt(s + 40.0);
+  // The first offsets at the gate come while the pushed wire still settles: 7 px towards the
+  // branch, where the turning J tip (5 px either way) never reaches again. Judged against a
+  // range kept from the start, "on the side" (0.85 of the half range) is never reached.
+  bool went = false;
+  double went_at_deg = 0.0;
+  for (double rot = 0.0; rot <= 1080.0 && !went; rot += 5.0) {
+    const double settling_px = rot < 15.0 ? 7.0 : 0.0;
+    const double offset = std::max(settling_px, 5.0 * std::sin(rot * M_PI / 180.0));
+    const BranchSight sight = sweep.look(route, s, s + 40.0, desired, PointPx(s, offset), rot);
+    if (!sight.gated) {
+      went = true;
+      went_at_deg = rot;
+      EXPECT_GT(offset, 4.0);  // on the chosen side
+    }
+  }
+  EXPECT_TRUE(went);
+  EXPECT_LE(went_at_deg, 360.0 + 180.0);  // within the second turn, once the outlier left the window
+}
+
+TEST(TurnWindow, KeepsTheRangeOfTheLastWholeTurnOnly) {
+  TurnWindow w;
+  w.add(10.0, 0.0);
+  EXPECT_EQ(w.turnedDeg(), 0.0);
+  w.add(-10.0, 0.5);  // under a degree turned: dropped
+  EXPECT_EQ(w.minPx(), 10.0);
+  for (double rot = 1.0; rot <= 400.0; rot += 1.0) w.add(1.0, rot);
+  EXPECT_EQ(w.turnedDeg(), 360.0);
+  EXPECT_EQ(w.maxPx(), 1.0);  // the sample at 0 deg is more than a turn old
+  // Turning back counts too: 200 deg back puts 200 new samples in the window.
+  for (double rot = 399.0; rot >= 200.0; rot -= 1.0) w.add(rot == 300.0 ? -4.0 : 2.0, rot);
+  EXPECT_EQ(w.minPx(), -4.0);
+  EXPECT_EQ(w.maxPx(), 2.0);
+  w.clear();
+  w.add(3.0, 90.0);
+  EXPECT_EQ(w.minPx(), 3.0);
+  EXPECT_EQ(w.turnedDeg(), 0.0);
+}
+
 TEST(BifurcationSweep, AGatedTipTurnsAndDoesNotAdvance) {
   const BifurcationParams p = shipped().bifurcation;
   BifurcationSweep sweep(p);

@@ -10,7 +10,50 @@ namespace {
 // rate (7.5 fps) at a search speed of 150 deg/s, as the command changes once a frame; the J
 // tip's direction this far off is immaterial away from a bifurcation.
 constexpr double kUnwoundWithinDeg = 20.0;
+/// The offsets of one whole turn make the range: every J tip direction is in it once.
+constexpr double kWholeTurnDeg = 360.0;
+/// A sample is kept each degree turned: finer steps add nothing to a cos(rotation) range.
+constexpr double kSampleEveryDeg = 1.0;
 }  // namespace
+
+void TurnWindow::clear() {
+  first_ = count_ = 0;
+  turned_deg_ = 0.0;
+}
+
+void TurnWindow::add(double offset_px, double rotation_deg) {
+  if (count_ > 0) {
+    const double step_deg = std::fabs(rotation_deg - last_rotation_deg_);
+    if (step_deg < kSampleEveryDeg) return;
+    turned_deg_ += step_deg;
+  }
+  last_rotation_deg_ = rotation_deg;
+  if (count_ == kCapacity) {
+    first_ = (first_ + 1) % kCapacity;
+    --count_;
+  }
+  ring_[(first_ + count_) % kCapacity] = Sample{offset_px, turned_deg_};
+  ++count_;
+  // Samples older than a whole turn leave the window.
+  while (count_ > 1 && turned_deg_ - ring_[first_].turned_deg > kWholeTurnDeg) {
+    first_ = (first_ + 1) % kCapacity;
+    --count_;
+  }
+  recompute();
+}
+
+void TurnWindow::recompute() {
+  min_px_ = max_px_ = ring_[first_].offset_px;
+  for (std::size_t i = 1; i < count_; ++i) {
+    const double o = ring_[(first_ + i) % kCapacity].offset_px;
+    min_px_ = std::min(min_px_, o);
+    max_px_ = std::max(max_px_, o);
+  }
+}
+
+double TurnWindow::turnedDeg() const {
+  return std::min(turned_deg_, kWholeTurnDeg);
+}
 
 bool BifurcationSweep::inZone(const RouteBifurcation& b, double s_px) const {
   return s_px >= b.at_px - params_.approach_px && s_px <= b.at_px + params_.pass_px;
@@ -58,19 +101,14 @@ void BifurcationSweep::sweep(const RouteBifurcation& b, double offset_px, double
     // The shorter way: a twisted wire is swept back towards zero.
     if (std::fabs(rotation_deg) > params_.free_twist_deg) direction_ = rotation_deg > 0 ? -1.0 : 1.0;
     state_ = State::kSweeping;
-    offset_min_px_ = offset_max_px_ = offset_px;
-    rotation_min_deg_ = rotation_max_deg_ = rotation_deg;
+    window_.clear();
   }
-  offset_min_px_ = std::min(offset_min_px_, offset_px);
-  offset_max_px_ = std::max(offset_max_px_, offset_px);
-  rotation_min_deg_ = std::min(rotation_min_deg_, rotation_deg);
-  rotation_max_deg_ = std::max(rotation_max_deg_, rotation_deg);
+  window_.add(offset_px, rotation_deg);
   // Turned as far as the twist may go: back the other way (the range seen so far stays).
   if (std::fabs(rotation_deg) >= params_.max_twist_deg && direction_ * rotation_deg > 0) direction_ = -direction_;
-  const double half_range = 0.5 * (offset_max_px_ - offset_min_px_);
-  const bool range_known = rotation_max_deg_ - rotation_min_deg_ >= params_.sweep_deg &&
-                           2.0 * half_range >= params_.gate_offset_px;
-  const double mid = 0.5 * (offset_max_px_ + offset_min_px_);
+  const double half_range = 0.5 * (window_.maxPx() - window_.minPx());
+  const bool range_known = window_.turnedDeg() >= params_.sweep_deg && 2.0 * half_range >= params_.gate_offset_px;
+  const double mid = 0.5 * (window_.maxPx() + window_.minPx());
   // Signed towards the chosen side, in units of the half range: >= fraction is "on the side".
   sight.branch_offset = range_known ? b.side * (offset_px - mid) / half_range : -1.0;
   if (sight.branch_offset >= params_.side_fraction) {

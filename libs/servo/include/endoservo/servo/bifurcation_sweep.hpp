@@ -6,11 +6,15 @@
 //
 // The J tip's sideways offset follows cos(rotation) around a middle that bends shift (the wire
 // rarely lies centred: bends push it to the outer wall), so "on the chosen side" is judged
-// against the middle of the range seen while turning.
+// against the middle of the range seen over the last whole turn: the first offsets at a gate
+// come while the wire still settles from the push, and breathing moves the middle, so a range
+// kept from the start can hold an extreme that the turning tip never reaches again.
 //
 // The J tip's direction is periodic in 360 deg: a sweep beyond free_twist_deg turns towards
 // zero, one that reaches max_twist_deg turns back, and away from the bifurcations the wire is
 // unwound by whole turns, so that its twist never accumulates to the rotation's travel limit.
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -28,6 +32,34 @@ struct BranchSight {
   /// The J tip's offset towards the chosen side in half ranges (at the gate, while sweeping;
   /// -1 while the range is not yet known).
   double branch_offset = 0.0;
+};
+
+/// The range of the J tip's sideways offset over the last whole turn of the wire: samples taken
+/// each degree turned, in a ring reserved in the object (the servo runs on the control thread).
+class TurnWindow {
+ public:
+  /// Forgets every sample.
+  void clear();
+  /// One sample at `rotation_deg` (one per degree turned is kept; finer ones are dropped).
+  void add(double offset_px, double rotation_deg);
+  /// Degrees turned since clear(), counting both ways, up to a whole turn (360).
+  double turnedDeg() const;
+  double minPx() const { return min_px_; }
+  double maxPx() const { return max_px_; }
+
+ private:
+  struct Sample {
+    double offset_px;
+    double turned_deg;  ///< degrees turned since clear() when taken
+  };
+  /// One sample a degree over a whole turn, and room for the turn's first and last degree.
+  static constexpr std::size_t kCapacity = 362;
+  void recompute();
+
+  std::array<Sample, kCapacity> ring_{};
+  std::size_t first_ = 0, count_ = 0;
+  double last_rotation_deg_ = 0.0, turned_deg_ = 0.0;
+  double min_px_ = 0.0, max_px_ = 0.0;
 };
 
 class BifurcationSweep {
@@ -81,8 +113,7 @@ class BifurcationSweep {
   BifurcationParams params_;
   State state_ = State::kIdle;
   double direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
-  double offset_min_px_ = 0.0, offset_max_px_ = 0.0;
-  double rotation_min_deg_ = 0.0, rotation_max_deg_ = 0.0;
+  TurnWindow window_;  ///< the offset's range over the last whole turn at the gate
   bool unwinding_ = false;
   double unwind_to_deg_ = 0.0;  ///< the rotation an unwinding ends at
 };
