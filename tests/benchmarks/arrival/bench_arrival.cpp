@@ -3,7 +3,7 @@
 // happened.
 //
 //   bench_arrival [--sim-runs 50] [--first-sim-run 1] [--realtime-runs 20] [--hogs N] [--set section.key=value]...
-//   bench_arrival --anatomies N [--first-anatomy 1001] [--set section.key=value]...
+//   bench_arrival --anatomies N [--first-anatomy 1001] [--realtime [--hogs N]] [--max-targets M] [--set section.key=value]...
 //
 // Simulated time: run i takes route task_a or task_b in turn, seed i+1, the renderer's quantum
 // noise at 5, 7 or 9 grey levels, and the operator presses the dead-man 0.5 s + (i mod 8) x
@@ -17,6 +17,9 @@
 // 30 fps ((k / 3) mod 3), the main job's own operator and noise, sim.seed = the anatomy's seed.
 // Per frame size and frame rate and in all: the summary below, plan failures and travel-limit
 // stops; then one line per failure with the endoservo-servo command that runs it alone.
+// With --realtime the same targets run in real time, as the real-time runs above (the loop at
+// real-time priority where allowed, `--hogs` busy-looping processes); --max-targets takes the
+// first M targets only (a real-time run lasts as long as its advance).
 //
 // Per run: arrived, time from entering auto to arrival over the speed-limit bound (the route
 // length from the tip at the start to the target over the servo's push speed cap), final error
@@ -123,7 +126,7 @@ double percentile(std::vector<double> v, double p) {
 }
 
 Run runOnce(Docs docs, const std::string& kind, const std::string& route, int seed, double noise_grey,
-            double press_after_s) {
+            double press_after_s, bool realtime) {
   docs.sim.applyOverride("closed_loop.route=" + route);
   docs.sim.applyOverride("sim.seed=" + std::to_string(seed));
   docs.sim.applyOverride("render.noise_sd_grey=" + std::to_string(noise_grey));
@@ -132,7 +135,7 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
   const axes::AxesConfig axes_cfg = axes::AxesConfig::fromConfig(docs.axes);
   std::unique_ptr<core::SimulatedClock> clock;
   std::unique_ptr<harness::VirtualSlave> slave;
-  if (kind != "real-time") {  // simulated and anatomy runs: simulated time
+  if (!realtime) {
     clock = std::make_unique<core::SimulatedClock>(core::monotonicUtime(), core::wallUtime());
     slave = std::make_unique<harness::VirtualSlave>(axes_cfg, *clock);
   } else {
@@ -144,7 +147,7 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
                              slave->clock(), sink);
   run.loop().keepSamples(false);
   // In real time as the main job runs: the world on its own thread, moved by the drives.
-  if (kind == "real-time") run.runWorldOnItsOwnThread([&slave] { return slave->drives().positions(); });
+  if (realtime) run.runWorldOnItsOwnThread([&slave] { return slave->drives().positions(); });
   Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0, ""};
   run.loop().shutdown(run.nowUtime());
   const double cap_mm_s = servo::ServoParams::fromConfig(docs.servo.section("servo")).limits.max_push_mm_s;
@@ -216,7 +219,7 @@ bool travelLimitStop(const harness::RunResult& x) {
 }
 
 /// Every branch end of the anatomies of seeds first..first+n-1 as a target (see the header).
-int runAnatomies(const Docs& docs, int first, int n) {
+int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_targets) {
   const int sizes[3] = {512, 768, 1024};
   const char* rates[3] = {"7.5", "15", "30"};
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "bench_arrival_anatomies";
@@ -232,10 +235,13 @@ int runAnatomies(const Docs& docs, int first, int n) {
     trees.emplace_back(file, sim::writeAnatomyPhantom(static_cast<uint64_t>(seed), file));
     targets += trees.back().second.phantom.branchEnds().size();
   }
+  targets = std::min(targets, max_targets);
   for (const auto& [file, a] : trees) {
+    if (runs.size() == targets) break;
     const int seed = static_cast<int>(a.seed);
     std::printf("%s\n", sim::describe(a).c_str());
     for (const std::string& branch : a.phantom.branchEnds()) {
+      if (runs.size() == targets) break;
       const int size = sizes[k % 3];
       const std::string rate = rates[(k / 3) % 3];
       const std::vector<std::string> sets = {"sim.width_px=" + std::to_string(size), "sim.height_px=" + std::to_string(size),
@@ -243,7 +249,8 @@ int runAnatomies(const Docs& docs, int first, int n) {
       Docs d = docs;
       d.sim.applyOverride("sim.phantom=" + file);
       for (const auto& o : sets) d.sim.applyOverride(o);
-      Run r = runOnce(d, "anatomy", branch, seed, d.sim.section("render").get<double>("noise_sd_grey"), 0.5);
+      Run r = runOnce(d, realtime ? "anatomy real-time" : "anatomy", branch, seed,
+                      d.sim.section("render").get<double>("noise_sd_grey"), 0.5, realtime);
       r.extra = " | anatomy " + std::to_string(seed) + " " + std::to_string(size) + " px " + rate + " fps";
       printRun(r, static_cast<size_t>(k), targets);
       const std::string size_label = "anatomy " + std::to_string(size) + " px", rate_label = "anatomy " + rate + " fps";
@@ -251,7 +258,7 @@ int runAnatomies(const Docs& docs, int first, int n) {
       if (!r.result.plan_failure.empty()) ++plan_failures;
       if (travelLimitStop(r.result)) ++travel_stops;
       if (!r.result.arrived) {
-        std::string cmd = "endoservo-servo --sim --sim-time --anatomy " + std::to_string(seed) + " --route " + branch +
+        std::string cmd = std::string("endoservo-servo --sim ") + (realtime ? "" : "--sim-time ") + "--anatomy " + std::to_string(seed) + " --route " + branch +
                           " --set sim.seed=" + std::to_string(seed);
         for (const auto& o : sets) cmd += " --set " + o;
         failures.push_back(cmd + "  # " + failureReason(r.result));
@@ -266,8 +273,8 @@ int runAnatomies(const Docs& docs, int first, int n) {
     for (size_t i : idx) g.push_back(&runs[i]);
     printSummary(label, g);
   }
-  std::printf("anatomies %d (seeds %d-%d), targets %zu: plan failures %d, travel-limit stops %d\n", n, first,
-              first + n - 1, runs.size(), plan_failures, travel_stops);
+  std::printf("anatomies %d (seeds %d-%d), targets %zu, %s: plan failures %d, travel-limit stops %d\n", n, first,
+              first + n - 1, runs.size(), realtime ? "real time" : "simulated time", plan_failures, travel_stops);
   for (const std::string& f : failures) std::printf("failure: %s\n", f.c_str());
   return failures.empty() ? 0 : 1;
 }
@@ -294,6 +301,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 10000));
   cli.add_option("--first-anatomy", first_anatomy, "seed of the first generated anatomy (the tests use 1-80)")
       ->check(CLI::Range(1, 1000000));
+  bool anatomies_realtime = false;
+  size_t max_targets = 1000000;
+  cli.add_flag("--realtime", anatomies_realtime, "with --anatomies: in real time under the --hogs CPU hogs");
+  cli.add_option("--max-targets", max_targets, "with --anatomies: only the first this many targets")
+      ->check(CLI::Range(1, 1000000));
   cli.add_option("--set", overrides, "override a config value: section.key=value");
   cli.add_option("--log-level", level, "trace, debug, info, warn, error");
   CLI11_PARSE(cli, argc, argv);
@@ -301,12 +313,20 @@ int main(int argc, char** argv) {
     core::setupLogging("bench_arrival", level);
     Docs docs;
     for (const auto& o : overrides) docs.applyOverride(o);
-    if (anatomies > 0) return runAnatomies(docs, first_anatomy, anatomies);
+    if (anatomies > 0 && !anatomies_realtime) return runAnatomies(docs, first_anatomy, anatomies, false, max_targets);
+    if (anatomies > 0) {
+      CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
+      const core::RealtimeStatus rt = control::enterLoopRealtime("bench_arrival loop");
+      std::printf("real time: loop %s, memory %s, %d cpu hog(s) at normal priority\n",
+                  rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
+      std::fflush(stdout);
+      return runAnatomies(docs, first_anatomy, anatomies, true, max_targets);
+    }
     std::vector<Run> runs;
     const double noise[3] = {5.0, 7.0, 9.0};
     for (int i = first_sim_run - 1; i < sim_runs; ++i) {
       runs.push_back(runOnce(docs, "simulated", i % 2 == 0 ? "task_a" : "task_b", i + 1, noise[i % 3],
-                             0.5 + (i % 8) * 0.5));
+                             0.5 + (i % 8) * 0.5, false));
       printRun(runs.back(), static_cast<size_t>(i), static_cast<size_t>(sim_runs));
     }
     if (rt_runs > 0) {
@@ -319,7 +339,7 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       for (int i = 0; i < rt_runs; ++i) {
         runs.push_back(runOnce(docs, "real-time", i % 2 == 0 ? "task_a" : "task_b", i + 1,
-                               docs.sim.section("render").get<double>("noise_sd_grey"), 0.5));
+                               docs.sim.section("render").get<double>("noise_sd_grey"), 0.5, true));
         printRun(runs.back(), static_cast<size_t>(i), static_cast<size_t>(rt_runs));
       }
     }
