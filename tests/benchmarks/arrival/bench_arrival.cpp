@@ -279,6 +279,15 @@ int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_t
   return failures.empty() ? 0 : 1;
 }
 
+/// The loop at real-time priority where allowed, as endoservo-servo --sim runs it (the drives'
+/// threads ask for theirs themselves); says how it runs.
+void enterRealtime(int hogs) {
+  const core::RealtimeStatus rt = control::enterLoopRealtime("bench_arrival loop");
+  std::printf("real time: loop %s, memory %s, %d cpu hog(s) at normal priority\n",
+              rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -316,10 +325,7 @@ int main(int argc, char** argv) {
     if (anatomies > 0 && !anatomies_realtime) return runAnatomies(docs, first_anatomy, anatomies, false, max_targets);
     if (anatomies > 0) {
       CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
-      const core::RealtimeStatus rt = control::enterLoopRealtime("bench_arrival loop");
-      std::printf("real time: loop %s, memory %s, %d cpu hog(s) at normal priority\n",
-                  rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
-      std::fflush(stdout);
+      enterRealtime(hogs);
       return runAnatomies(docs, first_anatomy, anatomies, true, max_targets);
     }
     std::vector<Run> runs;
@@ -330,13 +336,8 @@ int main(int argc, char** argv) {
       printRun(runs.back(), static_cast<size_t>(i), static_cast<size_t>(sim_runs));
     }
     if (rt_runs > 0) {
-      // As endoservo-servo --sim runs it: the loop at real-time priority where allowed (the
-      // drives' threads ask for theirs themselves).
       CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
-      const core::RealtimeStatus rt = control::enterLoopRealtime("bench_arrival loop");
-      std::printf("real time: loop %s, memory %s, %d cpu hog(s) at normal priority\n",
-                  rt.fifo ? "SCHED_FIFO" : "normal priority", rt.memory_locked ? "locked" : "not locked", hogs);
-      std::fflush(stdout);
+      enterRealtime(hogs);
       for (int i = 0; i < rt_runs; ++i) {
         runs.push_back(runOnce(docs, "real-time", i % 2 == 0 ? "task_a" : "task_b", i + 1,
                                docs.sim.section("render").get<double>("noise_sd_grey"), 0.5, true));
