@@ -9,14 +9,35 @@
 #                                     as fast as possible, deterministic): the expected output
 #                                     of the regression check (endoservo-replay-check)
 #
-#   scripts/make-test-log.sh [BUILD_DIR]      (default: build/; needs the built tools)
+#   scripts/make-test-log.sh [BUILD_DIR]                (default: build/; needs the built tools)
+#   scripts/make-test-log.sh --tracks-only [BUILD_DIR]  only session_tracks.lcmlog, from the
+#                                                       committed session.lcmlog (no network)
 #
-# Re-run it when the tracker's behaviour changes on purpose, and commit both files.
+# Re-run it when the tracker's behaviour changes on purpose, and commit both files; with
+# --tracks-only when only the tracker or tip_track_t changed, so the recorded session stays.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
+tracks_only=0
+if [ "${1:-}" = "--tracks-only" ]; then tracks_only=1; shift; fi
 build=$(cd "${1:-$here/build}" && pwd)
 bin=$build/bin
 out=$here/tests/data
+
+# The tip tracks endoservo-trackd makes of the session log $1, into $2.
+track_session() {
+  "$bin/endoservo-trackd" --input-url "file://$1?speed=0" --output-url "file://$2?mode=w" \
+    --log-level warn
+}
+
+if [ "$tracks_only" = "1" ]; then
+  [ -x "$bin/endoservo-trackd" ] || { echo "make-test-log: $bin/endoservo-trackd not built" >&2; exit 1; }
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+  track_session "$out/session.lcmlog" "$tmp/session_tracks.lcmlog"
+  cp "$tmp/session_tracks.lcmlog" "$out/"
+  ls -l "$out"/session_tracks.lcmlog
+  exit 0
+fi
 
 if [ "${ENDOSERVO_MAKE_TEST_LOG_INSIDE:-}" != "1" ]; then
   for tool in endoservo-camera endoservo-trackd messaging_session_signals; do
@@ -45,8 +66,7 @@ sleep 0.3
 kill -INT "$logger"
 wait "$logger" || true
 
-"$bin/endoservo-trackd" --input-url "file://$tmp/session.lcmlog?speed=0" \
-  --output-url "file://$tmp/session_tracks.lcmlog?mode=w" --log-level warn
+track_session "$tmp/session.lcmlog" "$tmp/session_tracks.lcmlog"
 
 mkdir -p "$out"
 cp "$tmp/session.lcmlog" "$tmp/session_tracks.lcmlog" "$out/"

@@ -8,7 +8,7 @@
 //   endoservo-replay-check --actual captured.lcmlog --expected tests/data/session_tracks.lcmlog
 //
 // Exit status: 0 every expected frame has a track within the tolerance (centre and size) and
-// the same status; 1 otherwise; 3 on an error (unreadable log, bad config), named.
+// the same status and status text; 1 otherwise; 3 on an error (unreadable log, bad config), named.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -44,13 +44,20 @@ void readToEnd(messaging::Bus& bus, const std::string& path) {
 Tracks recordedTracks(const std::string& path, const std::string& channel) {
   messaging::Bus bus(fileUrl(path));
   Tracks tracks;
-  bus.subscribe<endoservo_lcm::tip_track_t>(
+  const messaging::Bus::SubscriptionId id = bus.subscribe<endoservo_lcm::tip_track_t>(
       channel, [&](const endoservo_lcm::tip_track_t& t, const messaging::ReceiveInfo&) {
         tracks[t.frame_sequence] = t;
       });
   readToEnd(bus, path);
-  if (bus.droppedTotal() > 0)
-    spdlog::warn("{}: {} malformed tip track(s) dropped", path, bus.droppedTotal());
+  const messaging::SubscriptionStats stats = bus.stats(id);
+  // A log whose tracks are all refused (one recorded before tip_track_t changed, say) is an
+  // error that says why, not an empty comparison.
+  if (tracks.empty() && stats.dropped > 0)
+    throw messaging::MessagingError("log " + path + ": all " + std::to_string(stats.dropped) +
+                                    " tip tracks on channel " + channel + " refused: " +
+                                    stats.last_problem);
+  if (stats.dropped > 0)
+    spdlog::warn("{}: {} malformed tip track(s) dropped: {}", path, stats.dropped, stats.last_problem);
   return tracks;
 }
 
@@ -126,7 +133,7 @@ int run(const Options& o) {
 
   double worst_centre = 0.0, worst_size = 0.0;
   int64_t worst_centre_frame = -1, worst_size_frame = -1;
-  int missing = 0, status_differs = 0, compared = 0;
+  int missing = 0, status_differs = 0, text_differs = 0, compared = 0;
   for (const auto& [seq, e] : expected) {
     const auto it = actual.find(seq);
     if (it == actual.end()) {
@@ -137,9 +144,17 @@ int run(const Options& o) {
     ++compared;
     if (a.status != e.status) {
       if (status_differs++ < 5)
-        std::printf("frame %lld: status %d, expected %d\n", static_cast<long long>(seq), a.status,
-                    e.status);
+        std::printf("frame %lld: status %d (%s), expected %d (%s)\n", static_cast<long long>(seq),
+                    a.status, a.status_text.c_str(), e.status, e.status_text.c_str());
       continue;
+    }
+    // The same status for another reason (a fix found another way, another refusal) is a
+    // change of the tracker's behaviour as well.
+    if (a.status_text != e.status_text) {
+      if (text_differs++ < 5)
+        std::printf("frame %lld: status %d says \"%s\", expected \"%s\"\n",
+                    static_cast<long long>(seq), a.status, a.status_text.c_str(),
+                    e.status_text.c_str());
     }
     if (e.status == endoservo_lcm::tip_track_t::STATUS_NOT_INITIALISED) continue;
     const double centre = std::hypot(a.centre_x_px - e.centre_x_px, a.centre_y_px - e.centre_y_px);
@@ -150,8 +165,9 @@ int run(const Options& o) {
   }
   const size_t extra = actual.size() > static_cast<size_t>(compared)
                            ? actual.size() - static_cast<size_t>(compared) : 0;
-  std::printf("compared %d of %zu expected frames (%d missing, %zu extra, status differs on %d)\n",
-              compared, expected.size(), missing, extra, status_differs);
+  std::printf("compared %d of %zu expected frames (%d missing, %zu extra, status differs on %d, "
+              "status text on %d)\n",
+              compared, expected.size(), missing, extra, status_differs, text_differs);
   auto frameText = [](int64_t seq) {
     return seq < 0 ? std::string("none differs") : "frame " + std::to_string(seq);
   };
@@ -174,7 +190,7 @@ int run(const Options& o) {
       std::printf("against the recorded tip truth: mean error %.2f px, largest %.2f px (%d frames)\n",
                   sum / n, worst, n);
   }
-  const bool pass = missing == 0 && status_differs == 0 && worst_centre <= o.tolerance_px &&
+  const bool pass = missing == 0 && status_differs == 0 && text_differs == 0 && worst_centre <= o.tolerance_px &&
                     worst_size <= o.tolerance_px;
   std::printf("%s (tolerance %.3f px)\n", pass ? "PASS" : "FAIL", o.tolerance_px);
   return pass ? 0 : 1;

@@ -17,10 +17,11 @@ namespace endoservo::control {
 
 namespace {
 constexpr int kPanelWidth = 330;     ///< px: room for "reason: ..." lines of ~45 characters
-constexpr int kPanelMinHeight = 400; ///< px: every line of the panel fits
+constexpr int kPanelMinHeight = 480; ///< px: every line of the panel fits, wrapped texts too
 constexpr int kLine = 18;            ///< px per text line
 constexpr int kMargin = 12;
 constexpr size_t kPanelChars = 44;  ///< characters of a panel line that fit in kPanelWidth
+constexpr int kLinesAboveTrack = 7;  ///< the panel's lines between the force bar and the track's
 
 vpColor colour(const unsigned char (&c)[3]) { return vpColor(c[0], c[1], c[2]); }
 
@@ -58,6 +59,10 @@ PanelLayout panelLayout(int frame_width, int frame_height, const supervisor::Lim
   p.bar_full_scale_n = limits.force_hard_limit_n / 0.75;
   p.warning_x = p.barX(limits.force_warning_n);
   p.hard_limit_x = p.barX(limits.force_hard_limit_n);
+  // Below the bar: a blank line, then force, push, its command, rotation, its command, speed
+  // scale and link (kLinesAboveTrack lines).
+  p.track_line_y = p.bar_top + p.bar_height + 8 + kLine + kLinesAboveTrack * kLine;
+  p.text_left = p.panel_left + kMargin;
   return p;
 }
 
@@ -153,7 +158,7 @@ std::string servoLine(const ViewSnapshot& snap) {
 void drawPanel(vpImage<unsigned char>& image, const ViewSnapshot& snap, const PanelLayout& lay,
                const LengthCalibration& calibration) {
   const supervisor::Limits& limits = snap.limits;
-  const int x = lay.panel_left + kMargin;
+  const int x = lay.text_left;
   int row = kMargin + 10;
   auto line = [&](const std::string& text, const vpColor& c) {
     vpDisplay::displayText(image, row, x, text, c);
@@ -181,6 +186,13 @@ void drawPanel(vpImage<unsigned char>& image, const ViewSnapshot& snap, const Pa
   line(control::linkLine(snap), snap.link_grade == supervisor::LinkGrade::kLate      ? vpColor::red
                                 : snap.link_grade == supervisor::LinkGrade::kWarning ? vpColor::orange
                                                                                      : vpColor::white);
+  // The track's status and why (a candidate refused as off the route, say), wrapped whole.
+  row = lay.track_line_y;
+  const std::string track = control::trackLine(snap);
+  const bool tracked = snap.track && snap.track->status == tracking::TrackStatus::kTracking;
+  const bool lost = !snap.track || snap.track->status == tracking::TrackStatus::kLost;
+  for (size_t at = 0; at < track.size(); at += kPanelChars)
+    line((at == 0 ? "" : "  ") + track.substr(at, kPanelChars), tracked ? vpColor::white : lost ? vpColor::red : vpColor::orange);
   line(servoLine(snap), vpColor::white);
   line(scaleLine(snap), vpColor::white);
   const std::string& said = calibration.message();

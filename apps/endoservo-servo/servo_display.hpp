@@ -34,6 +34,8 @@ struct PanelLayout {
   double bar_full_scale_n = 0;  ///< the force at the bar's right end
   int warning_x = 0;         ///< the warning mark (supervisor force_warning_n)
   int hard_limit_x = 0;      ///< the hard-limit mark (supervisor force_hard_limit_n)
+  int text_left = 0;         ///< where the panel's text lines start
+  int track_line_y = 0;      ///< the row the track line is drawn at (its first when wrapped)
   int barX(double force_n) const;
 };
 PanelLayout panelLayout(int frame_width, int frame_height, const supervisor::Limits& limits);

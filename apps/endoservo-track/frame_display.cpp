@@ -80,6 +80,9 @@ void FrameDisplay::show(const cv::Mat& frame, const tracking::TrackResult& resul
   std::snprintf(text, sizeof text, "frame %d  %s  similarity %.2f  scale %.2f", frame_index + 1,
                 tracking::toString(result.status), result.similarity, result.scale);
   vpDisplay::displayText(impl_->image, 15, 10, text, kTextColour);
+  // The tracker's reason for the status (how the fix was found, or which candidate it refused).
+  if (result.status_text != nullptr && *result.status_text != '\0')
+    vpDisplay::displayText(impl_->image, 30, 10, result.status_text, kTextColour);
   vpDisplay::flush(impl_->image);
 }
 

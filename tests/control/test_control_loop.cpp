@@ -8,6 +8,8 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "endoservo/control/control_loop.hpp"
 #include "endoservo/control/roadmap_worker.hpp"
@@ -347,6 +349,20 @@ TEST_F(LoopTest, AFrameIsTrackedThenAStepServesItsTip) {
   loop->onFrame(tracking::viewOf(next), now, 2, now);
   step();
   EXPECT_NEAR(loop->samples().back().target_error_px, 46.0, 2.0);
+}
+
+TEST_F(LoopTest, EachFramesTipTrackCarriesTheTrackersStatusText) {
+  std::vector<std::string> texts;
+  EXPECT_CALL(sink, tipTrack(_)).Times(2).WillRepeatedly([&](const endoservo_lcm::tip_track_t& m) {
+    texts.push_back(m.status_text);
+  });
+  loop->onTrackerInit(tracking::Box{100.0, 100.0, 24.0, 24.0});
+  loop->onFrame(tracking::viewOf(ct::frameWithTip(200, 100, 100)), now, 1, now);
+  loop->onFrame(tracking::viewOf(ct::frameWithTip(200, 104, 100)), now, 2, now);
+  ASSERT_EQ(texts.size(), 2u);
+  ASSERT_TRUE(loop->lastTrack().has_value());
+  EXPECT_EQ(texts.back(), loop->lastTrack()->status_text);
+  EXPECT_FALSE(texts.back().empty()) << "the tracker says how it found the fix";
 }
 
 TEST_F(LoopTest, WithoutAFrameTheTipIsNotServed) {

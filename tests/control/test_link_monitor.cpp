@@ -111,3 +111,16 @@ TEST(LinkLine, TheLiveViewSaysTheDelayLossesAndGrade) {
 }
 
 }  // namespace
+
+TEST(TrackLine, TheLiveViewSaysTheTrackStatusAndTheTrackersReason) {
+  endoservo::control::ViewSnapshot s;
+  EXPECT_EQ(endoservo::control::trackLine(s), "track -- (drag a box on the tip)");
+  s.track = endoservo::tracking::TrackResult{};
+  s.track->status = endoservo::tracking::TrackStatus::kLost;
+  s.track->status_text = "lost: the candidate was refused, off the planned route";
+  EXPECT_EQ(endoservo::control::trackLine(s), 
+            "track lost (\"lost: the candidate was refused, off the planned route\")");
+  s.track->status = endoservo::tracking::TrackStatus::kTracking;
+  s.track->status_text = "";
+  EXPECT_EQ(endoservo::control::trackLine(s), "track tracking");
+}

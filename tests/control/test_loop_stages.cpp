@@ -133,6 +133,17 @@ TEST(SupervisorInputs, ATrackCountsOnlyFromAnInitialisedTrackerAfterAFrame) {
   EXPECT_EQ(supervisorInputs(s).track, supervisor::TrackQuality::kLost);
 }
 
+TEST(SupervisorInputs, TheTrackersReasonGoesWithTheTrackQuality) {
+  InputSnapshot s = freshSnapshot(1'000'000);
+  s.track->status = tracking::TrackStatus::kLost;
+  s.track->status_text = "lost: the candidate was refused, off the planned route";
+  const supervisor::Inputs in = supervisorInputs(s);
+  EXPECT_EQ(in.track, supervisor::TrackQuality::kLost);
+  EXPECT_STREQ(in.track_text, "lost: the candidate was refused, off the planned route");
+  s.tracker_initialised = false;
+  EXPECT_STREQ(supervisorInputs(s).track_text, "") << "no track, no tracker's reason";
+}
+
 TEST(SupervisorInputs, TheTerminalsEStopRequestIsAnEStop) {
   InputSnapshot s = freshSnapshot(1'000'000);
   EXPECT_FALSE(supervisorInputs(s).estop);

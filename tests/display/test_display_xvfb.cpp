@@ -1,7 +1,7 @@
 // The servo app's live view in a real X server (Xvfb started here), operated with xdotool as an
 // operator would: dragging a box initialises the tracker on that box, a click sets the target,
 // the 'e' key is an e-stop. Screenshots (XGetImage of the root window) check that the box, the
-// route, the target and the panel's force-bar marks are drawn at their pixels.
+// route, the target, the panel's force-bar marks and its track line are drawn at their pixels.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -218,6 +218,35 @@ TEST_F(LiveViewTest, RouteTargetAndForceBarMarksAreDrawnAtTheirPixels) {
   EXPECT_EQ(inside.g, 255) << "fill below the warning is green";
   const Rgb beyond = shot.at(ox_ + (lay.barX(0.4) + lay.warning_x) / 2, oy_ + lay.bar_top + lay.bar_height / 2);
   EXPECT_NE(beyond.g, 255) << "no fill beyond the reading";
+}
+
+/// Pixels of colour c in the panel's text line drawn at row `y` (ViSP draws text above its row).
+int pixelsOnLine(const Screenshot& shot, int ox, int oy, const control::PanelLayout& lay, int y,
+                 const unsigned char (&c)[3]) {
+  int n = 0;
+  for (int dy = -12; dy <= 3; ++dy)
+    for (int dx = 0; dx < lay.width - lay.text_left; ++dx)
+      if (shot.at(ox + lay.text_left + dx, oy + y + dy).is(c)) ++n;
+  return n;
+}
+
+TEST_F(LiveViewTest, ThePanelsTrackLineIsRedWithoutATrackAndNotOnceTracked) {
+  constexpr unsigned char kRed[3] = {255, 0, 0};
+  const control::PanelLayout lay = control::panelLayout(frame_.cols, frame_.rows, limits_);
+  {
+    Screenshot shot(xvfb_->dpy());
+    EXPECT_GT(pixelsOnLine(shot, ox_, oy_, lay, lay.track_line_y, kRed), 20)
+        << "no box yet: the track line says so in red";
+  }
+  loop_->onTrackerInit(tracking::Box{100.0, 120.0, 24.0, 24.0});
+  showFor(300ms);
+  ASSERT_TRUE(loop_->lastTrack().has_value());
+  ASSERT_EQ(loop_->lastTrack()->status, tracking::TrackStatus::kTracking) << loop_->lastTrack()->status_text;
+  Screenshot shot(xvfb_->dpy());
+  EXPECT_EQ(pixelsOnLine(shot, ox_, oy_, lay, lay.track_line_y, kRed), 0) << "tracked: the line is not red";
+  // The text is drawn there, white: the status and the tracker's reason.
+  constexpr unsigned char kWhite[3] = {255, 255, 255};
+  EXPECT_GT(pixelsOnLine(shot, ox_, oy_, lay, lay.track_line_y, kWhite), 20) << "no text on the track line";
 }
 
 TEST_F(LiveViewTest, DraggingABoxInitialisesTheTrackerOnIt) {

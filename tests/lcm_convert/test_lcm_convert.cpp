@@ -5,6 +5,8 @@
 
 #include <functional>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 #include "endoservo/messaging/validate.hpp"
@@ -189,6 +191,75 @@ TEST(LcmConvert, TipTrackRoundTrips) {
   const auto none = notInitialisedTipTrack(1, 2, 3);
   EXPECT_EQ(messaging::problemWith(none), "");
   EXPECT_FALSE(trackResultFromLcm(none).has_value());
+}
+
+/// `m` through its LCM encoding and back.
+endoservo_lcm::tip_track_t throughTheWire(const endoservo_lcm::tip_track_t& m) {
+  std::vector<uint8_t> bytes(static_cast<size_t>(m.getEncodedSize()));
+  EXPECT_EQ(m.encode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()));
+  endoservo_lcm::tip_track_t back;
+  EXPECT_EQ(back.decode(bytes.data(), 0, static_cast<int>(bytes.size())), static_cast<int>(bytes.size()));
+  return back;
+}
+
+TEST(LcmConvert, TipTrackCarriesTheTrackersStatusText) {
+  tracking::TrackResult r;
+  r.box = tracking::Box{60.0, 40.0, 16.0, 16.0};
+  r.status = tracking::TrackStatus::kLost;
+  r.status_text = "lost: the candidate was refused, off the planned route";
+  const auto m = toTipTrack(r, 1, 2, 3);
+  EXPECT_EQ(m.status_text, r.status_text);
+  EXPECT_EQ(messaging::problemWith(m), "");
+  EXPECT_EQ(throughTheWire(m).status_text, r.status_text);
+  // Rewriting a message in place replaces the text, shorter or longer.
+  auto reused = m;
+  r.status_text = "re-found after a loss";
+  writeTipTrack(r, 4, 5, 6, reused);
+  EXPECT_EQ(reused.status_text, "re-found after a loss");
+  EXPECT_EQ(reused.frame_sequence, 6);
+  r.status_text = "";
+  writeTipTrack(r, 4, 5, 6, reused);
+  EXPECT_EQ(reused.status_text, "");
+  EXPECT_EQ(notInitialisedTipTrack(1, 2, 3).status_text, "");
+}
+
+TEST(LcmConvert, ATooLongStatusTextIsShortenedToTheMaximumEndingInAnEllipsis) {
+  constexpr size_t kMax = endoservo_lcm::tip_track_t::MAX_STATUS_TEXT_BYTES;
+  const std::string exact(kMax, 'a');
+  std::string out;
+  writeStatusText(exact.c_str(), out);
+  EXPECT_EQ(out, exact) << "a text of the maximum length is kept whole";
+  const std::string longer = std::string(kMax, 'b') + "tail";
+  writeStatusText(longer.c_str(), out);
+  ASSERT_EQ(out.size(), kMax);
+  EXPECT_EQ(out, std::string(kMax - kEllipsis.size(), 'b') + std::string(kEllipsis));
+  // A cut never splits a UTF-8 character: "é" (two bytes) across the cut goes whole.
+  const std::string accented = std::string(kMax - kEllipsis.size() - 1, 'c') + "\xC3\xA9" + std::string(10, 'd');
+  writeStatusText(accented.c_str(), out);
+  EXPECT_EQ(out, std::string(kMax - kEllipsis.size() - 1, 'c') + std::string(kEllipsis));
+  // Control characters become spaces; the message is one the bus accepts.
+  writeStatusText("lost:\nno candidate\t", out);
+  EXPECT_EQ(out, "lost: no candidate ");
+  tracking::TrackResult r;
+  r.box = tracking::Box{60.0, 40.0, 16.0, 16.0};
+  r.status_text = longer.c_str();
+  const auto m = toTipTrack(r, 1, 2, 3);
+  EXPECT_EQ(m.status_text.size(), kMax);
+  EXPECT_EQ(messaging::problemWith(m), "");
+  writeStatusText(nullptr, out);
+  EXPECT_EQ(out, "");
+}
+
+TEST(LcmConvert, AReceivedStatusTextTooLongOrWithControlCharactersIsRefusedNamingTheField) {
+  auto m = mt::sampleTipTrack();
+  constexpr int kMax = endoservo_lcm::tip_track_t::MAX_STATUS_TEXT_BYTES;
+  m.status_text = std::string(kMax + 1, 'x');
+  EXPECT_EQ(messaging::problemWith(m), "tip_track_t.status_text holds " + std::to_string(kMax + 1) +
+                                           " bytes, more than its " + std::to_string(kMax));
+  m.status_text = "lost\x1b[2J";
+  EXPECT_EQ(messaging::problemWith(m), "tip_track_t.status_text: byte 4 is a control character (0x1b)");
+  m.status_text = "re-trouv\xC3\xA9 apr\xC3\xA8s une perte";  // UTF-8 is text
+  EXPECT_EQ(messaging::problemWith(m), "");
 }
 
 TEST(LcmConvert, TrackerInitBoxRoundTrips) {

@@ -39,6 +39,16 @@ add_test(NAME messaging_replay_regression
           --tolerance-px 1.0)
 set_tests_properties(messaging_replay_regression PROPERTIES TIMEOUT 120)
 
+# A log recorded before tip_track_t gained status_text (its first three tracks, from the earlier
+# session_tracks.lcmlog) is refused as a whole, with the channel and both fingerprints named.
+add_test(NAME messaging_replay_refuses_tracks_of_an_older_tip_track_t
+  COMMAND endoservo-replay-check
+          --actual "${CMAKE_SOURCE_DIR}/tests/data/tip_tracks_before_status_text.lcmlog"
+          --expected "${CMAKE_SOURCE_DIR}/tests/data/tip_tracks_before_status_text.lcmlog")
+set_tests_properties(messaging_replay_refuses_tracks_of_an_older_tip_track_t PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION
+  "all 3 tip tracks on channel TIP_TRACK refused: tip_track_t: fingerprint 0x69dcccf4add7df29 is not this build's 0x[0-9a-f]+ \\(another type, or another version of it: a log recorded before the type changed\\)")
+
 
 add_executable(test_messaging_camera test_camera_app.cpp)
 target_link_libraries(test_messaging_camera PRIVATE endoservo::messaging endoservo_dicom_test_files

@@ -57,6 +57,7 @@ inline endoservo_lcm::tip_track_t sampleTipTrack() {
   m.similarity = 0.9;
   m.iterations = 4;
   m.status = endoservo_lcm::tip_track_t::STATUS_TRACKING;
+  m.status_text = "jump: the marker ahead on the last tip's wire";
   return m;
 }
 inline endoservo_lcm::target_t sampleTarget() {

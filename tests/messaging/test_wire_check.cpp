@@ -2,6 +2,7 @@
 // lcm_types/*.lcm), and rejects every corrupt length before lcm-gen's decode could misuse it.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "endoservo/messaging/wire_check.hpp"
@@ -42,6 +43,22 @@ TEST(WireCheck, AnotherTypesBytesAreRejectedByFingerprint) {
   const auto buf = encoded(sampleForce());
   const std::string why = checkWire<endoservo_lcm::master_command_t>(buf.data(), buf.size());
   EXPECT_NE(why.find("fingerprint"), std::string::npos) << why;
+}
+
+TEST(WireCheck, AnOlderVersionOfATypeIsRejectedNamingBothFingerprints) {
+  // tip_track_t as it was before status_text: the same fields up to status, the old fingerprint.
+  auto m = sampleTipTrack();
+  m.status_text = "";
+  std::vector<uint8_t> buf = encoded(m);
+  buf.resize(buf.size() - 5);  // the empty string: a 4-byte length and its NUL
+  const uint64_t old_hash = 0x69dcccf4add7df29ULL;
+  for (int i = 0; i < 8; ++i) buf[static_cast<size_t>(i)] = static_cast<uint8_t>(old_hash >> (56 - 8 * i));
+  const std::string why = checkWire<endoservo_lcm::tip_track_t>(buf.data(), buf.size());
+  char now[19];
+  std::snprintf(now, sizeof now, "0x%016llx",
+                static_cast<unsigned long long>(endoservo_lcm::tip_track_t::getHash()));
+  EXPECT_EQ(why, std::string("tip_track_t: fingerprint 0x69dcccf4add7df29 is not this build's ") + now +
+                     " (another type, or another version of it: a log recorded before the type changed)");
 }
 
 void putInt32(std::vector<uint8_t>& b, size_t pos, int32_t v) {

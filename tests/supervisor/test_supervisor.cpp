@@ -382,6 +382,32 @@ TEST_F(SupervisorTest, LowConfidenceStopsAuto) {
   expectStopped(step(), State::kHold, Reason::kTrackLowConfidence);
 }
 
+TEST_F(SupervisorTest, AHoldOnTheTrackQuotesTheTrackersReason) {
+  toMode(ModeRequest::kAuto);
+  in.track = TrackQuality::kLost;
+  in.track_text = "lost: the candidate was refused, off the planned route";
+  const Command c = step();
+  expectStopped(c, State::kHold, Reason::kTrackLost);
+  EXPECT_EQ(c.transition->text,
+            "tracker reports the tip lost (\"lost: the candidate was refused, off the planned route\")");
+  EXPECT_EQ(sup.lastReasonText(), c.transition->text);
+}
+
+TEST_F(SupervisorTest, AutoRefusedOnALowConfidenceTrackSaysWhyTheTrackerDoubts) {
+  toArmed();
+  in.dead_man = true;
+  in.track = TrackQuality::kLowConfidence;
+  in.track_text = "a marker-like blob refused: not on the wire from the last tip";
+  const Command c = request(ModeRequest::kAuto);
+  EXPECT_EQ(c.state, State::kArmed);
+  EXPECT_EQ(c.refused, Reason::kTrackLowConfidence);
+  EXPECT_NE(c.refused_text.find("not on the wire from the last tip"), std::string::npos) << c.refused_text;
+  // Without a text of the tracker's, the hold says what it always said.
+  in.track_text = "";
+  request(ModeRequest::kNone);
+  EXPECT_EQ(request(ModeRequest::kAuto).refused_text, "tracker reports low confidence");
+}
+
 TEST_F(SupervisorTest, AutoRefusedWithoutGoodTrackOrTarget) {
   toArmed();
   in.dead_man = true;

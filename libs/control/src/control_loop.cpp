@@ -88,8 +88,8 @@ void ControlLoop::onFrame(const tracking::ImageView& frame, int64_t frame_utime,
   inputs_.track = r;
   inputs_.track_arrival_utime = now_utime;
   if (pending_target_) planPendingTarget();
-  const endoservo_lcm::tip_track_t t = lcm_convert::toTipTrack(r, wall_clock_(), frame_utime, sequence);
-  sink_.tipTrack(t);
+  lcm_convert::writeTipTrack(r, wall_clock_(), frame_utime, sequence, track_message_);
+  sink_.tipTrack(track_message_);
 }
 
 void ControlLoop::onMasterCommand(const endoservo_lcm::master_command_t& m, int64_t now_utime,

@@ -41,6 +41,14 @@ std::string linkLine(const ViewSnapshot& s) {
   return text;
 }
 
+std::string trackLine(const ViewSnapshot& s) {
+  if (!s.track) return "track -- (drag a box on the tip)";
+  std::string line = std::string("track ") + tracking::toString(s.track->status);
+  if (s.track->status_text != nullptr && *s.track->status_text != '\0')
+    line += std::string(" (\"") + s.track->status_text + "\")";
+  return line;
+}
+
 namespace {
 /// The view redraws this often (frames come at most every 33 ms).
 constexpr std::chrono::milliseconds kViewPeriod{15};

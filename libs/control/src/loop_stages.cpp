@@ -104,6 +104,7 @@ supervisor::Inputs supervisorInputs(const InputSnapshot& s) {
     in.has_track = true;
     in.track_age_us = s.now_utime - s.track_arrival_utime;
     in.track = lcm_convert::trackQuality(s.track->status);
+    in.track_text = s.track->status_text;
   }
   in.push_drive = health(s.slave.push_pull);
   in.rotation_drive = health(s.slave.rotation);

@@ -1,6 +1,7 @@
 #include "endoservo/lcm_convert/lcm_convert.hpp"
 
 #include <algorithm>
+#include <string_view>
 
 namespace endoservo::lcm_convert {
 namespace {
@@ -215,9 +216,33 @@ supervisor::TrackQuality trackQuality(std::optional<tracking::TrackStatus> s) {
   throw ConversionError("tracking::TrackStatus", static_cast<int>(*s));
 }
 
-endoservo_lcm::tip_track_t toTipTrack(const tracking::TrackResult& r, int64_t utime,
-                                      int64_t frame_utime, int64_t frame_sequence) {
-  Track t{};
+namespace {
+/// A control character (C0 or DEL): tip_track_t.status_text carries none.
+bool isControlCharacter(char c) {
+  const auto b = static_cast<unsigned char>(c);
+  return b < 0x20 || b == 0x7F;
+}
+}  // namespace
+
+void writeStatusText(const char* text, std::string& out) {
+  out.clear();
+  if (text == nullptr) return;
+  constexpr size_t kMax = static_cast<size_t>(Track::MAX_STATUS_TEXT_BYTES);
+  const std::string_view in(text);
+  if (in.size() <= kMax) {
+    out.assign(in);
+  } else {
+    // Cut at a character boundary: never inside a UTF-8 sequence (continuation bytes 10xxxxxx).
+    size_t keep = kMax - kEllipsis.size();
+    while (keep > 0 && (static_cast<unsigned char>(in[keep]) & 0xC0) == 0x80) --keep;
+    out.assign(in.substr(0, keep));
+    out.append(kEllipsis);
+  }
+  std::replace_if(out.begin(), out.end(), isControlCharacter, ' ');
+}
+
+void writeTipTrack(const tracking::TrackResult& r, int64_t utime, int64_t frame_utime,
+                   int64_t frame_sequence, endoservo_lcm::tip_track_t& t) {
   t.utime = utime;
   t.frame_utime = frame_utime;
   t.frame_sequence = frame_sequence;
@@ -232,6 +257,13 @@ endoservo_lcm::tip_track_t toTipTrack(const tracking::TrackResult& r, int64_t ut
   t.similarity = std::min(1.0, std::max(0.0, r.similarity));
   t.iterations = r.iterations;
   t.status = toLcm(r.status);
+  writeStatusText(r.status_text, t.status_text);
+}
+
+endoservo_lcm::tip_track_t toTipTrack(const tracking::TrackResult& r, int64_t utime,
+                                      int64_t frame_utime, int64_t frame_sequence) {
+  Track t{};
+  writeTipTrack(r, utime, frame_utime, frame_sequence, t);
   return t;
 }
 

@@ -53,6 +53,26 @@ class Checker {
     }
     return *this;
   }
+  /// A text for display and logs: at most `max_bytes` bytes, no control characters (C0, DEL),
+  /// so that one line of a panel or a log holds it.
+  Checker& text(const char* field, const std::string& v, int max_bytes) {
+    if (!ok()) return *this;
+    if (v.size() > static_cast<size_t>(max_bytes)) {
+      problem_ = std::string(type_) + "." + field + " holds " + std::to_string(v.size()) +
+                 " bytes, more than its " + std::to_string(max_bytes);
+      return *this;
+    }
+    for (size_t i = 0; i < v.size(); ++i) {
+      const auto b = static_cast<unsigned char>(v[i]);
+      if (b >= 0x20 && b != 0x7F) continue;
+      std::ostringstream s;
+      s << type_ << "." << field << ": byte " << i << " is a control character (0x" << std::hex
+        << static_cast<int>(b) << ")";
+      problem_ = s.str();
+      break;
+    }
+    return *this;
+  }
   Checker& require(bool condition, const std::string& message) {
     if (ok() && !condition) problem_ = std::string(type_) + ": " + message;
     return *this;
@@ -204,6 +224,7 @@ std::string problemWith(const endoservo_lcm::tip_track_t& m) {
       .nonNegative("box_height_px", m.box_height_px)
       .inRange("similarity", m.similarity, 0.0, 1.0)
       .enumValue("status", m.status, T::STATUS_TRACKING, T::STATUS_NOT_INITIALISED)
+      .text("status_text", m.status_text, T::MAX_STATUS_TEXT_BYTES)
       .result();
 }
 

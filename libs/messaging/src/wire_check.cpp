@@ -6,6 +6,8 @@
 #include <iterator>
 #include <string>
 
+#include "endoservo/core/log.hpp"
+
 namespace endoservo::messaging {
 namespace {
 
@@ -17,7 +19,7 @@ constexpr F kMasterCommand[] = {F::kInt64, F::kInt64, F::kDouble, F::kDouble, F:
 constexpr F kForceReading[] = {F::kInt64, F::kInt64, F::kDouble, F::kInt8};
 constexpr F kTipTrack[] = {F::kInt64,  F::kInt64,  F::kInt64,  F::kDouble, F::kDouble,
                            F::kDouble, F::kDouble, F::kDouble, F::kDouble, F::kDouble,
-                           F::kDouble, F::kInt32,  F::kInt8};
+                           F::kDouble, F::kInt32,  F::kInt8,   F::kString};
 constexpr F kTarget[] = {F::kInt64, F::kInt8,        F::kDouble,      F::kDouble,
                          F::kDouble, F::kCount,      F::kDoubleArray, F::kDoubleArray};
 constexpr F kTrackerInit[] = {F::kInt64,  F::kInt64,  F::kInt64, F::kDouble,
@@ -63,6 +65,9 @@ int64_t readBigEndian(const uint8_t* p, size_t n) {
   return static_cast<int64_t>(v);
 }
 
+/// A fingerprint as 0x and 16 hex digits, e.g. 0x69dcccf4add7df29.
+std::string hex64(int64_t v) { return fmt::format("{:#018x}", static_cast<uint64_t>(v)); }
+
 const char* fieldName(WireField f) {
   switch (f) {
     case F::kInt8: return "int8";
@@ -102,8 +107,9 @@ std::string checkWire(const WireLayout& layout, int64_t hash, const void* data, 
   const std::string type = layout.type_name;
   if (bytes == nullptr && size > 0) return type + ": no data";
   if (size < 8) return type + ": " + std::to_string(size) + " bytes, shorter than the fingerprint";
-  if (readBigEndian(bytes, 8) != hash)
-    return type + ": fingerprint does not match (another type or another version of it)";
+  if (const int64_t got = readBigEndian(bytes, 8); got != hash)
+    return type + ": fingerprint " + hex64(got) + " is not this build's " + hex64(hash) +
+           " (another type, or another version of it: a log recorded before the type changed)";
   size_t pos = 8;
   int64_t count = -1;  // element count set by the last kCount
   for (size_t i = 0; i < layout.num_fields; ++i) {

@@ -106,6 +106,13 @@ std::string ageText(const char* what, bool has, int64_t age_us, int64_t limit_us
   return os.str();
 }
 
+/// `what`, with the tracker's own reason quoted when it gave one, e.g. tracker reports the tip
+/// lost ("lost: the candidate was refused, off the planned route").
+std::string trackerSays(const char* what, const char* tracker_text) {
+  if (tracker_text == nullptr || *tracker_text == '\0') return what;
+  return std::string(what) + " (\"" + tracker_text + "\")";
+}
+
 bool stale(bool has, int64_t age_us, int64_t limit_us) { return !has || age_us > limit_us; }
 
 bool finite(double v) { return std::isfinite(v); }
@@ -246,9 +253,9 @@ Cause Supervisor::motionStopCause(const Inputs& in, State mode) const {
     if (stale(in.has_track, in.track_age_us, limits_.track_timeout_us))
       return std::make_pair(Reason::kTrackStale, ageText("tip track", in.has_track, in.track_age_us, limits_.track_timeout_us));
     if (in.track == TrackQuality::kLost || in.track == TrackQuality::kNone)
-      return std::make_pair(Reason::kTrackLost, std::string("tracker reports the tip lost"));
+      return std::make_pair(Reason::kTrackLost, trackerSays("tracker reports the tip lost", in.track_text));
     if (in.track == TrackQuality::kLowConfidence)
-      return std::make_pair(Reason::kTrackLowConfidence, std::string("tracker reports low confidence"));
+      return std::make_pair(Reason::kTrackLowConfidence, trackerSays("tracker reports low confidence", in.track_text));
     if (in.servo_gave_up) return std::make_pair(Reason::kServoGaveUp, in.servo_gave_up_text);
     if (!in.servo_has_target) return std::make_pair(Reason::kNoTarget, std::string("no target set"));
     if (!finite(in.servo_push_mm_s) || !finite(in.servo_rotation_deg_s))

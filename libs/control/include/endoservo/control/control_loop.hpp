@@ -252,6 +252,8 @@ class ControlLoop {
   /// a period's snapshot is a copy taken at its start with the axes' state.
   InputSnapshot inputs_;
   LinkMonitor link_;
+  /// The tip track sent for each frame, rewritten in place: its status text keeps its capacity.
+  endoservo_lcm::tip_track_t track_message_{};
 
   supervisor::Command command_;
   int64_t sequence_ = 0;

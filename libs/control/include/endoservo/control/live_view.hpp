@@ -44,6 +44,11 @@ struct ViewSnapshot {
 /// (no master command)"; with the grade in words above the warning.
 std::string linkLine(const ViewSnapshot& snapshot);
 
+/// The panel's line on the tip track: its status and the tracker's reason for it, e.g.
+/// track lost ("lost: the candidate was refused, off the planned route"), or "track -- (drag a
+/// box on the tip)" before any box.
+std::string trackLine(const ViewSnapshot& snapshot);
+
 /// Copies the loop's state and `frame` into `snapshot` (its buffers reused when the sizes are
 /// the same); `route` is the route to draw (ControlLoop::routeInLiveFrame()).
 void fillSnapshot(ViewSnapshot& snapshot, const ControlLoop& loop, const cv::Mat& frame, const servo::Route& route);

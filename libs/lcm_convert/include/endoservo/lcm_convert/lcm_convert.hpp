@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "endoservo/axes/slave_axes.hpp"
 #include "endoservo/core/error.hpp"
@@ -59,13 +60,27 @@ std::optional<tracking::TrackStatus> trackStatusFromLcm(int8_t code);
 /// What the supervisor is told about a track (kNone: the tracker was never initialised).
 supervisor::TrackQuality trackQuality(std::optional<tracking::TrackStatus> s);
 
-/// The track of one frame; utime is when it was computed (wall clock, microseconds).
+/// What a shortened tip_track_t.status_text ends in.
+constexpr std::string_view kEllipsis = "...";
+/// `text` (TrackResult::status_text) as tip_track_t.status_text carries it, into `out` (its
+/// capacity reused): a text longer than MAX_STATUS_TEXT_BYTES is cut at a character boundary
+/// and ends in kEllipsis; a control character (none in the tracker's texts) becomes a space,
+/// so a diagnostic text never makes the message one the bus refuses to publish.
+void writeStatusText(const char* text, std::string& out);
+/// The track of one frame into `out`, whose strings keep their capacity (the control loop
+/// writes one message per frame without allocating); utime is when it was computed (wall
+/// clock, microseconds).
+void writeTipTrack(const tracking::TrackResult& r, int64_t utime, int64_t frame_utime,
+                   int64_t frame_sequence, endoservo_lcm::tip_track_t& out);
+/// The same, as a new message.
 endoservo_lcm::tip_track_t toTipTrack(const tracking::TrackResult& r, int64_t utime,
                                       int64_t frame_utime, int64_t frame_sequence);
 /// A frame seen before any box was given: status NOT_INITIALISED, zero position fields.
 endoservo_lcm::tip_track_t notInitialisedTipTrack(int64_t utime, int64_t frame_utime,
                                                   int64_t frame_sequence);
-/// nullopt for a NOT_INITIALISED track.
+/// nullopt for a NOT_INITIALISED track. The result's status_text is "": a TrackResult's text
+/// is one of the tracker's string literals, and the received text stays in m.status_text (read
+/// it there, e.g. for display; messaging::Bus has checked its length and characters).
 std::optional<tracking::TrackResult> trackResultFromLcm(const endoservo_lcm::tip_track_t& m);
 
 /// The operator's box, drawn on the frame with `frame_utime` / `frame_sequence` (-1 = latest).

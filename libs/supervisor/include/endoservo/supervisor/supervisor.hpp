@@ -181,6 +181,9 @@ struct Inputs {
   bool has_track = false;
   int64_t track_age_us = 0;
   TrackQuality track = TrackQuality::kNone;
+  /// The tracker's own reason for that quality (TrackResult::status_text, a string literal,
+  /// e.g. a candidate refused as off the route): a hold on the track quotes it. "" for none.
+  const char* track_text = "";
 
   double servo_push_mm_s = 0.0;  ///< what the visual servo asks for (auto only)
   double servo_rotation_deg_s = 0.0;
