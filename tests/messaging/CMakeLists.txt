@@ -39,6 +39,15 @@ add_test(NAME messaging_replay_regression
           --tolerance-px 1.0)
 set_tests_properties(messaging_replay_regression PROPERTIES TIMEOUT 120)
 
+# The same status for another reason fails the check: the first three tracks of the session,
+# against the same with frame 1's text replaced (tip_tracks_three_another_reason.lcmlog).
+add_test(NAME messaging_replay_fails_on_another_status_text
+  COMMAND endoservo-replay-check --actual "${CMAKE_SOURCE_DIR}/tests/data/tip_tracks_three.lcmlog"
+          --expected "${CMAKE_SOURCE_DIR}/tests/data/tip_tracks_three_another_reason.lcmlog")
+set_tests_properties(messaging_replay_fails_on_another_status_text PROPERTIES TIMEOUT 60
+  PASS_REGULAR_EXPRESSION
+  "frame 1: status 0 says \"marker centred\", expected \"a marker-like blob refused: not on the wire from the last tip\".*status text on 1\\).*FAIL \\(tolerance")
+
 # A log recorded before tip_track_t gained status_text (its first three tracks, from the earlier
 # session_tracks.lcmlog) is refused as a whole, with the channel and both fingerprints named.
 add_test(NAME messaging_replay_refuses_tracks_of_an_older_tip_track_t
