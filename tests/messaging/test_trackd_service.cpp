@@ -100,6 +100,8 @@ TEST_F(TrackdService, CommandLineBoxTracksFromTheFirstFrame) {
     EXPECT_TRUE(isTracked(tracks_.at(i))) << i;
     EXPECT_LT(errorAt(i), kFollowsPx) << i;
     EXPECT_EQ(tracks_.at(i).frame_utime, 1000 + i);
+    // Through the bus: the tracker's reason for the status arrives with the track.
+    EXPECT_FALSE(tracks_.at(i).status_text.empty()) << i;
   }
 }
 
@@ -107,7 +109,10 @@ TEST_F(TrackdService, WithoutABoxEveryFrameGetsANotInitialisedTrack) {
   TrackerService service(bus_, bus_, ch_, trackerParams(), ServiceOptions{});
   for (int i = 0; i < 3; ++i) publishFrame(i);
   ASSERT_EQ(tracks_.size(), 3u);
-  for (const auto& [seq, t] : tracks_) EXPECT_EQ(t.status, tip_track_t::STATUS_NOT_INITIALISED);
+  for (const auto& [seq, t] : tracks_) {
+    EXPECT_EQ(t.status, tip_track_t::STATUS_NOT_INITIALISED);
+    EXPECT_EQ(t.status_text, "") << "no tracker yet, no reason";
+  }
   EXPECT_FALSE(service.initialised());
 }
 
