@@ -57,10 +57,11 @@ struct Floor {
 
 // Issue 8's floors: the other renderer's sequences, and the public ones at least where they
 // were (crossing, car) or at the method authors' own ASMS (ball1). val_crossings (issue 19):
-// the pale marker past a lead's crossing is found ahead on the tip's own wire (0.97 / 0.99).
+// the pale marker past a lead's crossing is found ahead on the tip's own wire, and a weak fix
+// drawn off the prediction to a crossing is held at the prediction (0.98 / 1.00).
 const Floor kSharedFloors[] = {
     {"val_fluoro", 0.98, 0.98},  {"val_clutter", 0.98, 0.98}, {"val_phantom", 0.90, 0.90},
-    {"val_crossings", 0.96, 0.98},
+    {"val_crossings", 0.98, 0.98},
     {"otb_crossing", -1, 0.79},  {"vot2014_car", -1, 0.45},   {"vot2015_ball1", -1, 0.10},
 };
 

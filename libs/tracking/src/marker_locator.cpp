@@ -67,6 +67,11 @@ constexpr double kAheadMinSpeedPx = 1.0;
 constexpr double kAheadMinCos = 0.5;
 // The marker ahead is taken with at least this strength (a pale marker beside a crossing).
 constexpr double kAheadMinStrength = 0.1;
+// A weak fix farther than this many marker spreads from the prediction was drawn there by a
+// darker blob (a crossing); it is centred again in a window of this many spreads (half side)
+// at the prediction. 1.5 spreads or more leaves val_crossings' tip on a crossing for a frame.
+constexpr double kSlideSpreads = 1.0;
+constexpr double kHeldWindowSpreads = 1.5;
 // A blob's own wire, walked from it, runs at least this many box sizes.
 constexpr double kOwnWireBoxes = 0.75;
 
@@ -215,6 +220,8 @@ LocatorResult MarkerLocator::locate(const ImageView& frame, const TargetState& l
   if (params_.reacquire) {
     fix = checkForJump(frame, r.pose.s, last.pose, px, py, fix, r.doubtful, r.why);
   }
+  // A weak fix kept where no jump is taken: held at the prediction when drawn off it.
+  if (!r.doubtful) fix = heldAtPrediction(frame, last.pose.s, px, py, fix, r.why);
   if (fix.found && !r.doubtful && fix.strength >= kMarkerLowStrength) {
     lookForShaft(frame, fix.x - r.pose.s * model_.offset_x, fix.y - r.pose.s * model_.offset_y,
                  last.vx_px, last.vy_px);
@@ -260,6 +267,30 @@ marker::MarkerFix MarkerLocator::fromModeOrPrediction(const ImageView& frame, co
   rank(predicted);
   for (const auto& st : starts) rank(centre(frame, mode.s, st[0], st[1], r));
   return best;
+}
+
+/// A weak fix that the centring drew away from the prediction (px, py) by more than the
+/// marker's spread, to a darker blob (a lead's crossing the tip is meeting or leaving): the
+/// blob centred in a window of the marker's size at the prediction when that stays there and
+/// is at least as marker-like; where it is drawn away too, the prediction itself. Either is a
+/// weak fix (low confidence): the servo does not act on it.
+marker::MarkerFix MarkerLocator::heldAtPrediction(const ImageView& frame, double s, double px,
+                                                  double py, const marker::MarkerFix& fix,
+                                                  const char*& why) const {
+  if (!fix.found || fix.strength >= kMarkerLowStrength) return fix;
+  const double reach = kSlideSpreads * model_.spread_px;
+  if (std::hypot(fix.x - px, fix.y - py) <= reach) return fix;
+  const marker::MarkerFix held = centre(frame, s, px, py, kHeldWindowSpreads * model_.spread_px);
+  if (!held.found || std::hypot(held.x - px, held.y - py) > reach) {
+    marker::MarkerFix at_prediction = fix;
+    at_prediction.x = px;
+    at_prediction.y = py;
+    why = "marker weak, at the prediction: the centring is drawn to a darker blob";
+    return at_prediction;
+  }
+  if (held.strength < fix.strength) return fix;
+  why = "marker weak, centred at the prediction: the wider centring is drawn to a darker blob";
+  return held;
 }
 
 /// The tip ahead of a weak fix along the last tip's own wire: the walk from the last tip away

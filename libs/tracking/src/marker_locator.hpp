@@ -32,6 +32,8 @@ class MarkerLocator : public Locator {
   marker::MarkerFix fromModeOrPrediction(const ImageView& frame, const Pose& mode,
                                          const Pose& last, const marker::MarkerFix& predicted,
                                          double px, double py) const;
+  marker::MarkerFix heldAtPrediction(const ImageView& frame, double s, double px, double py,
+                                     const marker::MarkerFix& fix, const char*& why) const;
   marker::MarkerFix aheadOnWire(const ImageView& frame, double s, const Pose& last, double vx,
                                 double vy) const;
   marker::MarkerFix checkForJump(const ImageView& frame, double s, const Pose& last, double px,

@@ -8,6 +8,8 @@
 //   bench_tracking_ablation [--data DIR] [--only NAME,...] [--config NAME] [--set k=v ...]
 //                           [--try NAME:k=v,k=v ...]   (these configurations instead)
 //                           [--dump DIR]   (each world as a sequence folder: img/ and groundtruth.txt)
+//                           [--per-frame]  (each frame of the first configuration: centre
+//                                           error, status and its text)
 //
 // Not a test: it asserts nothing. The world tests (tests/tracking/test_worlds.cpp) hold the
 // floors.
@@ -61,6 +63,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> only, extra;
   std::string only_config;
   std::string dump_dir;  // --dump DIR: each world as a sequence folder
+  bool per_frame = false;
   std::vector<Config> tries;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -73,6 +76,8 @@ int main(int argc, char** argv) {
         only.push_back(list.substr(p, q == std::string::npos ? q : q - p));
         p = q == std::string::npos ? q : q + 1;
       }
+    } else if (a == "--per-frame") {
+      per_frame = true;
     } else if (a == "--dump" && i + 1 < argc) {
       dump_dir = argv[++i];
     } else if (a == "--config" && i + 1 < argc) {
@@ -94,7 +99,7 @@ int main(int argc, char** argv) {
       }
       tries.push_back(c);
     } else {
-      std::fprintf(stderr, "usage: %s [--data DIR] [--only NAME,...] [--config NAME] [--set k=v] [--try NAME:k=v,k=v] [--dump DIR]\n",
+      std::fprintf(stderr, "usage: %s [--data DIR] [--only NAME,...] [--config NAME] [--set k=v] [--try NAME:k=v,k=v] [--dump DIR] [--per-frame]\n",
                    argv[0]);
       return 2;
     }
@@ -158,7 +163,7 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < configs.size(); ++i) std::printf("---|");
   std::printf("\n");
   std::map<std::string, std::pair<double, double>> sums;
-  std::vector<std::string> conf_rows, shift_rows;
+  std::vector<std::string> conf_rows, shift_rows, frame_rows;
   for (const auto& s : seqs) {
     std::printf("| %s |", s.name.c_str());
     for (const auto& c : configs) {
@@ -180,6 +185,13 @@ int main(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %+.2f |", s.name.c_str(),
                       r.precision_at_5, sh.precision_at_5, sh.precision_at_5 - r.precision_at_5);
         shift_rows.push_back(buf);
+        for (size_t k = 0; per_frame && k < r.results.size(); ++k) {
+          const auto& t = r.results[k];
+          std::snprintf(buf, sizeof buf, "| %s | %zu | %.2f | %s | %s |", s.name.c_str(), k,
+                        k < r.centre_error_px.size() ? r.centre_error_px[k] : -1.0,
+                        endoservo::tracking::toString(t.status), t.status_text);
+          frame_rows.push_back(buf);
+        }
       }
     }
     std::printf("\n");
@@ -196,5 +208,10 @@ int main(int argc, char** argv) {
   for (const auto& r : conf_rows) std::printf("%s\n", r.c_str());
   std::printf("\nInit box shifted by (+1, +1) px, P@5:\n\n| sequence | P@5 | shifted | change |\n|---|---|---|---|\n");
   for (const auto& r : shift_rows) std::printf("%s\n", r.c_str());
+  if (per_frame) {
+    std::printf("\nPer frame, `%s`:\n\n| sequence | frame | error px | status | why |\n"
+                "|---|---|---|---|---|\n", configs.front().name.c_str());
+    for (const auto& r : frame_rows) std::printf("%s\n", r.c_str());
+  }
   return 0;
 }
