@@ -41,6 +41,7 @@ tracker:
   marker_centring: true           # true or false: an init box holding a dark/bright blob (tip marker) is centred on that blob each frame
   tip_search: true                # true or false: an init box on the free end of a wire is kept on that end by a walk along the wire
   tip_search_length: 1.0          # box lengths, [0.1, 10]: how far beyond the box the walk goes, and its longest jump a frame (a fast push)
-  reacquire: true                 # true or false: after a loss, search around the last trusted position each frame
-  reacquire_radius: 4.0           # box sizes, [0.1, 20]: that search's radius grows by one box a frame up to this
+  reacquire: true                 # true or false: after a loss, search the whole image over successive frames, nearest the last trusted position first
+  reacquire_radius: 4.0           # box sizes, [0.1, 20]: the wide search of a doubtful marker fix (a jump between frames) reaches this far
   reacquire_ratio: 0.9            # share of the reference score, [0, 1]: a found mode must score this much (the reference is the running mean on confident frames)
+  reacquire_starts_per_frame: 4   # [1, 100]: starts of the search after a loss a frame (one box-size cell each, a few box areas of pixels), the rest carried to the next frames; bounds its cost whatever the image size

@@ -6,6 +6,7 @@ add_library(endoservo_tracking
   src/params.cpp
   src/asms_core.cpp
   src/mean_shift.cpp
+  src/scan_order.cpp
   src/histogram_locator.cpp
   src/marker_locator.cpp
   src/wire_tip_locator.cpp

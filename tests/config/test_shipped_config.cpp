@@ -56,6 +56,7 @@ TEST(ShippedConfig, TrackerDefaultsAreTheShippedValues) {
   SAME(reacquire);
   SAME(reacquire_radius);
   SAME(reacquire_ratio);
+  SAME(reacquire_starts_per_frame);
 }
 
 TEST(ShippedConfig, SimulatorDefaultsAreTheShippedValues) {

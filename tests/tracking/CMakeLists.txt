@@ -5,7 +5,8 @@ add_executable(test_tracking
   test_tracker.cpp
   test_inputs.cpp
   test_locators.cpp
-  test_marker_split.cpp)
+  test_marker_split.cpp
+  test_search_after_loss.cpp)
 target_link_libraries(test_tracking PRIVATE endoservo::tracking GTest::gtest_main
                       endoservo::warnings)
 # The locators' status policies are tested on their private headers.

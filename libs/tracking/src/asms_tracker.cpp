@@ -185,9 +185,8 @@ TrackResult AsmsTracker::Impl::searchAfterLoss(const ImageView& frame) {
     return makeResult(search.score(frame, state.pose).similarity, TrackStatus::kLost, 0,
                       "lost (re-acquisition off)");
   }
-  // The search radius grows by one box size a frame, up to reacquire_radius.
-  const double radius = std::min(params.reacquire_radius, 1.0 + frames_lost);
-  const MeanShift::Search found = locator->reacquire(frame, state.pose, radius);
+  // Over the whole image, nearest the last trusted place first, a bounded part a frame.
+  const MeanShift::Search found = locator->reacquire(frame, state.pose, frames_lost == 1);
   if (!found.found) {
     ++frames_lost;
     return makeResult(found.similarity, TrackStatus::kLost, found.iterations,

@@ -15,13 +15,14 @@ class HistogramLocator : public Locator {
   /// Lost below lost_similarity or out of view; low confidence below
   /// low_confidence_similarity or when the forward-backward scale check failed.
   TrackStatus status(const LocatorResult& r, double similarity, bool in_view) const override;
-  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, double radius) override {
-    return search_.searchGrid(frame, last, radius);
+  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, bool restart) override {
+    return histogramSearch(search_, scan_, params_, frame, last, restart);
   }
 
  private:
   TrackerParams params_;
   MeanShift& search_;
+  ScanOrder scan_;  ///< the search after a loss
 };
 
 }  // namespace endoservo::tracking

@@ -47,9 +47,18 @@ class Locator {
   /// The status policy: `similarity` is the histogram's at r.pose, `in_view` says enough of
   /// the box is inside the image and the motion does not carry it out.
   virtual TrackStatus status(const LocatorResult& r, double similarity, bool in_view) const = 0;
-  /// After a loss: a search within `radius` box sizes of the last trusted pose.
-  virtual MeanShift::Search reacquire(const ImageView& frame, const Pose& last,
-                                      double radius) = 0;
+  /// After a loss, one frame of the search over the whole image (scan_order.hpp), nearest the
+  /// last trusted pose first; `restart` on the loss's first frame.
+  virtual MeanShift::Search reacquire(const ImageView& frame, const Pose& last, bool restart) = 0;
 };
+
+/// The histogram's wide search after a loss: reacquire_starts_per_frame mean-shift starts a
+/// frame along `scan`, restarted around `last` on the loss's first frame.
+inline MeanShift::Search histogramSearch(MeanShift& search, ScanOrder& scan,
+                                         const TrackerParams& params, const ImageView& frame,
+                                         const Pose& last, bool restart) {
+  if (restart) search.restartScan(scan, last);
+  return search.searchScan(frame, last, scan, params.reacquire_starts_per_frame);
+}
 
 }  // namespace endoservo::tracking

@@ -72,6 +72,9 @@ constexpr double kAheadMinStrength = 0.1;
 // at the prediction. 1.5 spreads or more leaves val_crossings' tip on a crossing for a frame.
 constexpr double kSlideSpreads = 1.0;
 constexpr double kHeldWindowSpreads = 1.5;
+// A cell of the search after a loss is searched in a window of this many box sizes (half
+// side) around its centre: the cells lie a box apart, so a marker across two lies whole in one.
+constexpr double kScanWindowBoxes = 0.75;
 // A blob's own wire, walked from it, runs at least this many box sizes.
 constexpr double kOwnWireBoxes = 0.75;
 
@@ -410,11 +413,19 @@ TrackStatus MarkerLocator::status(const LocatorResult& r, double /*similarity*/,
 }
 
 MeanShift::Search MarkerLocator::reacquire(const ImageView& frame, const Pose& last,
-                                           double radius) {
+                                           bool restart) {
   const double side = last.s * 2.0 * std::max(search_.a0(), search_.b0());
-  const marker::MarkerFix f = search(frame, last.s, last.cx, last.cy, radius * side);
+  if (restart) search_.restartScan(scan_, last);
   MeanShift::Search found;
   found.pose = last;
+  marker::MarkerFix f;
+  for (int k = 0; k < params_.reacquire_starts_per_frame; ++k) {
+    PointPx at{last.cx, last.cy};
+    if (k > 0 && !scan_.next(at)) break;
+    ++found.starts;
+    const marker::MarkerFix cell = search(frame, last.s, at.x, at.y, kScanWindowBoxes * side);
+    if (cell.found && (!f.found || cell.strength > f.strength)) f = cell;
+  }
   found.found = f.found && f.strength >= kMarkerJumpStrength;
   if (found.found) {
     found.pose.cx = f.x;

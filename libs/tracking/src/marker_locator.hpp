@@ -18,8 +18,9 @@ class MarkerLocator : public Locator {
   LocatorResult locate(const ImageView& frame, const TargetState& last) override;
   /// Lost without a blob or out of view; low confidence for a weak blob or a jump.
   TrackStatus status(const LocatorResult& r, double similarity, bool in_view) const override;
-  /// The marker near the last trusted place, in a window of `radius` box sizes.
-  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, double radius) override;
+  /// The marker in windows of about a box around the last trusted place and the next cells of
+  /// the scan over the image: the most marker-like blob of a jump's strength.
+  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, bool restart) override;
 
  private:
   double windowPx(double s) const;
@@ -58,6 +59,7 @@ class MarkerLocator : public Locator {
   MeanShift& search_;
   marker::MarkerModel model_;
   Shaft shaft_;  ///< as last seen on a confident frame
+  ScanOrder scan_;  ///< the search after a loss
 };
 
 }  // namespace endoservo::tracking

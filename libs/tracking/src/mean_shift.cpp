@@ -16,6 +16,10 @@ constexpr double kMaxScaleStepPerIteration = 1.05;
 // Search region around the kernel (px), beyond the kernel's own extent: covers the motion of
 // a few px per frame without refilling the bin plane.
 constexpr int kRegionSlackPx = 8;
+// A start of the wide search after a loss maps its kernel's region grown by this share of the
+// box on each side, once: its mode stays within it (a mode that would leave it is the next
+// start's), so a start reads a fixed number of pixels.
+constexpr double kSearchReachBoxes = 0.5;
 // Moves per step size of the template hill-climb (bounds its cost: 8 correlations a move).
 constexpr int kRefineMoves = 3;
 // The template hill-climb runs only where the template matches at least this well (below it
@@ -93,7 +97,14 @@ void MeanShift::ensureRegion(asms::BinPlane& pl, const ImageView& frame, double 
   const int y0 = static_cast<int>(std::floor(y - hy)), y1 = static_cast<int>(std::ceil(y + hy));
   if (pl.covers(x0, y0, x1, y1) && pl.imageWidth() == frame.width) return;
   const int r = static_cast<int>(std::ceil(reach)) + kRegionSlackPx;
-  pl.fill(frame, mapper_, x0 - r, y0 - r, x1 + r, y1 + r, usesTemplate());
+  fillPlane(pl, frame, x0 - r, y0 - r, x1 + r, y1 + r);
+}
+
+/// Maps [x0, x1) x [y0, y1) of `frame` (clipped) into `pl`, and counts the pixels read.
+void MeanShift::fillPlane(asms::BinPlane& pl, const ImageView& frame, int x0, int y0, int x1,
+                          int y1) {
+  pl.fill(frame, mapper_, x0, y0, x1, y1, usesTemplate());
+  pixels_mapped_ += static_cast<uint64_t>(pl.x1() - pl.x0()) * static_cast<uint64_t>(pl.y1() - pl.y0());
 }
 
 /// Steps 1-4 of section III.C from (x, y) at scale `s_start`: returns the mode and the scale
@@ -179,42 +190,62 @@ double MeanShift::blendScale(const Mode& mode, double s_last, double h, bool& in
 
 /// Similarity of the target ellipse at `at` with the model, and with the background.
 MeanShift::Score MeanShift::score(const ImageView& frame, const Pose& at) {
-  Score sc;
   ensureRegion(plane_, frame, at.cx, at.cy, at.s, 0.0);  // an earlier start may have moved it
+  return scoreOnPlane(&frame, at);
+}
+
+/// The score on the plane as it is mapped (pixels outside it are not counted); the template
+/// is sampled from `frame` where the plane lacks it, not at all when `frame` is null.
+MeanShift::Score MeanShift::scoreOnPlane(const ImageView* frame, const Pose& at) {
+  Score sc;
   const asms::Ellipse e{at.cx, at.cy, at.s * a0_, at.s * b0_};
   if (asms::kernelHistogram(plane_, e, params_.kernel, sim_hist_) <= 0.0) return sc;
   sc.similarity = asms::bhattacharyya(sim_hist_, q_);
   sc.rho_background = asms::bhattacharyya(sim_hist_, background_);
   if (!tmpl_.empty() && params_.template_weight > 0.0 &&
-      sampleAt(plane_, &frame, at.cx, at.cy, at.s, tmpl_sample_)) {
+      sampleAt(plane_, frame, at.cx, at.cy, at.s, tmpl_sample_)) {
     sc.correlation = asms::templateCorrelation(tmpl_, tmpl_sample_);
   }
   sc.combined = sc.similarity + params_.template_weight * sc.correlation;
   return sc;
 }
 
-MeanShift::Search MeanShift::searchGrid(const ImageView& frame, const Pose& last,
-                                        double radius) {
+void MeanShift::restartScan(ScanOrder& scan, const Pose& last) const {
+  scan.restart(last.cx, last.cy, last.s * 2.0 * a0_, last.s * 2.0 * b0_, img_w_, img_h_);
+}
+
+/// One start of the wide search: its region mapped once, the mean-shift kept inside it.
+MeanShift::Mode MeanShift::searchStart(const ImageView& frame, double x, double y,
+                                       double scale) {
+  const asms::Ellipse e = kernelAt(x, y, scale * kMaxScaleStepPerIteration);
+  const double reach_x = kSearchReachBoxes * scale * 2.0 * a0_;
+  const double reach_y = kSearchReachBoxes * scale * 2.0 * b0_;
+  const double hx = e.a + reach_x + 1.0, hy = e.b + reach_y + 1.0;
+  fillPlane(plane_, frame, static_cast<int>(std::floor(x - hx)), static_cast<int>(std::floor(y - hy)),
+            static_cast<int>(std::ceil(x + hx)), static_cast<int>(std::ceil(y + hy)));
+  Mode c = iterate(plane_, nullptr, x, y, scale);
+  if (std::abs(c.cx - x) > reach_x || std::abs(c.cy - y) > reach_y) c.ok = false;
+  return c;
+}
+
+MeanShift::Search MeanShift::searchScan(const ImageView& frame, const Pose& last,
+                                        ScanOrder& scan, int starts) {
   const double bw = last.s * 2.0 * a0_, bh = last.s * 2.0 * b0_;
-  const double rx = radius * bw, ry = radius * bh;
-  ensureRegion(plane_, frame, last.cx, last.cy, last.s, std::max(rx, ry) + std::max(bw, bh));
   Mode best;
   Score best_score{-1.0, 0.0};
   Search found;
-  const int n = static_cast<int>(std::floor(radius));
-  for (int j = -n; j <= n; ++j) {
-    for (int i = -n; i <= n; ++i) {
-      double x = last.cx + i * bw, y = last.cy + j * bh;
-      if (x < 0 || y < 0 || x > img_w_ || y > img_h_) continue;
-      clampInside(x, y);
-      const Mode c = iterate(plane_, &frame, x, y, last.s);
-      found.iterations += c.iterations;
-      if (!c.ok) continue;
-      const Score sc = score(frame, Pose{c.cx, c.cy, last.s});
-      if (!best.ok || sc.combined > best_score.combined) {
-        best = c;
-        best_score = sc;
-      }
+  for (int k = 0; k < starts; ++k) {
+    PointPx at{last.cx, last.cy};
+    if (k > 0 && !scan.next(at)) break;
+    clampInside(at.x, at.y);
+    const Mode c = searchStart(frame, at.x, at.y, last.s);
+    ++found.starts;
+    found.iterations += c.iterations;
+    if (!c.ok) continue;
+    const Score sc = scoreOnPlane(nullptr, Pose{c.cx, c.cy, last.s});
+    if (!best.ok || sc.combined > best_score.combined) {
+      best = c;
+      best_score = sc;
     }
   }
   const double reference = referenceKnown() ? reference_score_ : 1.0;

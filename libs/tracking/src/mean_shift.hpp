@@ -8,8 +8,11 @@
 // around the target, and the frame before is kept for the backward scale check.
 #include <vector>
 
+#include <cstdint>
+
 #include "endoservo/tracking/asms_core.hpp"
 #include "endoservo/tracking/asms_tracker.hpp"
+#include "scan_order.hpp"
 
 namespace endoservo::tracking {
 
@@ -39,12 +42,13 @@ class MeanShift {
     bool scale_inconsistent = false;  ///< the forward-backward scale check failed
     int iterations = 0;
   };
-  /// Best mode of the grid search after a loss, and whether it is the target again.
+  /// Best mode of the wide search after a loss, and whether it is the target again.
   struct Search {
     bool found = false;
     Pose pose;
     double similarity = 0;
     int iterations = 0;
+    int starts = 0;  ///< mean-shift starts (or marker windows) searched this frame
   };
 
   explicit MeanShift(const TrackerParams& params) : params_(params) {}
@@ -61,10 +65,16 @@ class MeanShift {
   /// wire running on out of the box always looks larger than its box to the scale estimate.
   Step step(const ImageView& frame, const Pose& last, bool adapt_scale);
   Score score(const ImageView& frame, const Pose& at);
-  /// Starts on a grid of one box size within `radius` box sizes of `last`; the best mode is the
-  /// target again when it scores reacquire_ratio of the reference, is at least of low
-  /// confidence's similarity, more target- than background-like, and inside the image.
-  Search searchGrid(const ImageView& frame, const Pose& last, double radius);
+  /// One frame of the wide search after a loss: a start at `last`, then the next `starts - 1`
+  /// centres of `scan` (a grid of one box size over the image, nearest `last` first, carried
+  /// on from frame to frame). Each start reads its kernel's region once (the kernel plus half
+  /// a box of reach: its mode stays in it), so a frame reads at most `starts` such regions.
+  /// The best mode is the target again when it scores reacquire_ratio of the reference, is at
+  /// least of low confidence's similarity, more target- than background-like, and inside the
+  /// image.
+  Search searchScan(const ImageView& frame, const Pose& last, ScanOrder& scan, int starts);
+  /// Restarts `scan` around `last`: the grid of one box size at its scale over the image.
+  void restartScan(ScanOrder& scan, const Pose& last) const;
   /// Moves (x, y) to the nearby maximum of the template correlation (template_refine).
   void refine(const ImageView& frame, Pose& at);
   /// On a confidently tracked frame: the reference score, the background and the template
@@ -79,6 +89,8 @@ class MeanShift {
   /// Half the init box's width and height, px (the target ellipse's semi-axes at scale 1).
   double a0() const { return a0_; }
   double b0() const { return b0_; }
+  /// Pixels mapped into the bin planes since init (what the search has read of the frames).
+  uint64_t pixelsMapped() const { return pixels_mapped_; }
   int imageWidth() const { return img_w_; }
   int imageHeight() const { return img_h_; }
   PixelFormat format() const { return format_; }
@@ -95,6 +107,9 @@ class MeanShift {
   asms::Ellipse kernelAt(double x, double y, double scale) const;
   void ensureRegion(asms::BinPlane& pl, const ImageView& frame, double x, double y,
                     double scale, double reach);
+  void fillPlane(asms::BinPlane& pl, const ImageView& frame, int x0, int y0, int x1, int y1);
+  Mode searchStart(const ImageView& frame, double x, double y, double scale);
+  Score scoreOnPlane(const ImageView* frame, const Pose& at);
   Mode iterate(asms::BinPlane& pl, const ImageView* frame, double x, double y, double s_start);
   double blendScale(const Mode& mode, double s_last, double h, bool& inconsistent);
   double ringAt(const ImageView& frame, const Pose& at, asms::Histogram& out);
@@ -121,6 +136,7 @@ class MeanShift {
   /// Coarse grey template (cols x rows cells), zero-mean unit-norm; empty when unused.
   std::vector<double> tmpl_, tmpl_sample_;
   int tmpl_cols_ = 1, tmpl_rows_ = 1;
+  uint64_t pixels_mapped_ = 0;
   // Scratch, reused every frame (no allocation once grown).
   asms::BinPlane plane_, prev_plane_;
   asms::Histogram p_, ring_, sim_hist_;

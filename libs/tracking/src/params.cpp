@@ -82,6 +82,8 @@ void TrackerParams::validate() const {
           "(0, 20]");
   require(reacquire_ratio >= 0 && reacquire_ratio <= 1, "reacquire_ratio", reacquire_ratio,
           "[0, 1]");
+  require(reacquire_starts_per_frame >= 1 && reacquire_starts_per_frame <= 100,
+          "reacquire_starts_per_frame", reacquire_starts_per_frame, "[1, 100]");
   require(template_weight >= 0 && template_weight <= 10, "template_weight", template_weight,
           "[0, 10]");
   require(template_update_rate >= 0 && template_update_rate <= 1, "template_update_rate",
@@ -99,7 +101,8 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
                    "min_kernel_semi_axis_px", "min_scale", "max_scale", "max_scale_step",
                    "min_box_side_px", "template_weight", "template_refine",
                    "template_update_rate", "marker_centring", "tip_search", "tip_search_length",
-                   "reacquire", "reacquire_radius", "reacquire_ratio"});
+                   "reacquire", "reacquire_radius", "reacquire_ratio",
+                   "reacquire_starts_per_frame"});
   TrackerParams p;
   p.epsilon = t.getInRange("epsilon", 1e-6, 100.0);
   p.max_iter = t.getIntInRange("max_iter", 1, 100);
@@ -149,6 +152,7 @@ TrackerParams TrackerParams::fromConfig(const core::ConfigNode& t) {
   p.tip_search_length = t.getInRange("tip_search_length", 0.1, 10.0);
   p.template_update_rate = t.getInRange("template_update_rate", 0.0, 1.0);
   p.reacquire_ratio = t.getInRange("reacquire_ratio", 0.0, 1.0);
+  p.reacquire_starts_per_frame = t.getIntInRange("reacquire_starts_per_frame", 1, 100);
   p.validate();
   return p;
 }

@@ -19,8 +19,8 @@ class WireTipLocator : public Locator {
   /// Lost without a free end or out of view; low confidence when the end was beyond the
   /// allowed motion, faint, or the box's histogram is below low_confidence_similarity.
   TrackStatus status(const LocatorResult& r, double similarity, bool in_view) const override;
-  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, double radius) override {
-    return search_.searchGrid(frame, last, radius);
+  MeanShift::Search reacquire(const ImageView& frame, const Pose& last, bool restart) override {
+    return histogramSearch(search_, scan_, params_, frame, last, restart);
   }
 
  private:
@@ -28,6 +28,7 @@ class WireTipLocator : public Locator {
 
   TrackerParams params_;
   MeanShift& search_;
+  ScanOrder scan_;  ///< the search after a loss
   wire_tip::TipModel model_;
   double shaft_dx_ = 0.0, shaft_dy_ = 0.0;  ///< unit vector from the tip towards the shaft side
   double axis_dx_ = 0.0, axis_dy_ = 0.0;    ///< local wire direction at the tip, towards the shaft

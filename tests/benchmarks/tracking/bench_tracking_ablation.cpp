@@ -187,9 +187,10 @@ int main(int argc, char** argv) {
         shift_rows.push_back(buf);
         for (size_t k = 0; per_frame && k < r.results.size(); ++k) {
           const auto& t = r.results[k];
-          std::snprintf(buf, sizeof buf, "| %s | %zu | %.2f | %s | %s |", s.name.c_str(), k,
-                        k < r.centre_error_px.size() ? r.centre_error_px[k] : -1.0,
-                        endoservo::tracking::toString(t.status), t.status_text);
+          std::snprintf(buf, sizeof buf, "| %s | %zu | %.2f | %.2f | %.2f | %s | %s |", s.name.c_str(),
+                        k, k < r.centre_error_px.size() ? r.centre_error_px[k] : -1.0,
+                        t.similarity, t.scale, endoservo::tracking::toString(t.status),
+                        t.status_text);
           frame_rows.push_back(buf);
         }
       }
@@ -209,8 +210,8 @@ int main(int argc, char** argv) {
   std::printf("\nInit box shifted by (+1, +1) px, P@5:\n\n| sequence | P@5 | shifted | change |\n|---|---|---|---|\n");
   for (const auto& r : shift_rows) std::printf("%s\n", r.c_str());
   if (per_frame) {
-    std::printf("\nPer frame, `%s`:\n\n| sequence | frame | error px | status | why |\n"
-                "|---|---|---|---|---|\n", configs.front().name.c_str());
+    std::printf("\nPer frame, `%s`:\n\n| sequence | frame | error px | similarity | scale | status | why |\n"
+                "|---|---|---|---|---|---|---|\n", configs.front().name.c_str());
     for (const auto& r : frame_rows) std::printf("%s\n", r.c_str());
   }
   return 0;

@@ -138,14 +138,19 @@ struct TrackerParams {
   /// How far beyond the box the walk goes, in box lengths; also the longest jump the walk may
   /// make the box do in one frame.
   double tip_search_length = 1.0;
-  /// After a loss, search around the last trusted position (radius growing by one box size per
-  /// frame up to reacquire_radius box sizes) and report kTracking again when the best mode's
-  /// score is at least reacquire_ratio times the reference score (see template_weight), its
-  /// similarity at least low_confidence_similarity, and the model explains it better than the
-  /// background.
+  /// After a loss, search the whole image, nearest the last trusted position first, over
+  /// successive frames: each frame a start at the last position and reacquire_starts_per_frame
+  /// - 1 more of a grid of one box size (mean-shift starts; for a marker, windows of the marker
+  /// search), carried on from frame to frame, so a frame reads a few box areas of pixels
+  /// whatever the image size. kTracking again when the best mode's score is at least
+  /// reacquire_ratio times the reference score (see template_weight), its similarity at least
+  /// low_confidence_similarity, and the model explains it better than the background (for a
+  /// marker: a blob of a jump's strength); every frame before is kLost.
   bool reacquire = true;
+  /// The wide search of a doubtful marker fix (a jump between frames), box sizes.
   double reacquire_radius = 4.0;
   double reacquire_ratio = 0.9;
+  int reacquire_starts_per_frame = 4;
 
   /// Reads every key of the `tracker:` section (unknown keys are errors, every key required,
   /// each value range-checked); throws core::ConfigError naming file, key and line.
