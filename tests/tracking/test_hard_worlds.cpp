@@ -125,6 +125,17 @@ TEST(HardPerson, PlainTargetAtLeastAsTheFloorAndThePapersMethod) {
   EXPECT_GE(ours.success_at_0_5, paper.success_at_0_5);
 }
 
+// The figure's legs leave the init box but end within the search window beyond it: no wire
+// tip, so the histogram follows the figure and never loses it (the walk to a free end failed
+// on every frame, each lost and re-found by the search after it).
+TEST(HardPerson, NotTakenForAWireTipNeverLost) {
+  const w::Sequence& s = world("hard_person");
+  const w::PassScores r = w::runPass(s, w::paramsWith({}));
+  int lost = 0;
+  for (const auto& result : r.results) lost += result.status == tr::TrackStatus::kLost ? 1 : 0;
+  EXPECT_EQ(lost, 0) << "of " << r.results.size() << " frames, all with the figure in view";
+}
+
 // Every result says why it has its status.
 TEST(HardStatusText, EveryResultSaysWhy) {
   const w::PassScores r = w::runPass(world("hard_clutter_noise12_0"), w::paramsWith({}));

@@ -11,6 +11,8 @@ namespace {
 // A tip whose contrast is below this share of the init's is low confidence (faint or
 // half-hidden), as a marker of that strength is.
 constexpr double kTipLowStrength = 0.5;
+// The walk from the init box in the init frame must put the box back within this many px.
+constexpr double kSelfFollowPx = 2.0;
 
 }  // namespace
 
@@ -20,7 +22,16 @@ bool WireTipLocator::init(const ImageView& frame, const Box& box) {
   shaft_dy_ = model_.exit_dy;
   axis_dx_ = model_.axis_dx;
   axis_dy_ = model_.axis_dy;
-  return model_.present;
+  if (!model_.present) return false;
+  // A tip the walk cannot find again in its own init frame is no tip: the lines in the box
+  // end within the search window beyond it (a figure's legs, not a wire's shaft running on).
+  Pose at{box.cx, box.cy, 1.0};
+  const wire_tip::TipFix again = follow(frame, at, box.cx, box.cy, 0.0);
+  shaft_dx_ = model_.exit_dx;
+  shaft_dy_ = model_.exit_dy;
+  axis_dx_ = model_.axis_dx;
+  axis_dy_ = model_.axis_dy;
+  return again.found && std::hypot(at.cx - box.cx, at.cy - box.cy) <= kSelfFollowPx;
 }
 
 LocatorResult WireTipLocator::locate(const ImageView& frame, const TargetState& last) {
