@@ -18,20 +18,21 @@ constexpr double kSelfFollowPx = 2.0;
 
 bool WireTipLocator::init(const ImageView& frame, const Box& box) {
   model_ = wire_tip::detect(frame, box, params_.background_margin);
-  shaft_dx_ = model_.exit_dx;
-  shaft_dy_ = model_.exit_dy;
-  axis_dx_ = model_.axis_dx;
-  axis_dy_ = model_.axis_dy;
   if (!model_.present) return false;
+  startFromModel();
   // A tip the walk cannot find again in its own init frame is no tip: the lines in the box
   // end within the search window beyond it (a figure's legs, not a wire's shaft running on).
   Pose at{box.cx, box.cy, 1.0};
   const wire_tip::TipFix again = follow(frame, at, box.cx, box.cy, 0.0);
+  startFromModel();  // the first frame starts from the init box's wire, not the walk's
+  return again.found && std::hypot(at.cx - box.cx, at.cy - box.cy) <= kSelfFollowPx;
+}
+
+void WireTipLocator::startFromModel() {
   shaft_dx_ = model_.exit_dx;
   shaft_dy_ = model_.exit_dy;
   axis_dx_ = model_.axis_dx;
   axis_dy_ = model_.axis_dy;
-  return again.found && std::hypot(at.cx - box.cx, at.cy - box.cy) <= kSelfFollowPx;
 }
 
 LocatorResult WireTipLocator::locate(const ImageView& frame, const TargetState& last) {

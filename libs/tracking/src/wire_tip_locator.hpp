@@ -25,6 +25,8 @@ class WireTipLocator : public Locator {
 
  private:
   wire_tip::TipFix follow(const ImageView& frame, Pose& box, double px, double py, double v_px);
+  /// The shaft side and the wire's direction at the tip as the init box showed them.
+  void startFromModel();
 
   TrackerParams params_;
   MeanShift& search_;
