@@ -135,7 +135,8 @@ servo:
     min_progress_px: 4.0    # px, [0.1-100]
     # Recovery pulls the tip back to pullback_px behind the bifurcation's gate (or behind where
     # it stood), forgets the side chosen there and sweeps again; at 5 mm/s, away from the walls
-    # and below the push cap.
+    # and below the push cap. A tip in a branch the route does not take is pulled back alike,
+    # to pullback_px behind that bifurcation's gate, with the same speed and longest pull.
     pullback_px: 20.0       # px, [1-1000]
     pullback_mm_s: 5.0      # mm/s, [0.01-100], <= limits.max_push_mm_s
     # A pull this long that does not bring the tip back fails the route: 120 px at 6 px/mm,

@@ -447,3 +447,22 @@ TEST_F(LoopTest, TheCalibratedScaleReplacesTheRoadmapsAndABadOneIsIgnored) {
     EXPECT_DOUBLE_EQ(loop->pixelSpacingMm(), 0.25) << bad;
   }
 }
+
+TEST(TrackerRoutePrior, TheBranchesNotTakenAreOutAndBackDetoursAtTheirJunctions) {
+  const std::vector<std::vector<servo::PointPx>> other{{{52, -8}, {60, -16}, {70, -26}}};
+  const servo::Route route =
+      servo::Route::through({{0, 0}, {25, 0}, {50, 0}, {75, 0}, {100, 0}}, 2.0, {servo::RouteBifurcation(40.0, +1, other)});
+  const std::vector<tracking::PointPx> line = withOtherBranches(route);
+  // The route's 5 points, the detour's 3 out and 3 back, and the junction's route point again.
+  ASSERT_EQ(line.size(), 5u + 3u + 3u + 1u);
+  // The detour leaves from the route point nearest the branch's start, (50, 0), and comes back to it.
+  EXPECT_DOUBLE_EQ(line[2].x, 50.0);
+  EXPECT_DOUBLE_EQ(line[3].x, 52.0);
+  EXPECT_DOUBLE_EQ(line[5].y, -26.0);
+  EXPECT_DOUBLE_EQ(line[8].x, 52.0);
+  EXPECT_DOUBLE_EQ(line[9].x, 50.0);
+  EXPECT_DOUBLE_EQ(line[9].y, 0.0);
+  EXPECT_DOUBLE_EQ(line.back().x, 100.0);
+  // Without bifurcations the prior is the route alone.
+  EXPECT_EQ(withOtherBranches(servo::Route::through({{0, 0}, {100, 0}}, 2.0)).size(), 2u);
+}

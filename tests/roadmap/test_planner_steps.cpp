@@ -142,6 +142,27 @@ TEST(BranchSide, OnAYTheUpperBranchIsRightWhenTravellingLeft) {
   EXPECT_FALSE(branchSide(g, 1, to_junction, to_junction.size() - 1, 40.0).has_value());
 }
 
+TEST(BranchSide, TheBranchNotTakenIsGivenFromWhereItPartsFromTheRoute) {
+  const CentrelineGraph g = yGraph();  // junction radius 8 px
+  const OnEdge tip = nearestOn(g, {190, 100});
+  const SkeletonRoute up = joinLegs(g, tip, {nearestOn(g, {30, 30})});
+  const std::vector<PassedJunction> pu = junctionsPassed(g, up, 40.0);
+  ASSERT_EQ(pu.size(), 1u);
+  // The lower branch, towards (20, 180), is the one not taken.
+  ASSERT_EQ(pu[0].others.size(), 1u);
+  const std::vector<PointPx>& other = pu[0].others[0];
+  ASSERT_GE(other.size(), 2u);
+  auto fromRoute = [&](const PointPx& p) { return (up.points[nearestIndex(up.points, p)] - p).norm(); };
+  EXPECT_GE(fromRoute(other.front()), 8.0);
+  EXPECT_LT(fromRoute(other.front()), 10.0);  // the first point that parts, not one farther in
+  for (const PointPx& p : other) EXPECT_GT(p.y(), 100.0);
+  EXPECT_NEAR(polylineLength(other), 40.0, 1.5);
+  // The marks carry them to the planned route's bifurcations.
+  const std::vector<PlannedBifurcation> marks = markBifurcations(up.points, pu, g);
+  ASSERT_EQ(marks.size(), 1u);
+  EXPECT_EQ(marks[0].other_branches_px.size(), 1u);
+}
+
 TEST(Snap, FarPointsAreErrorsUnlessInTheMask) {
   const CentrelineGraph g = yGraph();
   PlannerParams p;
@@ -179,7 +200,7 @@ TEST(BifurcationMarks, MarkIsAJunctionRadiusAndAMarginBeforeTheNearestPoint) {
   const CentrelineGraph g = yGraph();
   std::vector<PointPx> route;
   for (int i = 0; i <= 100; ++i) route.emplace_back(200.0 - 2.0 * i, 104.0);  // passes 4 px beside node 1
-  const std::vector<PlannedBifurcation> marks = markBifurcations(route, {{0, 1, -1}}, g);
+  const std::vector<PlannedBifurcation> marks = markBifurcations(route, {{0, 1, -1, {}}}, g);
   ASSERT_EQ(marks.size(), 1u);
   // Nearest point at s = 100; 1.25 x 8 + 4 = 14 px before, to the point at or before it.
   EXPECT_NEAR(marks[0].at_px, 86.0, 2.0);

@@ -89,6 +89,111 @@ TEST(TipServoPhase, FailedHoldsWhileTheTipMovesAndANewRouteProbesAgain) {
   EXPECT_EQ(servo.update(in).phase, Phase::kProbing);
 }
 
+// A straight route with a bifurcation at 200 px whose branch leaves on the right; the branch
+// not taken leaves up to the left, the roadmap's stub of it from where it parts from the route.
+Route routeWithOtherBranch() {
+  const std::vector<std::vector<PointPx>> other{{{212, -8}, {222, -18}, {242, -38}}};
+  return Route::through({{0, 0}, {400, 0}}, 2.0, {RouteBifurcation(200.0, +1, other)});
+}
+
+TEST(BranchCheck, ATipNearerToTheBranchNotTakenThanToTheRouteIsInIt) {
+  const ServoParams p = shipped();
+  const BranchCheck check(p.stall);
+  const Route route = routeWithOtherBranch();
+  const double gate = p.bifurcation.gate_px;
+  // Up the other branch: 21 px from the route, on the branch's centreline.
+  const std::optional<BranchEntry> in = check.entered(route, 221.0, PointPx(221, -17), 17.0, gate);
+  ASSERT_TRUE(in.has_value());
+  EXPECT_EQ(in->bifurcation, 0);
+  EXPECT_GT(in->nearer_px, 10.0);
+  // On the route's own branch, its J tip off the centreline on the outer wall: not in it.
+  EXPECT_FALSE(check.entered(route, 221.0, PointPx(221, 9), 9.0, gate).has_value());
+  // Between the two, about as near to one as to the other: not yet.
+  EXPECT_FALSE(check.entered(route, 214.0, PointPx(214, -4), 4.0, gate).has_value());
+  EXPECT_FALSE(check.entered(route, 216.0, PointPx(216, -6.5), 6.5, gate).has_value());
+  // Far past the bifurcation the route is not judged against its branches.
+  EXPECT_FALSE(check.entered(route, 390.0, PointPx(221, -17), 17.0, gate).has_value());
+}
+
+TEST(BranchCheck, EntriesBeyondTheLimitFailTheRouteAndAPullBackEndsBehindTheGate) {
+  const ServoParams p = shipped();
+  BranchCheck check(p.stall);
+  const BranchEntry entry{0, 10.0, 12.0};
+  for (int i = 0; i < BranchCheck::kMaxEntries; ++i) {
+    ASSERT_FALSE(check.start(entry, 200.0, 156.0, 10.0).has_value());
+    ASSERT_TRUE(check.pullingBack());
+    const PullbackStep step = check.pull(210.0, 10.0);
+    EXPECT_EQ(step.outcome, PullbackStep::Outcome::kPulling);
+    EXPECT_LT(step.wanted[0], 0.0);
+    EXPECT_EQ(step.wanted[1], 0.0);
+    EXPECT_NE(step.note.find("branch the route does not take"), std::string::npos) << step.note;
+    EXPECT_EQ(check.pull(150.0, 5.0).outcome, PullbackStep::Outcome::kBack);
+    EXPECT_FALSE(check.pullingBack());
+  }
+  const std::optional<std::string> failure = check.start(entry, 200.0, 156.0, 10.0);
+  ASSERT_TRUE(failure.has_value());
+  EXPECT_NE(failure->find("4 times"), std::string::npos) << *failure;
+  EXPECT_EQ(check.entries(), BranchCheck::kMaxEntries + 1);
+  check.newRoute();
+  EXPECT_EQ(check.entries(), 0);
+}
+
+TEST(TipServo, ATipInTheBranchNotTakenIsPulledBackAboveTheGateAndSweptTheOtherWay) {
+  const ServoParams p = shipped();
+  TipServo servo(p);
+  Eigen::Matrix2d j;
+  j << 6.0, 0.0, 0.0, 0.05;
+  servo.setJacobian(j);
+  const Route route = routeWithOtherBranch();
+  servo.setRoute(route);
+  // The plant: the push moves the tip along x at 6 px/mm; before the bifurcation the J tip's
+  // offset goes with sin(rotation), past it the tip goes up the branch not taken whatever the
+  // J tip does.
+  auto tipAt = [](double push_mm, double rotation_deg) {
+    const double x = 150.0 + 6.0 * push_mm;
+    if (x > 205.0) return PointPx(x, -(x - 205.0));
+    return PointPx(x, 5.0 * std::sin(rotation_deg * M_PI / 180.0));
+  };
+  ServoInputs in;
+  in.active = in.tip_valid = true;
+  ServoOutput out;
+  int64_t now = 1'000'000;
+  double first_sweep_deg_s = 0.0, second_sweep_deg_s = 0.0;
+  bool pulled = false, back = false, reversed = false;
+  double last_push_mm_s = 0.0;
+  for (int i = 0; i < 40'000 && second_sweep_deg_s == 0.0 && out.phase != Phase::kFailed; ++i, now += 5'000) {
+    in.now_utime = in.tip_utime = now;
+    in.push_position_mm += out.push_mm_s * 0.005;
+    in.rotation_position_deg += out.rotation_deg_s * 0.005;
+    in.tip_px = tipAt(in.push_position_mm, in.rotation_position_deg);
+    out = servo.update(in);
+    if (out.gated && !pulled && first_sweep_deg_s == 0.0) first_sweep_deg_s = out.rotation_deg_s;
+    if (out.phase == Phase::kRecovering && !pulled) {
+      pulled = true;
+      EXPECT_EQ(out.wrong_branches, 1);
+      EXPECT_NE(out.note.find("branch the route does not take"), std::string::npos) << out.note;
+      EXPECT_LT(in.tip_px.x(), 205.0 + 40.0);  // seen within the branch's first few widths
+    }
+    if (pulled && out.phase == Phase::kRecovering) {
+      // Slowed at the acceleration cap, then pulled back.
+      EXPECT_LE(out.push_mm_s, last_push_mm_s + 1e-9);
+      reversed = reversed || out.push_mm_s < 0.0;
+    }
+    last_push_mm_s = out.push_mm_s;
+    if (pulled && !back && out.phase == Phase::kServoing) {
+      back = true;
+      EXPECT_LE(out.progress_px, 200.0 - p.bifurcation.gate_px);  // back above the gate
+    }
+    if (back && out.gated && out.rotation_deg_s != 0.0) second_sweep_deg_s = out.rotation_deg_s;
+  }
+  EXPECT_TRUE(pulled);
+  EXPECT_TRUE(reversed);
+  EXPECT_TRUE(back);
+  ASSERT_NE(first_sweep_deg_s, 0.0);
+  ASSERT_NE(second_sweep_deg_s, 0.0);
+  EXPECT_LT(first_sweep_deg_s * second_sweep_deg_s, 0.0);  // the other way round
+}
+
 TEST(JacobianEstimator, APushColumnAcrossTheRouteIsTurnedAlongItAndOneAlongItIsKept) {
   JacobianEstimator est(shipped().jacobian);
   est.set((Eigen::Matrix2d() << 0.0, 0.1, 6.0, 0.2).finished());  // push moves the tip down
@@ -149,6 +254,82 @@ TEST(BifurcationSweep, GatesUntilTheJTipPointsToTheChosenSideThenGoes) {
   // Out of the zone the side is forgotten.
   sweep.look(route, 10.0, 50.0, route.pointAt(50.0), PointPx(10.0, 0.0), 0.0);
   EXPECT_EQ(sweep.state(), BifurcationSweep::State::kIdle);
+}
+
+// Turns the J tip at the gate of `b` (its offset with sin(rotation), 5 px either way) until the
+// sweep lets it go; returns the rotation it went at (or a negative value if it never went).
+double sweepAt(BifurcationSweep& sweep, const Route& route, const RouteBifurcation& b, double rot_deg,
+               double gate_px) {
+  const double s = b.at_px - 0.5 * gate_px;
+  for (int period = 0; period < 300; ++period, rot_deg += 5.0) {
+    const PointPx tip = route.pointAt(s) + 5.0 * std::sin(rot_deg * M_PI / 180.0) * PointPx(0.0, 1.0);
+    if (!sweep.look(route, s, s + 40.0, route.pointAt(s + 40.0), tip, rot_deg).gated) return rot_deg;
+  }
+  return -1.0;
+}
+
+TEST(BifurcationSweep, EachOfTwoCloseBifurcationsHasItsOwnSweep) {
+  const BifurcationParams p = shipped().bifurcation;
+  BifurcationSweep sweep(p);
+  // The second one lies closer behind the first than approach_px + pass_px: the zones overlap.
+  const double gap = 0.5 * (p.approach_px + p.pass_px);
+  const Route route = Route::through({{0, 0}, {600, 0}}, 2.0, {{200.0, +1}, {200.0 + gap, -1}});
+  const double went_first = sweepAt(sweep, route, route.bifurcations()[0], 0.0, p.gate_px);
+  ASSERT_GE(went_first, 0.0);
+  EXPECT_EQ(sweep.state(), BifurcationSweep::State::kChosen);
+  // Just past the first bifurcation it still governs (the tip is led on into its branch), then
+  // the second one does: its side biases the desired point.
+  EXPECT_EQ(sweep.governing(route, 205.0), 0);
+  const double s_between = 200.0 + p.pass_px + 1.0;
+  ASSERT_LT(s_between, route.bifurcations()[1].at_px - p.gate_px);
+  EXPECT_EQ(sweep.governing(route, s_between), 1);
+  const BranchSight past = sweep.look(route, s_between, s_between + 40.0, route.pointAt(s_between + 40.0),
+                                      route.pointAt(s_between), went_first);
+  EXPECT_TRUE(past.in_zone);
+  EXPECT_LT(past.desired_px.y(), 0.0);  // towards the second one's branch, on the left
+  // At the second one's gate the J tip, which points right, is swept again until it points left.
+  const double s2 = route.bifurcations()[1].at_px - 0.5 * p.gate_px;
+  const PointPx right_tip = route.pointAt(s2) + 5.0 * std::sin(went_first * M_PI / 180.0) * PointPx(0.0, 1.0);
+  EXPECT_TRUE(sweep.look(route, s2, s2 + 40.0, route.pointAt(s2 + 40.0), right_tip, went_first).gated);
+  const double went_second = sweepAt(sweep, route, route.bifurcations()[1], went_first, p.gate_px);
+  ASSERT_GE(went_second, 0.0);
+  EXPECT_LT(std::sin(went_second * M_PI / 180.0), 0.0);  // on the left
+}
+
+TEST(BifurcationSweep, OffsetsFromBeforeTheTipSettledDoNotHoldItAtTheGate) {
+  const BifurcationParams p = shipped().bifurcation;
+  BifurcationSweep sweep(p);
+  const Route route = Route::through({{0, 0}, {400, 0}}, 2.0, {{200.0, -1}});  // branch left (y < 0)
+  const double s = 200.0 - 0.5 * p.gate_px;
+  // The tip comes in 10 px to the left, then its J tip turns around a middle 3 px to the
+  // right (a bend), 4.5 px either way: it never again lies as far left as it came in.
+  bool went = false;
+  double rot = 0.0;
+  for (int period = 0; period < 600 && !went; ++period, rot += 5.0) {
+    const double offset = period < 4 ? -10.0 : 3.0 + 4.5 * std::cos(rot * M_PI / 180.0);
+    went = !sweep.look(route, s, s + 40.0, route.pointAt(s + 40.0), PointPx(s, offset), rot).gated;
+    if (went) {
+      EXPECT_LT(offset, 3.0 - p.side_fraction * 4.5 + 1e-9);  // on the left of the middle
+    }
+  }
+  EXPECT_TRUE(went);
+  EXPECT_LE(rot, 2.0 * 360.0);  // within the turn that replaces the offsets it came in with, and the next
+}
+
+TEST(BifurcationSweep, TheNextBifurcationAheadGovernsElseTheLastPassed) {
+  const BifurcationParams p = shipped().bifurcation;
+  const BifurcationSweep sweep(p);
+  const Route route = Route::through({{0, 0}, {900, 0}}, 2.0, {{500.0, -1}, {200.0, +1}});  // any order
+  EXPECT_EQ(route.bifurcations()[0].at_px, 200.0);
+  EXPECT_EQ(sweep.governing(route, 200.0 - p.approach_px - 1.0), -1);
+  EXPECT_EQ(sweep.governing(route, 200.0 - p.approach_px + 1.0), 0);
+  EXPECT_EQ(sweep.governing(route, 200.0 + p.pass_px - 1.0), 0);
+  EXPECT_EQ(sweep.governing(route, 200.0 + p.pass_px + 1.0), -1);
+  EXPECT_EQ(sweep.governing(route, 500.0), 1);
+  // Bifurcations closer than pass_px: the next one's gate comes before the last one's pass.
+  const Route close = Route::through({{0, 0}, {900, 0}}, 2.0, {{200.0, +1}, {200.0 + p.gate_px, -1}});
+  EXPECT_EQ(sweep.governing(close, 201.0), 1);
+  EXPECT_EQ(sweep.governing(route, 500.0 + p.pass_px + 1.0), -1);
 }
 
 TEST(BifurcationSweep, AGatedTipTurnsAndDoesNotAdvance) {

@@ -217,14 +217,39 @@ void ControlLoop::updateTrackerRoute() {
     return;
   }
   const servo::Route live = routeInLiveFrame();
-  std::vector<tracking::PointPx> centreline;
-  centreline.reserve(live.points().size());
-  for (const auto& p : live.points()) centreline.push_back({p.x(), p.y()});
-  if (centreline.size() < 2) {
+  if (live.points().size() < 2) {
     tracker_.clearRoute();
     return;
   }
-  tracker_.setRoute(centreline, route_prior_width_px_);
+  tracker_.setRoute(withOtherBranches(live), route_prior_width_px_);
+}
+
+std::vector<tracking::PointPx> withOtherBranches(const servo::Route& route) {
+  // Each bifurcation's branches not taken, as out-and-back detours from the route point
+  // nearest their junction: the prior admits a tip in their first few vessel widths, so that
+  // the servo sees a tip that entered one and pulls it back, instead of the track being lost.
+  const std::vector<servo::PointPx>& pts = route.points();
+  std::vector<std::vector<const std::vector<servo::PointPx>*>> detours(pts.size());
+  for (const servo::RouteBifurcation& b : route.bifurcations()) {
+    for (const auto& branch : b.other_branches_px) {
+      if (branch.size() < 2) continue;
+      size_t nearest = 0;
+      for (size_t i = 1; i < pts.size(); ++i)
+        if ((pts[i] - branch.front()).squaredNorm() < (pts[nearest] - branch.front()).squaredNorm()) nearest = i;
+      detours[nearest].push_back(&branch);
+    }
+  }
+  std::vector<tracking::PointPx> line;
+  line.reserve(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    line.push_back({pts[i].x(), pts[i].y()});
+    for (const auto* branch : detours[i]) {
+      for (const servo::PointPx& p : *branch) line.push_back({p.x(), p.y()});
+      for (auto it = branch->rbegin(); it != branch->rend(); ++it) line.push_back({it->x(), it->y()});
+      line.push_back({pts[i].x(), pts[i].y()});
+    }
+  }
+  return line;
 }
 
 servo::Route ControlLoop::routeInLiveFrame() const {
@@ -233,8 +258,13 @@ servo::Route ControlLoop::routeInLiveFrame() const {
   const roadmap::Motion m = anatomyMotion();
   std::vector<servo::PointPx> pts;
   for (const auto& p : r.points()) pts.push_back(m.toLive(p));
+  std::vector<servo::RouteBifurcation> bifs = r.bifurcations();
+  for (servo::RouteBifurcation& b : bifs) {
+    for (auto& branch : b.other_branches_px)
+      for (servo::PointPx& p : branch) p = m.toLive(p);
+  }
   // Breathing scales the image by a percent at most: arc lengths stay where they were.
-  return servo::Route::through(std::move(pts), r.tolerancePx(), r.bifurcations());
+  return servo::Route::through(std::move(pts), r.tolerancePx(), std::move(bifs));
 }
 
 void ControlLoop::updateMotion(const tracking::ImageView& frame, int64_t now_utime) {
@@ -330,7 +360,7 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
     }
   }
   std::vector<servo::RouteBifurcation> bifs;
-  for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side});
+  for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side, b.other_branches_px});
   servo_.setRoute(servo::Route::through(p.points_px, request.tolerance_px, std::move(bifs)));
   route_in_roadmap_ = true;
   setGuidanceRoute(roadmap::findSidePouches(*request.map, p, config_.guidance_neck));

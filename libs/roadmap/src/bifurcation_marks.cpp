@@ -25,7 +25,7 @@ std::vector<PlannedBifurcation> markBifurcations(const std::vector<PointPx>& rou
     size_t i = near_i;
     while (i > 0 && s[i] > s[near_i] - kCornerBeforeJunctionRadii * node.radius_px - kBifurcationEarlyPx) --i;
     if (s[i] <= 0 || s[i] >= s.back()) continue;
-    marks.push_back({s[i], route[i], pj.side});
+    marks.push_back({s[i], route[i], pj.side, pj.others});
   }
   return marks;
 }

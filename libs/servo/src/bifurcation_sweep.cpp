@@ -30,25 +30,47 @@ double BifurcationSweep::behindGatePx(const Route& route, double s_px, double ma
   return std::max(0.0, back_to);
 }
 
+int BifurcationSweep::governing(const Route& route, double s_px) const {
+  const auto& bifs = route.bifurcations();
+  size_t next = 0;  // the first bifurcation not yet passed
+  while (next < bifs.size() && s_px > bifs[next].at_px) ++next;
+  const bool has_next = next < bifs.size();
+  // At the next one's gate: it governs, its sweep comes now.
+  if (has_next && s_px >= bifs[next].at_px - params_.gate_px) return static_cast<int>(next);
+  // Within pass_px past the last one: the tip is led on into the branch it took there.
+  if (next > 0 && s_px <= bifs[next - 1].at_px + params_.pass_px) return static_cast<int>(next) - 1;
+  // Within approach_px of the next one.
+  if (has_next && s_px >= bifs[next].at_px - params_.approach_px) return static_cast<int>(next);
+  return -1;
+}
+
 BranchSight BifurcationSweep::look(const Route& route, double s_px, double s_next_px,
                                    const PointPx& desired_px, const PointPx& tip_px, double rotation_deg) {
   BranchSight sight;
   sight.desired_px = desired_px;
-  for (const auto& b : route.bifurcations()) {
-    if (!inZone(b, s_px)) continue;
-    sight.in_zone = true;
-    if (s_next_px < route.length()) {
-      const PointPx t = route.tangentAt(s_next_px);
-      sight.desired_px += b.side * params_.lateral_px * PointPx(-t.y(), t.x());
-    }
-    const bool at_gate = s_px >= b.at_px - params_.gate_px && s_px <= b.at_px;
-    if (!at_gate || state_ == State::kChosen) continue;
-    // Stopped just before the bifurcation: turn the J tip and learn the range of its sideways
-    // offset here (the middle of that range is where the wire lies; bends shift it).
-    sweep(b, route.lateralOffset(tip_px, s_px), rotation_deg, sight);
+  const int k = governing(route, s_px);
+  if (k < 0) {
+    state_ = State::kIdle;
+    return sight;
   }
-  if (!sight.in_zone) state_ = State::kIdle;
-  if (sight.in_zone) unwinding_ = false;  // the sweep turns the wire there
+  sight.in_zone = true;
+  unwinding_ = false;  // the sweep turns the wire there
+  if (k != bifurcation_) {
+    // Each bifurcation has its own sweep: a side chosen at the one before says nothing about
+    // where the J tip must point at this one, however close behind it lies.
+    state_ = State::kIdle;
+    bifurcation_ = k;
+  }
+  const RouteBifurcation& b = route.bifurcations()[static_cast<size_t>(k)];
+  if (s_next_px < route.length()) {
+    const PointPx t = route.tangentAt(s_next_px);
+    sight.desired_px += b.side * params_.lateral_px * PointPx(-t.y(), t.x());
+  }
+  const bool at_gate = s_px >= b.at_px - params_.gate_px && s_px <= b.at_px;
+  if (!at_gate || state_ == State::kChosen) return sight;
+  // Stopped just before the bifurcation: turn the J tip and learn the range of its sideways
+  // offset here (the middle of that range is where the wire lies; bends shift it).
+  sweep(b, route.lateralOffset(tip_px, s_px), rotation_deg, sight);
   return sight;
 }
 
@@ -58,11 +80,22 @@ void BifurcationSweep::sweep(const RouteBifurcation& b, double offset_px, double
     // The shorter way: a twisted wire is swept back towards zero.
     if (std::fabs(rotation_deg) > params_.free_twist_deg) direction_ = rotation_deg > 0 ? -1.0 : 1.0;
     state_ = State::kSweeping;
-    offset_min_px_ = offset_max_px_ = offset_px;
+    seen_.fill(false);
     rotation_min_deg_ = rotation_max_deg_ = rotation_deg;
   }
-  offset_min_px_ = std::min(offset_min_px_, offset_px);
-  offset_max_px_ = std::max(offset_max_px_, offset_px);
+  // The latest offset in each direction of the J tip: offsets seen while the tip still settled
+  // at the gate (it comes in moving sideways) are replaced when the J tip points that way
+  // again, instead of widening the range beyond what the turning J tip reaches.
+  const double direction_deg = rotation_deg - 360.0 * std::floor(rotation_deg / 360.0);
+  const size_t sector = std::min(kSectors - 1, static_cast<size_t>(direction_deg / (360.0 / kSectors)));
+  offset_at_[sector] = offset_px;
+  seen_[sector] = true;
+  offset_min_px_ = offset_max_px_ = offset_px;
+  for (size_t i = 0; i < kSectors; ++i) {
+    if (!seen_[i]) continue;
+    offset_min_px_ = std::min(offset_min_px_, offset_at_[i]);
+    offset_max_px_ = std::max(offset_max_px_, offset_at_[i]);
+  }
   rotation_min_deg_ = std::min(rotation_min_deg_, rotation_deg);
   rotation_max_deg_ = std::max(rotation_max_deg_, rotation_deg);
   // Turned as far as the twist may go: back the other way (the range seen so far stays).

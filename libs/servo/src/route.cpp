@@ -31,7 +31,17 @@ Route Route::through(std::vector<PointPx> points_px, double tolerance_px,
     if (!(b.at_px >= 0 && b.at_px <= r.length()))
       throw ServoError("route: bifurcation at " + std::to_string(b.at_px) +
                        " px is outside the route (length " + std::to_string(r.length()) + ")");
+    for (const auto& branch : b.other_branches_px) {
+      for (const PointPx& p : branch) {
+        if (!p.allFinite())
+          throw ServoError("route: a point of the other branch at the bifurcation at " + std::to_string(b.at_px) +
+                           " px is not finite");
+      }
+    }
   }
+  // In the order the tip meets them (the sweep looks for the next one ahead).
+  std::stable_sort(bifurcations.begin(), bifurcations.end(),
+                   [](const RouteBifurcation& a, const RouteBifurcation& b) { return a.at_px < b.at_px; });
   r.bifurcations_ = std::move(bifurcations);
   r.tolerance_px_ = tolerance_px;
   return r;

@@ -10,7 +10,7 @@ const char* toString(Phase p) {
     case Phase::kServoing: return "servoing";
     case Phase::kArrived: return "arrived";
     case Phase::kFailed: return "failed";
-    case Phase::kRecovering: return "recovering from a stall";
+    case Phase::kRecovering: return "recovering (pulling back to try again)";
   }
   return "?";
 }

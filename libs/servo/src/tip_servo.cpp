@@ -31,7 +31,8 @@ TipServo::TipServo(const ServoParams& params)
       estimator_(params.jacobian),
       sweep_(params.bifurcation),
       final_(params.final_approach),
-      stall_(params.stall, params.bifurcation.search_deg_s) {
+      stall_(params.stall, params.bifurcation.search_deg_s),
+      branch_(params.stall) {
   params_.validate();
   const ControlLawParams& law = params_.law;
   gain_ = std::make_unique<vpAdaptiveGain>(law.gain_at_zero, law.gain_at_infinity, law.gain_slope_at_zero);
@@ -64,12 +65,14 @@ void TipServo::setRoute(const Route& route) {
   wanted_.setZero();
   sweep_.forget();
   stall_.newRoute();
+  branch_.newRoute();
 }
 
 void TipServo::clearRoute() {
   route_ = Route();
   phase_ = Phase::kNoTarget;
   stall_.cancelPullback();
+  branch_.cancelPullback();
   wanted_.setZero();
 }
 
@@ -83,6 +86,7 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   // The inputs: the axes, where the tip is on the route, what the parts report.
   ServoOutput out;
   out.stalls = stall_.stalls();
+  out.wrong_branches = branch_.entries();
   estimator_.recordAxes(in.now_utime, in.push_position_mm, in.rotation_position_deg);
   const bool new_tip = in.tip_valid && in.tip_utime != last_tip_utime_;
   if (!route_.empty() && in.tip_valid) locate(in.tip_px, in.rotation_position_deg, out);
@@ -106,7 +110,7 @@ PhaseEvents TipServo::events(const ServoInputs& in) const {
   e.failure = failure_.has_value();
   e.may_move = in.active && in.tip_valid;
   e.jacobian_known = estimator_.known();
-  e.pulling_back = stall_.pullingBack();
+  e.pulling_back = stall_.pullingBack() || branch_.pullingBack();
   return e;
 }
 
@@ -114,8 +118,9 @@ void TipServo::watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& o
   const PointPx forward = JacobianEstimator::forwardAt(route_, progress_px_);
   if (new_tip) estimator_.learn(in.tip_px, in.tip_utime, forward);
   e.arrived = dwelt(in.now_utime, out.target_error_px);
-  if (e.arrived) return;  // an arrived tip is not watched for stalls
-  e.pulling_back = watchStall(in, forward, out);
+  if (e.arrived) return;  // an arrived tip is not watched for stalls or branches
+  e.pulling_back = watchBranch(in, out) || watchStall(in, forward, out);
+  out.wrong_branches = branch_.entries();
   e.failure = failure_.has_value();
 }
 
@@ -126,6 +131,47 @@ bool TipServo::dwelt(int64_t now_utime, double target_error_px) {
   }
   if (within_since_utime_ == INT64_MIN) within_since_utime_ = now_utime;
   return now_utime - within_since_utime_ >= static_cast<int64_t>(params_.route.arrival_dwell_us);
+}
+
+bool TipServo::watchBranch(const ServoInputs& in, ServoOutput& out) {
+  if (!branch_.pullingBack()) {
+    // A stall recovery's pull back goes on first; and a tip gated at a bifurcation does not
+    // advance into any branch, while the sweep swings its J tip to either side.
+    if (stall_.pullingBack() || out.gated) return false;
+    const std::optional<BranchEntry> entry =
+        branch_.entered(route_, progress_px_, in.tip_px, route_distance_px_, params_.bifurcation.gate_px);
+    if (!entry) return false;
+    const double at_px = route_.bifurcations()[static_cast<size_t>(entry->bifurcation)].at_px;
+    const double to_px = sweep_.behindGatePx(route_, at_px, params_.stall.pullback_px);
+    if (std::optional<std::string> failure = branch_.start(*entry, at_px, to_px, in.push_position_mm)) {
+      failure_ = std::move(failure);
+      return false;
+    }
+  }
+  // Back above the junction the side chosen there is forgotten, and the J tip is swept again
+  // the other way round: the turn that led into the other branch is not repeated. Pulling
+  // back is no stall.
+  sweep_.forget();
+  stall_.restartWatch();
+  const PullbackStep step = branch_.pull(out.progress_px, in.push_position_mm);
+  if (step.outcome == PullbackStep::Outcome::kBack) sweep_.reverse();
+  return followPullback(step, out);
+}
+
+bool TipServo::followPullback(const PullbackStep& step, ServoOutput& out) {
+  switch (step.outcome) {
+    case PullbackStep::Outcome::kBack:
+      return false;
+    case PullbackStep::Outcome::kExhausted:
+      failure_ = step.note;
+      return false;
+    case PullbackStep::Outcome::kPulling:
+      break;
+  }
+  wanted_ = step.wanted;
+  out.note = step.note;
+  out.gated = false;
+  return true;
 }
 
 bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out) {
@@ -151,22 +197,12 @@ bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOu
   // the bifurcation is forgotten: the J tip is swept again.
   sweep_.forget();
   const PullbackStep step = stall_.pull(out.progress_px, in.push_position_mm, in.rotation_position_deg);
-  switch (step.outcome) {
-    case PullbackStep::Outcome::kBack:
-      // Sweep the other way round, with the probed push column if stalling has worn it down.
-      sweep_.reverse();
-      estimator_.restoreWornPushColumn(forward);
-      return false;
-    case PullbackStep::Outcome::kExhausted:
-      failure_ = step.note;
-      return false;
-    case PullbackStep::Outcome::kPulling:
-      break;
+  if (step.outcome == PullbackStep::Outcome::kBack) {
+    // Sweep the other way round, with the probed push column if stalling has worn it down.
+    sweep_.reverse();
+    estimator_.restoreWornPushColumn(forward);
   }
-  wanted_ = step.wanted;
-  out.note = step.note;
-  out.gated = false;
-  return true;
+  return followPullback(step, out);
 }
 
 void TipServo::command(const ServoInputs& in, bool new_tip, ServoOutput& out) {
@@ -243,6 +279,7 @@ void TipServo::locate(const PointPx& tip, double rotation_deg, ServoOutput& out)
   double dist = 0.0;
   const double s = route_.project(tip, progress_px_ - window_px, progress_px_ + window_px, &dist);
   progress_px_ = s;
+  route_distance_px_ = dist;
   out.progress_px = s;
   double s_next = std::min(s + lookahead_px, route_.length());
   const bool on_route = dist <= params_.route.off_route_px;

@@ -82,6 +82,11 @@ struct PlanOutcome {
 /// Plans `request` on its map. Thread-safe: it reads only its argument.
 PlanOutcome planRoute(const PlanRequest& request);
 
+/// The polyline the tracker's route prior is given for `route`: its centreline, with every
+/// bifurcation's branches not taken inserted as out-and-back detours at the route point
+/// nearest their junction (the prior then admits a tip in their first few vessel widths).
+std::vector<tracking::PointPx> withOtherBranches(const servo::Route& route);
+
 /// Where the loop's messages go.
 class OutputSink {
  public:

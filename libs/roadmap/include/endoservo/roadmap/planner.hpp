@@ -133,6 +133,10 @@ struct PlannedBifurcation {
   double at_px = 0.0;
   PointPx where_px = PointPx::Zero();
   int side = 0;
+  /// The branches not taken there: each one's centreline from where it parts from the route
+  /// (a junction radius away from it) out side_probe_px along it (px), so that a tip that
+  /// enters one can be told from one on the route.
+  std::vector<std::vector<PointPx>> other_branches_px;
 };
 
 struct PlannedRoute {

@@ -6,11 +6,14 @@
 //
 // The J tip's sideways offset follows cos(rotation) around a middle that bends shift (the wire
 // rarely lies centred: bends push it to the outer wall), so "on the chosen side" is judged
-// against the middle of the range seen while turning.
+// against the middle of the range seen while turning (the latest offset in each direction of
+// the J tip, so that offsets from before the tip settled at the gate do not stay in it).
 //
 // The J tip's direction is periodic in 360 deg: a sweep beyond free_twist_deg turns towards
 // zero, one that reaches max_twist_deg turns back, and away from the bifurcations the wire is
 // unwound by whole turns, so that its twist never accumulates to the rotation's travel limit.
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include <Eigen/Core>
@@ -59,6 +62,7 @@ class BifurcationSweep {
   /// Forgets the side chosen (a new route, or a stall recovery: the J tip is swept again).
   void forget() {
     state_ = State::kIdle;
+    bifurcation_ = -1;
     unwinding_ = false;
   }
   /// The next sweep turns the other way round.
@@ -66,6 +70,11 @@ class BifurcationSweep {
 
   /// Within approach_px before to pass_px past the bifurcation: its rotation picks the branch.
   bool inZone(const RouteBifurcation& b, double s_px) const;
+  /// The bifurcation (index into the route's) whose rotation picks the branch at s_px, where
+  /// the zones of close bifurcations overlap: the next one ahead at its gate; else the last one
+  /// passed, within pass_px past it (the tip is led on into the branch it took); else the next
+  /// one, within approach_px before it; -1: none.
+  int governing(const Route& route, double s_px) const;
   /// Past every bifurcation's zone.
   bool pastAll(const Route& route, double s_px) const;
   /// margin_px behind s_px; or, in a bifurcation's zone, margin_px behind its gate, so that the
@@ -80,9 +89,16 @@ class BifurcationSweep {
 
   BifurcationParams params_;
   State state_ = State::kIdle;
+  int bifurcation_ = -1;  ///< the route's bifurcation the state is for (-1: none yet)
   double direction_ = 1.0;  ///< +1 / -1: the way the J tip is turned to find a side
   double offset_min_px_ = 0.0, offset_max_px_ = 0.0;
   double rotation_min_deg_ = 0.0, rotation_max_deg_ = 0.0;
+  /// The offset's range is that of the latest offset seen in each sector of the J tip's
+  /// direction (rotation modulo 360 deg): 12 sectors of 30 deg, wider than the 20 deg a sweep
+  /// turns in one frame at 7.5 fps, so that every turn passes through each of them.
+  static constexpr size_t kSectors = 12;
+  std::array<double, kSectors> offset_at_{};
+  std::array<bool, kSectors> seen_{};
   bool unwinding_ = false;
   double unwind_to_deg_ = 0.0;  ///< the rotation an unwinding ends at
 };

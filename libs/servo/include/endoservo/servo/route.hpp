@@ -23,8 +23,15 @@ using PointPx = Eigen::Vector2d;
 /// direction of travel the chosen branch leaves (+1 right, -1 left, with the image's x right /
 /// y down; "right" is the tangent turned by +90 degrees).
 struct RouteBifurcation {
+  RouteBifurcation() = default;
+  RouteBifurcation(double at, int side_of_branch, std::vector<std::vector<PointPx>> other_branches = {})
+      : at_px(at), side(side_of_branch), other_branches_px(std::move(other_branches)) {}
+
   double at_px = 0.0;
   int side = 0;
+  /// The branches the route does not take there, as the roadmap shows them: each one's
+  /// centreline from the junction out a few vessel widths (px); empty when not known.
+  std::vector<std::vector<PointPx>> other_branches_px;
 };
 
 class Route {
@@ -32,7 +39,8 @@ class Route {
   Route() = default;
   /// The target alone.
   static Route toTarget(const PointPx& target_px, double tolerance_px);
-  /// Through `points_px` (waypoints or a centreline), the last one being the target. Throws
+  /// Through `points_px` (waypoints or a centreline), the last one being the target; the
+  /// bifurcations are kept in the order of their arc lengths. Throws
   /// ServoError on an empty list, a non-finite point or a tolerance <= 0.
   static Route through(std::vector<PointPx> points_px, double tolerance_px,
                        std::vector<RouteBifurcation> bifurcations = {});

@@ -11,7 +11,7 @@ enum class Phase : uint8_t {
   kServoing = 3,  ///< following the route
   kArrived = 4,   ///< within tolerance for the dwell time: zero until a new route
   kFailed = 5,    ///< probing saw no tip motion, or stalls did not clear: zero until a new route (note says why)
-  kRecovering = 6,  ///< stalled: pulling the tip back to try again (note says where)
+  kRecovering = 6,  ///< stalled, or in a branch the route does not take: pulling the tip back to try again (note says why and where)
 };
 const char* toString(Phase p);
 
@@ -22,7 +22,7 @@ struct PhaseEvents {
   bool may_move = false;        ///< the supervisor lets the servo move and the tip is seen
   bool jacobian_known = false;  ///< probing is done (or a Jacobian was given)
   bool arrived = false;         ///< within the route's tolerance for the dwell time
-  bool pulling_back = false;    ///< a stall recovery is pulling the tip back
+  bool pulling_back = false;    ///< a stall recovery, or the way out of a wrong branch, is pulling the tip back
 };
 
 /// The phase after `from`, given this period's events, in precedence order: no route; arrived

@@ -16,7 +16,8 @@
 // One phase variable (servo_phase.hpp) says what the servo does; each period reads the
 // inputs, moves the phase on (nextPhase) and lets the phase's part compute the command: the
 // Jacobian estimator (probing), the law with the bifurcation sweep and the final approach
-// (servoing), the stall recovery (recovering).
+// (servoing), the stall recovery or the pull back out of a branch the route does not take
+// (recovering).
 //
 // Pure code: the caller passes the time, the tip measurements and the axis positions.
 #include <cstdint>
@@ -27,6 +28,7 @@
 #include <Eigen/Core>
 
 #include "endoservo/servo/bifurcation_sweep.hpp"
+#include "endoservo/servo/branch_check.hpp"
 #include "endoservo/servo/final_approach.hpp"
 #include "endoservo/servo/jacobian_estimator.hpp"
 #include "endoservo/servo/route.hpp"
@@ -69,6 +71,7 @@ struct ServoOutput {
   Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
   std::string note;              ///< why failed, what probing or a stall recovery is doing
   int stalls = 0;                ///< stalls on this route so far
+  int wrong_branches = 0;        ///< entries into branches the route does not take, so far
 };
 
 class TipServo {
@@ -103,6 +106,11 @@ class TipServo {
   void watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& out, PhaseEvents& e);
   /// Within the route's tolerance for the dwell time.
   bool dwelt(int64_t now_utime, double target_error_px);
+  /// The check for a branch the route does not take, or its pull back: true while pulling back.
+  bool watchBranch(const ServoInputs& in, ServoOutput& out);
+  /// A pull back's step: true while pulling (its command and note taken); false once back,
+  /// or once its longest pull is spent (the route's failure).
+  bool followPullback(const PullbackStep& step, ServoOutput& out);
   /// The stall watch, or a recovery's pull back: true while pulling back.
   bool watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out);
   /// The command of the phase's part.
@@ -124,6 +132,7 @@ class TipServo {
   BifurcationSweep sweep_;
   FinalApproach final_;
   StallRecovery stall_;
+  BranchCheck branch_;
 
   std::unique_ptr<vpServo> task_;
   std::unique_ptr<vpGenericFeature> s_;
@@ -134,6 +143,7 @@ class TipServo {
   int64_t last_update_utime_ = INT64_MIN;
   int64_t within_since_utime_ = INT64_MIN;  ///< within the route's tolerance since (arrival)
   double progress_px_ = 0.0;
+  double route_distance_px_ = 0.0;  ///< the tip's distance from the route at progress_px_
   Eigen::Vector2d wanted_ = Eigen::Vector2d::Zero();  ///< from the latest law or pull back
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
 };
