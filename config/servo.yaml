@@ -26,6 +26,15 @@ servo:
     # Acceleration caps keep the commands smooth for the tracker (blur) and the wire (buckling).
     max_push_accel_mm_s2: 20.0       # mm/s^2, [0.01-1000]
     max_rotation_accel_deg_s2: 600.0 # deg/s^2, [0.01-100000]
+    # The push's cap by the load cell's proximal force (the reading the terminal gets): full
+    # up to force_slow_n, falling linearly to no forward push at force_stop_n; pulling back is
+    # never capped. The wire's friction reaches 0.6-0.9 N at the end of a long route through
+    # four bends, so 1.0 N (the supervisor's warning level) leaves every free advance at full
+    # speed. 1.35 N is 0.15 N under the supervisor's 1.5 N hard limit: a tip pressed into a
+    # wall raises the force by 2.5-5 N/s at the push cap, so 0.15 N is 30-60 ms, several control
+    # periods to have slowed the push, and the servo stops pushing before the fault.
+    force_slow_n: 1.0                # N, [0.01-50], < force_stop_n
+    force_stop_n: 1.35               # N, [0.01-50], below supervisor.force_hard_limit_n
 
   # Following the route.
   route:
@@ -124,6 +133,15 @@ servo:
     # rotation either way. 900 deg: the supervisor's travel limit of 1080 deg less half a
     # turn of margin, beyond the 540-720 deg a final approach after a sweep reaches.
     max_twist_deg: 900.0       # deg, [180-1000]
+    # Arrived as close as the vessel allows: the tip at the target's place along the route
+    # (within the target tolerance), the J tip held at the smallest sideways offset its turning
+    # reaches (turned past it and back), and the tip at most beside_max_px from the target. In
+    # a curved vessel end the pushed wire's body lies on the outer wall, 4-6 px (about 1 mm)
+    # off the centreline the target lies on, and the J tip's bend brings it no closer; the tip
+    # is then at the target's cross-section of the vessel, which is what the operator asked
+    # for. 8 px stays within the lumen of the 2-4 mm vessels at 0.16-0.3 mm/px; 0 turns the
+    # rule off (arrival only within the target tolerance).
+    beside_max_px: 8.0         # px, [0-100]
 
   # Stall: servoing this long (a sweep at a bifurcation's gate, the final approach's turning of
   # the J tip and pauses do not count) without the tip gaining min_progress_px along the route
@@ -147,6 +165,12 @@ servo:
     turn_deg: 90.0          # deg, [0-360]
     # More stalls than this on one route fail it (zero velocity, the note says why).
     max_retries: 3          # count, [0-100]
+    # Pressed into a wall: the proximal force risen by this much over the force while the tip
+    # last advanced (its sliding friction), with the tip not advancing since, is a stall at
+    # once. A wire buckling behind a stopped tip adds ~0.25 N per mm pushed; a free advance's
+    # friction grows by ~0.005 N per mm and the load cell jitters by ~0.005 N, so 0.3 N is
+    # about a millimetre of buckling and far above what an advancing tip shows.
+    force_rise_n: 0.3       # N, [0.01-50]
 
 # Route planning on the roadmap (libs/roadmap, docs/roadmap.md): the route from the tracked tip
 # to the operator's target along the vessel centrelines, planned at each new target on the

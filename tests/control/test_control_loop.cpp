@@ -447,3 +447,23 @@ TEST_F(LoopTest, TheCalibratedScaleReplacesTheRoadmapsAndABadOneIsIgnored) {
     EXPECT_DOUBLE_EQ(loop->pixelSpacingMm(), 0.25) << bad;
   }
 }
+
+namespace {
+
+// The servo's force cap must stop its push before the supervisor's hard limit faults.
+TEST(ControlLoopConfig, AServoForceStopAtOrAboveTheHardLimitIsRefused) {
+  const LoopConfig config = LoopConfig::fromConfig(ct::shippedConfig("servo.yaml").section("servo_app"));
+  NiceMock<ct::MockSlaveAxes> axes;
+  NiceMock<ct::MockSink> sink;
+  servo::ServoParams params = ct::shippedServoParams();
+  params.limits.force_stop_n = ct::shippedLimits().force_hard_limit_n;
+  try {
+    ControlLoop loop(config, ct::shippedLimits(), params, ct::shippedTrackerParams(), axes, sink,
+                     [] { return int64_t{0}; });
+    FAIL() << "a servo force stop at the hard limit was accepted";
+  } catch (const servo::ServoError& e) {
+    EXPECT_NE(std::string(e.what()).find("force_stop_n"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace

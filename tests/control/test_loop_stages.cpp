@@ -175,7 +175,7 @@ TEST(SupervisorInputs, AForceSensorFaultIsSeen) {
 TEST(ServoInputs, TheTipIsValidWhileTrackedAndFresh) {
   const int64_t timeout = ct::shippedLimits().track_timeout_us;
   InputSnapshot s = freshSnapshot(1'000'000);
-  servo::ServoInputs si = servoInputs(s, true, timeout, std::nullopt);
+  servo::ServoInputs si = servoInputs(s, true, timeout, timeout, std::nullopt);
   EXPECT_TRUE(si.active);
   EXPECT_TRUE(si.tip_valid);
   EXPECT_DOUBLE_EQ(si.tip_px.x(), 100.0);
@@ -184,19 +184,34 @@ TEST(ServoInputs, TheTipIsValidWhileTrackedAndFresh) {
   EXPECT_DOUBLE_EQ(si.push_position_mm, 12.5);
   EXPECT_DOUBLE_EQ(si.rotation_position_deg, 30.0);
   s.track_arrival_utime = s.now_utime - timeout;
-  EXPECT_TRUE(servoInputs(s, true, timeout, std::nullopt).tip_valid);  // at the timeout: fresh
+  EXPECT_TRUE(servoInputs(s, true, timeout, timeout, std::nullopt).tip_valid);  // at the timeout: fresh
   s.track_arrival_utime = s.now_utime - timeout - 1;
-  EXPECT_FALSE(servoInputs(s, true, timeout, std::nullopt).tip_valid);
+  EXPECT_FALSE(servoInputs(s, true, timeout, timeout, std::nullopt).tip_valid);
   s = freshSnapshot(1'000'000);
   s.track->status = tracking::TrackStatus::kLowConfidence;
-  EXPECT_FALSE(servoInputs(s, false, timeout, std::nullopt).tip_valid);
+  EXPECT_FALSE(servoInputs(s, false, timeout, timeout, std::nullopt).tip_valid);
+}
+
+TEST(ServoInputs, TheForceIsGivenWhileTheLoadCellIsOkAndFresh) {
+  const int64_t timeout = ct::shippedLimits().force_timeout_us;
+  InputSnapshot s = freshSnapshot(1'000'000);
+  ASSERT_TRUE(servoInputs(s, true, timeout, timeout, std::nullopt).force_n.has_value());
+  EXPECT_DOUBLE_EQ(*servoInputs(s, true, timeout, timeout, std::nullopt).force_n, 0.4);
+  s.force_arrival_utime = s.now_utime - timeout - 1;
+  EXPECT_FALSE(servoInputs(s, true, timeout, timeout, std::nullopt).force_n.has_value());  // stale
+  s = freshSnapshot(1'000'000);
+  s.force->status = endoservo_lcm::force_reading_t::STATUS_OK + 1;
+  EXPECT_FALSE(servoInputs(s, true, timeout, timeout, std::nullopt).force_n.has_value());  // faulted
+  s.force.reset();
+  EXPECT_FALSE(servoInputs(s, true, timeout, timeout, std::nullopt).force_n.has_value());
 }
 
 TEST(ServoInputs, ARoadmapRouteTakesTheTipBackIntoTheRoadmap) {
   roadmap::Motion m;
   m.t_px = Eigen::Vector2d(4.0, -2.0);  // the anatomy moved 4 px right and 2 px up
   const servo::ServoInputs si =
-      servoInputs(freshSnapshot(1'000'000), true, ct::shippedLimits().track_timeout_us, m);
+      servoInputs(freshSnapshot(1'000'000), true, ct::shippedLimits().track_timeout_us,
+                  ct::shippedLimits().force_timeout_us, m);
   EXPECT_DOUBLE_EQ(si.tip_px.x(), 96.0);
   EXPECT_DOUBLE_EQ(si.tip_px.y(), 52.0);
 }
@@ -300,7 +315,7 @@ TEST(ServoStage, AServoErrorInAutoStopsTheSupervisor) {
     s.master_arrival_utime = s.force_arrival_utime = s.frame_arrival_utime = s.track_arrival_utime =
         s.now_utime;
     supervisor::Inputs in = supervisorInputs(s);
-    addServoOutput(in, stage.run(servoInputs(s, sup.state() == State::kAuto, 100'000, std::nullopt)), true);
+    addServoOutput(in, stage.run(servoInputs(s, sup.state() == State::kAuto, 100'000, 100'000, std::nullopt)), true);
     return sup.step(in);
   };
   EXPECT_EQ(step(good).state, State::kArmed);  // auto asked in idle arms first

@@ -23,6 +23,8 @@ constexpr int64_t kFramePeriodUs = 33'333;   // 30 fps
 /// Axes that follow the command exactly, and a tip position as a function of them.
 struct Plant {
   std::function<PointPx(double push_mm, double rot_deg)> tip;
+  /// The load cell's proximal force, N, for the push axis' position and velocity (none: no reading).
+  std::function<double(double push_mm, double push_mm_s)> force;
   double push_mm = 0.0;
   double rot_deg = 0.0;
   double noise_px = 0.0;
@@ -43,6 +45,8 @@ struct RunResult {
   bool recovered = false;  ///< a period in Phase::kRecovering was seen
   std::string note;        ///< the last period's note
   double min_push_mm = 1e9;  ///< the push axis' smallest position since the first recovery
+  double max_force_n = 0.0;  ///< the largest |force| the plant read (with Plant::force)
+  bool force_limited = false;  ///< a period's push was cut by the force cap
   double recovery_start_push_mm = 0.0;  ///< the push axis where the first recovery started
   Eigen::Matrix2d jacobian_final = Eigen::Matrix2d::Zero();  ///< the estimate in the last period
 };
@@ -69,7 +73,12 @@ RunResult run(TipServo& servo, Plant& plant, double max_s, unsigned seed = 1) {
     in.active = true;
     in.push_position_mm = plant.push_mm;
     in.rotation_position_deg = plant.rot_deg;
+    if (plant.force) {
+      in.force_n = plant.force(plant.push_mm, prev_push);
+      r.max_force_n = std::max(r.max_force_n, std::fabs(*in.force_n));
+    }
     const ServoOutput out = servo.update(in);
+    r.force_limited = r.force_limited || out.force_limited;
     if (!probed && servo.jacobianKnown()) {
       probed = true;
       r.jacobian_after_probe = out.jacobian;
@@ -446,6 +455,105 @@ TEST(TipServo, StallWhoseTipDoesNotComeBackFailsAfterTheLongestPull) {
   EXPECT_LE(pulled_mm, p.stall.max_pullback_mm + 0.5);
 }
 
+// A straight vessel whose end (a wall) lies short of the target: the wire's friction grows with
+// the push, and past the wall the pushed length buckles and the force rises steeply (0.5 N/mm).
+// The force cap slows the push before the supervisor's hard limit, the rise is a stall, the
+// tip is pulled back and tries again until the retries are spent: the route ends with the
+// force named, never at the hard limit.
+TEST(TipServo, ATipPressedIntoAWallStallsOnTheForceBelowTheHardLimit) {
+  const ServoParams p = defaults();
+  constexpr double kPxPerMm = 6.0, kWallPx = 180.0;
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
+  Plant plant;
+  plant.tip = [&](double push, double) { return PointPx(100 + std::min(push * kPxPerMm, kWallPx), 200); };
+  plant.force = [&](double push, double v) {
+    const double friction = (0.9 + 0.002 * push) * std::tanh(v / 0.3);  // near force_slow_n
+    return friction + 0.5 * std::max(0.0, push - kWallPx / kPxPerMm);
+  };
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(route, 2.0));
+  const RunResult r = run(servo, plant, 120.0);
+  ASSERT_TRUE(r.failed) << r.note;
+  EXPECT_TRUE(r.force_limited);
+  EXPECT_EQ(r.stalls, p.stall.max_retries + 1);
+  EXPECT_NE(r.note.find("pressed: force"), std::string::npos) << r.note;
+  EXPECT_LT(r.max_force_n, 1.5);  // the supervisor's hard limit (config/supervisor.yaml)
+  EXPECT_LE(r.max_force_n, p.limits.force_stop_n + 0.05);
+}
+
+// The same vessel without a wall, but a wire whose friction climbs past the servo's slow-down
+// force on the way (a long tortuous path): the push slows with the force and the tip arrives,
+// the force staying below the stop level and the slowed push not taken for a stall.
+TEST(TipServo, AHighFrictionSlowsThePushAndTheTipStillArrives) {
+  const ServoParams p = defaults();
+  constexpr double kPxPerMm = 6.0;
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
+  Plant plant;
+  plant.tip = [&](double push, double) { return PointPx(100 + push * kPxPerMm, 200); };
+  plant.force = [&](double push, double v) { return (0.8 + 0.01 * push) * std::tanh(v / 0.3); };
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(route, 2.0));
+  const RunResult r = run(servo, plant, 120.0);
+  ASSERT_TRUE(r.arrived) << r.note << ", final error " << r.final_error_px;
+  EXPECT_TRUE(r.force_limited);
+  EXPECT_EQ(r.stalls, 0);
+  EXPECT_LT(r.max_force_n, p.limits.force_stop_n);
+}
+
+// Pulling back is capped by the pulling force alike: a wire dragging back through a long path.
+TEST(TipServo, ThePullBackSlowsWithThePullingForce) {
+  const ServoParams p = defaults();
+  TipServo servo(p);
+  servo.setJacobian((Eigen::Matrix2d() << 6.0, 0.0, 0.0, 0.1).finished());
+  // The target behind the tip: the law pulls back.
+  servo.setRoute(Route::toTarget(PointPx(100, 200), 2.0));
+  ServoInputs in;
+  in.active = in.tip_valid = true;
+  in.tip_px = PointPx(200, 200);
+  ServoOutput out;
+  for (int i = 0; i < 200; ++i) {
+    in.now_utime = 1'000'000 + i * 5'000;
+    in.tip_utime = in.now_utime;
+    in.force_n = -0.5 * (p.limits.force_slow_n + p.limits.force_stop_n);  // halfway into the cap
+    out = servo.update(in);
+  }
+  EXPECT_TRUE(out.force_limited);
+  EXPECT_NEAR(out.push_mm_s, -0.5 * p.limits.max_push_mm_s, 1e-9);
+  EXPECT_DOUBLE_EQ(out.push_scale, 1.0);  // no pushing force
+  EXPECT_NEAR(out.pull_scale, 0.5, 1e-9);
+}
+
+// A vessel end where the wire's body lies 5 px beside the centreline the target lies on, its J
+// tip moving the tip by 2 cos(rotation) px about it: the tip reaches the target's place along
+// the route, but no rotation brings it within the 2 px tolerance (3 px at best). The final
+// approach turns the J tip past its smallest offset, holds it there, and that is arrival as
+// close as the vessel allows, said so in the note; with the rule off it never arrives.
+RunResult besideTheEnd(double beside_max_px) {
+  ServoParams p = defaults();
+  p.final_approach.beside_max_px = beside_max_px;
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
+  Plant plant;
+  plant.tip = [](double push, double rot) {
+    return PointPx(100 + std::min(push * 6.0, 300.0), 205.0 + 2.0 * std::cos(rot * M_PI / 180.0));
+  };
+  TipServo servo(p);
+  servo.setRoute(Route::through(route, 2.0));
+  return run(servo, plant, 60.0);
+}
+
+TEST(TipServo, ATipHeldBesideTheTargetByTheVesselArrivesAsCloseAsItAllows) {
+  const RunResult r = besideTheEnd(defaults().final_approach.beside_max_px);
+  ASSERT_TRUE(r.arrived) << r.note << ", final error " << r.final_error_px;
+  EXPECT_NE(r.note.find("as close as the vessel allows"), std::string::npos) << r.note;
+  EXPECT_NEAR(r.final_error_px, 3.0, 0.5);  // the J tip turned to its smallest offset
+  EXPECT_EQ(r.stalls, 0);
+  const RunResult off = besideTheEnd(0.0);
+  EXPECT_FALSE(off.arrived);
+}
+
 TEST(TipServo, StallConfigIsChecked) {
   auto doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
   doc.applyOverride("servo.stall.pullback_mm_s=9.0");  // above max_push_mm_s (6)
@@ -454,6 +562,14 @@ TEST(TipServo, StallConfigIsChecked) {
     FAIL() << "a pull back faster than the push cap was accepted";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("stall.pullback_mm_s"), std::string::npos) << e.what();
+  }
+  doc = ConfigDocument::load(endoservo::core::defaultConfigPath("servo.yaml"));
+  doc.applyOverride("servo.limits.force_slow_n=1.4");  // above force_stop_n
+  try {
+    ServoParams::fromConfig(doc.section("servo"));
+    FAIL() << "a force cap that slows above its stop was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("force_slow_n"), std::string::npos) << e.what();
   }
 }
 

@@ -209,6 +209,60 @@ TEST(StallRecovery, NoProgressForTheStallTimeIsAStallAndAnExcuseRestartsTheWatch
   EXPECT_EQ(stall.stalls(), 1);
 }
 
+TEST(LimitParams, ThePushScaleFallsWithTheForceFromSlowToStop) {
+  const LimitParams p = shipped().limits;
+  EXPECT_EQ(p.pushScale(std::nullopt), 1.0);  // no reading: the supervisor stops
+  EXPECT_EQ(p.pushScale(0.0), 1.0);
+  EXPECT_EQ(p.pushScale(p.force_slow_n), 1.0);
+  EXPECT_NEAR(p.pushScale(0.5 * (p.force_slow_n + p.force_stop_n)), 0.5, 1e-12);
+  EXPECT_EQ(p.pushScale(p.force_stop_n), 0.0);
+  EXPECT_EQ(p.pushScale(p.force_stop_n + 1.0), 0.0);
+  EXPECT_EQ(p.pushScale(std::nan("")), 1.0);
+}
+
+TEST(StallRecovery, AForceRisenOverTheAdvancingTipsIsAStallAtOnce) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  const ForceSight sliding{0.5, 1.0};
+  EXPECT_FALSE(stall.watch(0, 100.0, 300.0, 2.0, false, sliding).stalled);
+  EXPECT_FALSE(stall.watch(5'000, 110.0, 290.0, 2.0, false, sliding).stalled);  // gained at 0.5 N
+  // No gain since, and the force rising: below force_rise_n it waits, at it it stalls.
+  EXPECT_FALSE(stall.watch(10'000, 110.0, 290.0, 2.0, false, {0.5 + 0.9 * sp.stall.force_rise_n, 1.0}).stalled);
+  const StallSeen seen = stall.watch(15'000, 110.0, 290.0, 2.0, false, {0.5 + sp.stall.force_rise_n, 1.0});
+  EXPECT_TRUE(seen.stalled);
+  EXPECT_TRUE(seen.pressed);
+  stall.startPullback(90.0, 20.0, 0.0);
+  EXPECT_NE(stall.pull(110.0, 20.0, 0.0).note.find("pressed: force"), std::string::npos);
+}
+
+TEST(StallRecovery, AForceThatLeavesNoPushIsAStallAtOnceAndAGainIsNot) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  const double high = sp.limits.force_stop_n;
+  EXPECT_FALSE(stall.watch(0, 100.0, 300.0, 2.0, false, {high, 0.0}).stalled);
+  // Gaining at the stop level (a slip forward) is no stall; standing there is.
+  EXPECT_FALSE(stall.watch(5'000, 110.0, 290.0, 2.0, false, {high, 0.0}).stalled);
+  EXPECT_TRUE(stall.watch(10'000, 110.0, 290.0, 2.0, false, {high, 0.0}).pressed);
+}
+
+TEST(StallRecovery, APushSlowedByTheForceWaitsLongerForItsGain) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  const ForceSight slowed{sp.limits.force_slow_n, 0.1};  // the push at a tenth, no rise
+  const int64_t step = 100'000;
+  stall.watch(0, 100.0, 300.0, 2.0, false, slowed);
+  int64_t t = step;
+  for (; t <= sp.stall.time_us; t += step) EXPECT_FALSE(stall.watch(t, 101.0, 299.0, 2.0, false, slowed).stalled);
+  // It counts at the slowest pace then, and stalls in the end.
+  bool stalled = false;
+  for (; !stalled && t <= 10 * sp.stall.time_us; t += step) stalled = stall.watch(t, 101.0, 299.0, 2.0, false, slowed).stalled;
+  EXPECT_TRUE(stalled);
+  EXPECT_GT(t, 2 * sp.stall.time_us);
+}
+
 TEST(StallRecovery, ThePullBackTurnsThenComesBackOrGivesUp) {
   const ServoParams sp = shipped();
   StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);

@@ -63,7 +63,13 @@ ControlLoop::ControlLoop(const LoopConfig& config, const supervisor::Limits& lim
       axes_stage_(axes),
       sink_(sink),
       wall_clock_(std::move(wall_clock)),
-      link_(config.link_loss_window_us) {}
+      link_(config.link_loss_window_us) {
+  // The servo's own force cap must stop its push before the supervisor's fault does.
+  if (!(servo_params.limits.force_stop_n < limits.force_hard_limit_n))
+    throw servo::ServoError("servo.limits.force_stop_n (" + std::to_string(servo_params.limits.force_stop_n) +
+                            " N) must be below supervisor.force_hard_limit_n (" +
+                            std::to_string(limits.force_hard_limit_n) + " N)");
+}
 
 void ControlLoop::initTracker(const tracking::ImageView& frame, const tracking::Box& box) {
   inputs_.track = initTrack(tracker_, frame, box);
@@ -406,8 +412,9 @@ void ControlLoop::step(int64_t now_utime) {
   supervisor::Inputs in = supervisorInputs(snapshot);
   const std::optional<roadmap::Motion> to_roadmap =
       route_in_roadmap_ ? std::optional<roadmap::Motion>(anatomyMotion()) : std::nullopt;
-  const servo::ServoInputs si = servoInputs(snapshot, supervisor_.state() == State::kAuto,
-                                            supervisor_.limits().track_timeout_us, to_roadmap);
+  const servo::ServoInputs si =
+      servoInputs(snapshot, supervisor_.state() == State::kAuto, supervisor_.limits().track_timeout_us,
+                  supervisor_.limits().force_timeout_us, to_roadmap);
   addServoOutput(in, servo_stage_.run(si), servo_.hasRoute());
   updateGuidance(snapshot, si);
   command_ = supervise(in, now_utime);

@@ -115,7 +115,7 @@ supervisor::Inputs supervisorInputs(const InputSnapshot& s) {
 }
 
 servo::ServoInputs servoInputs(const InputSnapshot& s, bool active, int64_t track_timeout_us,
-                               const std::optional<roadmap::Motion>& to_roadmap) {
+                               int64_t force_timeout_us, const std::optional<roadmap::Motion>& to_roadmap) {
   servo::ServoInputs si;
   si.now_utime = s.now_utime;
   si.active = active;
@@ -128,6 +128,11 @@ servo::ServoInputs servoInputs(const InputSnapshot& s, bool active, int64_t trac
   si.tip_utime = s.track_arrival_utime;
   si.push_position_mm = s.slave.push_pull.position;
   si.rotation_position_deg = s.slave.rotation.position;
+  // The load cell's reading as the supervisor judges it: a stale or faulted one is no reading
+  // (and the supervisor stops auto on it).
+  if (s.force && s.force->status == endoservo_lcm::force_reading_t::STATUS_OK &&
+      s.now_utime - s.force_arrival_utime <= force_timeout_us && std::isfinite(s.force->proximal_force_n))
+    si.force_n = s.force->proximal_force_n;
   return si;
 }
 
@@ -150,6 +155,8 @@ const servo::ServoOutput& ServoStage::run(const servo::ServoInputs& in) {
     if (out_.phase != previous_phase &&
         (out_.phase == servo::Phase::kRecovering || out_.phase == servo::Phase::kFailed))
       spdlog::warn("servo {}: {}", servo::toString(out_.phase), out_.note);
+    if (out_.phase != previous_phase && out_.phase == servo::Phase::kArrived && !out_.note.empty())
+      spdlog::info("servo {}", out_.note);
   } catch (const servo::ServoError& e) {
     spdlog::error("servo: {}", e.what());
     out_ = servo::ServoOutput{};

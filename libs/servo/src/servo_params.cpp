@@ -1,5 +1,6 @@
 #include "endoservo/servo/servo_params.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -50,16 +51,24 @@ ControlLawParams ControlLawParams::fromConfig(const core::ConfigNode& s) {
 void LimitParams::validate() const {
   need(max_push_mm_s > 0 && max_rotation_deg_s > 0, "max speeds must be > 0");
   need(max_push_accel_mm_s2 > 0 && max_rotation_accel_deg_s2 > 0, "max accelerations must be > 0");
+  need(force_slow_n > 0 && force_slow_n < force_stop_n, "need 0 < limits.force_slow_n < limits.force_stop_n");
+}
+
+double LimitParams::pushScale(const std::optional<double>& force_n) const {
+  if (!force_n || !std::isfinite(*force_n)) return 1.0;
+  return std::clamp((force_stop_n - *force_n) / (force_stop_n - force_slow_n), 0.0, 1.0);
 }
 
 LimitParams LimitParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"max_push_mm_s", "max_rotation_deg_s", "max_push_accel_mm_s2",
-                   "max_rotation_accel_deg_s2"});
+                   "max_rotation_accel_deg_s2", "force_slow_n", "force_stop_n"});
   LimitParams p{};
   p.max_push_mm_s = s.getInRange("max_push_mm_s", 0.01, 100);
   p.max_rotation_deg_s = s.getInRange("max_rotation_deg_s", 0.01, 1000);
   p.max_push_accel_mm_s2 = s.getInRange("max_push_accel_mm_s2", 0.01, 1000);
   p.max_rotation_accel_deg_s2 = s.getInRange("max_rotation_accel_deg_s2", 0.01, 100000);
+  p.force_slow_n = s.getInRange("force_slow_n", 0.01, 50);
+  p.force_stop_n = s.getInRange("force_stop_n", 0.01, 50);
   return checked(s, p);
 }
 
@@ -147,12 +156,13 @@ void FinalApproachParams::validate() const {
 }
 
 FinalApproachParams FinalApproachParams::fromConfig(const core::ConfigNode& s) {
-  s.checkOnlyKeys({"distance_px", "lateral_tolerance_px", "search_deg_s", "max_twist_deg"});
+  s.checkOnlyKeys({"distance_px", "lateral_tolerance_px", "search_deg_s", "max_twist_deg", "beside_max_px"});
   FinalApproachParams p{};
   p.distance_px = s.getInRange("distance_px", 0, 1000);
   p.lateral_tolerance_px = s.getInRange("lateral_tolerance_px", 0.01, 100);
   p.search_deg_s = s.getInRange("search_deg_s", 0.1, 1000);
   p.max_twist_deg = s.getInRange("max_twist_deg", 180, 1000);
+  p.beside_max_px = s.getInRange("beside_max_px", 0, 100);
   return checked(s, p);
 }
 
@@ -161,11 +171,12 @@ void StallParams::validate() const {
   need(pullback_px > 0 && max_pullback_mm > 0, "need stall.pullback_px > 0 and stall.max_pullback_mm > 0");
   need(pullback_mm_s > 0, "stall.pullback_mm_s must be > 0");
   need(max_retries >= 0 && turn_deg >= 0, "need stall.max_retries >= 0 and stall.turn_deg >= 0");
+  need(force_rise_n > 0, "stall.force_rise_n must be > 0");
 }
 
 StallParams StallParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"time_ms", "min_progress_px", "pullback_px", "pullback_mm_s", "max_pullback_mm", "turn_deg",
-                   "max_retries"});
+                   "max_retries", "force_rise_n"});
   StallParams p{};
   p.time_us = microseconds(s.getInRange("time_ms", 100, 60000));
   p.min_progress_px = s.getInRange("min_progress_px", 0.1, 100);
@@ -174,6 +185,7 @@ StallParams StallParams::fromConfig(const core::ConfigNode& s) {
   p.max_pullback_mm = s.getInRange("max_pullback_mm", 0.1, 1000);
   p.turn_deg = s.getInRange("turn_deg", 0, 360);
   p.max_retries = s.getIntInRange("max_retries", 0, 100);
+  p.force_rise_n = s.getInRange("force_rise_n", 0.01, 50);
   return checked(s, p);
 }
 

@@ -10,20 +10,36 @@ namespace {
 // Near the target: the smallest gain towards it that counts as progress (px; the tracked tip
 // jitters by about a pixel, so smaller gains come and go by themselves).
 constexpr double kLeastGainPx = 0.5;
+// The slowest pace the stall watch's time counts at, however far the force cap slows the push
+// (0..1): a tip held at force_stop_n by a wall it never rose far enough against still stalls,
+// after time_us / 0.5 (3 s), while a push slowed to a tenth by a long route's friction, gaining
+// 2-3 px/s, is not taken for one.
+constexpr double kLeastClockPace = 0.5;
 }  // namespace
 
 void StallRecovery::newRoute() {
   stalls_ = 0;
   pullback_.reset();
+  advancing_force_n_.reset();
   restartWatch();
 }
 
+void StallRecovery::gained(int64_t now_utime, double progress_px, double target_error_px,
+                           const ForceSight& force) {
+  since_utime_ = last_utime_ = now_utime;
+  waited_us_ = 0.0;
+  best_progress_px_ = std::max(best_progress_px_, progress_px);
+  best_error_px_ = std::min(best_error_px_, target_error_px);
+  if (force.force_n) advancing_force_n_ = *force.force_n;
+}
+
 StallSeen StallRecovery::watch(int64_t now_utime, double progress_px, double target_error_px,
-                               double tolerance_px, bool excused) {
+                               double tolerance_px, bool excused, const ForceSight& force) {
   const double min = params_.min_progress_px;
   StallSeen seen;
   if (since_utime_ == INT64_MIN || excused) {
-    since_utime_ = now_utime;
+    since_utime_ = last_utime_ = now_utime;
+    waited_us_ = 0.0;
     best_progress_px_ = progress_px;
     best_error_px_ = target_error_px;
     return seen;
@@ -32,25 +48,46 @@ StallSeen StallRecovery::watch(int64_t now_utime, double progress_px, double tar
   // rest closer (at least kLeastGainPx, above the tracked tip's jitter) counts.
   const double error_gain = std::clamp(0.5 * (best_error_px_ - tolerance_px), kLeastGainPx, min);
   if (progress_px >= best_progress_px_ + min || target_error_px <= best_error_px_ - error_gain) {
-    since_utime_ = now_utime;
-    best_progress_px_ = std::max(best_progress_px_, progress_px);
-    best_error_px_ = std::min(best_error_px_, target_error_px);
+    gained(now_utime, progress_px, target_error_px, force);
     return seen;
   }
-  if (now_utime - since_utime_ < params_.time_us) return seen;
+  // A push the force cap slows gains less in the same time: the wait counts at its pace.
+  waited_us_ += static_cast<double>(now_utime - last_utime_) * std::max(force.push_scale, kLeastClockPace);
+  last_utime_ = now_utime;
+  // Pressed: the force risen by force_rise_n over the advancing tip's, or so high that the
+  // force cap leaves no push at all (the wire's friction alone there may pass the hard limit
+  // at the next slip).
+  const double rise_n = force.force_n && advancing_force_n_ ? *force.force_n - *advancing_force_n_ : 0.0;
+  const bool pressed = rise_n >= params_.force_rise_n || (force.force_n && force.push_scale <= 0.0);
+  if (!pressed && waited_us_ < static_cast<double>(params_.time_us)) return seen;
   ++stalls_;
   stalled_at_px_ = progress_px;
+  pressed_force_n_ = pressed ? force.force_n : std::nullopt;
+  pressed_by_n_ = rise_n;
   seen.stalled = true;
+  seen.pressed = pressed;
   seen.at_px = progress_px;
-  if (stalls_ > params_.max_retries) {
-    std::ostringstream os;
-    os.setf(std::ios::fixed);
-    os.precision(0);
-    os << "stalled " << stalls_ << " times; the last at " << stalled_at_px_ << " px along the route, "
-       << target_error_px << " px from the target";
-    seen.failure = os.str();
-  }
+  if (stalls_ > params_.max_retries) seen.failure = stallText(progress_px, target_error_px);
   return seen;
+}
+
+std::string StallRecovery::stallText(double progress_px, double target_error_px) const {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(0);
+  os << "stalled " << stalls_ << " times; the last at " << progress_px << " px along the route, "
+     << target_error_px << " px from the target";
+  if (pressed_force_n_) os << ", " << pressedText();
+  return os.str();
+}
+
+std::string StallRecovery::pressedText() const {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(2);
+  os << "pressed: force " << pressed_force_n_.value_or(0.0) << " N, " << pressed_by_n_
+     << " N over the advancing tip's";
+  return os.str();
 }
 
 void StallRecovery::startPullback(double to_px, double push_mm, double rotation_deg) {
@@ -81,8 +118,9 @@ PullbackStep StallRecovery::pull(double progress_px, double push_mm, double rota
     pullback_.reset();
     return step;
   }
-  os << "stall " << stalls_ << " at " << stalled_at_px_ << " px along the route: pulling back to " << p.to_px
-     << " px (at " << progress_px << " px)";
+  os << "stall " << stalls_ << " at " << stalled_at_px_ << " px along the route";
+  if (pressed_force_n_) os << " (" << pressedText() << ")";
+  os << ": pulling back to " << p.to_px << " px (at " << progress_px << " px)";
   step.note = os.str();
   const bool turned = std::fabs(rotation_deg - p.start_rotation_deg) >= params_.turn_deg;
   step.wanted = Eigen::Vector2d(-params_.pullback_mm_s, turned ? 0.0 : turn_deg_s_);

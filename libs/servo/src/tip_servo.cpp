@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace endoservo::servo {
 
@@ -20,6 +21,13 @@ constexpr double kMaxStepS = 0.1;
 // The tip's projection on the route is searched within this many lookaheads of the last one,
 // so that a route that folds back near itself does not make the projection jump ahead.
 constexpr double kProjectionWindowLookaheads = 3.0;
+// The force the push's cap and the stall watch judge rises with the reading at once and falls
+// at most this fast, N/s: near a stop the wire sticks and slips, its friction flipping with
+// the axis' creep (the reading swings by 1-2 N within 10 ms), and a cap that followed every dip
+// would let the push jerk back into a friction above the hard limit. 0.5 N/s lets the cap
+// raise the push by at most max_push / (force_stop_n - force_slow_n) * 0.5 = 8.6 mm/s^2 (the
+// shipped values), so the force climbs back gently.
+constexpr double kForceReleaseNPerS = 0.5;
 // On the final approach a tip within this many target tolerances of the target is never
 // judged stalled: it gains less than a pixel a second there, or sits as close as its J tip
 // reaches, and pulling back would give up a route that is all but done.
@@ -64,6 +72,8 @@ void TipServo::setRoute(const Route& route) {
   wanted_.setZero();
   sweep_.forget();
   stall_.newRoute();
+  final_ = FinalApproach(params_.final_approach);  // the J tip is searched again on this route
+  arrival_note_.clear();
 }
 
 void TipServo::clearRoute() {
@@ -83,6 +93,9 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   // The inputs: the axes, where the tip is on the route, what the parts report.
   ServoOutput out;
   out.stalls = stall_.stalls();
+  holdForce(in);
+  out.push_scale = params_.limits.pushScale(held_push_n_);
+  out.pull_scale = params_.limits.pushScale(held_pull_n_);
   estimator_.recordAxes(in.now_utime, in.push_position_mm, in.rotation_position_deg);
   const bool new_tip = in.tip_valid && in.tip_utime != last_tip_utime_;
   if (!route_.empty() && in.tip_valid) locate(in.tip_px, in.rotation_position_deg, out);
@@ -100,6 +113,24 @@ ServoOutput TipServo::update(const ServoInputs& in) {
   return out;
 }
 
+void TipServo::holdForce(const ServoInputs& in) {
+  if (!in.force_n) {
+    held_push_n_.reset();
+    held_pull_n_.reset();
+    return;
+  }
+  const double dt_s = last_update_utime_ == INT64_MIN
+                          ? 0.0
+                          : std::clamp((in.now_utime - last_update_utime_) * 1e-6, 0.0, kMaxStepS);
+  // Each direction's force (pushing +, pulling -) as a magnitude >= 0.
+  const auto hold = [&](std::optional<double>& held, double reading_n) {
+    const double f = std::max(0.0, reading_n);
+    held = held ? std::max(f, *held - kForceReleaseNPerS * dt_s) : f;
+  };
+  hold(held_push_n_, *in.force_n);
+  hold(held_pull_n_, -*in.force_n);
+}
+
 PhaseEvents TipServo::events(const ServoInputs& in) const {
   PhaseEvents e;
   e.has_route = !route_.empty();
@@ -113,19 +144,38 @@ PhaseEvents TipServo::events(const ServoInputs& in) const {
 void TipServo::watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& out, PhaseEvents& e) {
   const PointPx forward = JacobianEstimator::forwardAt(route_, progress_px_);
   if (new_tip) estimator_.learn(in.tip_px, in.tip_utime, forward);
-  e.arrived = dwelt(in.now_utime, out.target_error_px);
+  e.arrived = dwelt(in.now_utime, out);
   if (e.arrived) return;  // an arrived tip is not watched for stalls
   e.pulling_back = watchStall(in, forward, out);
   e.failure = failure_.has_value();
 }
 
-bool TipServo::dwelt(int64_t now_utime, double target_error_px) {
-  if (!(target_error_px <= route_.tolerancePx())) {
+bool TipServo::asCloseAsTheVesselAllows(const ServoOutput& out) const {
+  const double tol = route_.tolerancePx();
+  return out.in_final_approach && final_.heldAtSmallest() && route_.length() - out.progress_px <= tol &&
+         out.target_error_px <= params_.final_approach.beside_max_px;
+}
+
+bool TipServo::dwelt(int64_t now_utime, ServoOutput& out) {
+  const bool within = out.target_error_px <= route_.tolerancePx();
+  if (!within && !asCloseAsTheVesselAllows(out)) {
     within_since_utime_ = INT64_MIN;
     return false;
   }
   if (within_since_utime_ == INT64_MIN) within_since_utime_ = now_utime;
-  return now_utime - within_since_utime_ >= static_cast<int64_t>(params_.route.arrival_dwell_us);
+  if (now_utime - within_since_utime_ < static_cast<int64_t>(params_.route.arrival_dwell_us)) return false;
+  if (!within) {
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(1);
+    os << "arrived as close as the vessel allows: " << out.target_error_px
+       << " px from the target at its place along the route, the J tip turned to its smallest sideways offset ("
+       << std::fabs(out.lateral_offset_px) << " px)";
+    arrival_note_ = os.str();
+  } else {
+    arrival_note_.clear();
+  }
+  return true;
 }
 
 bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out) {
@@ -136,8 +186,8 @@ bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOu
     // back from there would give up a tip that is all but arrived.
     const bool near_target = out.target_error_px <= kNoStallTargetShare * route_.tolerancePx();
     const bool excused = out.gated || (out.in_final_approach && (final_.turning() || near_target));
-    const StallSeen seen =
-        stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(), excused);
+    const StallSeen seen = stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(),
+                                        excused, ForceSight{held_push_n_, out.push_scale});
     if (!seen.stalled) return false;
     out.stalls = stall_.stalls();
     if (seen.failure) {
@@ -184,6 +234,7 @@ void TipServo::command(const ServoInputs& in, bool new_tip, ServoOutput& out) {
       return hold(out);
     case Phase::kArrived:
       out.arrived = true;
+      out.note = arrival_note_;
       return hold(out);
     case Phase::kFailed:
       out.note = failure_.value_or("");
@@ -303,6 +354,15 @@ void TipServo::limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out) {
     const double lo = command_[a] - dv, hi = command_[a] + dv;
     if (wanted[a] < lo || wanted[a] > hi) out.limited = true;
     command_[a] = std::clamp(wanted[a], lo, hi);
+  }
+  // The force's cap on the push, after the acceleration cap (slowing for the force is never
+  // rate limited: the wire presses on meanwhile): pushing by the pushing force, pulling back
+  // by the pulling one (a long tortuous path's friction drags on the wire either way).
+  const double push_cap_mm_s = params_.limits.max_push_mm_s * out.push_scale;
+  const double pull_cap_mm_s = params_.limits.max_push_mm_s * out.pull_scale;
+  if (command_[0] > push_cap_mm_s || command_[0] < -pull_cap_mm_s) {
+    command_[0] = std::clamp(command_[0], -pull_cap_mm_s, push_cap_mm_s);
+    out.limited = out.force_limited = true;
   }
   out.push_mm_s = command_[0];
   out.rotation_deg_s = command_[1];

@@ -67,10 +67,11 @@ std::optional<tracking::TrackResult> trackFrame(tracking::AsmsTracker& tracker,
 supervisor::Inputs supervisorInputs(const InputSnapshot& s);
 
 /// The servo's inputs from a snapshot. `active`: the supervisor is in auto. The tip is valid
-/// while it is tracked and its track is at most `track_timeout_us` old. With `to_roadmap`
+/// while it is tracked and its track is at most `track_timeout_us` old; the force is given
+/// while the load cell's reading is OK and at most `force_timeout_us` old. With `to_roadmap`
 /// (a route planned on the roadmap) the tip is carried back into the roadmap.
 servo::ServoInputs servoInputs(const InputSnapshot& s, bool active, int64_t track_timeout_us,
-                               const std::optional<roadmap::Motion>& to_roadmap);
+                               int64_t force_timeout_us, const std::optional<roadmap::Motion>& to_roadmap);
 
 /// Adds what the servo asks for to the supervisor's inputs: its velocity, whether it has a
 /// target, gave its route up (and why) or arrived. `has_route`: the servo has a route.

@@ -34,6 +34,9 @@ class FinalApproach {
   /// Still turning the J tip (towards the centreline, or back to its best rotation).
   bool turning() const { return state_ != FinalApproachState::kHeld && state_ != FinalApproachState::kCentred; }
   FinalApproachState state() const { return state_; }
+  /// Held at the smallest sideways offset the J tip's turning reaches here (turned past it
+  /// and back): the offset left is the vessel's doing, not the rotation's.
+  bool heldAtSmallest() const { return state_ == FinalApproachState::kHeld; }
 
  private:
   double turn(double offset_px, double rotation_deg);

@@ -5,6 +5,7 @@
 // file is the one truth; every fromConfig requires every key, rejects unknown ones and checks
 // each value's range, naming the key.
 #include <cstdint>
+#include <optional>
 
 #include "endoservo/core/config.hpp"
 
@@ -22,12 +23,21 @@ struct ControlLawParams {
   static ControlLawParams fromConfig(const core::ConfigNode& section);
 };
 
-/// The servo's own speed and acceleration caps (below the supervisor's).
+/// The servo's own speed and acceleration caps (below the supervisor's), and the push's cap
+/// by the load cell's proximal force: full up to force_slow_n, falling linearly to no forward
+/// push at force_stop_n (below the supervisor's hard limit), so that a tip pressed into a wall
+/// or a wire dragging through a long tortuous path slows before the supervisor faults.
 struct LimitParams {
   double max_push_mm_s;
   double max_rotation_deg_s;
   double max_push_accel_mm_s2;
   double max_rotation_accel_deg_s2;
+  double force_slow_n;  ///< N: above this the push falls with the force against it
+  double force_stop_n;  ///< N: no push that way at or above this (> force_slow_n)
+
+  /// The fraction of max_push_mm_s the forward push may have at this force, 0..1 (1 without a
+  /// reading: the supervisor stops on a load cell that is silent or faulted).
+  double pushScale(const std::optional<double>& force_n) const;
 
   void validate() const;
   static LimitParams fromConfig(const core::ConfigNode& section);
@@ -113,6 +123,11 @@ struct FinalApproachParams {
   double lateral_tolerance_px;  ///< sideways offset small enough: stop turning
   double search_deg_s;          ///< turning speed while nulling it
   double max_twist_deg;         ///< the turn reverses (towards zero) at this rotation, either way
+  /// Arrived as close as the vessel allows: at the target's place along the route (within the
+  /// route's tolerance), the J tip held at the smallest sideways offset its turning reaches, and
+  /// the tip at most this far from the target, px (the wire's body against the wall of a
+  /// curved vessel end keeps it beside the centreline the target lies on).
+  double beside_max_px;
 
   void validate() const;
   static FinalApproachParams fromConfig(const core::ConfigNode& section);
@@ -134,6 +149,10 @@ struct StallParams {
   /// the same way at every stall), so that it meets the wall that stopped it at another angle.
   double turn_deg;
   int max_retries;  ///< more stalls than this on one route: failed
+  /// The proximal force risen by this much, N, over the force while the tip last advanced,
+  /// with the tip not advancing since: the tip presses into a wall (a stall at once, whatever
+  /// time_us says).
+  double force_rise_n;
 
   void validate() const;
   static StallParams fromConfig(const core::ConfigNode& section);

@@ -1,7 +1,11 @@
 #pragma once
 // Stall watch and recovery. While servoing, the tip must gain min_progress_px along the route or
 // towards the target within time_us, or it has stalled (a J tip standing against a carina, or a
-// push column worn down to "pushing does nothing"). A stall pulls the tip back (turning the J
+// push column worn down to "pushing does nothing"). The time counts at the pace the force cap
+// leaves the push (a slowed push gains less in the same time), and a proximal force risen by
+// force_rise_n over the advancing tip's, or one at which the force cap leaves no push, with no
+// gain since, is a stall at once (a tip pressed into a wall, an aneurysm's dome, a branch's
+// end; a wire whose friction leaves no push below the force limit). A stall pulls the tip back (turning the J
 // tip meanwhile, so that it meets the wall at another angle) to a point the caller names; more
 // than max_retries stalls on a route, or a pull of max_pullback_mm that does not bring the tip
 // back, fail the route.
@@ -15,9 +19,16 @@
 
 namespace endoservo::servo {
 
+/// The load cell as the stall watch sees it in one period.
+struct ForceSight {
+  std::optional<double> force_n;  ///< the proximal force, N, when the reading is fresh and OK
+  double push_scale = 1.0;        ///< the force cap's fraction of the push cap, 0..1
+};
+
 /// What the stall watch saw in one period.
 struct StallSeen {
   bool stalled = false;                ///< a stall this period
+  bool pressed = false;                ///< by the force's rise (else by the time)
   std::optional<std::string> failure;  ///< more stalls than max_retries: why the route fails
   double at_px = 0.0;                  ///< progress along the route where the tip stalled
 };
@@ -46,7 +57,7 @@ class StallRecovery {
   /// One period of servoing. `excused`: standing still is meant now (gated at a bifurcation's
   /// gate, or the final approach turning the J tip), so the watch starts again.
   StallSeen watch(int64_t now_utime, double progress_px, double target_error_px, double tolerance_px,
-                  bool excused);
+                  bool excused, const ForceSight& force = {});
 
   /// After a stall: pull back until the progress is at most `to_px`.
   void startPullback(double to_px, double push_mm, double rotation_deg);
@@ -67,7 +78,19 @@ class StallRecovery {
 
   StallParams params_;
   double turn_deg_s_;
+  /// Records a gain: the watch starts from here (and the force now is the advancing tip's).
+  void gained(int64_t now_utime, double progress_px, double target_error_px, const ForceSight& force);
+  std::string stallText(double progress_px, double target_error_px) const;
+
   int64_t since_utime_ = INT64_MIN;  ///< last improvement (INT64_MIN: the watch starts again)
+  int64_t last_utime_ = INT64_MIN;   ///< the last period watched
+  double waited_us_ = 0.0;           ///< time since since_utime_, at the force cap's pace
+  /// The force when the tip last gained (its sliding friction), N: kept through pauses and
+  /// recoveries, forgotten with the route.
+  std::optional<double> advancing_force_n_;
+  std::optional<double> pressed_force_n_;  ///< the force at the last stall, if by the force
+  double pressed_by_n_ = 0.0;        ///< the rise over the advancing tip's force then
+  std::string pressedText() const;
   double best_progress_px_ = 0.0;
   double best_error_px_ = 0.0;
   double stalled_at_px_ = 0.0;  ///< progress where the tip last stalled

@@ -48,6 +48,10 @@ struct ServoInputs {
   int64_t tip_utime = 0;          ///< time of the frame the tip was measured in (same clock)
   double push_position_mm = 0.0;  ///< measured axis positions now
   double rotation_position_deg = 0.0;
+  /// The load cell's proximal force, N (+ pushing), while its reading is fresh and OK. It caps
+  /// the push either way (limits.force_slow_n..force_stop_n) and shows a tip pressed into a wall
+  /// (stall.force_rise_n); without it neither applies (the supervisor stops auto then).
+  std::optional<double> force_n;
 };
 
 struct ServoOutput {
@@ -60,6 +64,9 @@ struct ServoOutput {
   double progress_px = 0.0;      ///< arc length of the tip's projection on the route
   double gain = 0.0;             ///< adaptive gain this period
   bool limited = false;          ///< a velocity or acceleration limit cut the command
+  bool force_limited = false;    ///< the force cap (limits.force_slow_n..force_stop_n) cut the push
+  double push_scale = 1.0;       ///< the force cap's fraction of the push cap, pushing, 0..1
+  double pull_scale = 1.0;       ///< the same for pulling back (by the pulling force)
   bool arrived = false;
   bool gated = false;            ///< advance held until the tip is on the chosen branch's side
   bool in_branch_zone = false;   ///< near a bifurcation: rotation picks the branch
@@ -67,7 +74,7 @@ struct ServoOutput {
   double lateral_offset_px = 0.0; ///< tip's signed offset from the route (right of travel > 0)
   double branch_offset_px = 0.0; ///< tip's sideways offset towards the chosen side (zone only)
   Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
-  std::string note;              ///< why failed, what probing or a stall recovery is doing
+  std::string note;              ///< why failed, what probing or a stall recovery is doing, how arrived
   int stalls = 0;                ///< stalls on this route so far
 };
 
@@ -99,10 +106,16 @@ class TipServo {
   /// The tip on the route: progress, target error, the desired point, the sweep's sight.
   void locate(const PointPx& tip, double rotation_deg, ServoOutput& out);
   PhaseEvents events(const ServoInputs& in) const;
+  /// The forces the caps and the stall watch judge: the pushing and the pulling part of the
+  /// reading, each held on its way down.
+  void holdForce(const ServoInputs& in);
   /// The servoing parts' watch of a new period: Broyden, arrival, stalls and their recovery.
   void watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& out, PhaseEvents& e);
-  /// Within the route's tolerance for the dwell time.
-  bool dwelt(int64_t now_utime, double target_error_px);
+  /// Within the route's tolerance (or as close as the vessel allows) for the dwell time.
+  bool dwelt(int64_t now_utime, ServoOutput& out);
+  /// At the target's place along the route, the J tip held at its smallest sideways offset,
+  /// within final_approach.beside_max_px of the target.
+  bool asCloseAsTheVesselAllows(const ServoOutput& out) const;
   /// The stall watch, or a recovery's pull back: true while pulling back.
   bool watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out);
   /// The command of the phase's part.
@@ -113,12 +126,14 @@ class TipServo {
   /// rotation, on the final approach the final approach does.
   void servo(const ServoInputs& in, bool new_tip, ServoOutput& out);
   Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation);
+  /// The speed and acceleration caps, then the force's cap on the forward push.
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
 
   ServoParams params_;
   Route route_;
   Phase phase_ = Phase::kNoTarget;
   std::optional<std::string> failure_;  ///< why a part gave the route up (kFailed's note)
+  std::string arrival_note_;  ///< kArrived's note: empty within the tolerance, else how close
 
   JacobianEstimator estimator_;
   BifurcationSweep sweep_;
@@ -134,6 +149,8 @@ class TipServo {
   int64_t last_update_utime_ = INT64_MIN;
   int64_t within_since_utime_ = INT64_MIN;  ///< within the route's tolerance since (arrival)
   double progress_px_ = 0.0;
+  std::optional<double> held_push_n_;  ///< holdForce(): pushing force, N >= 0
+  std::optional<double> held_pull_n_;  ///< holdForce(): pulling force's magnitude, N >= 0
   Eigen::Vector2d wanted_ = Eigen::Vector2d::Zero();  ///< from the latest law or pull back
   Eigen::Vector2d command_ = Eigen::Vector2d::Zero(); ///< after limits, last period
 };
