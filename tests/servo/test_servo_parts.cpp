@@ -247,6 +247,18 @@ TEST(StallRecovery, AForceThatLeavesNoPushIsAStallAtOnceAndAGainIsNot) {
   EXPECT_TRUE(stall.watch(10'000, 110.0, 290.0, 2.0, false, {high, 0.0}).pressed);
 }
 
+TEST(StallRecovery, PressingOnIsAStallEvenWhileStandingStillIsExcused) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  stall.watch(0, 100.0, 300.0, 2.0, false, {0.5, 1.0});
+  stall.watch(5'000, 110.0, 290.0, 2.0, false, {0.5, 1.0});  // gained at 0.5 N
+  // The final approach turning the J tip (excused): standing still is no stall, pressing is.
+  for (int64_t t = 10'000; t < 3 * sp.stall.time_us; t += 100'000)
+    EXPECT_FALSE(stall.watch(t, 110.0, 290.0, 2.0, true, {0.5, 1.0}).stalled);
+  EXPECT_TRUE(stall.watch(3 * sp.stall.time_us, 110.0, 290.0, 2.0, true, {0.5 + sp.stall.force_rise_n, 1.0}).pressed);
+}
+
 TEST(StallRecovery, APushSlowedByTheForceWaitsLongerForItsGain) {
   const ServoParams sp = shipped();
   StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);

@@ -37,7 +37,15 @@ StallSeen StallRecovery::watch(int64_t now_utime, double progress_px, double tar
                                double tolerance_px, bool excused, const ForceSight& force) {
   const double min = params_.min_progress_px;
   StallSeen seen;
-  if (since_utime_ == INT64_MIN || excused) {
+  // Pressed: the force risen by force_rise_n over the advancing tip's (a wall), or so high
+  // that the force cap leaves no push at all (the wire's friction alone there may pass the
+  // hard limit at the next slip). Standing still may be meant (a sweep, the final approach's
+  // turn, the last pixels), pressing into a wall is not: a rise is a stall even then (the
+  // friction at the stop level is not: the cap holds the push there).
+  const double rise_n = force.force_n && advancing_force_n_ ? *force.force_n - *advancing_force_n_ : 0.0;
+  const bool risen = rise_n >= params_.force_rise_n;
+  const bool pressed = risen || (force.force_n && force.push_scale <= 0.0);
+  if (since_utime_ == INT64_MIN || (excused && !risen)) {
     since_utime_ = last_utime_ = now_utime;
     waited_us_ = 0.0;
     best_progress_px_ = progress_px;
@@ -54,11 +62,6 @@ StallSeen StallRecovery::watch(int64_t now_utime, double progress_px, double tar
   // A push the force cap slows gains less in the same time: the wait counts at its pace.
   waited_us_ += static_cast<double>(now_utime - last_utime_) * std::max(force.push_scale, kLeastClockPace);
   last_utime_ = now_utime;
-  // Pressed: the force risen by force_rise_n over the advancing tip's, or so high that the
-  // force cap leaves no push at all (the wire's friction alone there may pass the hard limit
-  // at the next slip).
-  const double rise_n = force.force_n && advancing_force_n_ ? *force.force_n - *advancing_force_n_ : 0.0;
-  const bool pressed = rise_n >= params_.force_rise_n || (force.force_n && force.push_scale <= 0.0);
   if (!pressed && waited_us_ < static_cast<double>(params_.time_us)) return seen;
   ++stalls_;
   stalled_at_px_ = progress_px;

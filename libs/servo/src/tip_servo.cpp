@@ -183,7 +183,8 @@ bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOu
     // Standing still while gated is the sweep at a bifurcation, and gaining little while the
     // final approach turns the J tip onto the centreline is its search. Within
     // kNoStallTargetShare of the tolerance the final approach is not a stall either: pulling
-    // back from there would give up a tip that is all but arrived.
+    // back from there would give up a tip that is all but arrived. A tip pressed into a wall
+    // (the force risen) is a stall whatever excuses standing still.
     const bool near_target = out.target_error_px <= kNoStallTargetShare * route_.tolerancePx();
     const bool excused = out.gated || (out.in_final_approach && (final_.turning() || near_target));
     const StallSeen seen = stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(),

@@ -55,7 +55,8 @@ class StallRecovery {
   /// The watch starts again (a pause, or a sweep or a final turn that stand still by design).
   void restartWatch() { since_utime_ = INT64_MIN; }
   /// One period of servoing. `excused`: standing still is meant now (gated at a bifurcation's
-  /// gate, or the final approach turning the J tip), so the watch starts again.
+  /// gate, or the final approach turning the J tip), so the watch starts again; a force risen
+  /// by force_rise_n (a tip pressed into a wall) is a stall even then.
   StallSeen watch(int64_t now_utime, double progress_px, double target_error_px, double tolerance_px,
                   bool excused, const ForceSight& force = {});
 
