@@ -73,6 +73,7 @@ void TipServo::setRoute(const Route& route) {
   sweep_.forget();
   stall_.newRoute();
   final_ = FinalApproach(params_.final_approach);  // the J tip is searched again on this route
+  at_target_place_ = false;
   arrival_note_.clear();
 }
 
@@ -151,9 +152,8 @@ void TipServo::watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& o
 }
 
 bool TipServo::asCloseAsTheVesselAllows(const ServoOutput& out) const {
-  const double tol = route_.tolerancePx();
-  return out.in_final_approach && final_.heldAtSmallest() && route_.length() - out.progress_px <= tol &&
-         out.target_error_px <= params_.final_approach.beside_max_px;
+  // Held since the search at the target's place began (locate() starts it there).
+  return at_target_place_ && final_.heldAtSmallest() && out.target_error_px <= params_.final_approach.beside_max_px;
 }
 
 bool TipServo::dwelt(int64_t now_utime, ServoOutput& out) {
@@ -309,6 +309,12 @@ void TipServo::locate(const PointPx& tip, double rotation_deg, ServoOutput& out)
   out.branch_offset_px = sight.branch_offset;
   out.lateral_offset_px = route_.lateralOffset(tip, s);
   out.in_final_approach = final_.covers(sweep_.pastAll(route_, s), route_.length() - s, on_route);
+  // At the target's place along the route a J tip held at a smallest offset found farther back
+  // is searched anew: that offset says nothing of what it reaches here (as close as the vessel
+  // allows). A centred one, or one still turning, goes on as it is.
+  const bool at_target_place = out.in_final_approach && route_.length() - s <= route_.tolerancePx();
+  if (at_target_place && !at_target_place_ && final_.heldAtSmallest()) final_ = FinalApproach(params_.final_approach);
+  at_target_place_ = at_target_place;
   out.next_point_px = sight.desired_px;
   out.feature_error_px = tip - sight.desired_px;
 }

@@ -134,6 +134,9 @@ class TipServo {
   Phase phase_ = Phase::kNoTarget;
   std::optional<std::string> failure_;  ///< why a part gave the route up (kFailed's note)
   std::string arrival_note_;  ///< kArrived's note: empty within the tolerance, else how close
+  /// On the final approach within the route's tolerance of its end, since the J tip's search
+  /// there began.
+  bool at_target_place_ = false;
 
   JacobianEstimator estimator_;
   BifurcationSweep sweep_;
