@@ -180,14 +180,20 @@ void printRun(const Run& r, size_t i, size_t n) {
   std::fflush(stdout);
 }
 
+/// An arrival farther than this from the target (true tip, px) is counted apart: the servo may
+/// arrive as close as the vessel allows (final_approach.beside_max_px), and 3 px is the final
+/// error an arrival is held to on generated anatomies.
+constexpr double kArrivalFarPx = 3.0;
+
 void printSummary(const std::string& label, const std::vector<const Run*>& runs) {
   if (runs.empty()) return;
-  int arrived = 0, holds_max = 0, box_right = 0, stalls = 0;
+  int arrived = 0, arrived_far = 0, holds_max = 0, box_right = 0, stalls = 0;
   double holds_sum = 0.0;
   std::vector<double> ratio, error;
   for (const Run* r : runs) {
     if (r->result.arrived) {
       ++arrived;
+      if (r->result.final_error_px > kArrivalFarPx) ++arrived_far;
       if (r->bound_s > 0) ratio.push_back(r->result.time_to_target_s / r->bound_s);
     }
     error.push_back(r->result.final_error_px);
@@ -196,9 +202,9 @@ void printSummary(const std::string& label, const std::vector<const Run*>& runs)
     box_right += r->result.holds_box_right;
     stalls += r->result.stalls;
   }
-  std::printf("%-22s arrived %d/%zu | time/bound p50 %.2f max %.2f | final error p50 %.2f px p95 %.2f px | "
+  std::printf("%-22s arrived %d/%zu (%d over %.0f px from the target) | time/bound p50 %.2f max %.2f | final error p50 %.2f px p95 %.2f px | "
               "holds per run %.2f (max %d), %d with the box on the tip | stalls %d\n",
-              label.c_str(), arrived, runs.size(), percentile(ratio, 0.5), percentile(ratio, 1.0),
+              label.c_str(), arrived, runs.size(), arrived_far, kArrivalFarPx, percentile(ratio, 0.5), percentile(ratio, 1.0),
               percentile(error, 0.5), percentile(error, 0.95), holds_sum / runs.size(), holds_max, box_right, stalls);
 }
 
