@@ -28,7 +28,7 @@ servo:
     max_rotation_accel_deg_s2: 600.0 # deg/s^2, [0.01-100000]
     # The push's cap by the load cell's proximal force (the reading the terminal gets): full
     # up to force_slow_n, falling linearly to no forward push at force_stop_n; pulling back is
-    # never capped. The wire's friction reaches 0.6-0.9 N at the end of a long route through
+    # capped alike by the pulling force (a long tortuous path drags either way). The wire's friction reaches 0.6-0.9 N at the end of a long route through
     # four bends, so 1.0 N (the supervisor's warning level) leaves every free advance at full
     # speed. 1.35 N is 0.15 N under the supervisor's 1.5 N hard limit: a tip pressed into a
     # wall raises the force by 2.5-5 N/s at the push cap, so 0.15 N is 30-60 ms, several control
