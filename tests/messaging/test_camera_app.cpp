@@ -143,9 +143,12 @@ TEST_F(CameraApp, DicomRunIsPublishedAtItsFrameTimeWithItsSpacing) {
     EXPECT_DOUBLE_EQ(frames[i].pixel_spacing_mm, 0.24) << i;  // 0.3 mm * 800 / 1000
     EXPECT_EQ(frames[i].source, "run.dcm");
   }
-  // Frame i leaves no earlier than the first plus i frame times.
+  // Paced at the run's frame time, not at camera.rate_fps: the run spans its frame times. Each
+  // frame is stamped when it is published, after its encoding, and a loaded machine delays one
+  // stamp by a few ms more than another; half a frame time of that still tells 40 ms pacing
+  // (200 ms over the run) from 5 ms pacing (25 ms).
   const int64_t span_us = frames.back().utime - frames.front().utime;
-  EXPECT_GE(span_us, static_cast<int64_t>(images_.size() - 1) * 40'000 - 1'000) << span_us;
+  EXPECT_GE(span_us, static_cast<int64_t>(images_.size() - 1) * 40'000 - 20'000) << span_us;
 }
 
 TEST_F(CameraApp, DicomRunWithoutFrameTimeOrOfAnotherModalityIsRefused) {
