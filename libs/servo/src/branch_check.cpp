@@ -97,28 +97,16 @@ std::optional<std::string> BranchCheck::start(const BranchEntry& entry, double e
 }
 
 PullbackStep BranchCheck::pull(double progress_px, double push_mm) {
-  PullbackStep step;
   const Pullback p = *pullback_;  // a copy: the pull back may end below
-  if (progress_px <= p.to_px) {
-    step.outcome = PullbackStep::Outcome::kBack;
+  if (auto end = pullbackEnd(progress_px, p.to_px, p.start_push_mm - push_mm, params_.max_pullback_mm,
+                             "in a branch the route does not take")) {
     pullback_.reset();
-    return step;
+    return *end;
   }
+  PullbackStep step;
   std::ostringstream os;
   os.setf(std::ios::fixed);
   os.precision(0);
-  const double pulled_mm = p.start_push_mm - push_mm;
-  if (pulled_mm >= params_.max_pullback_mm) {
-    os << "in a branch the route does not take; pulling back ";
-    os.precision(1);
-    os << pulled_mm << " mm did not bring the tip back";
-    os.precision(0);
-    os << " (at " << progress_px << " px, wanted " << p.to_px << " px)";
-    step.outcome = PullbackStep::Outcome::kExhausted;
-    step.note = os.str();
-    pullback_.reset();
-    return step;
-  }
   os << "in a branch the route does not take (entry " << entries_at_[static_cast<size_t>(p.bifurcation)]
      << " at bifurcation " << p.bifurcation + 1 << "): pulling back to " << p.to_px << " px (at " << progress_px
      << " px)";

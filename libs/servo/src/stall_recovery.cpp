@@ -97,30 +97,38 @@ void StallRecovery::startPullback(double to_px, double push_mm, double rotation_
   pullback_ = Pullback{to_px, push_mm, rotation_deg};
 }
 
-PullbackStep StallRecovery::pull(double progress_px, double push_mm, double rotation_deg) {
+std::optional<PullbackStep> pullbackEnd(double progress_px, double to_px, double pulled_mm, double max_pullback_mm,
+                                        const std::string& what) {
   PullbackStep step;
-  const Pullback p = *pullback_;  // a copy: the pull back may end below
-  if (progress_px <= p.to_px) {
+  if (progress_px <= to_px) {
     step.outcome = PullbackStep::Outcome::kBack;
-    pullback_.reset();
-    restartWatch();
     return step;
   }
+  if (pulled_mm < max_pullback_mm) return std::nullopt;
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(1);
+  os << what << "; pulling back " << pulled_mm << " mm did not bring the tip back";
+  os.precision(0);
+  os << " (at " << progress_px << " px, wanted " << to_px << " px)";
+  step.outcome = PullbackStep::Outcome::kExhausted;
+  step.note = os.str();
+  return step;
+}
+
+PullbackStep StallRecovery::pull(double progress_px, double push_mm, double rotation_deg) {
+  const Pullback p = *pullback_;  // a copy: the pull back may end below
   std::ostringstream os;
   os.setf(std::ios::fixed);
   os.precision(0);
-  const double pulled_mm = p.start_push_mm - push_mm;
-  if (pulled_mm >= params_.max_pullback_mm) {
-    os << "stalled at " << stalled_at_px_ << " px along the route; pulling back ";
-    os.precision(1);
-    os << pulled_mm << " mm did not bring the tip back";
-    os.precision(0);
-    os << " (at " << progress_px << " px, wanted " << p.to_px << " px)";
-    step.outcome = PullbackStep::Outcome::kExhausted;
-    step.note = os.str();
+  os << "stalled at " << stalled_at_px_ << " px along the route";
+  if (auto end = pullbackEnd(progress_px, p.to_px, p.start_push_mm - push_mm, params_.max_pullback_mm, os.str())) {
     pullback_.reset();
-    return step;
+    if (end->outcome == PullbackStep::Outcome::kBack) restartWatch();
+    return *end;
   }
+  os.str("");
+  PullbackStep step;
   os << "stall " << stalls_ << " at " << stalled_at_px_ << " px along the route";
   if (pressed_force_n_) os << " (" << pressedText() << ")";
   os << ": pulling back to " << p.to_px << " px (at " << progress_px << " px)";

@@ -45,6 +45,12 @@ struct PullbackStep {
   std::string note;
 };
 
+/// Whether a pull back ends this period: kBack at the progress `progress_px` <= `to_px`, or
+/// kExhausted once `pulled_mm` reached `max_pullback_mm`, its note then beginning with `what`
+/// (why the tip was pulled back); none while it goes on.
+std::optional<PullbackStep> pullbackEnd(double progress_px, double to_px, double pulled_mm, double max_pullback_mm,
+                                        const std::string& what);
+
 class StallRecovery {
  public:
   /// `turn_deg_s`: the rotation speed of the turn while pulling back (the bifurcation's search speed).
