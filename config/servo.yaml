@@ -172,6 +172,14 @@ servo:
     # friction grows by ~0.005 N per mm and the load cell jitters by ~0.005 N, so 0.3 N is
     # about a millimetre of buckling and far above what an advancing tip shows.
     force_rise_n: 0.3       # N, [0.01-50]
+    # Standing still excused (a sweep at a gate, the final approach's turning of the J tip)
+    # ends: this much servoing without the tip gaining min_progress_px and the stall watch
+    # judges it again, so a J tip that never finds its side (close junctions whose gates take
+    # turns, a branch that gives it none) ends in a recovery or a failure, never in a robot
+    # standing in auto. The longest sweep turns from one twist limit to the other (1080 deg at
+    # 150 deg/s, 7 s) and the final approach's from 900 deg to -900 (15 s at 120 deg/s); 20 s
+    # is beyond both. Within twice the target tolerance the final approach stays excused.
+    excused_max_ms: 20000   # ms, [1000-600000], > time_ms
 
 # Route planning on the roadmap (libs/roadmap, docs/roadmap.md): the route from the tracked tip
 # to the operator's target along the vessel centrelines, planned at each new target on the

@@ -427,6 +427,31 @@ TEST(TipServo, StallsBeyondTheRetriesFailTheRouteWithAReason) {
       << r.note;
 }
 
+TEST(TipServo, AJTipThatNeverFindsItsSideAtAGateEndsInStallsNotInAnEndlessSweep) {
+  const ServoParams p = defaults();
+  // A wire without a J tip's sideways play: turning it at the gate shows no offset range, so
+  // the sweep never learns a side and gates the tip on and on. Its excuse runs out after
+  // stall.excused_max_us; then the stall watch pulls back and tries again, and the retries
+  // spent, the route fails with its reason instead of holding the robot in auto.
+  constexpr double kPxPerMm = 6.0;
+  constexpr double kBifPx = 200.0;
+  Plant plant;
+  plant.push_mm = 5.0;
+  plant.tip = [&](double push, double) { return PointPx(50.0 + std::max(0.0, push * kPxPerMm), 240.0); };
+  std::vector<PointPx> route;
+  for (double s = 0; s <= 400; s += 10) route.push_back(PointPx(50.0 + s, 240.0));
+  TipServo servo(p);
+  servo.setRoute(Route::through(route, 2.0, {{kBifPx, +1}}));
+  const double max_s = 10.0 + (p.stall.max_retries + 1) * (p.stall.excused_max_us + 3 * p.stall.time_us) * 1e-6;
+  const RunResult r = run(servo, plant, max_s);
+  EXPECT_FALSE(r.arrived);
+  ASSERT_TRUE(r.failed) << "after " << r.time_us * 1e-6 << " s: " << r.note;
+  EXPECT_EQ(r.stalls, p.stall.max_retries + 1);
+  // Each stall came only after the excuse ran out at the gate.
+  EXPECT_GE(r.time_us, (p.stall.max_retries + 1) * p.stall.excused_max_us);
+  EXPECT_NE(r.note.find("stalled"), std::string::npos) << r.note;
+}
+
 TEST(TipServo, StallWhoseTipDoesNotComeBackFailsAfterTheLongestPull) {
   const ServoParams p = defaults();
   // The tip follows the push up to 150 px, then stays there whatever the axes do (a wire

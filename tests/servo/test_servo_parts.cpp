@@ -634,3 +634,42 @@ TEST(FinalApproach, PastASmallestOffsetOutOfReachItTurnsBackToItAndHolds) {
 }
 
 }  // namespace
+
+TEST(ExcuseWatch, AnExcuseHoldsForItsLongestTimeWithoutAGainThenNoLonger) {
+  const ServoParams sp = shipped();
+  ExcuseWatch watch(sp.stall);
+  const int64_t step_us = 5'000;
+  int64_t now = 1'000'000;
+  EXPECT_TRUE(watch.holds(now, 100.0, 300.0, true));
+  // Standing still, excused, for just under the longest excuse: it holds.
+  for (; now < 1'000'000 + sp.stall.excused_max_us - step_us; now += step_us)
+    ASSERT_TRUE(watch.holds(now, 100.0 + 0.5 * sp.stall.min_progress_px, 300.0, true)) << now;
+  now += 2 * step_us;
+  EXPECT_FALSE(watch.holds(now, 100.0, 300.0, true));
+  // Not excused is not excused, whatever the watch counts.
+  EXPECT_FALSE(watch.holds(now + step_us, 100.0, 300.0, false));
+  // A gain of min_progress_px along the route starts the count afresh.
+  EXPECT_TRUE(watch.holds(now + 2 * step_us, 100.0 + sp.stall.min_progress_px, 300.0, true));
+  EXPECT_EQ(watch.spentUs(), 0.0);
+}
+
+TEST(ExcuseWatch, AGainTowardsTheTargetRestartsItAndAPauseDoesNotCount) {
+  const ServoParams sp = shipped();
+  ExcuseWatch watch(sp.stall);
+  EXPECT_TRUE(watch.holds(0, 100.0, 300.0, true));
+  EXPECT_TRUE(watch.holds(5'000, 100.0, 300.0, true));
+  EXPECT_GT(watch.spentUs(), 0.0);
+  // Closer to the target by min_progress_px (a sweep's turn that brings it nearer): afresh.
+  EXPECT_TRUE(watch.holds(10'000, 100.0, 300.0 - sp.stall.min_progress_px, true));
+  EXPECT_EQ(watch.spentUs(), 0.0);
+  // A long gap between servoing periods (a pause) counts as one short step only.
+  EXPECT_TRUE(watch.holds(10'000 + 10 * sp.stall.excused_max_us, 100.0, 296.0, true));
+  EXPECT_LT(watch.spentUs(), 0.01 * static_cast<double>(sp.stall.excused_max_us));
+  // Time not excused is not spent.
+  EXPECT_FALSE(watch.holds(20'000 + 10 * sp.stall.excused_max_us, 100.0, 296.0, false));
+  EXPECT_LT(watch.spentUs(), 0.01 * static_cast<double>(sp.stall.excused_max_us));
+  // Restarted (back from a pull back): the next period sets where the count starts from.
+  watch.restart();
+  EXPECT_TRUE(watch.holds(30'000 + 10 * sp.stall.excused_max_us, 60.0, 340.0, true));
+  EXPECT_EQ(watch.spentUs(), 0.0);
+}

@@ -40,6 +40,7 @@ TipServo::TipServo(const ServoParams& params)
       sweep_(params.bifurcation),
       final_(params.final_approach),
       stall_(params.stall, params.bifurcation.search_deg_s),
+      excuse_(params.stall),
       branch_(params.stall) {
   params_.validate();
   const ControlLawParams& law = params_.law;
@@ -73,6 +74,7 @@ void TipServo::setRoute(const Route& route) {
   wanted_.setZero();
   sweep_.forget();
   stall_.newRoute();
+  excuse_.restart();
   branch_.newRoute();
   final_ = FinalApproach(params_.final_approach);  // the J tip is searched again on this route
   at_target_place_ = false;
@@ -231,12 +233,17 @@ bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOu
     // kNoStallTargetShare of the tolerance the final approach is not a stall either: pulling
     // back from there would give up a tip that is all but arrived. A tip pressed into a wall
     // (the force risen) is a stall whatever excuses standing still.
+    // Standing still at a gate or while turning is excused for excused_max_us at most
+    // (ExcuseWatch): a J tip that never finds its side does not hold the robot in auto.
     const bool near_target = out.target_error_px <= kNoStallTargetShare * route_.tolerancePx();
-    const bool excused = out.gated || (out.in_final_approach && (final_.turning() || near_target));
+    const bool turning = out.gated || (out.in_final_approach && final_.turning());
+    const bool excused = excuse_.holds(in.now_utime, out.progress_px, out.target_error_px, turning) ||
+                         (out.in_final_approach && near_target);
     const StallSeen seen = stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(),
                                         excused, ForceSight{held_push_n_, out.push_scale});
     if (!seen.stalled) return false;
     out.stalls = stall_.stalls();
+    excuse_.restart();
     if (seen.failure) {
       failure_ = seen.failure;
       return false;

@@ -153,6 +153,9 @@ struct StallParams {
   /// with the tip not advancing since: the tip presses into a wall (a stall at once, whatever
   /// time_us says).
   double force_rise_n;
+  /// Servoing this long, us, excused from the stall watch (a sweep at a gate, the final
+  /// approach's turning) without the tip gaining min_progress_px: the excuse no longer holds.
+  int64_t excused_max_us;
 
   void validate() const;
   static StallParams fromConfig(const core::ConfigNode& section);

@@ -29,6 +29,7 @@
 
 #include "endoservo/servo/bifurcation_sweep.hpp"
 #include "endoservo/servo/branch_check.hpp"
+#include "endoservo/servo/excuse_watch.hpp"
 #include "endoservo/servo/final_approach.hpp"
 #include "endoservo/servo/jacobian_estimator.hpp"
 #include "endoservo/servo/route.hpp"
@@ -150,6 +151,7 @@ class TipServo {
   BifurcationSweep sweep_;
   FinalApproach final_;
   StallRecovery stall_;
+  ExcuseWatch excuse_;
   BranchCheck branch_;
 
   std::unique_ptr<vpServo> task_;
