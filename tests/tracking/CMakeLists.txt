@@ -6,6 +6,7 @@ add_executable(test_tracking
   test_inputs.cpp
   test_locators.cpp
   test_marker_split.cpp
+  test_marker_wire_window.cpp
   test_search_after_loss.cpp)
 target_link_libraries(test_tracking PRIVATE endoservo::tracking GTest::gtest_main
                       endoservo::warnings)

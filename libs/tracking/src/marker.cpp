@@ -34,6 +34,20 @@ constexpr double kMaxSpreadShare = 0.4;
 // or the window holds noise only); so is less than this share of its pixel count.
 constexpr double kMinContrastShare = 0.45;
 constexpr double kMinPixelShare = 0.3;
+// The centring window's background is its median level, unless the wire near the tip fills
+// half the window (a J hook curled beside its shaft, a loop of wire buckled behind a pressed
+// tip, in a small frame whose marker is a few pixels): the median is then the wire's level and
+// the marker's contrast seems to halve. A median short of this share of the marker's init
+// contrast past the blob's level is not the background, and the median of the levels past it
+// is: the wire lies 0.35-0.45 of the contrast past the marker's level (config/sim.yaml's wire
+// 85 and coil 40 on 170, and at 512 px the 3 px wire blurred into the background), short of it.
+constexpr double kBackgroundCutShare = 0.7;
+// A blob is as dark as the marker at init when its level is within this share of the init
+// contrast of the init level (a blurred marker in a push is paler by a third or more).
+constexpr double kSameLevelShare = 0.15;
+// The levels past the cut are the background only when they hold at least this share of the
+// window (fewer are noise in a window all wire, where the median's contrast stays).
+constexpr double kMinBackgroundShare = 0.2;
 // Centroid iterations (each re-centres the window), and the shift that ends them (px).
 constexpr int kCentreIterations = 4;
 constexpr double kCentreStopPx = 0.25;
@@ -343,6 +357,24 @@ MarkerModel detect(const ImageView& f, const Box& box, double ring_margin) {
   return best;
 }
 
+namespace {
+
+/// The median of the levels at or past `cut` in a 256-bin histogram of `n` levels; -1 when
+/// fewer than kMinBackgroundShare of them are (too few to be the window's background).
+double backgroundAbove(const int (&hist)[256], int n, double cut) {
+  const int first = std::clamp(static_cast<int>(std::ceil(cut)), 0, 255);
+  int above = 0;
+  for (int v = first; v < 256; ++v) above += hist[v];
+  if (above < kMinBackgroundShare * n) return -1.0;
+  for (int v = first, cum = 0; v < 256; ++v) {
+    cum += hist[v];
+    if (2 * cum > above) return v;
+  }
+  return -1.0;
+}
+
+}  // namespace
+
 MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
                  double radius_px) {
   MarkerFix fix;
@@ -353,8 +385,8 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
   for (int it = 0; it < kCentreIterations; ++it) {
     const Window w = windowAt(f, cx, cy, radius_px, radius_px);
     if (w.area() < 4 * kMinMarkerPixels) return fix;
-    // The window's levels, and as a 256-bin histogram: the median and the mean of the darkest
-    // k from it in one pass over the pixels (no sort).
+    // The window's levels, and as a 256-bin histogram: the background level and the mean of
+    // the darkest k from it in one pass over the pixels (no sort).
     int hist[256] = {0};
     lv.resize(static_cast<size_t>(w.area()));
     size_t i = 0;
@@ -390,7 +422,16 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     }
     const double marker_level = dark_sum / std::max(taken, 1);
     const double contrast = median - marker_level;
-    if (contrast < kMinContrastShare * m.contrast) return fix;
+    // How dark the blob is against the window's background, however much wire it holds: where
+    // the window's median falls short of the cut (the wire fills half the window) and the blob
+    // is as dark as the marker was at init, the background is the median past the cut. A pale
+    // blob (a blurred or half-hidden marker, a lead) keeps the median's contrast.
+    const double cut = marker_level + kBackgroundCutShare * m.contrast;
+    const bool as_dark_as_init =
+        m.centred_level >= 0.0 && marker_level <= m.centred_level + kSameLevelShare * m.contrast;
+    const double background = median < cut && as_dark_as_init ? backgroundAbove(hist, n, cut) : -1.0;
+    const double seen_contrast = std::max(contrast, background - marker_level);
+    if (seen_contrast < kMinContrastShare * m.contrast) return fix;
     const Blob blob = blobAt(m, w, lv, cx, cy, marker_level, contrast);
     const double sw = blob.weight, sx = blob.sx, sy = blob.sy;
     const int count = blob.pixels;
@@ -403,9 +444,10 @@ MarkerFix centre(const ImageView& f, const MarkerModel& m, double x, double y,
     fix.x = cx;
     fix.y = cy;
     fix.contrast = contrast;
+    fix.level = marker_level;
     fix.pixels = count;
     fix.standalone = !blob.passes_through;
-    fix.strength = std::min(1.0, contrast / m.contrast) *
+    fix.strength = std::min(1.0, seen_contrast / m.contrast) *
                    std::min(1.0, static_cast<double>(count) / m.pixel_count);
     // The same pixels again (the window has not moved by a pixel) give the same blob.
     const Window next = windowAt(f, cx, cy, radius_px, radius_px);

@@ -28,6 +28,10 @@ struct MarkerModel {
   /// Pixels of the marker's blob as centre() sees it in the init frame (0: not measured): a
   /// blob well past this count is the marker merged with a clip or a crossing.
   int centred_pixels = 0;
+  /// The blob's level as centre() sees it in the init frame (the mean of its darkest pixels,
+  /// dark polarity; < 0: not measured): a blob as dark as this is the marker itself, not
+  /// blurred or half-hidden.
+  double centred_level = -1.0;
 };
 
 /// Looks for a marker in `box` (against the ring `ring_margin` box sizes wide around it):
@@ -39,10 +43,13 @@ MarkerModel detect(const ImageView& frame, const Box& box, double ring_margin);
 struct MarkerFix {
   bool found = false;
   double x = 0.0, y = 0.0;   ///< marker centroid, px
-  double contrast = 0.0;     ///< contrast seen now (grey levels)
+  double contrast = 0.0;     ///< contrast seen now against the window's median (grey levels)
+  double level = 0.0;        ///< mean level of its darkest pixels (dark polarity)
   int pixels = 0;            ///< pixels past the threshold now
-  /// contrast / model contrast, times the share of the model's pixel count seen (capped at 1):
-  /// how marker-like the window's blob is, in [0, 1].
+  /// The contrast against the window's background (the median, or where the wire fills half
+  /// the window and the blob is as dark as at init, the levels past the wire's) / model
+  /// contrast, times the share of the model's pixel count seen (capped at 1): how marker-like
+  /// the window's blob is, in [0, 1].
   double strength = 0.0;
   /// The blob does not pass through the centring window: not a lead running through it, nor
   /// merged with one (the marker's own wire leaves the window at one place).

@@ -85,7 +85,9 @@ bool MarkerLocator::init(const ImageView& frame, const Box& box) {
   shaft_ = Shaft{};
   if (model_.present) {
     const double mx = box.cx - model_.offset_x, my = box.cy - model_.offset_y;
-    model_.centred_pixels = marker::centre(frame, model_, mx, my, windowPx(1.0)).pixels;
+    const marker::MarkerFix at_init = marker::centre(frame, model_, mx, my, windowPx(1.0));
+    model_.centred_pixels = at_init.pixels;
+    model_.centred_level = at_init.found ? at_init.level : -1.0;
     lookForShaft(frame, mx, my, 0.0, 0.0);
   }
   return model_.present;
