@@ -172,6 +172,24 @@ servo:
     # friction grows by ~0.005 N per mm and the load cell jitters by ~0.005 N, so 0.3 N is
     # about a millimetre of buckling and far above what an advancing tip shows.
     force_rise_n: 0.3       # N, [0.01-50]
+    # Held by the route's friction: a stall (by the time) during which the force cap left at
+    # most this fraction of the push (0 = the stop, 1 = the full push), both while the tip last
+    # advanced and all the wait since, with the force not risen by force_rise_n, ends the route
+    # at once with the force and the distance left named. The force there is the wire's
+    # friction along its whole path (it grows with the inserted length and the path's turning)
+    # at the stop level, not a press at the tip: pulling back and advancing again meets the
+    # same friction at the same place, and only a push above force_stop_n would go on. 0.25 is
+    # the force within a quarter of the cap's span (0.09 N) of force_stop_n: a J tip caught at a
+    # carina from a freer advance (its friction lower) stalls, is pulled back and turned as
+    # before; a tip still creeping forward under the cap gains ground and is never stalled.
+    held_push_share: 0.25   # fraction, [0-0.95]
+    # Slipped over the stop: a force this far over limits.force_stop_n is a stall at once (held
+    # as above if the tip advanced at the stop before, else pressed: pulled back). The cap holds
+    # the push at the stop, but where the wire's friction is above it each slip forward reads
+    # more than the stop, and the next may reach the supervisor's hard limit (1.5 N): 0.05 N is
+    # a third of the 0.15 N between the stop and the hard limit, three times the load cell's
+    # 3-sigma noise (0.015 N) over the stop.
+    slip_over_stop_n: 0.05  # N, [0.01-50], force_stop_n + this < supervisor.force_hard_limit_n
 
 # Route planning on the roadmap (libs/roadmap, docs/roadmap.md): the route from the tracked tip
 # to the operator's target along the vessel centrelines, planned at each new target on the

@@ -455,6 +455,21 @@ TEST(TipServo, StallWhoseTipDoesNotComeBackFailsAfterTheLongestPull) {
   EXPECT_LE(pulled_mm, p.stall.max_pullback_mm + 0.5);
 }
 
+/// The servo with the shipped parameters along a straight vessel from (100, 200) px, `length_px`
+/// long (a target tolerance of 2 px), the tip at `tip_x_px(push)` on it and the load cell
+/// reading `force(push, push speed)`: the run's result after at most `max_s`.
+RunResult runStraightVessel(double length_px, const std::function<double(double push_mm)>& tip_x_px,
+                            const std::function<double(double push_mm, double push_mm_s)>& force, double max_s) {
+  std::vector<PointPx> route;
+  for (double s = 0; s <= length_px; s += 10) route.push_back(PointPx(100 + s, 200));
+  Plant plant;
+  plant.tip = [&](double push, double) { return PointPx(tip_x_px(push), 200); };
+  plant.force = force;
+  TipServo servo(defaults());
+  servo.setRoute(Route::through(route, 2.0));
+  return run(servo, plant, max_s);
+}
+
 // A straight vessel whose end (a wall) lies short of the target: the wire's friction grows with
 // the push, and past the wall the pushed length buckles and the force rises steeply (0.5 N/mm).
 // The force cap slows the push before the supervisor's hard limit, the rise is a stall, the
@@ -463,17 +478,12 @@ TEST(TipServo, StallWhoseTipDoesNotComeBackFailsAfterTheLongestPull) {
 TEST(TipServo, ATipPressedIntoAWallStallsOnTheForceBelowTheHardLimit) {
   const ServoParams p = defaults();
   constexpr double kPxPerMm = 6.0, kWallPx = 180.0;
-  std::vector<PointPx> route;
-  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
-  Plant plant;
-  plant.tip = [&](double push, double) { return PointPx(100 + std::min(push * kPxPerMm, kWallPx), 200); };
-  plant.force = [&](double push, double v) {
+  const auto force = [&](double push, double v) {
     const double friction = (0.9 + 0.002 * push) * std::tanh(v / 0.3);  // near force_slow_n
     return friction + 0.5 * std::max(0.0, push - kWallPx / kPxPerMm);
   };
-  TipServo servo(defaults());
-  servo.setRoute(Route::through(route, 2.0));
-  const RunResult r = run(servo, plant, 120.0);
+  const RunResult r = runStraightVessel(
+      300.0, [&](double push) { return 100 + std::min(push * kPxPerMm, kWallPx); }, force, 120.0);
   ASSERT_TRUE(r.failed) << r.note;
   EXPECT_TRUE(r.force_limited);
   EXPECT_EQ(r.stalls, p.stall.max_retries + 1);
@@ -488,18 +498,52 @@ TEST(TipServo, ATipPressedIntoAWallStallsOnTheForceBelowTheHardLimit) {
 TEST(TipServo, AHighFrictionSlowsThePushAndTheTipStillArrives) {
   const ServoParams p = defaults();
   constexpr double kPxPerMm = 6.0;
-  std::vector<PointPx> route;
-  for (double s = 0; s <= 300; s += 10) route.push_back(PointPx(100 + s, 200));
-  Plant plant;
-  plant.tip = [&](double push, double) { return PointPx(100 + push * kPxPerMm, 200); };
-  plant.force = [&](double push, double v) { return (0.8 + 0.01 * push) * std::tanh(v / 0.3); };
-  TipServo servo(defaults());
-  servo.setRoute(Route::through(route, 2.0));
-  const RunResult r = run(servo, plant, 120.0);
+  const RunResult r = runStraightVessel(
+      300.0, [&](double push) { return 100 + push * kPxPerMm; },
+      [&](double push, double v) { return (0.8 + 0.01 * push) * std::tanh(v / 0.3); }, 120.0);
   ASSERT_TRUE(r.arrived) << r.note << ", final error " << r.final_error_px;
   EXPECT_TRUE(r.force_limited);
   EXPECT_EQ(r.stalls, 0);
   EXPECT_LT(r.max_force_n, p.limits.force_stop_n);
+}
+
+// A wire whose friction passes the stop level on the way, the tip following the push (the
+// friction eases below 0.3 mm/s, so the push creeps on under the cap), and the load cell
+// reading 0.03 N high one period in 40 (the reading's swings near the stop): the creeping tip
+// is not taken for a stall, arrives, and the force stays under the slip level.
+TEST(TipServo, ATipCreepingUnderTheForceCapIsNotStalledAndArrives) {
+  const ServoParams p = defaults();
+  constexpr double kPxPerMm = 6.0;
+  int readings = 0;
+  const auto force = [&](double push, double v) {
+    const double swing_n = ++readings % 40 == 0 ? 0.03 : 0.0;
+    return (1.2 + 0.006 * push) * std::tanh(v / 0.3) + swing_n;  // 1.35 N sliding at 25 mm
+  };
+  const RunResult r = runStraightVessel(240.0, [&](double push) { return 100 + push * kPxPerMm; }, force, 200.0);
+  ASSERT_TRUE(r.arrived) << r.note << ", final error " << r.final_error_px;
+  EXPECT_EQ(r.stalls, 0);
+  EXPECT_FALSE(r.recovered);
+  EXPECT_TRUE(r.force_limited);
+  EXPECT_LT(r.max_force_n, p.limits.force_stop_n + p.stall.slip_over_stop_n);
+}
+
+// A wire whose friction reaches the stop level and holds the tip there (past 30 mm the
+// friction grows faster than the cap can follow and the tip no longer moves): the route ends at
+// the first stall, with the force and the distance left named, without pulling back, and the
+// force never reaches the supervisor's hard limit.
+TEST(TipServo, AFrictionHoldingTheTipAtTheStopEndsTheRouteWithoutPullingBack) {
+  const ServoParams p = defaults();
+  constexpr double kPxPerMm = 6.0, kHeldMm = 30.0;
+  const RunResult r = runStraightVessel(
+      300.0, [&](double push) { return 100 + std::min(push, kHeldMm) * kPxPerMm; },
+      [&](double push, double v) { return (1.0 + 0.012 * push) * std::tanh(v / 0.3); }, 120.0);
+  ASSERT_TRUE(r.failed) << r.note;
+  EXPECT_NE(r.note.find("held at the force stop by the route's friction"), std::string::npos) << r.note;
+  EXPECT_NE(r.note.find("px short of the target"), std::string::npos) << r.note;
+  EXPECT_EQ(r.stalls, 1);
+  EXPECT_FALSE(r.recovered);
+  EXPECT_LT(r.max_force_n, 1.5);  // the supervisor's hard limit (config/supervisor.yaml)
+  EXPECT_LE(r.max_force_n, p.limits.force_stop_n + p.stall.slip_over_stop_n);
 }
 
 // Pulling back is capped by the pulling force alike: a wire dragging back through a long path.

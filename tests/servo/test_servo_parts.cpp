@@ -417,15 +417,84 @@ TEST(StallRecovery, AForceRisenOverTheAdvancingTipsIsAStallAtOnce) {
   EXPECT_NE(stall.pull(110.0, 20.0, 0.0).note.find("pressed: force"), std::string::npos);
 }
 
-TEST(StallRecovery, AForceThatLeavesNoPushIsAStallAtOnceAndAGainIsNot) {
+TEST(StallRecovery, AForceAtTheStopIsNoStallAtOnceAndACreepingTipGoesOn) {
   const ServoParams sp = shipped();
   StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
   stall.newRoute();
-  const double high = sp.limits.force_stop_n;
-  EXPECT_FALSE(stall.watch(0, 100.0, 300.0, 2.0, false, {high, 0.0}).stalled);
-  // Gaining at the stop level (a slip forward) is no stall; standing there is.
-  EXPECT_FALSE(stall.watch(5'000, 110.0, 290.0, 2.0, false, {high, 0.0}).stalled);
-  EXPECT_TRUE(stall.watch(10'000, 110.0, 290.0, 2.0, false, {high, 0.0}).pressed);
+  const ForceSight at_stop{sp.limits.force_stop_n, 0.0};
+  EXPECT_FALSE(stall.watch(0, 100.0, 300.0, 2.0, false, at_stop).stalled);
+  // Held at the stop level with no rise: no stall at once, the cap holds the push there.
+  EXPECT_FALSE(stall.watch(5'000, 100.0, 300.0, 2.0, false, at_stop).stalled);
+  // Creeping under the cap: min_progress_px every 2 s, the cap's pace at most 0.05, for 60 s.
+  const int64_t step = 100'000;
+  double progress = 100.0;
+  for (int64_t t = step; t <= 60'000'000; t += step) {
+    progress += sp.stall.min_progress_px * step / 2e6;
+    const ForceSight creeping{sp.limits.force_stop_n, (t / step) % 2 ? 0.0 : 0.05};
+    ASSERT_FALSE(stall.watch(t, progress, 400.0 - progress, 2.0, false, creeping).stalled) << t;
+  }
+  EXPECT_EQ(stall.stalls(), 0);
+}
+
+TEST(StallRecovery, ATipHeldAtTheStopByTheRoutesFrictionEndsTheRouteAtOnce) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  // Advancing with the cap already at a tenth of the push (the friction near the stop).
+  const double advancing_n = sp.limits.force_stop_n - 0.1 * (sp.limits.force_stop_n - sp.limits.force_slow_n);
+  stall.watch(0, 100.0, 300.0, 2.0, false, {advancing_n, 0.1});
+  stall.watch(5'000, 110.0, 290.0, 2.0, false, {advancing_n, 0.1});  // gained
+  // Then no gain, the force at the stop and not risen: a stall by the time, held.
+  StallSeen seen;
+  int64_t t = 10'000;
+  for (; !seen.stalled && t < 20 * sp.stall.time_us; t += 5'000)
+    seen = stall.watch(t, 110.0, 290.0, 2.0, false, {sp.limits.force_stop_n + 0.02, 0.0});
+  ASSERT_TRUE(seen.stalled);
+  EXPECT_GE(t, sp.stall.time_us);  // by the time, not at once
+  EXPECT_TRUE(seen.held);
+  EXPECT_FALSE(seen.pressed);
+  EXPECT_EQ(stall.stalls(), 1);
+  ASSERT_TRUE(seen.failure.has_value());  // the first stall ends the route: no pull back
+  EXPECT_NE(seen.failure->find("held at the force stop by the route's friction: force 1.37 N"), std::string::npos)
+      << *seen.failure;
+  EXPECT_NE(seen.failure->find("110 px along the route, 290 px short of the target"), std::string::npos)
+      << *seen.failure;
+}
+
+TEST(StallRecovery, AStallAtTheStopAfterAFreerAdvanceIsPulledBack) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  // Advancing at 1.15 N (the cap at more than half the push), then a J tip caught at a carina:
+  // the force climbs to the stop, 0.2 N over (less than force_rise_n), and the tip stands.
+  const double advancing_n = 1.15;
+  stall.watch(0, 100.0, 300.0, 2.0, false, {advancing_n, sp.limits.pushScale(advancing_n)});
+  stall.watch(5'000, 110.0, 290.0, 2.0, false, {advancing_n, sp.limits.pushScale(advancing_n)});
+  StallSeen seen;
+  for (int64_t t = 10'000; !seen.stalled && t < 20 * sp.stall.time_us; t += 5'000)
+    seen = stall.watch(t, 110.0, 290.0, 2.0, false, {sp.limits.force_stop_n, 0.0});
+  ASSERT_TRUE(seen.stalled);
+  EXPECT_FALSE(seen.held);
+  EXPECT_FALSE(seen.failure.has_value());  // pulled back, turned, tried again
+}
+
+TEST(StallRecovery, ASlipOverTheStopIsAStallAtOnceEvenWithAGain) {
+  const ServoParams sp = shipped();
+  StallRecovery stall(sp.stall, sp.bifurcation.search_deg_s);
+  stall.newRoute();
+  const double advancing_n = sp.limits.force_stop_n - 0.02;
+  const ForceSight creeping{advancing_n, sp.limits.pushScale(advancing_n), -0.02};
+  stall.watch(0, 100.0, 300.0, 2.0, false, creeping);
+  stall.watch(5'000, 110.0, 290.0, 2.0, false, creeping);  // gained at the stop level
+  // Just under the slip level: nothing; at it, a stall at once although the tip slipped ahead.
+  const double under_n = sp.limits.force_stop_n + 0.9 * sp.stall.slip_over_stop_n;
+  EXPECT_FALSE(stall.watch(10'000, 111.0, 289.0, 2.0, false, {under_n, 0.0, under_n - sp.limits.force_stop_n}).stalled);
+  const double slip_n = sp.limits.force_stop_n + sp.stall.slip_over_stop_n;
+  const StallSeen seen = stall.watch(15'000, 130.0, 270.0, 2.0, false, {slip_n, 0.0, sp.stall.slip_over_stop_n});
+  EXPECT_TRUE(seen.stalled);
+  EXPECT_TRUE(seen.pressed);
+  EXPECT_TRUE(seen.held);  // the tip advanced at the stop before: the route's friction
+  EXPECT_TRUE(seen.failure.has_value());
 }
 
 TEST(StallRecovery, PressingOnIsAStallEvenWhileStandingStillIsExcused) {

@@ -172,11 +172,14 @@ void StallParams::validate() const {
   need(pullback_mm_s > 0, "stall.pullback_mm_s must be > 0");
   need(max_retries >= 0 && turn_deg >= 0, "need stall.max_retries >= 0 and stall.turn_deg >= 0");
   need(force_rise_n > 0, "stall.force_rise_n must be > 0");
+  need(held_push_share >= 0 && held_push_share < 1, "stall.held_push_share must be in [0, 1)");
+  need(slip_over_stop_n > 0, "stall.slip_over_stop_n must be > 0");
 }
 
 StallParams StallParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"time_ms", "min_progress_px", "pullback_px", "pullback_mm_s", "max_pullback_mm", "turn_deg",
-                   "max_retries", "force_rise_n"});
+                   "max_retries", "force_rise_n", "held_push_share",
+                   "slip_over_stop_n"});
   StallParams p{};
   p.time_us = microseconds(s.getInRange("time_ms", 100, 60000));
   p.min_progress_px = s.getInRange("min_progress_px", 0.1, 100);
@@ -186,6 +189,8 @@ StallParams StallParams::fromConfig(const core::ConfigNode& s) {
   p.turn_deg = s.getInRange("turn_deg", 0, 360);
   p.max_retries = s.getIntInRange("max_retries", 0, 100);
   p.force_rise_n = s.getInRange("force_rise_n", 0.01, 50);
+  p.held_push_share = s.getInRange("held_push_share", 0, 0.95);
+  p.slip_over_stop_n = s.getInRange("slip_over_stop_n", 0.01, 50);
   return checked(s, p);
 }
 

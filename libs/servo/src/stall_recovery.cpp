@@ -31,47 +31,77 @@ void StallRecovery::gained(int64_t now_utime, double progress_px, double target_
   best_progress_px_ = std::max(best_progress_px_, progress_px);
   best_error_px_ = std::min(best_error_px_, target_error_px);
   if (force.force_n) advancing_force_n_ = *force.force_n;
+  advancing_push_scale_ = largest_push_scale_ = sightScale(force);
 }
+
+double StallRecovery::sightScale(const ForceSight& force) { return force.force_n ? force.push_scale : 1.0; }
 
 StallSeen StallRecovery::watch(int64_t now_utime, double progress_px, double target_error_px,
                                double tolerance_px, bool excused, const ForceSight& force) {
   const double min = params_.min_progress_px;
   StallSeen seen;
-  // Pressed: the force risen by force_rise_n over the advancing tip's (a wall), or so high
-  // that the force cap leaves no push at all (the wire's friction alone there may pass the
-  // hard limit at the next slip). Standing still may be meant (a sweep, the final approach's
-  // turn, the last pixels), pressing into a wall is not: a rise is a stall even then (the
-  // friction at the stop level is not: the cap holds the push there).
+  // Pressed: the force risen by force_rise_n over the advancing tip's (a wall). Standing still
+  // may be meant (a sweep, the final approach's turn, the last pixels), pressing into a wall is
+  // not: a rise is a stall even then. A force at the stop level without a rise is not one at
+  // once: the cap holds the push there, and a tip that still creeps forward under it goes on.
   const double rise_n = force.force_n && advancing_force_n_ ? *force.force_n - *advancing_force_n_ : 0.0;
   const bool risen = rise_n >= params_.force_rise_n;
-  const bool pressed = risen || (force.force_n && force.push_scale <= 0.0);
-  if (since_utime_ == INT64_MIN || (excused && !risen)) {
+  // Over the stop level by slip_over_stop_n: the wire slipped forward against more friction
+  // than the cap holds, and the next slip may read more still (up to the hard limit): a stall
+  // at once, whatever the tip gained with it.
+  const bool over = force.force_n && force.over_stop_n >= params_.slip_over_stop_n;
+  if (since_utime_ == INT64_MIN || (excused && !risen && !over)) {
     since_utime_ = last_utime_ = now_utime;
     waited_us_ = 0.0;
     best_progress_px_ = progress_px;
     best_error_px_ = target_error_px;
+    advancing_push_scale_ = largest_push_scale_ = sightScale(force);
     return seen;
   }
   // Near the target there are fewer than min_progress_px left to gain: there, getting half the
   // rest closer (at least kLeastGainPx, above the tracked tip's jitter) counts.
   const double error_gain = std::clamp(0.5 * (best_error_px_ - tolerance_px), kLeastGainPx, min);
-  if (progress_px >= best_progress_px_ + min || target_error_px <= best_error_px_ - error_gain) {
+  if (!over && (progress_px >= best_progress_px_ + min || target_error_px <= best_error_px_ - error_gain)) {
     gained(now_utime, progress_px, target_error_px, force);
     return seen;
   }
   // A push the force cap slows gains less in the same time: the wait counts at its pace.
   waited_us_ += static_cast<double>(now_utime - last_utime_) * std::max(force.push_scale, kLeastClockPace);
   last_utime_ = now_utime;
-  if (!pressed && waited_us_ < static_cast<double>(params_.time_us)) return seen;
+  largest_push_scale_ = std::max(largest_push_scale_, sightScale(force));
+  if (!risen && !over && waited_us_ < static_cast<double>(params_.time_us)) return seen;
   ++stalls_;
   stalled_at_px_ = progress_px;
-  pressed_force_n_ = pressed ? force.force_n : std::nullopt;
+  pressed_force_n_ = risen || over || force.push_scale <= 0.0 ? force.force_n : std::nullopt;
   pressed_by_n_ = rise_n;
   seen.stalled = true;
-  seen.pressed = pressed;
+  seen.pressed = risen || over;
   seen.at_px = progress_px;
-  if (stalls_ > params_.max_retries) seen.failure = stallText(progress_px, target_error_px);
+  // Held by the route's friction: the cap left at most held_push_share of the push while the
+  // tip last advanced, and all the wait since or the wire slipped over the stop, with no rise
+  // (no press at the tip). The friction is the whole wire's along its path; pulling back and
+  // advancing again meets the same friction at the same place, so the route ends here and
+  // says why.
+  const double share = params_.held_push_share;
+  seen.held = !risen && force.force_n && advancing_push_scale_ <= share && (over || largest_push_scale_ <= share);
+  if (seen.held) {
+    seen.failure = heldText(progress_px, target_error_px, *force.force_n);
+  } else if (stalls_ > params_.max_retries) {
+    seen.failure = stallText(progress_px, target_error_px);
+  }
   return seen;
+}
+
+std::string StallRecovery::heldText(double progress_px, double target_error_px, double force_n) const {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(2);
+  os << "held at the force stop by the route's friction: force " << force_n << " N";
+  if (advancing_force_n_) os << " (" << *advancing_force_n_ << " N while the tip last advanced, no press at the tip)";
+  os.precision(0);
+  os << ", the tip at " << progress_px << " px along the route, " << target_error_px
+     << " px short of the target; pulling back meets the same friction again";
+  return os.str();
 }
 
 std::string StallRecovery::stallText(double progress_px, double target_error_px) const {

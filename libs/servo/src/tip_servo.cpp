@@ -224,6 +224,12 @@ bool TipServo::followPullback(const PullbackStep& step, ServoOutput& out) {
   return true;
 }
 
+ForceSight TipServo::forceSight(const ServoOutput& out) const {
+  ForceSight sight{held_push_n_, out.push_scale};
+  if (held_push_n_) sight.over_stop_n = *held_push_n_ - params_.limits.force_stop_n;
+  return sight;
+}
+
 bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out) {
   if (!stall_.pullingBack()) {
     // Standing still while gated is the sweep at a bifurcation, and gaining little while the
@@ -234,7 +240,7 @@ bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOu
     const bool near_target = out.target_error_px <= kNoStallTargetShare * route_.tolerancePx();
     const bool excused = out.gated || (out.in_final_approach && (final_.turning() || near_target));
     const StallSeen seen = stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(),
-                                        excused, ForceSight{held_push_n_, out.push_scale});
+                                        excused, forceSight(out));
     if (!seen.stalled) return false;
     out.stalls = stall_.stalls();
     if (seen.failure) {

@@ -153,6 +153,14 @@ struct StallParams {
   /// with the tip not advancing since: the tip presses into a wall (a stall at once, whatever
   /// time_us says).
   double force_rise_n;
+  /// A stall by the time during which the force cap left at most this fraction of the push
+  /// (0..1) all along, with no rise of force_rise_n: the route's own friction holds the wire at
+  /// the force stop (not a press at the tip), and a pull back does not lower it: the route
+  /// ends at once, the force and the distance left named.
+  double held_push_share;
+  /// A force this far over limits.force_stop_n, N: the wire slipped forward against more
+  /// friction than the cap holds (a stall at once, held or pressed as above).
+  double slip_over_stop_n;
 
   void validate() const;
   static StallParams fromConfig(const core::ConfigNode& section);

@@ -2,13 +2,17 @@
 // Stall watch and recovery. While servoing, the tip must gain min_progress_px along the route or
 // towards the target within time_us, or it has stalled (a J tip standing against a carina, or a
 // push column worn down to "pushing does nothing"). The time counts at the pace the force cap
-// leaves the push (a slowed push gains less in the same time), and a proximal force risen by
-// force_rise_n over the advancing tip's, or one at which the force cap leaves no push, with no
-// gain since, is a stall at once (a tip pressed into a wall, an aneurysm's dome, a branch's
-// end; a wire whose friction leaves no push below the force limit). A stall pulls the tip back (turning the J
-// tip meanwhile, so that it meets the wall at another angle) to a point the caller names; more
-// than max_retries stalls on a route, or a pull of max_pullback_mm that does not bring the tip
-// back, fail the route.
+// leaves the push (a slowed push gains less in the same time, and a tip creeping forward under
+// the cap is not stalled), and a proximal force risen by force_rise_n over the advancing tip's,
+// with no gain since, is a stall at once (a tip pressed into a wall, an aneurysm's dome, a
+// branch's end). A stall pulls the tip back (turning the J tip meanwhile, so that it meets the
+// wall at another angle) to a point the caller names; more than max_retries stalls on a route,
+// or a pull of max_pullback_mm that does not bring the tip back, fail the route. A stall with
+// the push held at the force stop by the route's own friction (the cap left at most
+// held_push_share of the push while the tip last advanced and since, the force not risen) fails
+// it at once: pulling back and advancing again meets the same friction. A force over the stop
+// level by slip_over_stop_n (the wire slipped forward against more friction than the cap
+// holds) is a stall at once: held if the tip advanced at the stop before, pressed otherwise.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -23,13 +27,17 @@ namespace endoservo::servo {
 struct ForceSight {
   std::optional<double> force_n;  ///< the proximal force, N, when the reading is fresh and OK
   double push_scale = 1.0;        ///< the force cap's fraction of the push cap, 0..1
+  double over_stop_n = 0.0;       ///< N the force is over limits.force_stop_n (<= 0: at or under it)
 };
 
 /// What the stall watch saw in one period.
 struct StallSeen {
   bool stalled = false;                ///< a stall this period
   bool pressed = false;                ///< by the force's rise (else by the time)
-  std::optional<std::string> failure;  ///< more stalls than max_retries: why the route fails
+  /// By the time, the force cap holding the push at the stop level all along and the force not
+  /// risen: the route's own friction, which no pull back lowers (failure says so).
+  bool held = false;
+  std::optional<std::string> failure;  ///< more stalls than max_retries, or held: why the route fails
   double at_px = 0.0;                  ///< progress along the route where the tip stalled
 };
 
@@ -88,6 +96,9 @@ class StallRecovery {
   /// Records a gain: the watch starts from here (and the force now is the advancing tip's).
   void gained(int64_t now_utime, double progress_px, double target_error_px, const ForceSight& force);
   std::string stallText(double progress_px, double target_error_px) const;
+  std::string heldText(double progress_px, double target_error_px, double force_n) const;
+  /// The push's fraction the force cap leaves in this sight (1 without a reading).
+  static double sightScale(const ForceSight& force);
 
   int64_t since_utime_ = INT64_MIN;  ///< last improvement (INT64_MIN: the watch starts again)
   int64_t last_utime_ = INT64_MIN;   ///< the last period watched
@@ -95,6 +106,9 @@ class StallRecovery {
   /// The force when the tip last gained (its sliding friction), N: kept through pauses and
   /// recoveries, forgotten with the route.
   std::optional<double> advancing_force_n_;
+  /// The force cap's push fraction when the tip last gained, and the largest since (0..1).
+  double advancing_push_scale_ = 1.0;
+  double largest_push_scale_ = 1.0;
   std::optional<double> pressed_force_n_;  ///< the force at the last stall, if by the force
   double pressed_by_n_ = 0.0;        ///< the rise over the advancing tip's force then
   std::string pressedText() const;

@@ -126,6 +126,8 @@ class TipServo {
   bool followPullback(const PullbackStep& step, ServoOutput& out);
   /// The stall watch, or a recovery's pull back: true while pulling back.
   bool watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out);
+  /// The load cell as the stall watch sees it this period (the held pushing force).
+  ForceSight forceSight(const ServoOutput& out) const;
   /// The command of the phase's part.
   void command(const ServoInputs& in, bool new_tip, ServoOutput& out);
   /// Zero velocity (no target, paused, arrived, failed).
