@@ -19,6 +19,7 @@ namespace endoservo::sim {
 namespace {
 
 constexpr uint64_t kFirstSeed = 1, kLastSeed = 80;
+constexpr double kPi = 3.14159265358979323846;
 
 const std::vector<Anatomy>& testAnatomies() {
   static const std::vector<Anatomy> all = [] {
@@ -145,6 +146,23 @@ TEST(Anatomy, ArchHasTwoOrThreeBranchesOffItsOuterCurve) {
     }
     EXPECT_GE(branches, 2) << "seed " << a.seed;
     EXPECT_LE(branches, 3) << "seed " << a.seed;
+  }
+}
+
+// A vessel's centreline never runs back on itself: its direction turns by less than 90 deg
+// within any millimetre (a fold would make the tip run backwards while pushed, and count two
+// half turns more in the path's turning that the wire's friction grows with). On the arch,
+// every segment of the trunk turns by at most the arch's 180 deg.
+TEST(Anatomy, NoCentrelineFoldsBackOnItself) {
+  for (const Anatomy& a : testAnatomies()) {
+    for (const auto& s : a.phantom.segments()) {
+      const Polyline& c = s.centreline;
+      for (double x = 0.0; x + 1.0 <= c.length(); x += 0.25)
+        ASSERT_GT(c.tangentAt(x).dot(c.tangentAt(x + 1.0)), 0.0) << "seed " << a.seed << " " << s.name << " at " << x << " mm";
+      const bool trunk = s.name == "ascending" || s.name == "descending" || s.name.rfind("arch", 0) == 0;
+      if (a.family == AnatomyFamily::kArch && trunk)
+        EXPECT_LE(c.turningUpTo(c.length()), kPi + 0.1) << "seed " << a.seed << " " << s.name;
+    }
   }
 }
 

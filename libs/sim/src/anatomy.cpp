@@ -162,6 +162,20 @@ void drawTree(Rng& rng, PhantomSpec& spec, int* levels_out) {
   *levels_out = d.deepest;
 }
 
+/// The arch's control points along its curve, deg apart.
+constexpr double kArcStepDeg = 5.0;
+
+/// Appends control points from pts.back() to `to` on a straight line, at most `step_mm` apart: a
+/// straight limb's spline stays straight next to the arc's short spans only through points
+/// spaced as those (one long span beside them makes the Catmull-Rom spline overshoot, and the
+/// centreline folds back on itself there: a vessel no wire could run through, whose path
+/// counts two half turns more).
+void appendStraight(std::vector<Vec2>& pts, const Vec2& to, double step_mm) {
+  const Vec2 from = pts.back();
+  const int n = std::max(1, static_cast<int>(std::ceil((to - from).norm() / step_mm)));
+  for (int i = 1; i <= n; ++i) pts.push_back(from + (to - from) * (static_cast<double>(i) / n));
+}
+
 /// The arch family: the entry climbs from an edge, the arch turns over by 180 deg with two or
 /// three branches off its outer curve, and the other limb runs back down (a branch end).
 void drawArch(Rng& rng, PhantomSpec& spec, int* levels_out) {
@@ -188,7 +202,12 @@ void drawArch(Rng& rng, PhantomSpec& spec, int* levels_out) {
   for (int b = 0; b < branches; ++b)
     at_deg.push_back(first_deg + (last_deg - first_deg) * b / (branches - 1) + rng.uniform(-5.0, 5.0));
   // The climbing limb: straight, then the arc in 5-deg control points, split at the branches.
-  std::vector<Vec2> pts{start, start + climb * h};
+  // The arc's control points are kArcStepDeg apart, none closer than half that to a branch's
+  // origin or to the arc's end (a span much shorter than its neighbours makes the spline
+  // overshoot, as below); the limbs' as far apart.
+  const double step_mm = curve_r * kArcStepDeg * kDeg;
+  std::vector<Vec2> pts{start};
+  appendStraight(pts, start + climb * h, step_mm);
   const Vec2 centre = pts.back() + turn_sign * curve_r * right;
   const double a0 = std::atan2(pts.back().y() - centre.y(), pts.back().x() - centre.x());
   auto on_arc = [&](double deg) -> Vec2 { return centre + curve_r * dir(a0 + turn_sign * deg * kDeg); };
@@ -198,7 +217,7 @@ void drawArch(Rng& rng, PhantomSpec& spec, int* levels_out) {
   double radius = lumen_r;
   int made = 0;
   for (double at : at_deg) {
-    for (double a = prev_deg + 5.0; a < at - 0.5; a += 5.0) pts.push_back(on_arc(a));
+    for (double a = prev_deg + kArcStepDeg; a < at - 0.5 * kArcStepDeg; a += kArcStepDeg) pts.push_back(on_arc(a));
     pts.push_back(on_arc(at));
     d.add(name, parent, radius, pts);
     const Vec2 junction = pts.back();
@@ -215,10 +234,10 @@ void drawArch(Rng& rng, PhantomSpec& spec, int* levels_out) {
     pts = {junction};
     prev_deg = at;
   }
-  for (double a = prev_deg + 5.0; a < 180.0; a += 5.0) pts.push_back(on_arc(a));
+  for (double a = prev_deg + kArcStepDeg; a < 180.0 - 0.5 * kArcStepDeg; a += kArcStepDeg) pts.push_back(on_arc(a));
   const Vec2 top_end = on_arc(180.0);
   pts.push_back(top_end);
-  pts.push_back(top_end - rng.uniform(0.3, 0.45) * size * h);
+  appendStraight(pts, top_end - rng.uniform(0.3, 0.45) * size * h, step_mm);
   d.add("descending", parent, radius, pts);
   *levels_out = branches + d.deepest;
 }
