@@ -228,7 +228,10 @@ bool travelLimitStop(const harness::RunResult& x) {
 int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_targets) {
   const int sizes[3] = {512, 768, 1024};
   const char* rates[3] = {"7.5", "15", "30"};
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "bench_arrival_anatomies";
+  // The phantom files of this run alone (benchmarks of other checkouts may run at the same time
+  // with another generator), removed at the end.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("bench_arrival_anatomies_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   std::vector<Run> runs;
   std::vector<std::string> failures;
@@ -282,6 +285,8 @@ int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_t
   std::printf("anatomies %d (seeds %d-%d), targets %zu, %s: plan failures %d, travel-limit stops %d\n", n, first,
               first + n - 1, runs.size(), realtime ? "real time" : "simulated time", plan_failures, travel_stops);
   for (const std::string& f : failures) std::printf("failure: %s\n", f.c_str());
+  std::error_code ignored;  // a file left in the temporary folder is no failure of the benchmark
+  std::filesystem::remove_all(dir, ignored);
   return failures.empty() ? 0 : 1;
 }
 
