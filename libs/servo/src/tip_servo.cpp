@@ -226,21 +226,27 @@ bool TipServo::followPullback(const PullbackStep& step, ServoOutput& out) {
   return true;
 }
 
+ForceSight TipServo::forceSight(const ServoOutput& out) const {
+  ForceSight sight{held_push_n_, out.push_scale};
+  if (held_push_n_) sight.over_stop_n = *held_push_n_ - params_.limits.force_stop_n;
+  return sight;
+}
+
 bool TipServo::watchStall(const ServoInputs& in, const PointPx& forward, ServoOutput& out) {
   if (!stall_.pullingBack()) {
     // Standing still while gated is the sweep at a bifurcation, and gaining little while the
     // final approach turns the J tip onto the centreline is its search. Within
     // kNoStallTargetShare of the tolerance the final approach is not a stall either: pulling
     // back from there would give up a tip that is all but arrived. A tip pressed into a wall
-    // (the force risen) is a stall whatever excuses standing still.
-    // Standing still at a gate or while turning is excused for excused_max_us at most
-    // (ExcuseWatch): a J tip that never finds its side does not hold the robot in auto.
+    // (the force risen) is a stall whatever excuses standing still. Standing still at a gate
+    // or while turning is excused for excused_max_us at most (ExcuseWatch): a J tip that never
+    // finds its side does not hold the robot in auto.
     const bool near_target = out.target_error_px <= kNoStallTargetShare * route_.tolerancePx();
     const bool turning = out.gated || (out.in_final_approach && final_.turning());
     const bool excused = excuse_.holds(in.now_utime, out.progress_px, out.target_error_px, turning) ||
                          (out.in_final_approach && near_target);
     const StallSeen seen = stall_.watch(in.now_utime, out.progress_px, out.target_error_px, route_.tolerancePx(),
-                                        excused, ForceSight{held_push_n_, out.push_scale});
+                                        excused, forceSight(out));
     if (!seen.stalled) return false;
     out.stalls = stall_.stalls();
     excuse_.restart();

@@ -156,6 +156,14 @@ struct StallParams {
   /// Servoing this long, us, excused from the stall watch (a sweep at a gate, the final
   /// approach's turning) without the tip gaining min_progress_px: the excuse no longer holds.
   int64_t excused_max_us;
+  /// A stall by the time during which the force cap left at most this fraction of the push
+  /// (0..1) all along, with no rise of force_rise_n: the route's own friction holds the wire at
+  /// the force stop (not a press at the tip), and a pull back does not lower it: the route
+  /// ends at once, the force and the distance left named.
+  double held_push_share;
+  /// A force this far over limits.force_stop_n, N: the wire slipped forward against more
+  /// friction than the cap holds (a stall at once, held or pressed as above).
+  double slip_over_stop_n;
 
   void validate() const;
   static StallParams fromConfig(const core::ConfigNode& section);
