@@ -14,7 +14,8 @@ add_library(endoservo_harness
   src/main_job.cpp
   src/run_plots.cpp
   src/guided_operator.cpp
-  src/teleop_trial.cpp)
+  src/teleop_trial.cpp
+  src/phase_times.cpp)
 add_library(endoservo::harness ALIAS endoservo_harness)
 target_include_directories(endoservo_harness PUBLIC include)
 target_link_libraries(endoservo_harness

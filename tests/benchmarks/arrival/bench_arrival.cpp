@@ -4,6 +4,7 @@
 //
 //   bench_arrival [--sim-runs 50] [--first-sim-run 1] [--realtime-runs 20] [--hogs N] [--set section.key=value]...
 //   bench_arrival --anatomies N [--first-anatomy 1001] [--realtime [--hogs N]] [--max-targets M] [--set section.key=value]...
+//   either with --phases: per arrived run and group, where the time over the bound goes (servo phases)
 //
 // Simulated time: run i takes route task_a or task_b in turn, seed i+1, the renderer's quantum
 // noise at 5, 7 or 9 grey levels, and the operator presses the dead-man 0.5 s + (i mod 8) x
@@ -51,6 +52,7 @@
 #include "endoservo/core/realtime.hpp"
 #include "endoservo/harness/closed_loop_run.hpp"
 #include "endoservo/harness/main_job.hpp"
+#include "endoservo/harness/phase_times.hpp"
 #include "endoservo/harness/virtual_slave.hpp"
 #include "endoservo/servo/tip_servo.hpp"
 #include "endoservo/sim/anatomy.hpp"
@@ -84,6 +86,7 @@ struct Run {
   harness::RunResult result;
   double bound_s = 0.0;
   std::string extra;  ///< appended to the run's line (a generated anatomy's size and rate)
+  harness::PhaseTimes phases;  ///< from entering auto to arrival (--phases)
 };
 
 /// Busy-looping child processes, killed (by pid) when this goes out of scope.
@@ -125,8 +128,60 @@ double percentile(std::vector<double> v, double p) {
   return v[i];
 }
 
+/// The periods' phases from entering auto to arrival (none for a run that did not arrive).
+harness::PhaseTimes phaseTimes(const harness::RunResult& result, const std::vector<harness::PeriodPhase>& periods,
+                               double cap_mm_s) {
+  int64_t auto_utime = -1;
+  for (const control::Event& e : result.events)
+    if (e.transition.to == supervisor::State::kAuto) {
+      auto_utime = e.utime;
+      break;
+    }
+  if (!result.arrived || auto_utime < 0) return {};
+  return harness::sumPhaseTimes(periods, auto_utime, auto_utime + static_cast<int64_t>(result.time_to_target_s * 1e6),
+                                cap_mm_s);
+}
+
+/// One arrived run's time and loss per phase, in one line.
+void printRunPhases(const Run& r) {
+  if (!r.result.arrived) return;
+  std::printf("  phases (time s / loss s):");
+  for (size_t k = 0; k < harness::kTimePhaseCount; ++k)
+    if (r.phases.time_s[k] > 0) std::printf(" %s %.2f/%.2f;", harness::toString(static_cast<harness::TimePhase>(k)), r.phases.time_s[k], r.phases.lost_s[k]);
+  std::printf(" over the bound %.2f s\n", r.result.time_to_target_s - r.bound_s);
+}
+
+/// Per phase over the arrived runs: median time, median loss, and the loss's share of the
+/// summed time over the bound.
+void printPhases(const std::string& label, const std::vector<const Run*>& runs) {
+  std::vector<const Run*> arrived;
+  double excess_s = 0.0;
+  for (const Run* r : runs)
+    if (r->result.arrived) {
+      arrived.push_back(r);
+      excess_s += r->result.time_to_target_s - r->bound_s;
+    }
+  if (arrived.empty()) return;
+  std::printf("%-22s phases over %zu arrivals, time over the bound %.1f s in all (median time s / median loss s / share of the excess):",
+              label.c_str(), arrived.size(), excess_s);
+  double lost_all = 0.0;
+  for (size_t k = 0; k < harness::kTimePhaseCount; ++k) {
+    std::vector<double> time, lost;
+    double lost_sum = 0.0;
+    for (const Run* r : arrived) {
+      time.push_back(r->phases.time_s[k]);
+      lost.push_back(r->phases.lost_s[k]);
+      lost_sum += r->phases.lost_s[k];
+    }
+    lost_all += lost_sum;
+    std::printf(" %s %.2f/%.2f/%.0f%%;", harness::toString(static_cast<harness::TimePhase>(k)), percentile(time, 0.5), percentile(lost, 0.5),
+                excess_s > 0 ? 100.0 * lost_sum / excess_s : 0.0);
+  }
+  std::printf(" slack %.0f%%\n", excess_s > 0 ? 100.0 * (excess_s - lost_all) / excess_s : 0.0);
+}
+
 Run runOnce(Docs docs, const std::string& kind, const std::string& route, int seed, double noise_grey,
-            double press_after_s, bool realtime) {
+            double press_after_s, bool realtime, bool phases = false) {
   docs.sim.applyOverride("closed_loop.route=" + route);
   docs.sim.applyOverride("sim.seed=" + std::to_string(seed));
   docs.sim.applyOverride("render.noise_sd_grey=" + std::to_string(noise_grey));
@@ -146,12 +201,23 @@ Run runOnce(Docs docs, const std::string& kind, const std::string& route, int se
                              harness::mainJobScript(settings.duration_s, press_after_s), slave->axes(),
                              slave->clock(), sink);
   run.loop().keepSamples(false);
+  std::vector<harness::PeriodPhase> periods;
+  if (phases)
+    run.setHook([&periods](harness::RunContext& ctx) {
+      // The loop's output of the period before this one's start.
+      const control::ControlLoop& loop = ctx.run.loop();
+      const harness::TimePhase phase =
+          harness::timePhase(loop.state(), loop.lastCommand().speed_scale, loop.lastServoOutput(),
+                             loop.servo().route().tolerancePx(), loop.servo().params().route.lookahead_px);
+      periods.push_back({ctx.run.nowUtime(), phase, loop.lastCommand().push_mm_s});
+    });
   // In real time as the main job runs: the world on its own thread, moved by the drives.
   if (realtime) run.runWorldOnItsOwnThread([&slave] { return slave->drives().positions(); });
-  Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0, ""};
+  Run r{kind, route, seed, noise_grey, press_after_s, run.run(), 0.0, "", harness::PhaseTimes{}};
   run.loop().shutdown(run.nowUtime());
   const double cap_mm_s = servo::ServoParams::fromConfig(docs.servo.section("servo")).limits.max_push_mm_s;
   r.bound_s = r.result.route_to_target_mm / cap_mm_s;
+  if (phases) r.phases = phaseTimes(r.result, periods, cap_mm_s);
   return r;
 }
 
@@ -225,7 +291,7 @@ bool travelLimitStop(const harness::RunResult& x) {
 }
 
 /// Every branch end of the anatomies of seeds first..first+n-1 as a target (see the header).
-int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_targets) {
+int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_targets, bool phases) {
   const int sizes[3] = {512, 768, 1024};
   const char* rates[3] = {"7.5", "15", "30"};
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "bench_arrival_anatomies";
@@ -256,9 +322,10 @@ int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_t
       d.sim.applyOverride("sim.phantom=" + file);
       for (const auto& o : sets) d.sim.applyOverride(o);
       Run r = runOnce(d, realtime ? "anatomy real-time" : "anatomy", branch, seed,
-                      d.sim.section("render").get<double>("noise_sd_grey"), 0.5, realtime);
+                      d.sim.section("render").get<double>("noise_sd_grey"), 0.5, realtime, phases);
       r.extra = " | anatomy " + std::to_string(seed) + " " + std::to_string(size) + " px " + rate + " fps";
       printRun(r, static_cast<size_t>(k), targets);
+      if (phases) printRunPhases(r);
       const std::string size_label = "anatomy " + std::to_string(size) + " px", rate_label = "anatomy " + rate + " fps";
       for (const std::string& g : {std::string("anatomy all"), size_label, rate_label}) groups[g].push_back(runs.size());
       if (!r.result.plan_failure.empty()) ++plan_failures;
@@ -279,6 +346,12 @@ int runAnatomies(const Docs& docs, int first, int n, bool realtime, size_t max_t
     for (size_t i : idx) g.push_back(&runs[i]);
     printSummary(label, g);
   }
+  if (phases)
+    for (const auto& [label, idx] : groups) {
+      std::vector<const Run*> g;
+      for (size_t i : idx) g.push_back(&runs[i]);
+      printPhases(label, g);
+    }
   std::printf("anatomies %d (seeds %d-%d), targets %zu, %s: plan failures %d, travel-limit stops %d\n", n, first,
               first + n - 1, runs.size(), realtime ? "real time" : "simulated time", plan_failures, travel_stops);
   for (const std::string& f : failures) std::printf("failure: %s\n", f.c_str());
@@ -321,6 +394,9 @@ int main(int argc, char** argv) {
   cli.add_flag("--realtime", anatomies_realtime, "with --anatomies: in real time under the --hogs CPU hogs");
   cli.add_option("--max-targets", max_targets, "with --anatomies: only the first this many targets")
       ->check(CLI::Range(1, 1000000));
+  bool phases = false;
+  cli.add_flag("--phases", phases,
+               "per arrived run and group: the time and the loss against the bound in each servo phase");
   cli.add_option("--set", overrides, "override a config value: section.key=value");
   cli.add_option("--log-level", level, "trace, debug, info, warn, error");
   CLI11_PARSE(cli, argc, argv);
@@ -328,18 +404,19 @@ int main(int argc, char** argv) {
     core::setupLogging("bench_arrival", level);
     Docs docs;
     for (const auto& o : overrides) docs.applyOverride(o);
-    if (anatomies > 0 && !anatomies_realtime) return runAnatomies(docs, first_anatomy, anatomies, false, max_targets);
+    if (anatomies > 0 && !anatomies_realtime) return runAnatomies(docs, first_anatomy, anatomies, false, max_targets, phases);
     if (anatomies > 0) {
       CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
       enterRealtime(hogs);
-      return runAnatomies(docs, first_anatomy, anatomies, true, max_targets);
+      return runAnatomies(docs, first_anatomy, anatomies, true, max_targets, phases);
     }
     std::vector<Run> runs;
     const double noise[3] = {5.0, 7.0, 9.0};
     for (int i = first_sim_run - 1; i < sim_runs; ++i) {
       runs.push_back(runOnce(docs, "simulated", i % 2 == 0 ? "task_a" : "task_b", i + 1, noise[i % 3],
-                             0.5 + (i % 8) * 0.5, false));
+                             0.5 + (i % 8) * 0.5, false, phases));
       printRun(runs.back(), static_cast<size_t>(i), static_cast<size_t>(sim_runs));
+      if (phases) printRunPhases(runs.back());
     }
     if (rt_runs > 0) {
       CpuHogs hog(hogs);  // before the loop turns real-time, so they cannot inherit it
@@ -361,6 +438,8 @@ int main(int argc, char** argv) {
       printSummary(label, g);
       for (const Run* r : g) all_arrived = all_arrived && r->result.arrived;
     }
+    if (phases)
+      for (const auto& [label, g] : groups) printPhases(label, g);
     return all_arrived ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_arrival: %s\n", e.what());
