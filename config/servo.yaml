@@ -116,6 +116,16 @@ servo:
     # 540 deg: a sweep's full turn beyond that, still half the travel limit away.
     free_twist_deg: 180.0  # deg, [180-720]
     max_twist_deg: 540.0   # deg, [360-1000], >= free_twist_deg + 180, < the travel limit 1080
+    # Entering the chosen branch (the J tip pointed to it at the gate, up to pass_px past the
+    # junction, the tip on the route) the push is at least entry_push_mm_s. The law's push is
+    # the error's share along the push column, and where the route turns sharply (branches at
+    # up to 90 deg, or curving back) the desired point lies round the corner, to the side of
+    # the tip's motion down the parent vessel: that share falls to zero, or below, before the
+    # tip reaches the branch's ostium (the roadmap's junction lies up to two parent radii
+    # before it), and the tip stands there until the stall watch pulls it back. 3 mm/s, half
+    # the push cap, carries it the 2-4 mm on within the stall watch's 1.5 s; a J tip that meets
+    # the carina instead raises the force and is pulled back as before. 0 turns it off.
+    entry_push_mm_s: 3.0   # mm/s, [0-100], <= limits.max_push_mm_s
 
   # The final approach: past every bifurcation and within distance_px of the target, the J tip
   # is turned (reversing when the offset grows) until the tip sits within lateral_tolerance_px

@@ -363,6 +363,71 @@ TEST(TipServo, TheTipStopsForItsSweepBeforeACarinaThatLiesBeforeTheMarkedBifurca
   EXPECT_EQ(y.first_branch, +1);
 }
 
+/// An L: a straight trunk going +x whose ostium of a branch at 90 deg (going +y, the right of
+/// travel) lies at kOstiumPx; the trunk goes on straight as the other branch. The route, as a
+/// roadmap's skeleton puts it, cuts the corner: it turns down kCornerBeforePx before the ostium
+/// (its junction there), so its desired point lies round the corner, beside the tip's motion.
+/// The tip enters the branch only at the ostium, with its J tip to the right.
+struct LPlant {
+  static constexpr double kPxPerMm = 4.0;
+  static constexpr double kPlayPx = 5.0;
+  static constexpr double kOstiumPx = 200.0;
+  static constexpr double kCornerBeforePx = 12.0;
+  PointPx start{100, 400};
+  int branch = 0;  ///< 0 in the trunk, +1 the branch, -1 the straight one, 2 against the carina
+  PointPx tip(double push, double rot) {
+    const double s = std::max(0.0, push * kPxPerMm);
+    const double lateral = kPlayPx * std::cos(rot * kPi / 180.0);
+    if (s <= kOstiumPx) {
+      branch = 0;
+      return start + PointPx(s, lateral);
+    }
+    if (branch == 0) branch = lateral > 0.5 ? 1 : lateral < -0.5 ? -1 : 2;
+    if (branch == 2) return start + PointPx(kOstiumPx, lateral);
+    if (branch == -1) return start + PointPx(s, lateral);
+    // Down the branch: its right of travel is -x.
+    return start + PointPx(kOstiumPx - lateral, s - kOstiumPx);
+  }
+  /// The route into the branch, the corner cut; its junction at the corner.
+  Route route() const {
+    std::vector<PointPx> points;
+    const double corner = kOstiumPx - kCornerBeforePx;
+    for (double x = 0; x < corner; x += 5) points.push_back(start + PointPx(x, 0));
+    for (double f = 0; f < 1.0; f += 0.25) points.push_back(start + PointPx(corner, 0) + f * PointPx(kCornerBeforePx, kCornerBeforePx));
+    for (double y = kCornerBeforePx; y <= 200; y += 5) points.push_back(start + PointPx(kOstiumPx, y));
+    std::vector<PointPx> straight_on;
+    for (double x = kOstiumPx + 10; x <= kOstiumPx + 60; x += 5) straight_on.push_back(start + PointPx(x, 0));
+    return Route::through(points, 2.0, {RouteBifurcation(corner, +1, {straight_on})});
+  }
+};
+
+TEST(TipServo, TheTipIsPushedOnToTheOstiumOfASharpBranchWhoseRouteCutsTheCorner) {
+  // The law alone stops the tip beside the corner, short of the ostium (its push is the error's
+  // share along the push column, and the desired point lies round the corner): it stalls there
+  // again and again. The entry push carries it on to the ostium, where its J tip, turned to the
+  // branch at the gate, takes it in.
+  const auto branchRun = [](const ServoParams& params, LPlant& l) {
+    Plant plant;
+    plant.push_mm = 5.0;
+    plant.tip = [&](double push, double rot) { return l.tip(push, rot); };
+    TipServo servo(params);
+    servo.setRoute(l.route());
+    return run(servo, plant, 90.0);
+  };
+  LPlant l;
+  const RunResult r = branchRun(defaults(), l);
+  EXPECT_EQ(l.branch, 1);
+  EXPECT_EQ(r.stalls, 0);
+  EXPECT_TRUE(r.arrived) << "final error " << r.final_error_px << ", " << r.note;
+  ServoParams without = defaults();
+  without.bifurcation.entry_push_mm_s = 0.0;
+  LPlant l0;
+  const RunResult r0 = branchRun(without, l0);
+  EXPECT_EQ(l0.branch, 0);
+  EXPECT_FALSE(r0.arrived);
+  EXPECT_GT(r0.stalls, 0);
+}
+
 TEST(TipServo, SlowLastPixelsOnAJitteringTipDoNotTurnThePushColumnRound) {
   // A straight vessel, 6 px/mm, the tracked tip jittering by 1 px (a noisy fluoroscopy frame).
   // The push slows over the last pixels; the Jacobian must not learn the jitter there (with an

@@ -136,7 +136,7 @@ void BifurcationParams::validate() const {
 
 BifurcationParams BifurcationParams::fromConfig(const core::ConfigNode& s) {
   s.checkOnlyKeys({"lateral_px", "approach_px", "pass_px", "gate_px", "gate_offset_px", "side_fraction",
-                   "sweep_deg", "search_deg_s", "free_twist_deg", "max_twist_deg"});
+                   "sweep_deg", "search_deg_s", "free_twist_deg", "max_twist_deg", "entry_push_mm_s"});
   BifurcationParams p{};
   p.lateral_px = s.getInRange("lateral_px", 0, 100);
   p.approach_px = s.getInRange("approach_px", 0, 1000);
@@ -148,6 +148,7 @@ BifurcationParams BifurcationParams::fromConfig(const core::ConfigNode& s) {
   p.search_deg_s = s.getInRange("search_deg_s", 0.1, 1000);
   p.free_twist_deg = s.getInRange("free_twist_deg", 180, 720);
   p.max_twist_deg = s.getInRange("max_twist_deg", 360, 1000);
+  p.entry_push_mm_s = s.getInRange("entry_push_mm_s", 0, 100);
   return checked(s, p);
 }
 
@@ -203,6 +204,8 @@ void ServoParams::validate() const {
        "need jacobian.probe.push_mm_s <= limits.max_push_mm_s");
   need(jacobian.probe.rotation_deg_s <= limits.max_rotation_deg_s,
        "need jacobian.probe.rotation_deg_s <= limits.max_rotation_deg_s");
+  need(bifurcation.entry_push_mm_s <= limits.max_push_mm_s,
+       "need bifurcation.entry_push_mm_s <= limits.max_push_mm_s");
   need(bifurcation.search_deg_s <= limits.max_rotation_deg_s,
        "need bifurcation.search_deg_s <= limits.max_rotation_deg_s");
   need(final_approach.search_deg_s <= limits.max_rotation_deg_s,

@@ -309,6 +309,10 @@ void TipServo::servo(const ServoInputs& in, bool new_tip, ServoOutput& out) {
     wanted_ = controlLaw(in.tip_px, out.next_point_px, use_rotation);
     if (out.in_branch_zone) {
       wanted_ = sweep_.command(wanted_, out.gated);
+      // The law's push falls where the route turns sharply round the corner; the tip goes on
+      // down the parent vessel to the branch's ostium at least at the entry push.
+      out.entering_branch = enteringBranch(out);
+      if (out.entering_branch) wanted_[0] = std::max(wanted_[0], params_.bifurcation.entry_push_mm_s);
     } else if (out.in_final_approach) {
       wanted_[1] = final_.rotationDegS(out.lateral_offset_px, in.rotation_position_deg);
     } else if (const double unwind = sweep_.unwindDegS(route_, progress_px_, in.rotation_position_deg);
@@ -317,6 +321,13 @@ void TipServo::servo(const ServoInputs& in, bool new_tip, ServoOutput& out) {
     }
   }
   out.gain = (*gain_)(out.feature_error_px.cwiseAbs().maxCoeff());
+}
+
+bool TipServo::enteringBranch(const ServoOutput& out) const {
+  // The J tip points to the chosen branch (the sweep chose, from the gate to pass_px past the
+  // junction), and the tip is on the route: not in another branch, not pulled back.
+  return out.in_branch_zone && !out.gated && sweep_.state() == BifurcationSweep::State::kChosen &&
+         route_distance_px_ <= params_.route.off_route_px;
 }
 
 void TipServo::locate(const PointPx& tip, double rotation_deg, ServoOutput& out) {

@@ -110,6 +110,12 @@ struct BifurcationParams {
   /// turns back, so the twist stays far inside the rotation axis's travel.
   double free_twist_deg;
   double max_twist_deg;
+  /// The least push (mm/s) while the tip enters the chosen branch: from the J tip pointing to
+  /// it at the gate to pass_px past the junction, on the route. Where the route turns sharply
+  /// (a branch at up to 90 deg, or one that curves back) the desired point lies round the
+  /// corner, to the side of the push's motion, and the law's push falls to zero before the tip
+  /// reaches the branch's ostium.
+  double entry_push_mm_s;
 
   void validate() const;
   static BifurcationParams fromConfig(const core::ConfigNode& section);

@@ -73,6 +73,7 @@ struct ServoOutput {
   bool gated = false;            ///< advance held until the tip is on the chosen branch's side
   bool in_branch_zone = false;   ///< near a bifurcation: rotation picks the branch
   bool in_final_approach = false; ///< near the target: rotation nulls the sideways offset
+  bool entering_branch = false;  ///< entering the chosen branch: the push at least bifurcation.entry_push_mm_s
   double lateral_offset_px = 0.0; ///< tip's signed offset from the route (right of travel > 0)
   double branch_offset_px = 0.0; ///< tip's sideways offset towards the chosen side (zone only)
   Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();  ///< current estimate, px per (mm, deg)
@@ -133,6 +134,9 @@ class TipServo {
   /// Servoing: the law towards the desired point; near a bifurcation the sweep sets the
   /// rotation, on the final approach the final approach does.
   void servo(const ServoInputs& in, bool new_tip, ServoOutput& out);
+  /// Entering the chosen branch: past the gate with the J tip pointing to it, up to pass_px
+  /// past the junction, on the route (the push is at least bifurcation.entry_push_mm_s).
+  bool enteringBranch(const ServoOutput& out) const;
   Eigen::Vector2d controlLaw(const PointPx& tip, const PointPx& desired, bool use_rotation);
   /// The speed and acceleration caps, then the force's cap on the forward push.
   void limit(double dt_s, Eigen::Vector2d wanted, ServoOutput& out);
