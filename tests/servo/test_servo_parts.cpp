@@ -98,10 +98,11 @@ Route routeWithOtherBranch() {
 
 TEST(BranchCheck, ATipNearerToTheBranchNotTakenThanToTheRouteIsInIt) {
   const ServoParams p = shipped();
-  const BranchCheck check(p.stall);
+  BranchCheck check(p.stall);
   const Route route = routeWithOtherBranch();
   const double gate = p.bifurcation.gate_px;
-  // Up the other branch: 21 px from the route, on the branch's centreline.
+  // Up the other branch: on the branch's centreline, 13 px from the route, then 17 px, going on.
+  EXPECT_FALSE(check.entered(route, 217.0, PointPx(217, -13), 13.0, gate).has_value());
   const std::optional<BranchEntry> in = check.entered(route, 221.0, PointPx(221, -17), 17.0, gate);
   ASSERT_TRUE(in.has_value());
   EXPECT_EQ(in->bifurcation, 0);
@@ -113,6 +114,28 @@ TEST(BranchCheck, ATipNearerToTheBranchNotTakenThanToTheRouteIsInIt) {
   EXPECT_FALSE(check.entered(route, 216.0, PointPx(216, -6.5), 6.5, gate).has_value());
   // Far past the bifurcation the route is not judged against its branches.
   EXPECT_FALSE(check.entered(route, 390.0, PointPx(221, -17), 17.0, gate).has_value());
+}
+
+TEST(BranchCheck, ATipStandingAtTheMouthOfTheBranchNotTakenIsNotInIt) {
+  // In a wide junction whose route cuts the corner, the tip reaches the far wall of the parent
+  // vessel beside the other branch's stub before it turns into the route's branch: nearer to
+  // the stub than to the route, but not going on along it.
+  const ServoParams p = shipped();
+  BranchCheck check(p.stall);
+  const Route route = routeWithOtherBranch();
+  const double gate = p.bifurcation.gate_px;
+  for (int i = 0; i < 50; ++i) {
+    const double jitter = 0.5 * std::sin(i);
+    EXPECT_FALSE(check.entered(route, 221.0, PointPx(221 + jitter, -17 - jitter), 17.0, gate).has_value()) << i;
+  }
+  // Turning away from it (towards the route's branch) is no entry either.
+  EXPECT_FALSE(check.entered(route, 222.0, PointPx(224, -14), 14.0, gate).has_value());
+  // Going on along it is: past the stub's end, along its last piece.
+  check.newRoute();
+  EXPECT_FALSE(check.entered(route, 240.0, PointPx(242, -38), 38.0, gate).has_value());
+  const std::optional<BranchEntry> in = check.entered(route, 245.0, PointPx(246, -42), 42.0, gate);
+  ASSERT_TRUE(in.has_value());
+  EXPECT_GT(in->into_px, check.nearerTo(route, 240.0, PointPx(242, -38), 38.0, gate)->into_px);
 }
 
 TEST(BranchCheck, EntriesBeyondTheLimitFailTheRouteAndAPullBackEndsBehindTheGate) {

@@ -21,6 +21,9 @@ constexpr double kOffRoutePx = 6.0;
 // is not in the other branch.
 constexpr double kIntoBranchPx = 5.0;
 
+// The direction a branch's stub goes on in past its end: its chord over this much (px).
+constexpr double kEndChordPx = 5.0;
+
 struct OnPolyline {
   double distance_px = std::numeric_limits<double>::infinity();
   double along_px = 0.0;  ///< arc length of the nearest point from the polyline's start
@@ -42,6 +45,18 @@ OnPolyline nearestOn(const std::vector<PointPx>& line, const PointPx& p) {
   return best;
 }
 
+/// Arc length along `line` of p's nearest point `on`, carried on past the line's end along its
+/// last kEndChordPx (the roadmap's stub ends a few vessel widths out; the branch goes on; a
+/// chord, as the stub steps from pixel to pixel).
+double alongCarriedOn(const std::vector<PointPx>& line, const PointPx& p, const OnPolyline& on, double length_px) {
+  if (line.size() < 2 || on.along_px < length_px - 1e-9) return on.along_px;
+  size_t from = line.size() - 2;
+  while (from > 0 && (line.back() - line[from]).norm() < kEndChordPx) --from;
+  const PointPx last = line.back() - line[from];
+  const double n = last.norm();
+  return n < 1e-9 ? on.along_px : length_px + std::max(0.0, (p - line.back()).dot(last) / n);
+}
+
 double lengthOf(const std::vector<PointPx>& line) {
   double l = 0.0;
   for (size_t i = 1; i < line.size(); ++i) l += (line[i] - line[i - 1]).norm();
@@ -53,9 +68,30 @@ void BranchCheck::newRoute() {
   entries_at_.clear();
   entries_ = 0;
   pullback_.reset();
+  candidate_.reset();
 }
 
 std::optional<BranchEntry> BranchCheck::entered(const Route& route, double s_px, const PointPx& tip_px,
+                                                double route_distance_px, double gate_px) {
+  const std::optional<BranchEntry> near = nearerTo(route, s_px, tip_px, route_distance_px, gate_px);
+  if (!near) {
+    candidate_.reset();
+    return std::nullopt;
+  }
+  // In a wide junction whose route cuts the corner the tip reaches the far side of the parent
+  // vessel, beside a branch's stub, before it turns into the route's branch: it is in the
+  // other branch once it goes on along it, not while it stands at its mouth.
+  if (!candidate_ || candidate_->bifurcation != near->bifurcation || candidate_->branch != near->branch) {
+    candidate_ = Candidate{near->bifurcation, near->branch, near->into_px};
+    return std::nullopt;
+  }
+  candidate_->least_into_px = std::min(candidate_->least_into_px, near->into_px);
+  if (near->into_px < candidate_->least_into_px + kAdvancePx) return std::nullopt;
+  candidate_.reset();
+  return near;
+}
+
+std::optional<BranchEntry> BranchCheck::nearerTo(const Route& route, double s_px, const PointPx& tip_px,
                                                 double route_distance_px, double gate_px) const {
   if (route_distance_px < kOffRoutePx) return std::nullopt;
   const auto& bifs = route.bifurcations();
@@ -73,7 +109,8 @@ std::optional<BranchEntry> BranchCheck::entered(const Route& route, double s_px,
       if (on.along_px < kIntoBranchPx || route_distance_px < parted_px ||
           on.distance_px + kNearerPx > route_distance_px)
         continue;
-      return BranchEntry{static_cast<int>(k), on.along_px, route_distance_px - on.distance_px};
+      return BranchEntry{static_cast<int>(k), alongCarriedOn(branch, tip_px, on, reach_px),
+                         route_distance_px - on.distance_px, static_cast<int>(&branch - bifs[k].other_branches_px.data())};
     }
   }
   return std::nullopt;

@@ -21,6 +21,7 @@ struct BranchEntry {
   int bifurcation = -1;      ///< index into the route's bifurcations
   double into_px = 0.0;      ///< how far along the other branch from its junction
   double nearer_px = 0.0;    ///< how much nearer to that branch's centreline than to the route's
+  int branch = -1;           ///< index into that bifurcation's other branches
 };
 
 class BranchCheck {
@@ -34,11 +35,21 @@ class BranchCheck {
 
   /// A new route: no entries yet, nothing to pull back.
   void newRoute();
-  /// The tip at `tip_px`, at arc length `s_px` and `route_distance_px` from the route: the
-  /// other branch it is in, if any. Only within the bifurcations' reach (the gate before to a
-  /// branch's length past), so a route that comes back near a junction later is not judged.
+  /// A tip nearer to another branch must go on along it by this much (px; past the stub's end
+  /// along its last piece) before it is in it: three times the tracked tip's jitter of about a
+  /// pixel, a third of the narrowest lumen at 512 px.
+  static constexpr double kAdvancePx = 3.0;
+
+  /// The tip at `tip_px`, at arc length `s_px` and `route_distance_px` from the route (one call
+  /// a period): the other branch it is in, if any. It is in one when it lies nearer to it than
+  /// to the route (nearerTo) and has gone on along it by kAdvancePx since it first did.
   std::optional<BranchEntry> entered(const Route& route, double s_px, const PointPx& tip_px,
-                                     double route_distance_px, double gate_px) const;
+                                     double route_distance_px, double gate_px);
+  /// The other branch the tip lies nearer to than to the route, if any. Only within the
+  /// bifurcations' reach (the gate before to a branch's length past), so a route that comes
+  /// back near a junction later is not judged.
+  std::optional<BranchEntry> nearerTo(const Route& route, double s_px, const PointPx& tip_px,
+                                      double route_distance_px, double gate_px) const;
 
   /// After an entry: pull back until the progress is at most `to_px`. Returns the failure
   /// note when this bifurcation has seen more than kMaxEntries entries.
@@ -62,6 +73,13 @@ class BranchCheck {
   std::vector<int> entries_at_;  ///< per bifurcation index: entries so far
   int entries_ = 0;
   std::optional<Pullback> pullback_;
+  /// The other branch the tip lies nearer to, and the least it was along it since.
+  struct Candidate {
+    int bifurcation;
+    int branch;
+    double least_into_px;
+  };
+  std::optional<Candidate> candidate_;
 };
 
 }  // namespace endoservo::servo
