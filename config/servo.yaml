@@ -124,7 +124,8 @@ servo:
     # tip reaches the branch's ostium (the roadmap's junction lies up to two parent radii
     # before it), and the tip stands there until the stall watch pulls it back. 3 mm/s, half
     # the push cap, carries it the 2-4 mm on within the stall watch's 1.5 s; a J tip that meets
-    # the carina instead raises the force and is pulled back as before. 0 turns it off.
+    # the carina instead raises the force and is pulled back as before (ablation of 0, 1.5,
+    # 3 and 6 mm/s in docs/servo.md). 0 turns it off.
     entry_push_mm_s: 3.0   # mm/s, [0-100], <= limits.max_push_mm_s
 
   # The final approach: past every bifurcation and within distance_px of the target, the J tip
