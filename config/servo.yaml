@@ -139,8 +139,11 @@ servo:
     # a curved vessel end the pushed wire's body lies on the outer wall, 4-6 px (about 1 mm)
     # off the centreline the target lies on, and the J tip's bend brings it no closer; the tip
     # is then at the target's cross-section of the vessel, which is what the operator asked
-    # for. 8 px stays within the lumen of the 2-4 mm vessels at 0.16-0.3 mm/px; 0 turns the
-    # rule off (arrival only within the target tolerance).
+    # for. 8 px stays within the lumen of the 2-4 mm vessels at 0.16-0.3 mm/px. On a route
+    # planned on the roadmap the limit is the larger of this and the lumen's radius at the
+    # target as the roadmap measures it (a 4 mm trunk at 0.15 mm/px is 13 px in radius, where
+    # the wire lies 9-13 px off the centreline); 0 with a route that has no lumen radius turns
+    # the rule off (arrival only within the target tolerance).
     beside_max_px: 8.0         # px, [0-100]
 
   # Stall: servoing this long (a sweep at a bifurcation's gate, the final approach's turning of

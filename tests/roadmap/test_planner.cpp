@@ -58,6 +58,21 @@ TEST(Planner, RouteToTheUpperBranchTurnsRightAtTheJunction) {
   EXPECT_LE(up.target_snap_px, 4.0);
 }
 
+TEST(Planner, TheLumenRadiusAtTheTargetIsTheVesselsHalfWidthThereAlsoAtItsEnd) {
+  const VesselMap m = VesselMap::analyse(drawnRoadmap(), defaultPlannerParams());
+  // The upper branch is drawn 18 px wide and the trunk 22 px; blurred, the vessel mask is a
+  // pixel or two wider (at a vessel's end a little more). At the branch's rounded end the
+  // radius is about the branch's own, as in its middle, not the few px from the end of its
+  // centreline to the dome.
+  const PlannedRoute to_middle = m.plan({540, 203}, {225, 145});
+  const PlannedRoute to_end = m.plan({540, 203}, {152, 92});
+  const PlannedRoute to_trunk = m.plan({190, 118}, {450, 200});
+  EXPECT_NEAR(to_middle.target_lumen_radius_px, 9.0, 3.0);
+  EXPECT_NEAR(to_end.target_lumen_radius_px, 9.0, 3.0);
+  EXPECT_GE(to_end.target_lumen_radius_px, to_middle.target_lumen_radius_px - 1.0);
+  EXPECT_NEAR(to_trunk.target_lumen_radius_px, 11.0, 3.0);
+}
+
 TEST(Planner, ClickBesideTheVesselSnapsToItsCentreline) {
   const VesselMap m = VesselMap::analyse(drawnRoadmap(), defaultPlannerParams());
   // 12 px below the trunk's centreline (y = 200.5), within its lumen's reach.

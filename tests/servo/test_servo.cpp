@@ -599,7 +599,7 @@ TEST(TipServo, ThePullBackSlowsWithThePullingForce) {
 // the route, but no rotation brings it within the 2 px tolerance (3 px at best). The final
 // approach turns the J tip past its smallest offset, holds it there, and that is arrival as
 // close as the vessel allows, said so in the note; with the rule off it never arrives.
-RunResult besideTheEnd(double beside_max_px) {
+RunResult besideTheEnd(double beside_max_px, double lumen_radius_px = 0.0) {
   ServoParams p = defaults();
   p.final_approach.beside_max_px = beside_max_px;
   std::vector<PointPx> route;
@@ -609,7 +609,9 @@ RunResult besideTheEnd(double beside_max_px) {
     return PointPx(100 + std::min(push * 6.0, 300.0), 205.0 + 2.0 * std::cos(rot * M_PI / 180.0));
   };
   TipServo servo(p);
-  servo.setRoute(Route::through(route, 2.0));
+  Route r = Route::through(route, 2.0);
+  r.setTargetLumenRadiusPx(lumen_radius_px);
+  servo.setRoute(r);
   return run(servo, plant, 60.0);
 }
 
@@ -621,6 +623,26 @@ TEST(TipServo, ATipHeldBesideTheTargetByTheVesselArrivesAsCloseAsItAllows) {
   EXPECT_EQ(r.stalls, 0);
   const RunResult off = besideTheEnd(0.0);
   EXPECT_FALSE(off.arrived);
+}
+
+TEST(TipServo, BesideTheTargetWithinTheLumensRadiusThereIsAsCloseAsTheVesselAllows) {
+  // The rule's own limit off: the lumen's radius at the target, as the roadmap measured it,
+  // decides. The tip held 3 px beside the target arrives in a lumen of 6 px radius, not in one
+  // of 2 px (where a tip 3 px off the centreline would lie outside the vessel).
+  const RunResult wide = besideTheEnd(0.0, 6.0);
+  ASSERT_TRUE(wide.arrived) << wide.note << ", final error " << wide.final_error_px;
+  EXPECT_NE(wide.note.find("as close as the vessel allows"), std::string::npos) << wide.note;
+  const RunResult narrow = besideTheEnd(0.0, 2.0);
+  EXPECT_FALSE(narrow.arrived) << narrow.note;
+}
+
+TEST(Route, TheLumenRadiusAtTheTargetIsCheckedAndKept) {
+  Route r = Route::through({PointPx(0, 0), PointPx(10, 0)}, 2.0);
+  EXPECT_EQ(r.targetLumenRadiusPx(), 0.0);  // not known
+  r.setTargetLumenRadiusPx(7.5);
+  EXPECT_EQ(r.targetLumenRadiusPx(), 7.5);
+  EXPECT_THROW(r.setTargetLumenRadiusPx(-1.0), ServoError);
+  EXPECT_THROW(r.setTargetLumenRadiusPx(std::nan("")), ServoError);
 }
 
 TEST(TipServo, StallConfigIsChecked) {

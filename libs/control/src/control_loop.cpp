@@ -367,7 +367,9 @@ void ControlLoop::applyPlan(const PlanRequest& request, PlanOutcome outcome) {
   }
   std::vector<servo::RouteBifurcation> bifs;
   for (const auto& b : p.bifurcations) bifs.push_back({b.at_px, b.side, b.other_branches_px});
-  servo_.setRoute(servo::Route::through(p.points_px, request.tolerance_px, std::move(bifs)));
+  servo::Route route = servo::Route::through(p.points_px, request.tolerance_px, std::move(bifs));
+  route.setTargetLumenRadiusPx(p.target_lumen_radius_px);
+  servo_.setRoute(route);
   route_in_roadmap_ = true;
   setGuidanceRoute(roadmap::findSidePouches(*request.map, p, config_.guidance_neck));
   plan_error_.clear();

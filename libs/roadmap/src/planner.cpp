@@ -104,6 +104,27 @@ PointPx VesselMap::nearestCentreline(const PointPx& p, double* distance_px) cons
   return o.p;
 }
 
+namespace {
+/// The distance image's value at p (px; 0 outside the image).
+double distanceAt(const cv::Mat& distance, const PointPx& p) {
+  const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+  if (x < 0 || y < 0 || x >= distance.cols || y >= distance.rows) return 0.0;
+  return distance.at<float>(y, x);
+}
+
+/// Walking back from the route's end while the way back is within the widest radius seen, the
+/// widest one: at a rounded vessel end, the radius at the centre of its dome.
+double lumenRadiusAtEnd(const std::vector<PointPx>& points, const cv::Mat& distance) {
+  double radius_px = 0.0, back_px = 0.0;
+  for (size_t i = points.size(); i-- > 0;) {
+    if (i + 1 < points.size()) back_px += (points[i + 1] - points[i]).norm();
+    if (back_px > radius_px && i + 1 < points.size()) break;
+    radius_px = std::max(radius_px, distanceAt(distance, points[i]));
+  }
+  return radius_px;
+}
+}  // namespace
+
 PlannedRoute VesselMap::plan(const PointPx& tip_px, const PointPx& target_px,
                              const std::vector<PointPx>& hints_px) const {
   using namespace internal;
@@ -127,6 +148,7 @@ PlannedRoute VesselMap::plan(const PointPx& tip_px, const PointPx& target_px,
   out.target_snap_px = (target_px - out.target_px).norm();
   out.length_px = polylineLength(points);
   out.bifurcations = markBifurcations(points, passed, graph_);
+  out.target_lumen_radius_px = lumenRadiusAtEnd(points, distance_);
   return out;
 }
 

@@ -65,6 +65,13 @@ PointPx Route::tangentAt(double s) const {
   return (points_[i] - points_[i - 1]).normalized();
 }
 
+void Route::setTargetLumenRadiusPx(double radius_px) {
+  if (!std::isfinite(radius_px) || radius_px < 0.0)
+    throw ServoError("route: the lumen radius at the target must be finite and >= 0 px (got " +
+                     std::to_string(radius_px) + ")");
+  target_lumen_radius_px_ = radius_px;
+}
+
 double Route::project(const PointPx& p, double s_lo, double s_hi, double* distance_px) const {
   if (points_.size() == 1) {
     if (distance_px) *distance_px = (p - points_.front()).norm();

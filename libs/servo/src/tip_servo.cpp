@@ -160,7 +160,10 @@ void TipServo::watchServoing(const ServoInputs& in, bool new_tip, ServoOutput& o
 
 bool TipServo::asCloseAsTheVesselAllows(const ServoOutput& out) const {
   // Held since the search at the target's place began (locate() starts it there).
-  return at_target_place_ && final_.heldAtSmallest() && out.target_error_px <= params_.final_approach.beside_max_px;
+  // Beside the target by at most beside_max_px, or by the lumen's radius there where the
+  // roadmap measured a wider one: the tip is in the target's cross-section of the vessel.
+  const double beside_max_px = std::max(params_.final_approach.beside_max_px, route_.targetLumenRadiusPx());
+  return at_target_place_ && final_.heldAtSmallest() && out.target_error_px <= beside_max_px;
 }
 
 bool TipServo::dwelt(int64_t now_utime, ServoOutput& out) {

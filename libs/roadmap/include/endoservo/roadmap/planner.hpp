@@ -148,6 +148,10 @@ struct PlannedRoute {
   PointPx tip_px = PointPx::Zero();     ///< the tip as given
   double tip_snap_px = 0.0;
   double length_px = 0.0;
+  /// The lumen's radius at the target (px): the widest distance to the vessel's edge within
+  /// that radius back along the route from the target, so that at a vessel's rounded end it is
+  /// the end's own radius, not the distance from the end of its centreline to the dome.
+  double target_lumen_radius_px = 0.0;
 };
 
 /// A roadmap analysed once (vesselness, mask, graph); routes are then planned on it cheaply.

@@ -51,6 +51,12 @@ class Route {
   const std::vector<PointPx>& points() const { return points_; }
   const std::vector<RouteBifurcation>& bifurcations() const { return bifurcations_; }
   double length() const { return s_.empty() ? 0.0 : s_.back(); }
+  /// The lumen's radius at the target, px, as the roadmap measured it (0: not known, e.g. a
+  /// target given without a roadmap). A tip held beside the target within it is in the
+  /// target's cross-section of the vessel.
+  double targetLumenRadiusPx() const { return target_lumen_radius_px_; }
+  /// Sets it (px, finite and >= 0; ServoError otherwise).
+  void setTargetLumenRadiusPx(double radius_px);
 
   /// Point and unit tangent at arc length s (clamped).
   PointPx pointAt(double s) const;
@@ -65,6 +71,7 @@ class Route {
   std::vector<double> s_;
   std::vector<RouteBifurcation> bifurcations_;
   double tolerance_px_ = 0.0;
+  double target_lumen_radius_px_ = 0.0;
 };
 
 }  // namespace endoservo::servo
