@@ -204,9 +204,10 @@ roadmap:
   # Holes up to this area are filled, px^2 (0..1e7; a disc of 30 px radius): the vesselness is
   # low in the blob-like middle of a junction or an aneurysm, and a hole would make a loop.
   max_hole_area_px: 3000.0
-  # Skeleton end branches shorter than this (or than 1.5 junction radii) are spurs of a wall,
-  # px (0..1000).
-  spur_max_px: 30.0
+  # A skeleton end branch reaching less than this beyond its junction's lumen radius is a spur
+  # (a wide junction's bump, an aneurysm dome, a clip on the wall), not a vessel, px (0..1000;
+  # 60 px = 10 mm: a branch end that holds a target is longer).
+  spur_max_px: 60.0
   # A click farther than this from every centreline and outside the vessels is not a vessel
   # target, px (0.5..1000): about two lumen radii, so a click on the wall still counts.
   snap_max_px: 25.0

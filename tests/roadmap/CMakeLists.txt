@@ -1,7 +1,7 @@
 # Tests of the route planner and the motion estimator. The planner sees only pixels; the tests
 # use the simulator to render roadmaps and to judge the planned route against the phantom's
 # true centreline.
-add_executable(test_roadmap roadmap_test_support.cpp test_planner.cpp test_planner_accuracy.cpp test_motion.cpp
+add_executable(test_roadmap roadmap_test_support.cpp junction_truth.cpp test_planner.cpp test_planner_accuracy.cpp test_motion.cpp
                test_planner_steps.cpp test_planner_anatomies.cpp)
 target_link_libraries(test_roadmap PRIVATE endoservo::roadmap endoservo::sim GTest::gtest_main
                       endoservo::warnings)

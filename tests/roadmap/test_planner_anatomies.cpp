@@ -10,6 +10,7 @@
 #include "endoservo/roadmap/planner.hpp"
 #include "endoservo/sim/anatomy.hpp"
 #include "endoservo/sim/simulator.hpp"
+#include "junction_truth.hpp"
 #include "roadmap_test_support.hpp"
 
 namespace endoservo::roadmap::test {
@@ -25,14 +26,10 @@ std::vector<uint64_t> archSeeds(size_t count) {
 
 /// Branch ends planned from the tip (of those the anatomy has), on its roadmap at size_px.
 int plannedBranchEnds(uint64_t seed, int size_px, bool wider_scales, int* ends) {
-  core::ConfigDocument doc = core::ConfigDocument::load(core::defaultConfigPath("sim.yaml"));
-  doc.applyOverride("sim.width_px=" + std::to_string(size_px));
-  doc.applyOverride("sim.height_px=" + std::to_string(size_px));
-  doc.applyOverride("sim.seed=" + std::to_string(seed));
-  sim::Simulator s(sim::generateAnatomy(seed).phantom, sim::SimulatorParams::fromConfig(doc));
-  s.step(0.005, 0.0, 0.0);
-  cv::Mat image;
-  const sim::RenderTruth truth = s.renderRoadmap(image);
+  const AnatomyRoadmap rendered = renderAnatomyRoadmap(seed, size_px);
+  const sim::Simulator& s = *rendered.sim;
+  const cv::Mat& image = rendered.image;
+  const sim::RenderTruth& truth = rendered.truth;
   PlannerParams params = defaultPlannerParams().scaledFor(s.mapping().mm_per_px);
   params.wider_scales = wider_scales;
   const VesselMap map = VesselMap::analyse(image, params);
@@ -70,6 +67,42 @@ TEST(PlannerOnAnatomies, EveryBranchEndOfTheArchesIsPlannedAtEveryFrameSize) {
   std::printf("[ anatomy  ] %zu arches x 3 sizes: %d of %d branch ends planned (%d with the configured scales alone)\n",
               seeds.size(), planned, ends, planned_without);
   EXPECT_EQ(planned, ends);
+}
+
+// The graph's junctions against the generator's truth on the tests' seeds 1-kJudgedSeeds, at
+// every frame size: spurious junctions (skeleton spurs into a wide junction's bump, an aneurysm
+// dome, a clip on a vessel), missing ones (a narrow branch whose skeleton is lost at 512 px)
+// and routes whose planned bifurcations differ from the true ones in number or side (or fail
+// to plan). The shares allowed are ceilings at every size, each miss is printed; the roadmap
+// of 410d160 exceeds all three at 512 px (34 % spurious, 15 % missing, 28 % wrong routes).
+constexpr uint64_t kJudgedSeeds = 80;
+constexpr double kMaxSpuriousShare = 0.2;     ///< of the true junctions
+constexpr double kMaxMissingShare = 0.13;     ///< of the true junctions
+constexpr double kMaxSidesWrongShare = 0.15;  ///< of the routes
+
+TEST(PlannerOnAnatomies, JunctionsAndSidesMatchTheGeneratorsTruth) {
+  const PlannerParams params = defaultPlannerParams();
+  for (int size : {512, 768, 1024}) {
+    int junctions = 0, spurious = 0, missing = 0, routes = 0, wrong = 0;
+    for (uint64_t seed = 1; seed <= kJudgedSeeds; ++seed) {
+      const AnatomyJudgement j = judgeAnatomy(seed, size, params);
+      junctions += j.true_junctions;
+      spurious += static_cast<int>(j.spurious_px.size());
+      missing += static_cast<int>(j.missing_px.size());
+      for (const RouteJudgement& r : j.routes) {
+        ++routes;
+        wrong += r.rightSides() ? 0 : 1;
+      }
+      std::printf("%s", describeWrong(j).c_str());
+    }
+    std::printf("[ anatomy  ] %d px, seeds 1-%llu: %d true junctions, %d spurious, %d missing; %d routes, %d with "
+                "other bifurcations than the true route's\n",
+                size, static_cast<unsigned long long>(kJudgedSeeds), junctions, spurious, missing, routes, wrong);
+    ASSERT_GT(junctions, 0);
+    EXPECT_LE(spurious, kMaxSpuriousShare * junctions) << size << " px";
+    EXPECT_LE(missing, kMaxMissingShare * junctions) << size << " px";
+    EXPECT_LE(wrong, kMaxSidesWrongShare * routes) << size << " px";
+  }
 }
 
 }  // namespace

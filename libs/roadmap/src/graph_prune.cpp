@@ -9,8 +9,10 @@
 namespace endoservo::roadmap::internal {
 namespace {
 
-// A spur shorter than this many times its junction's lumen radius runs into a wall's bump.
-constexpr double kSpurJunctionRadii = 1.5;
+// Two junctions joined by an edge shorter than this many times the sum of their lumen radii
+// are one bifurcation: the skeleton of a junction's widening splits it into two a few px apart
+// along a curved path.
+constexpr double kJoinJunctionRadii = 1.5;
 
 /// Marks the first spur (one at a time: its junction may become a pass-through) and every
 /// loop of a node on itself (a hole in the mask), and removes them; whether any was.
@@ -25,7 +27,9 @@ bool dropOneSpurAndLoops(CentrelineGraph& g, double spur_max_px) {
     if (a_end == b_end) continue;  // a whole piece, or between junctions
     const auto& junction = a_end ? nb : na;
     if (junction.edges.size() < 3) continue;
-    if (e.length_px < std::max(spur_max_px, kSpurJunctionRadii * junction.radius_px)) {
+    // Measured beyond the junction's lumen: the skeleton of a wide vessel's bump, an aneurysm
+    // dome or a blob on its wall reaches out of the junction by its radius before the bump's.
+    if (e.length_px < spur_max_px + junction.radius_px) {
       drop[i] = true;
       changed = true;
       break;
@@ -96,7 +100,7 @@ bool joinOneCloseJunctionPair(CentrelineGraph& g) {
     auto& na = g.nodes[static_cast<size_t>(e.a)];
     auto& nb = g.nodes[static_cast<size_t>(e.b)];
     if (na.edges.size() < 3 || nb.edges.size() < 3 || e.a == e.b) continue;
-    if (e.length_px >= na.radius_px + nb.radius_px) continue;
+    if (e.length_px >= kJoinJunctionRadii * (na.radius_px + nb.radius_px)) continue;
     const PointPx mid = e.points[e.points.size() / 2];
     na.p = mid;
     na.radius_px = std::max(na.radius_px, nb.radius_px);

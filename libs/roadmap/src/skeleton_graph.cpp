@@ -35,9 +35,17 @@ void collectJunction(const cv::Mat& is_junction, int x, int y, NodePixels& np) {
   }
 }
 
-/// Ends (one crossing) first, then junctions (three or more crossings; adjacent junction
-/// pixels are one junction), each also added to g's nodes with its kind.
-NodePixels findNodes(const Skeleton& sk, CentrelineGraph& g) {
+// A walk that ends on no node after more than this many px came along a line into a block of
+// pixels where lines meet without a pixel of three crossings (Zhang-Suen leaves some where a
+// narrow branch meets a wider vessel); shorter ones turned into a corner beside their own node.
+constexpr size_t kLostWalkMinPx = 3;
+// The block's pixels lie within this of where such a walk ended, analysis px.
+constexpr int kBlockReachPx = 2;
+
+/// Ends (one crossing) first, then junctions (three or more crossings, or marked in
+/// `block_junction`; adjacent junction pixels are one junction), each also added to g's nodes
+/// with its kind.
+NodePixels findNodes(const Skeleton& sk, const cv::Mat& block_junction, CentrelineGraph& g) {
   const int w = sk.on.cols, h = sk.on.rows;
   NodePixels np{cv::Mat(h, w, CV_32S, cv::Scalar(-1)), {}};
   CentrelineGraph::Node nd;
@@ -51,7 +59,7 @@ NodePixels findNodes(const Skeleton& sk, CentrelineGraph& g) {
         np.pixels.push_back({cv::Point(x, y)});
         nd.kind = CentrelineGraph::NodeKind::kEnd;
         g.nodes.push_back(nd);
-      } else if (c >= 3) {
+      } else if (c >= 3 || block_junction.at<uint8_t>(y, x)) {
         is_junction.at<uint8_t>(y, x) = 1;
       }
     }
@@ -120,13 +128,19 @@ Walk walkEdge(const Skeleton& sk, const NodePixels& np, cv::Mat& visited, int fr
       return walk;
     }
     const cv::Point next = nextLinePixel(sk, np, visited, cur);
-    if (next.x < 0) break;  // a dead end that was no node (should not happen)
+    if (next.x < 0) break;  // a corner beside the walk's own node, or a block of line pixels
     visited.at<uint8_t>(next.y, next.x) = 1;
     walk.path.push_back(next);
     prev = cur;
     cur = next;
   }
   return walk;
+}
+
+/// A walk that ended on no node (it turned into a corner of the thinned line beside its own
+/// node) leaves its pixels free, so that the walk from the edge's other node passes them.
+void unvisit(const Walk& walk, cv::Mat& visited) {
+  for (size_t i = 1; i < walk.path.size(); ++i) visited.at<uint8_t>(walk.path[i].y, walk.path[i].x) = 0;
 }
 
 CentrelineGraph::Edge edgeOf(const Walk& walk, int a, double ds, const CentrelineGraph& g) {
@@ -140,11 +154,12 @@ CentrelineGraph::Edge edgeOf(const Walk& walk, int a, double ds, const Centrelin
   return e;
 }
 
-}  // namespace
-
-CentrelineGraph traceGraph(const Skeleton& sk, double ds, const cv::Mat& distance_full) {
+/// The graph with the junctions found and those of `block_junction`; where walks were lost in
+/// a block of line pixels, `lost_at` gets their last pixels.
+CentrelineGraph traceWith(const Skeleton& sk, double ds, const cv::Mat& distance_full, const cv::Mat& block_junction,
+                          std::vector<cv::Point>& lost_at) {
   CentrelineGraph g;
-  const NodePixels np = findNodes(sk, g);
+  const NodePixels np = findNodes(sk, block_junction, g);
   placeNodes(np, ds, distance_full, g);
   // Edges: walk from every node pixel along line pixels to the next node.
   cv::Mat visited = cv::Mat::zeros(sk.on.rows, sk.on.cols, CV_8U);
@@ -156,9 +171,36 @@ CentrelineGraph traceGraph(const Skeleton& sk, double ds, const cv::Mat& distanc
         if (np.node_of.at<int>(q.y, q.x) >= 0) continue;  // node next to node: junction clusters merge
         const Walk walk = walkEdge(sk, np, visited, static_cast<int>(a), start, q);
         if (walk.end_node >= 0) g.edges.push_back(edgeOf(walk, static_cast<int>(a), ds, g));
+        else {
+          unvisit(walk, visited);
+          if (walk.path.size() > kLostWalkMinPx) lost_at.push_back(walk.path.back());
+        }
       }
   rebuildAdjacency(g);
   return g;
+}
+
+/// The pixels of three or more neighbours near where walks were lost: a block where lines meet.
+cv::Mat blocksAt(const Skeleton& sk, const std::vector<cv::Point>& lost_at) {
+  cv::Mat block = cv::Mat::zeros(sk.on.rows, sk.on.cols, CV_8U);
+  for (const cv::Point& p : lost_at)
+    for (int dy = -kBlockReachPx; dy <= kBlockReachPx; ++dy)
+      for (int dx = -kBlockReachPx; dx <= kBlockReachPx; ++dx)
+        if (sk.at(p.x + dx, p.y + dy) && sk.neighbours(p.x + dx, p.y + dy) >= 3)
+          block.at<uint8_t>(p.y + dy, p.x + dx) = 1;
+  return block;
+}
+
+}  // namespace
+
+CentrelineGraph traceGraph(const Skeleton& sk, double ds, const cv::Mat& distance_full) {
+  std::vector<cv::Point> lost_at;
+  const cv::Mat none = cv::Mat::zeros(sk.on.rows, sk.on.cols, CV_8U);
+  CentrelineGraph g = traceWith(sk, ds, distance_full, none, lost_at);
+  if (lost_at.empty()) return g;
+  // Once more with those blocks as junctions, so that the walks into them end there.
+  std::vector<cv::Point> still_lost;
+  return traceWith(sk, ds, distance_full, blocksAt(sk, lost_at), still_lost);
 }
 
 void rebuildAdjacency(CentrelineGraph& g) {

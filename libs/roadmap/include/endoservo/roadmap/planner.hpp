@@ -87,7 +87,9 @@ struct PlannerParams {
   /// Holes in the vessel mask up to this area (full-size px^2) are filled: the vesselness is
   /// low in the middle of a junction or an aneurysm (blob-like), and a hole would be a loop.
   double max_hole_area_px = 3000.0;
-  double spur_max_px = 30.0;        ///< end branches of the skeleton shorter than this are pruned
+  /// End branches of the skeleton reaching less than this beyond their junction's lumen radius
+  /// are pruned (spurs into a bump, an aneurysm dome, a clip).
+  double spur_max_px = 60.0;
   double snap_max_px = 25.0;        ///< a target or hint farther from a centreline is not in a vessel
   double tip_snap_max_px = 40.0;    ///< likewise for the tracked tip (it may sit on a wall)
   double step_px = 2.0;             ///< spacing of the route's points
