@@ -69,6 +69,16 @@ TEST(PlannerOnAnatomies, EveryBranchEndOfTheArchesIsPlannedAtEveryFrameSize) {
   EXPECT_EQ(planned, ends);
 }
 
+// Test seed 1 at 512 px: its narrow branches meet the wider ones where the thinned skeleton's
+// lines meet in a block of pixels with no pixel of three crossings; the graph holds the block
+// as a junction, so every branch end is reached (without, three of its four are apart).
+TEST(PlannerOnAnatomies, BranchesMeetingInABlockOfSkeletonPixelsStayConnectedAt512px) {
+  int ends = 0;
+  const int planned = plannedBranchEnds(1, 512, true, &ends);
+  ASSERT_GE(ends, 4);
+  EXPECT_EQ(planned, ends);
+}
+
 // The graph's junctions against the generator's truth on the tests' seeds 1-kJudgedSeeds, at
 // every frame size: spurious junctions (skeleton spurs into a wide junction's bump, an aneurysm
 // dome, a clip on a vessel), missing ones (a narrow branch whose skeleton is lost at 512 px)
