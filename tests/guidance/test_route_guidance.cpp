@@ -206,6 +206,30 @@ TEST(SidePouch, FindsADomeBesideTheRouteOnItsSide) {
   EXPECT_GT(pouches[0].reach_px, 35);
 }
 
+TEST(SidePouch, ADomeOnANeckWhoseSkeletonBranchIsPrunedIsStillAPouch) {
+  // A dome of radius 16 px at the end of a short neck below the vessel: the skeleton reaches
+  // into it as a short dead end, which the graph prunes as a spur (no vessel, no bifurcation of
+  // the route); the pouch is found where the spur left the route, on its side.
+  cv::Mat img(512, 512, CV_8UC1, cv::Scalar(170));
+  cv::line(img, {20, 256}, {492, 256}, cv::Scalar(110), 24);
+  cv::line(img, {256, 256}, {256, 300}, cv::Scalar(110), 14);
+  cv::circle(img, {256, 310}, 16, cv::Scalar(110), cv::FILLED);
+  cv::GaussianBlur(img, img, {5, 5}, 1.5);
+  const roadmap::VesselMap map = roadmap::VesselMap::analyse(img, roadmap::PlannerParams{});
+  EXPECT_EQ(map.graph().junctions(), 0);
+  ASSERT_FALSE(map.graph().spurs.empty());
+  const roadmap::PlannedRoute route = map.plan({40, 256}, {470, 256});
+  EXPECT_TRUE(route.bifurcations.empty());
+  // The mask's own scan asked for a run longer than the route, so that the spur alone finds it.
+  roadmap::PouchParams by_spur_only = pouchParams();
+  by_spur_only.min_run_px = 1000.0;
+  const auto pouches = roadmap::findSidePouches(map, route, by_spur_only);
+  ASSERT_EQ(pouches.size(), 1u);
+  EXPECT_EQ(pouches[0].side, +1);
+  EXPECT_NEAR(pouches[0].where_px.x(), 256, 15);
+  EXPECT_EQ(roadmap::findSidePouches(map, route, pouchParams()).size(), 1u);  // found once, not twice
+}
+
 TEST(SidePouch, NoneBesideAPlainVessel) {
   const roadmap::VesselMap map = roadmap::VesselMap::analyse(roadmapImage(false), roadmap::PlannerParams{});
   const roadmap::PlannedRoute route = map.plan({40, 256}, {470, 256});

@@ -30,6 +30,7 @@ bool dropOneSpurAndLoops(CentrelineGraph& g, double spur_max_px) {
     // Measured beyond the junction's lumen: the skeleton of a wide vessel's bump, an aneurysm
     // dome or a blob on its wall reaches out of the junction by its radius before the bump's.
     if (e.length_px < spur_max_px + junction.radius_px) {
+      g.spurs.push_back({junction.p, (a_end ? na : nb).p, e.length_px});
       drop[i] = true;
       changed = true;
       break;

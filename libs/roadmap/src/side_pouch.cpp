@@ -105,6 +105,26 @@ void junctionPouches(const VesselMap& map, const PlannedRoute& route, const std:
   }
 }
 
+/// A dead end pruned from a junction on the route (CentrelineGraph::spurs), reaching out no
+/// farther than max_reach_px: a dome the skeleton saw as a short branch, beside the route.
+void spurPouches(const VesselMap& map, const PlannedRoute& route, const std::vector<double>& arc,
+                 const PouchParams& p, std::vector<SidePouch>& out) {
+  const auto& pts = route.points_px;
+  if (pts.size() < 2) return;
+  for (const CentrelineGraph::Spur& spur : map.graph().spurs) {
+    if (spur.length_px > p.max_reach_px || (spur.end_px - route.target_px).norm() <= p.max_reach_px) continue;
+    // The route point nearest the spur's base: the spur left the route there.
+    size_t nearest = 0;
+    for (size_t i = 1; i < pts.size(); ++i)
+      if ((pts[i] - spur.base_px).norm() < (pts[nearest] - spur.base_px).norm()) nearest = i;
+    if ((pts[nearest] - spur.base_px).norm() > p.junction_clear_px) continue;  // off this route
+    const int side = sideOf(pts, arc, arc[nearest], spur.end_px);
+    bool known = false;  // the mask's scan found it already
+    for (const SidePouch& o : out) known = known || (o.side == side && std::fabs(o.at_px - arc[nearest]) <= p.junction_clear_px);
+    if (!known) out.push_back({arc[nearest], side, pts[nearest], spur.length_px, false});
+  }
+}
+
 }  // namespace
 
 std::vector<SidePouch> findSidePouches(const VesselMap& map, const PlannedRoute& route, const PouchParams& params) {
@@ -129,6 +149,7 @@ std::vector<SidePouch> findSidePouches(const VesselMap& map, const PlannedRoute&
     i = j;
   }
   junctionPouches(map, route, arc, params, out);
+  spurPouches(map, route, arc, params, out);
   return out;
 }
 

@@ -121,8 +121,16 @@ struct CentrelineGraph {
     std::vector<PointPx> points;  ///< from node a to node b, skeleton pixels
     double length_px = 0.0;
   };
+  /// A short dead end pruned from a junction (a wide vessel's bump, an aneurysm's dome, a
+  /// blob on the wall): no vessel of the graph, but where the lumen bulges to one side.
+  struct Spur {
+    PointPx base_px = PointPx::Zero();  ///< the junction it left
+    PointPx end_px = PointPx::Zero();   ///< its far end
+    double length_px = 0.0;
+  };
   std::vector<Node> nodes;
   std::vector<Edge> edges;
+  std::vector<Spur> spurs;     ///< the pruned dead ends, in the order pruned
   std::vector<int> component;  ///< per node: the connected vessel part it belongs to
   int junctions() const;
   int ends() const;

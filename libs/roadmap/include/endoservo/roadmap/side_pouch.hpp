@@ -2,9 +2,11 @@
 // Side pouches along a planned route: where the vessel mask of the roadmap reaches much farther
 // to one side of the route than the lumen's radius, away from every junction of the centreline
 // graph. On a contrast roadmap that is a side-wall aneurysm's neck and dome (a blob the
-// vesselness fills and the skeleton prunes, so it is no branch of the graph), or a bifurcation
-// of the route whose other branch is a dead end no longer than a dome (the skeleton kept the
-// blob's branch). The haptic guidance resists pushing with the J tip towards one.
+// vesselness fills and the skeleton prunes, so it is no branch of the graph: where the mask
+// bulges, or where the pruned dead end left the route, CentrelineGraph::spurs), or a
+// bifurcation of the route whose other branch is a dead end no longer than a dome (the
+// skeleton kept the blob's branch). The haptic guidance resists pushing with the J tip towards
+// one.
 #include <vector>
 
 #include "endoservo/core/config.hpp"
