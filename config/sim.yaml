@@ -144,8 +144,9 @@ closed_loop:
   # s (-1..3600; negative: never) the run goes on after a stop the operator does not resume.
   end_after_stop_s: 2.0
   # 0..1000 times the simulated operator, after a stop caused by the image (tracker low
-  # confidence or lost, stale frames), releases the dead-man for 0.3 s and presses it again
-  # (the supervisor re-enters auto only on a good track); each of those stops stays in the summary.
+  # confidence or lost, stale frames) or by stale master commands (a gap in the console's
+  # link), releases the dead-man for 0.3 s and presses it again (the supervisor re-enters auto
+  # only on a good track and fresh commands); each of those stops stays in the summary.
   operator_resumes: 20
   # 0..1000: every n-th frame goes into the LCM log (0: none), to keep the log small.
   log_frames_every: 3

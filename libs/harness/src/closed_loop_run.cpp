@@ -283,8 +283,11 @@ bool ClosedLoopRun::period(const control::PeriodicRunner::Tick& tick, RunResult&
 void ClosedLoopRun::operatorResume(RunContext& ctx) {
   if (loop_->state() == State::kHold && release_until_s_ < 0 && resumes_done_ < settings_.operator_resumes) {
     const Reason r = loop_->supervisor().lastReason();
+    // The image's stops, and a gap in the master console's commands (a link's glitch, or the
+    // console's process starved for a moment): an operator releases the dead-man and presses
+    // it again; the supervisor re-enters auto only on a good track and fresh commands.
     if (r == Reason::kTrackLowConfidence || r == Reason::kTrackLost || r == Reason::kFrameStale ||
-        r == Reason::kTrackStale) {
+        r == Reason::kTrackStale || r == Reason::kMasterStale) {
       ++resumes_done_;
       release_until_s_ = ctx.t_s + 0.3;
       spdlog::info("operator: stopped ({}), releasing the dead-man and pressing it again", supervisor::toString(r));
