@@ -171,10 +171,11 @@ servo:
     # to pullback_px behind that bifurcation's gate, with the same speed and longest pull.
     pullback_px: 20.0       # px, [1-1000]
     pullback_mm_s: 5.0      # mm/s, [0.01-100], <= limits.max_push_mm_s
-    # A pull this long that does not bring the tip back fails the route: 120 px at 6 px/mm,
-    # 80 px at 4 px/mm, more than the way back from the carina (the gate and pullback_px behind
-    # it) plus the slack pushed in while stalled.
-    max_pullback_mm: 20.0   # mm, [0.1-1000]
+    # A pull this long that does not bring the tip back fails the route: 180 px at 6 px/mm,
+    # 90 px at 3 px/mm (the paper's phantom at 512 px), more than the way back from the carina
+    # or from a stall up to 30 px past the junction (the gate and pullback_px behind it: 75 px)
+    # plus the slack pushed in while stalled; 20 mm (60 px at 3 px/mm) fell short at 512 px.
+    max_pullback_mm: 30.0   # mm, [0.1-1000]
     # While pulling back, the J tip is turned by this much (always the same way, so that stall
     # after stall it meets the wall that stopped it at a new angle).
     turn_deg: 90.0          # deg, [0-360]
